@@ -1,0 +1,1 @@
+//! Strahl benchmarks live in benches/.

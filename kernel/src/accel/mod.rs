@@ -1,0 +1,3 @@
+//! Acceleration structures built into storage the caller provides.
+
+pub mod bvh;

@@ -1,0 +1,179 @@
+//! The pinhole camera of the study: position, a view direction, and the right/up frame that
+//! spans the view plane.
+
+use crate::error::Error;
+use crate::math;
+use crate::ray::Ray;
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A pinhole camera for an image of `width` × `height` pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera<R> {
+    origin: Vec3<R>,
+    forward: Vec3<R>,
+    right: Vec3<R>,
+    up: Vec3<R>,
+    /// tan(fov/2) * aspect and tan(fov/2): half the view plane's size at distance 1.
+    half_width: R,
+    half_height: R,
+    width: u32,
+    height: u32,
+}
+
+impl<R: Real> Camera<R> {
+    /// A camera at `position` looking at `target`, with `up` giving the roll and a vertical
+    /// field of view in degrees, for an image of `width` × `height` (aspect = width / height).
+    pub fn look_at(
+        position: [f64; 3],
+        target: [f64; 3],
+        up: [f64; 3],
+        vertical_fov_degrees: f64,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, Error> {
+        if width == 0 || height == 0 || width > 1 << 16 || height > 1 << 16 {
+            return Err(Error::BadDimensions);
+        }
+        if position
+            .iter()
+            .chain(&target)
+            .chain(&up)
+            .any(|v| !v.is_finite())
+        {
+            return Err(Error::NotFinite);
+        }
+        if !(vertical_fov_degrees > 0.0 && vertical_fov_degrees < 180.0) {
+            return Err(Error::FieldOfView);
+        }
+        // Build the frame in f64 and convert once (exact and identical for every type).
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let norm = |a: [f64; 3]| {
+            let l = math::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+            if l > 0.0 && l.is_finite() {
+                Ok([a[0] / l, a[1] / l, a[2] / l])
+            } else {
+                Err(Error::ZeroVector)
+            }
+        };
+        let forward = norm(sub(target, position))?;
+        let right = norm(cross(forward, up))?;
+        let true_up = cross(right, forward);
+        let half_height = math::tan(vertical_fov_degrees.to_radians() / 2.0);
+        let aspect = width as f64 / height as f64;
+        let v = |a: [f64; 3]| Vec3::from_f64(a[0], a[1], a[2]);
+        Ok(Camera {
+            origin: v(position),
+            forward: v(forward),
+            right: v(right),
+            up: v(true_up),
+            half_width: R::from_f64(half_height * aspect),
+            half_height: R::from_f64(half_height),
+            width,
+            height,
+        })
+    }
+
+    /// Image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    /// Image height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The primary ray through the image point (`x`, `y`) in pixels (y down, (0,0) the top
+    /// left corner), given as numerator/denominator pairs so fixed point keeps its precision:
+    /// x = `x_num / den`, y = `y_num / den`.
+    #[inline]
+    pub fn ray(&self, x_num: i32, y_num: i32, den: i32) -> Ray<R> {
+        // ndc = 2 x / W - 1 = (2 x_num - W den) / (W den), one rounding per coordinate.
+        let w = self.width as i64 * den as i64;
+        let h = self.height as i64 * den as i64;
+        let sx = R::from_i32((2 * x_num as i64 - w).clamp(i32::MIN as i64, i32::MAX as i64) as i32);
+        let sy = R::from_i32((h - 2 * y_num as i64).clamp(i32::MIN as i64, i32::MAX as i64) as i32);
+        let u = sx / R::from_i32(w.min(i32::MAX as i64) as i32) * self.half_width;
+        let v = sy / R::from_i32(h.min(i32::MAX as i64) as i32) * self.half_height;
+        let d = self.forward + self.right * u + self.up * v;
+        Ray::new(self.origin, d.normalize_or(self.forward))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    macro_rules! camera_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn centre_ray_looks_at_the_target_and_corners_span_the_fov() {
+                    let c = Camera::<R>::look_at(
+                        [0.0, 0.0, 5.0],
+                        [0.0, 0.0, 0.0],
+                        [0.0, 1.0, 0.0],
+                        90.0,
+                        200,
+                        100,
+                    )
+                    .expect("camera");
+                    let mid = c.ray(100, 50, 1);
+                    assert!((mid.direction.z.to_f64() + 1.0).abs() < 1e-4);
+                    // Top edge at 45 degrees vertically: direction (0, 1, -1)/sqrt 2.
+                    let top = c.ray(100, 0, 1);
+                    assert!(
+                        (top.direction.y.to_f64() - core::f64::consts::FRAC_1_SQRT_2).abs() < 1e-3
+                    );
+                    let right = c.ray(200, 50, 1);
+                    assert!(
+                        (right.direction.x.to_f64() / -right.direction.z.to_f64() - 2.0).abs()
+                            < 1e-3
+                    );
+                }
+
+                #[test]
+                fn bad_cameras_are_rejected() {
+                    let ok = ([0.0, 0.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0]);
+                    assert_eq!(
+                        Camera::<R>::look_at(ok.0, ok.1, ok.2, 0.0, 10, 10),
+                        Err(Error::FieldOfView)
+                    );
+                    assert_eq!(
+                        Camera::<R>::look_at(ok.0, ok.1, ok.2, 180.0, 10, 10),
+                        Err(Error::FieldOfView)
+                    );
+                    assert_eq!(
+                        Camera::<R>::look_at(ok.0, ok.0, ok.2, 60.0, 10, 10),
+                        Err(Error::ZeroVector)
+                    );
+                    assert_eq!(
+                        Camera::<R>::look_at(ok.0, ok.1, [0.0, 0.0, 1.0], 60.0, 10, 10),
+                        Err(Error::ZeroVector)
+                    );
+                    assert_eq!(
+                        Camera::<R>::look_at(ok.0, ok.1, ok.2, 60.0, 0, 10),
+                        Err(Error::BadDimensions)
+                    );
+                    assert_eq!(
+                        Camera::<R>::look_at([f64::NAN; 3], ok.1, ok.2, 60.0, 10, 10),
+                        Err(Error::NotFinite)
+                    );
+                }
+            }
+        };
+    }
+    camera_tests!(tests_f32, f32);
+    camera_tests!(tests_f64, f64);
+    camera_tests!(tests_fixed, crate::Fixed);
+}

@@ -1,0 +1,328 @@
+//! Q16.16 fixed point: the number type for cores without an FPU.
+//!
+//! A newtype over the `fixed` crate's [`I16F16`] rather than an alias, so that every operator
+//! saturates (tiny-skia's `fixed_point.rs` regrets its bare aliases). Products and quotients use
+//! 64-bit intermediates, which Cortex-M's `SMULL` computes in one instruction.
+//!
+//! Range: about ±32768 with a step of 1/65536 (1.5e-5). Squares of lengths overflow past about
+//! 181 units, so the kernel keeps products small (normalising by the largest component first,
+//! Haines' sphere test) and scenes should be scaled into a box of a few hundred units.
+
+use core::fmt;
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use fixed::types::I16F16;
+
+use crate::real::Real;
+use crate::srgb;
+
+/// A Q16.16 fixed-point number whose arithmetic saturates and never panics.
+#[derive(Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Fixed(I16F16);
+
+impl Fixed {
+    /// The raw bits (value × 65536).
+    #[inline]
+    pub const fn to_bits(self) -> i32 {
+        self.0.to_bits()
+    }
+    /// A value from its raw bits (value × 65536).
+    #[inline]
+    pub const fn from_bits(bits: i32) -> Self {
+        Fixed(I16F16::from_bits(bits))
+    }
+}
+
+impl fmt::Debug for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Fixed({})", self.0)
+    }
+}
+
+impl fmt::Display for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+impl Add for Fixed {
+    type Output = Self;
+    #[inline]
+    fn add(self, rhs: Self) -> Self {
+        Fixed::from_bits(saturate(self.to_bits() as i64 + rhs.to_bits() as i64))
+    }
+}
+impl Sub for Fixed {
+    type Output = Self;
+    #[inline]
+    fn sub(self, rhs: Self) -> Self {
+        Fixed::from_bits(saturate(self.to_bits() as i64 - rhs.to_bits() as i64))
+    }
+}
+impl Mul for Fixed {
+    type Output = Self;
+    #[inline]
+    fn mul(self, rhs: Self) -> Self {
+        // Round to nearest: halves the error of the crate's truncating product.
+        let p = (self.0.to_bits() as i64) * (rhs.0.to_bits() as i64) + (1 << 15);
+        Fixed::from_bits(saturate(p >> 16))
+    }
+}
+impl Div for Fixed {
+    type Output = Self;
+    #[inline]
+    fn div(self, rhs: Self) -> Self {
+        let n = self.0.to_bits() as i64;
+        let d = rhs.0.to_bits() as i64;
+        if d == 0 {
+            return match n.signum() {
+                1 => Fixed::from_bits(i32::MAX),
+                -1 => Fixed::from_bits(i32::MIN + 1),
+                _ => Fixed::from_bits(0),
+            };
+        }
+        // |n << 16| < 2^47, so the shift cannot overflow; round half away from zero.
+        let num = n << 16;
+        let half = d.abs() / 2;
+        let q = if (num < 0) == (d < 0) {
+            (num.abs() + half) / d.abs()
+        } else {
+            -((num.abs() + half) / d.abs())
+        };
+        Fixed::from_bits(saturate(q))
+    }
+}
+impl Neg for Fixed {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        Fixed::from_bits(saturate(-(self.to_bits() as i64)))
+    }
+}
+impl AddAssign for Fixed {
+    #[inline]
+    fn add_assign(&mut self, rhs: Self) {
+        *self = *self + rhs;
+    }
+}
+impl SubAssign for Fixed {
+    #[inline]
+    fn sub_assign(&mut self, rhs: Self) {
+        *self = *self - rhs;
+    }
+}
+impl MulAssign for Fixed {
+    #[inline]
+    fn mul_assign(&mut self, rhs: Self) {
+        *self = *self * rhs;
+    }
+}
+
+/// Clamps to the symmetric range ±(2^31 - 1), so negation never overflows.
+#[inline]
+fn saturate(v: i64) -> i32 {
+    v.clamp(i32::MIN as i64 + 1, i32::MAX as i64) as i32
+}
+
+impl Real for Fixed {
+    const ZERO: Self = Fixed::from_bits(0);
+    const ONE: Self = Fixed::from_bits(1 << 16);
+    const TWO: Self = Fixed::from_bits(2 << 16);
+    const HALF: Self = Fixed::from_bits(1 << 15);
+    const MAX: Self = Fixed::from_bits(i32::MAX);
+    const LOWEST: Self = Fixed::from_bits(i32::MIN + 1);
+    const EPSILON: Self = Fixed::from_bits(1);
+    const MIN_OFFSET: Self = Fixed::from_bits(24);
+    const NAME: &'static str = "fixed";
+
+    #[inline]
+    fn from_f64(value: f64) -> Self {
+        if value.is_nan() {
+            return Self::ZERO;
+        }
+        let scaled = value * 65536.0;
+        // Round to nearest; `as` saturates.
+        let r = if scaled >= 0.0 {
+            scaled + 0.5
+        } else {
+            scaled - 0.5
+        };
+        Fixed::from_bits(saturate(r as i64))
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self.to_bits() as f64 / 65536.0
+    }
+    #[inline]
+    fn from_i32(value: i32) -> Self {
+        Fixed::from_bits(saturate((value as i64) << 16))
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let raw = self.to_bits();
+        if raw <= 0 {
+            return Self::ZERO;
+        }
+        // sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16): an integer square root of a 48-bit value.
+        Fixed::from_bits(isqrt_u64((raw as u64) << 16) as i32)
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        Fixed::from_bits(saturate((self.to_bits() as i64).abs()))
+    }
+    #[inline]
+    fn floor(self) -> Self {
+        Fixed::from_bits(self.to_bits() & !0xFFFF)
+    }
+    #[inline]
+    fn floor_i32(self) -> i32 {
+        self.to_bits() >> 16
+    }
+    #[inline]
+    fn min(self, other: Self) -> Self {
+        Ord::min(self, other)
+    }
+    #[inline]
+    fn max(self, other: Self) -> Self {
+        Ord::max(self, other)
+    }
+    fn pow_unit(self, exponent: Self) -> Self {
+        if self <= Self::ZERO {
+            return Self::ZERO;
+        }
+        // Round the exponent; square-and-multiply keeps the error near one step per product.
+        let mut e = ((exponent.to_bits() as i64 + (1 << 15)) >> 16).clamp(0, 1 << 20) as u32;
+        let mut base = self;
+        let mut result = Self::ONE;
+        while e > 0 {
+            if e & 1 == 1 {
+                result *= base;
+            }
+            e >>= 1;
+            if e > 0 {
+                base *= base;
+                // A remaining set bit would multiply by zero: the result underflows.
+                if base == Self::ZERO {
+                    return Self::ZERO;
+                }
+            }
+        }
+        result
+    }
+    #[inline]
+    fn is_finite(self) -> bool {
+        true
+    }
+    #[inline]
+    fn to_srgb8(self) -> u8 {
+        srgb::encode_fixed(self.to_bits())
+    }
+    #[inline]
+    fn from_srgb8(byte: u8) -> Self {
+        Fixed::from_bits(srgb::decode_fixed(byte))
+    }
+    #[inline]
+    fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
+        // Both products are exact in i64 (|raw| < 2^31, so each is below 2^62).
+        let exact = (a.to_bits() as i64) * (b.to_bits() as i64)
+            - (c.to_bits() as i64) * (d.to_bits() as i64);
+        let rounded = saturate((exact + (1 << 15)) >> 16);
+        // Keep the sign of a difference that rounds to zero.
+        match (rounded, exact.signum()) {
+            (0, 1) => Fixed::from_bits(1),
+            (0, -1) => Fixed::from_bits(-1),
+            _ => Fixed::from_bits(rounded),
+        }
+    }
+}
+
+/// Floor of the square root of a `u64`, bit by bit (no floats, no division).
+fn isqrt_u64(mut n: u64) -> u64 {
+    let mut result = 0u64;
+    let mut bit = 1u64 << 62;
+    while bit > n {
+        bit >>= 2;
+    }
+    while bit != 0 {
+        if n >= result + bit {
+            n -= result + bit;
+            result = (result >> 1) + bit;
+        } else {
+            result >>= 1;
+        }
+        bit >>= 2;
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f(x: f64) -> Fixed {
+        Fixed::from_f64(x)
+    }
+
+    #[test]
+    fn arithmetic_saturates_instead_of_wrapping() {
+        assert_eq!(Fixed::MAX + Fixed::ONE, Fixed::MAX);
+        assert_eq!(-Fixed::MAX - Fixed::TWO, Fixed::from_bits(i32::MIN + 1));
+        assert_eq!(f(200.0) * f(200.0), Fixed::MAX);
+        assert_eq!(f(-200.0) * f(200.0), Fixed::from_bits(i32::MIN + 1));
+        assert_eq!(f(1.0) / Fixed::ZERO, Fixed::MAX);
+        assert_eq!(f(-1.0) / Fixed::ZERO, Fixed::from_bits(i32::MIN + 1));
+        assert_eq!(Fixed::ZERO / Fixed::ZERO, Fixed::ZERO);
+        assert_eq!(f(30000.0) / f(0.001), Fixed::MAX);
+        assert_eq!(Fixed::from_f64(1e12), Fixed::MAX);
+        assert_eq!(Fixed::from_f64(f64::NAN), Fixed::ZERO);
+        assert_eq!(Fixed::from_bits(i32::MIN).abs(), Fixed::MAX);
+    }
+
+    #[test]
+    fn products_and_quotients_round_to_nearest() {
+        for (a, b) in [(1.5, 2.25), (-3.1, 0.7), (0.001, 0.002), (100.0, -0.33)] {
+            let p = (f(a) * f(b)).to_f64();
+            let want = f(a).to_f64() * f(b).to_f64();
+            assert!((p - want).abs() <= 0.5 / 65536.0 + 1e-12, "{a}*{b}");
+            let q = (f(a) / f(b)).to_f64();
+            let want = f(a).to_f64() / f(b).to_f64();
+            assert!((q - want).abs() <= 0.5 / 65536.0 + 1e-12, "{a}/{b}");
+        }
+    }
+
+    #[test]
+    fn sqrt_is_floor_of_exact_root() {
+        for x in [0.0, 1e-5, 0.25, 1.0, 2.0, 3.0, 100.0, 32767.0] {
+            let s = f(x).sqrt().to_f64();
+            let exact = libm::sqrt(f(x).to_f64());
+            assert!(
+                s <= exact + 1e-12 && exact - s < 1.0 / 65536.0,
+                "sqrt {x}: {s}"
+            );
+        }
+        assert_eq!(f(-4.0).sqrt(), Fixed::ZERO);
+    }
+
+    #[test]
+    fn pow_unit_matches_float_within_a_few_steps() {
+        for (x, n) in [
+            (0.99, 200.0),
+            (0.5, 3.0),
+            (0.9, 60.0),
+            (1.0, 80.0),
+            (0.0, 5.0),
+        ] {
+            let got = f(x).pow_unit(f(n)).to_f64();
+            let want = libm::pow(f(x).to_f64(), n);
+            assert!((got - want).abs() < 4e-3, "{x}^{n}: {got} vs {want}");
+        }
+        assert_eq!(f(0.7).pow_unit(Fixed::ZERO), Fixed::ONE);
+    }
+
+    #[test]
+    fn floor_rounds_down_for_negatives() {
+        assert_eq!(f(-0.5).floor_i32(), -1);
+        assert_eq!(f(2.75).floor_i32(), 2);
+        assert_eq!(f(-2.0).floor(), f(-2.0));
+    }
+}

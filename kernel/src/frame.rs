@@ -1,0 +1,117 @@
+//! Borrowed pixel buffers (tiny-skia's `PixmapMut::from_bytes`) and tiles.
+
+use crate::error::Error;
+
+/// A rectangle of pixels in image coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tile {
+    /// Left edge.
+    pub x: u32,
+    /// Top edge.
+    pub y: u32,
+    /// Width, at least 1.
+    pub width: u32,
+    /// Height, at least 1.
+    pub height: u32,
+}
+
+impl Tile {
+    /// A tile from its corner and size; `None` when empty or overflowing.
+    pub fn from_xywh(x: u32, y: u32, width: u32, height: u32) -> Option<Self> {
+        if width == 0 || height == 0 {
+            return None;
+        }
+        x.checked_add(width)?;
+        y.checked_add(height)?;
+        Some(Tile {
+            x,
+            y,
+            width,
+            height,
+        })
+    }
+}
+
+/// The pixel layout of a frame.
+#[derive(Debug)]
+enum Pixels<'a> {
+    Rgba8(&'a mut [u8]),
+    RgbaF32(&'a mut [f32]),
+}
+
+/// A frame over a buffer the caller owns: RGBA8 with sRGB-encoded colour, or linear RGBA `f32`.
+#[derive(Debug)]
+pub struct FrameMut<'a> {
+    pixels: Pixels<'a>,
+    width: u32,
+    height: u32,
+}
+
+fn pixel_count(width: u32, height: u32) -> Result<usize, Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::BadDimensions);
+    }
+    (width as usize)
+        .checked_mul(height as usize)
+        .and_then(|n| n.checked_mul(4))
+        .ok_or(Error::BadDimensions)
+}
+
+impl<'a> FrameMut<'a> {
+    /// An RGBA8 frame of `width` × `height`; fails when `data` holds fewer than
+    /// `width * height * 4` bytes. Extra bytes are left alone.
+    pub fn from_bytes(data: &'a mut [u8], width: u32, height: u32) -> Result<Self, Error> {
+        let n = pixel_count(width, height)?;
+        let data = data.get_mut(..n).ok_or(Error::BufferTooSmall)?;
+        Ok(FrameMut {
+            pixels: Pixels::Rgba8(data),
+            width,
+            height,
+        })
+    }
+    /// A linear `f32` RGBA frame of `width` × `height`.
+    pub fn from_f32(data: &'a mut [f32], width: u32, height: u32) -> Result<Self, Error> {
+        let n = pixel_count(width, height)?;
+        let data = data.get_mut(..n).ok_or(Error::BufferTooSmall)?;
+        Ok(FrameMut {
+            pixels: Pixels::RgbaF32(data),
+            width,
+            height,
+        })
+    }
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// Writes one pixel: `rgb` linear, `alpha` coverage, each written in the frame's encoding.
+    #[inline]
+    pub(crate) fn put<R: crate::Real>(&mut self, x: u32, y: u32, rgba: [R; 4]) {
+        let i = (y as usize * self.width as usize + x as usize) * 4;
+        match &mut self.pixels {
+            Pixels::Rgba8(d) => {
+                if let Some(px) = d.get_mut(i..i + 4) {
+                    for (c, v) in px.iter_mut().zip(rgba.iter().take(3)) {
+                        *c = v.to_srgb8();
+                    }
+                    if let Some(a) = px.get_mut(3) {
+                        // Alpha is linear coverage: round 255 * a.
+                        let v = (rgba[3].clamp(R::ZERO, R::ONE) * R::from_i32(255) + R::HALF)
+                            .floor_i32();
+                        *a = v.clamp(0, 255) as u8;
+                    }
+                }
+            }
+            Pixels::RgbaF32(d) => {
+                if let Some(px) = d.get_mut(i..i + 4) {
+                    for (c, v) in px.iter_mut().zip(rgba.iter()) {
+                        *c = v.to_f64() as f32;
+                    }
+                }
+            }
+        }
+    }
+}

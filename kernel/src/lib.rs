@@ -1,0 +1,89 @@
+//! # Strahl
+//!
+//! A Whitted ray tracing kernel that runs anywhere: `#![no_std]`, no allocator, no `unsafe`,
+//! generic over `f32`, `f64` and Q16.16 fixed point ([`Fixed`]). Everything it reads is
+//! borrowed from the caller, and it renders tiles into buffers the caller owns.
+//!
+//! The seams follow the study it grows from: a shape intersects itself ([`shape::Intersect`]),
+//! a light illuminates ([`light::Illuminate`]), a material shades with the study's eq. 2.9, and
+//! a map gives a colour ([`map::eval`]).
+//!
+//! ```
+//! use strahl::{render_tile, Camera, FrameMut, Material, Object, Scene, Settings, Tile, Vec3};
+//! use strahl::light::{Light, LightKind};
+//! use strahl::shape::{Shape, Sphere};
+//!
+//! let camera = Camera::<f32>::look_at([0.0, 0.0, 4.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0, 32, 24)?;
+//! let materials = [Material::matte(Vec3::new(0.9, 0.2, 0.1))];
+//! let objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), 0)];
+//! let lights = [Light {
+//!     kind: LightKind::Point { position: Vec3::new(3.0, 3.0, 3.0) },
+//!     intensity: Vec3::ONE,
+//!     inverse_square: false,
+//!     shadows: true,
+//! }];
+//! let settings = Settings {
+//!     camera,
+//!     background: Vec3::splat(0.1),
+//!     background_alpha: 1.0,
+//!     ambient: Vec3::splat(0.1),
+//!     samples_per_axis: 1,
+//!     max_depth: 4,
+//! };
+//! let scene = Scene::new(&objects, &[], &materials, &[], &lights, settings)?;
+//! let mut pixels = [0u8; 32 * 24 * 4];
+//! let mut frame = FrameMut::from_bytes(&mut pixels, 32, 24)?;
+//! render_tile(&scene, Tile::from_xywh(0, 0, 32, 24).unwrap(), &mut frame)?;
+//! let centre = (12 * 32 + 16) * 4;
+//! assert!(pixels[centre] > pixels[centre + 2]); // red sphere in the middle
+//! # Ok::<(), strahl::Error>(())
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![warn(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+#![cfg_attr(
+    test,
+    allow(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
+
+pub mod accel;
+pub mod camera;
+pub mod error;
+pub mod fixed;
+pub mod frame;
+pub mod light;
+pub mod map;
+pub mod material;
+pub mod math;
+pub mod optics;
+pub mod ray;
+pub mod real;
+pub mod render;
+pub mod scene;
+pub mod shape;
+mod srgb;
+pub mod transform;
+pub mod vec;
+
+pub use camera::Camera;
+pub use error::Error;
+pub use fixed::Fixed;
+pub use frame::{FrameMut, Tile};
+pub use material::{Material, Model, Slot};
+pub use ray::{Hit, Ray};
+pub use real::Real;
+pub use render::{render_tile, RayCounts};
+pub use scene::{Features, Object, Scene, Settings};
+pub use transform::{Affine, Transform};
+pub use vec::{Color, Vec3};

@@ -1,0 +1,173 @@
+//! Lights: each illuminates a point (the study's `ILight::Illuminate`).
+
+use crate::real::Real;
+use crate::vec::{Color, Vec3};
+
+/// What a light sends to a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample<R> {
+    /// Unit vector from the point towards the light.
+    pub direction: Vec3<R>,
+    /// Distance to the light (`R::MAX` for directional lights).
+    pub distance: R,
+    /// Arriving intensity per channel.
+    pub intensity: Color<R>,
+}
+
+/// The kinds of light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum LightKind<R> {
+    /// Radiates equally in every direction from a point.
+    Point {
+        /// Where the light is.
+        position: Vec3<R>,
+    },
+    /// A cone of light with a smooth edge between `cos_inner` and `cos_outer`.
+    Spot {
+        /// Where the light is.
+        position: Vec3<R>,
+        /// Unit axis of the cone, pointing away from the light.
+        direction: Vec3<R>,
+        /// Cosine of the half-angle inside which the light is full.
+        cos_inner: R,
+        /// Cosine of the half-angle outside which the light is dark.
+        cos_outer: R,
+    },
+    /// Parallel light from infinitely far away.
+    Directional {
+        /// Unit direction the light travels in.
+        direction: Vec3<R>,
+    },
+}
+
+/// A light with colour, intensity, falloff and a shadow switch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light<R> {
+    /// Position and shape of the emission.
+    pub kind: LightKind<R>,
+    /// Colour times intensity.
+    pub intensity: Color<R>,
+    /// Whether intensity falls with the square of the distance (point and spot lights).
+    pub inverse_square: bool,
+    /// Whether the light casts shadows.
+    pub shadows: bool,
+}
+
+/// The seam a light fills.
+pub trait Illuminate<R: Real> {
+    /// The light arriving at `point`, or `None` where it sends nothing.
+    fn illuminate(&self, point: Vec3<R>) -> Option<LightSample<R>>;
+}
+
+impl<R: Real> Illuminate<R> for Light<R> {
+    fn illuminate(&self, point: Vec3<R>) -> Option<LightSample<R>> {
+        let (position, cone) = match self.kind {
+            LightKind::Directional { direction } => {
+                return Some(LightSample {
+                    direction: -direction,
+                    distance: R::MAX,
+                    intensity: self.intensity,
+                });
+            }
+            LightKind::Point { position } => (position, None),
+            LightKind::Spot {
+                position,
+                direction,
+                cos_inner,
+                cos_outer,
+            } => (position, Some((direction, cos_inner, cos_outer))),
+        };
+        let to_light = position - point;
+        let distance = to_light.length();
+        let direction = to_light.normalize()?;
+        let mut scale = R::ONE;
+        if let Some((axis, cos_inner, cos_outer)) = cone {
+            let c = -direction.dot(axis);
+            if c <= cos_outer {
+                return None;
+            }
+            if c < cos_inner {
+                // Smoothstep between the cones.
+                let x = (c - cos_outer) / (cos_inner - cos_outer);
+                scale = x * x * (R::from_i32(3) - R::TWO * x);
+            }
+        }
+        if self.inverse_square {
+            // Divide twice by the distance: its square may not fit in fixed point.
+            scale = scale / distance / distance;
+        }
+        Some(LightSample {
+            direction,
+            distance,
+            intensity: self.intensity * scale,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    macro_rules! light_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                fn spot() -> Light<R> {
+                    Light {
+                        kind: LightKind::Spot {
+                            position: Vec3::from_f64(0.0, 4.0, 0.0),
+                            direction: -Vec3::Y,
+                            cos_inner: R::from_f64(0.95),
+                            cos_outer: R::from_f64(0.8),
+                        },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        shadows: true,
+                    }
+                }
+
+                #[test]
+                fn spot_is_full_inside_dark_outside_smooth_between() {
+                    let l = spot();
+                    let centre = l.illuminate(Vec3::ZERO).expect("lit");
+                    assert_eq!(centre.intensity, Vec3::ONE);
+                    assert!(l.illuminate(Vec3::from_f64(4.0, 0.0, 0.0)).is_none());
+                    let edge = l.illuminate(Vec3::from_f64(2.0, 0.0, 0.0)).expect("edge");
+                    let e = edge.intensity.x.to_f64();
+                    assert!(e > 0.0 && e < 1.0, "{e}");
+                }
+
+                #[test]
+                fn inverse_square_falloff() {
+                    let l = Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(0.0, 2.0, 0.0),
+                        },
+                        intensity: Vec3::splat(R::from_f64(8.0)),
+                        inverse_square: true,
+                        shadows: false,
+                    };
+                    let s = l.illuminate(Vec3::ZERO).expect("lit");
+                    assert!((s.intensity.x.to_f64() - 2.0).abs() < 1e-3);
+                    assert!((s.distance.to_f64() - 2.0).abs() < 1e-3);
+                    assert!((s.direction.y.to_f64() - 1.0).abs() < 1e-4);
+                    let d = Light {
+                        kind: LightKind::Directional {
+                            direction: -Vec3::<R>::Y,
+                        },
+                        ..l
+                    };
+                    let s = d.illuminate(Vec3::ZERO).expect("lit");
+                    assert_eq!(s.distance, R::MAX);
+                    assert_eq!(s.direction, Vec3::Y);
+                }
+            }
+        };
+    }
+    light_tests!(tests_f32, f32);
+    light_tests!(tests_f64, f64);
+    light_tests!(tests_fixed, crate::Fixed);
+}

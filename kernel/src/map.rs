@@ -1,0 +1,379 @@
+//! Maps: what gives a material slot its colour at a point (the study's `Texmap::EvalColor`).
+//!
+//! Maps live in one array; a map may use maps earlier in the array (never itself or later
+//! ones), so maps of maps form a DAG that always terminates.
+
+use crate::error::Error;
+use crate::real::Real;
+use crate::vec::{Color, Vec3};
+
+/// Deepest nesting of maps that [`validate`] accepts (bounds the evaluation stack).
+pub const MAX_MAP_DEPTH: usize = 16;
+/// Most maps one scene may hold.
+pub const MAX_MAPS: usize = 1024;
+
+/// Where a map is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapContext<R> {
+    /// The point in the object's own space (solid textures move with the object).
+    pub local: Vec3<R>,
+    /// Surface coordinates.
+    pub uv: [R; 2],
+}
+
+/// How a checker is laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckerSpace {
+    /// Cubes in object space (a solid texture).
+    Solid,
+    /// Squares in UV space.
+    Uv,
+}
+
+/// Texel lookup between samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    /// The nearest texel.
+    Nearest,
+    /// Bilinear interpolation of the four nearest texels.
+    Bilinear,
+}
+
+/// What happens outside [0, 1] in UV.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// Tile the image.
+    Repeat,
+    /// Extend the edge texels.
+    Clamp,
+}
+
+/// Borrowed texels, row-major from the top row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Texels<'a> {
+    /// RGBA8, colour sRGB-encoded (alpha ignored).
+    Rgba8(&'a [u8]),
+    /// Linear RGBA in `f32`.
+    LinearF32(&'a [f32]),
+}
+
+/// A bitmap over borrowed texels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bitmap<'a> {
+    /// The texels.
+    pub texels: Texels<'a>,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Lookup filter.
+    pub filter: Filter,
+    /// Behaviour outside [0, 1].
+    pub wrap: Wrap,
+}
+
+/// The built-in maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Map<'a, R> {
+    /// One colour everywhere.
+    Solid(Color<R>),
+    /// Alternating maps `even` and `odd` in cells of size 1/`scale`.
+    Checker {
+        /// Map of the cells whose index sum is even.
+        even: u16,
+        /// Map of the others.
+        odd: u16,
+        /// Cells per unit (object space) or per UV unit.
+        scale: R,
+        /// Solid (3D) or UV layout.
+        space: CheckerSpace,
+    },
+    /// A bitmap, with UV scaled by `scale`.
+    Bitmap {
+        /// The image.
+        bitmap: Bitmap<'a>,
+        /// UV repetitions across the surface.
+        scale: [R; 2],
+    },
+    /// `a * (1 - t) + b * t` where `t` is the luminance of map `amount`.
+    Mix {
+        /// First map.
+        a: u16,
+        /// Second map.
+        b: u16,
+        /// Map whose luminance blends them.
+        amount: u16,
+    },
+}
+
+impl<R: Real> Map<'_, R> {
+    fn children(&self) -> [Option<u16>; 3] {
+        match *self {
+            Map::Checker { even, odd, .. } => [Some(even), Some(odd), None],
+            Map::Mix { a, b, amount } => [Some(a), Some(b), Some(amount)],
+            Map::Solid(_) | Map::Bitmap { .. } => [None; 3],
+        }
+    }
+}
+
+/// Checks that every map refers only to earlier maps, that nesting is at most
+/// [`MAX_MAP_DEPTH`], and that bitmaps hold enough texels.
+pub fn validate<R: Real>(maps: &[Map<'_, R>]) -> Result<(), Error> {
+    let mut depth = [0u8; MAX_MAPS];
+    if maps.len() > MAX_MAPS {
+        return Err(Error::TooLarge);
+    }
+    for (i, m) in maps.iter().enumerate() {
+        let mut d = 1usize;
+        for c in m.children().into_iter().flatten() {
+            if c as usize >= i {
+                return Err(Error::MapCycle);
+            }
+            let cd = depth
+                .get(c as usize)
+                .copied()
+                .unwrap_or(MAX_MAP_DEPTH as u8) as usize;
+            d = d.max(cd + 1);
+        }
+        if d > MAX_MAP_DEPTH {
+            return Err(Error::MapCycle);
+        }
+        if let Some(slot) = depth.get_mut(i) {
+            *slot = d as u8;
+        }
+        match m {
+            Map::Solid(c) if !c.is_finite() => return Err(Error::NotFinite),
+            Map::Checker { scale, .. } if !(scale.is_finite() && *scale > R::ZERO) => {
+                return Err(Error::NotPositive)
+            }
+            Map::Bitmap { bitmap, scale } => {
+                if !(scale[0].is_finite() && scale[1].is_finite()) {
+                    return Err(Error::NotFinite);
+                }
+                let n = (bitmap.width as usize)
+                    .checked_mul(bitmap.height as usize)
+                    .and_then(|n| n.checked_mul(4))
+                    .ok_or(Error::TooLarge)?;
+                if n == 0
+                    || bitmap.width > i32::MAX as u32 / 2
+                    || bitmap.height > i32::MAX as u32 / 2
+                {
+                    return Err(Error::BadDimensions);
+                }
+                let len = match bitmap.texels {
+                    Texels::Rgba8(t) => t.len(),
+                    Texels::LinearF32(t) => {
+                        if t.iter().any(|v| !v.is_finite()) {
+                            return Err(Error::NotFinite);
+                        }
+                        t.len()
+                    }
+                };
+                if len < n {
+                    return Err(Error::BufferTooSmall);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The colour of map `index` at `ctx`; black for an index past the array.
+pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Color<R> {
+    let Some(map) = maps.get(index as usize) else {
+        return Color::ZERO;
+    };
+    match *map {
+        Map::Solid(c) => c,
+        Map::Checker {
+            even,
+            odd,
+            scale,
+            space,
+        } => {
+            // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
+            // checker) on one side instead of flickering with rounding.
+            let nudge = R::from_f64(1.0 / 1024.0);
+            let cell = |v: R| (v * scale + nudge).floor_i32();
+            let sum = match space {
+                CheckerSpace::Solid => cell(ctx.local.x)
+                    .wrapping_add(cell(ctx.local.y))
+                    .wrapping_add(cell(ctx.local.z)),
+                CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
+            };
+            let pick = if sum & 1 == 0 { even } else { odd };
+            // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH.
+            if pick < index {
+                eval(maps, pick, ctx)
+            } else {
+                Color::ZERO
+            }
+        }
+        Map::Bitmap { bitmap, scale } => {
+            sample(&bitmap, ctx.uv[0] * scale[0], ctx.uv[1] * scale[1])
+        }
+        Map::Mix { a, b, amount } => {
+            if a >= index || b >= index || amount >= index {
+                return Color::ZERO;
+            }
+            let t = eval(maps, amount, ctx).luminance().clamp(R::ZERO, R::ONE);
+            let ca = eval(maps, a, ctx);
+            let cb = eval(maps, b, ctx);
+            ca * (R::ONE - t) + cb * t
+        }
+    }
+}
+
+fn texel<R: Real>(b: &Bitmap<'_>, x: i32, y: i32) -> Color<R> {
+    let (w, h) = (b.width as i32, b.height as i32);
+    let (x, y) = match b.wrap {
+        Wrap::Repeat => (x.rem_euclid(w.max(1)), y.rem_euclid(h.max(1))),
+        Wrap::Clamp => (x.clamp(0, w - 1), y.clamp(0, h - 1)),
+    };
+    let i = (y as usize * b.width as usize + x as usize) * 4;
+    match b.texels {
+        Texels::Rgba8(t) => match t.get(i..i + 3) {
+            Some(&[r, g, bl]) => Vec3::new(R::from_srgb8(r), R::from_srgb8(g), R::from_srgb8(bl)),
+            _ => Color::ZERO,
+        },
+        Texels::LinearF32(t) => match t.get(i..i + 3) {
+            Some(&[r, g, bl]) => Vec3::from_f64(r as f64, g as f64, bl as f64),
+            _ => Color::ZERO,
+        },
+    }
+}
+
+/// Samples a bitmap at (u, v) with v pointing up (row 0 is the top).
+pub fn sample<R: Real>(b: &Bitmap<'_>, u: R, v: R) -> Color<R> {
+    let w = R::from_i32(b.width as i32);
+    let h = R::from_i32(b.height as i32);
+    let x = u * w;
+    let y = (R::ONE - v) * h;
+    match b.filter {
+        Filter::Nearest => texel(b, x.floor_i32(), y.floor_i32()),
+        Filter::Bilinear => {
+            let xs = x - R::HALF;
+            let ys = y - R::HALF;
+            let (x0, y0) = (xs.floor_i32(), ys.floor_i32());
+            let fx = xs - xs.floor();
+            let fy = ys - ys.floor();
+            let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
+            let top = texel::<R>(b, x0, y0).lerp(texel(b, x1, y0), fx);
+            let bottom = texel::<R>(b, x0, y1).lerp(texel(b, x1, y1), fx);
+            top.lerp(bottom, fy)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    macro_rules! map_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                fn ctx(x: f64, y: f64, z: f64, u: f64, v: f64) -> MapContext<R> {
+                    MapContext {
+                        local: Vec3::from_f64(x, y, z),
+                        uv: [R::from_f64(u), R::from_f64(v)],
+                    }
+                }
+
+                #[test]
+                fn checker_alternates_and_maps_nest() {
+                    let maps = [
+                        Map::Solid(Vec3::<R>::ONE),
+                        Map::Solid(Vec3::ZERO),
+                        Map::Checker {
+                            even: 0,
+                            odd: 1,
+                            scale: R::ONE,
+                            space: CheckerSpace::Solid,
+                        },
+                        Map::Checker {
+                            even: 1,
+                            odd: 0,
+                            scale: R::TWO,
+                            space: CheckerSpace::Uv,
+                        },
+                        Map::Mix {
+                            a: 2,
+                            b: 3,
+                            amount: 0,
+                        },
+                    ];
+                    validate(&maps).expect("valid");
+                    assert_eq!(eval(&maps, 2, &ctx(0.5, 0.0, 0.5, 0.0, 0.0)), Vec3::ONE);
+                    assert_eq!(eval(&maps, 2, &ctx(1.5, 0.0, 0.5, 0.0, 0.0)), Vec3::ZERO);
+                    assert_eq!(eval(&maps, 2, &ctx(-0.5, 0.0, 0.5, 0.0, 0.0)), Vec3::ZERO);
+                    assert_eq!(eval(&maps, 3, &ctx(0.0, 0.0, 0.0, 0.25, 0.25)), Vec3::ZERO);
+                    assert_eq!(eval(&maps, 3, &ctx(0.0, 0.0, 0.0, 0.75, 0.25)), Vec3::ONE);
+                    // amount = white: the mix is all b.
+                    assert_eq!(eval(&maps, 4, &ctx(0.5, 0.0, 0.5, 0.75, 0.25)), Vec3::ONE);
+                }
+
+                #[test]
+                fn cycles_and_short_bitmaps_are_rejected() {
+                    let maps: [Map<'_, R>; 1] = [Map::Checker {
+                        even: 0,
+                        odd: 0,
+                        scale: R::ONE,
+                        space: CheckerSpace::Uv,
+                    }];
+                    assert_eq!(validate(&maps), Err(Error::MapCycle));
+                    let texels = [0u8; 15];
+                    let bitmap = Bitmap {
+                        texels: Texels::Rgba8(&texels),
+                        width: 2,
+                        height: 2,
+                        filter: Filter::Nearest,
+                        wrap: Wrap::Repeat,
+                    };
+                    let maps: [Map<'_, R>; 1] = [Map::Bitmap {
+                        bitmap,
+                        scale: [R::ONE; 2],
+                    }];
+                    assert_eq!(validate(&maps), Err(Error::BufferTooSmall));
+                }
+
+                #[test]
+                fn bitmap_nearest_bilinear_repeat_clamp() {
+                    // 2x1: white on the left, black on the right.
+                    let texels = [255u8, 255, 255, 255, 0, 0, 0, 255];
+                    let mut b = Bitmap {
+                        texels: Texels::Rgba8(&texels),
+                        width: 2,
+                        height: 1,
+                        filter: Filter::Nearest,
+                        wrap: Wrap::Repeat,
+                    };
+                    let s = |b: &Bitmap, u: f64| sample::<R>(b, R::from_f64(u), R::HALF).x.to_f64();
+                    assert_eq!(s(&b, 0.25), 1.0);
+                    assert_eq!(s(&b, 0.75), 0.0);
+                    assert_eq!(s(&b, 1.25), 1.0);
+                    b.wrap = Wrap::Clamp;
+                    assert_eq!(s(&b, 1.25), 0.0);
+                    b.filter = Filter::Bilinear;
+                    assert!((s(&b, 0.5) - 0.5).abs() < 1e-3);
+                    let lin = [0.5f32, 0.25, 1.0, 1.0];
+                    let f = Bitmap {
+                        texels: Texels::LinearF32(&lin),
+                        width: 1,
+                        height: 1,
+                        filter: Filter::Nearest,
+                        wrap: Wrap::Repeat,
+                    };
+                    assert!((sample::<R>(&f, R::HALF, R::HALF).y.to_f64() - 0.25).abs() < 1e-4);
+                }
+            }
+        };
+    }
+    map_tests!(tests_f32, f32);
+    map_tests!(tests_f64, f64);
+    map_tests!(tests_fixed, crate::Fixed);
+}

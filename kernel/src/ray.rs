@@ -1,0 +1,64 @@
+//! Rays and the records of their hits.
+
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A half-line `origin + t * direction` for `t` in (`t_min`, `t_max`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray<R> {
+    /// Where the ray starts.
+    pub origin: Vec3<R>,
+    /// Its direction; unit length for rays the kernel spawns, any length in object space.
+    pub direction: Vec3<R>,
+    /// The far end of the interval searched.
+    pub t_max: R,
+}
+
+impl<R: Real> Ray<R> {
+    /// A ray with no upper bound.
+    #[inline]
+    pub fn new(origin: Vec3<R>, direction: Vec3<R>) -> Self {
+        Ray {
+            origin,
+            direction,
+            t_max: R::MAX,
+        }
+    }
+    /// A ray that ends at `t_max`.
+    #[inline]
+    pub fn segment(origin: Vec3<R>, direction: Vec3<R>, t_max: R) -> Self {
+        Ray {
+            origin,
+            direction,
+            t_max,
+        }
+    }
+    /// The point at parameter `t`.
+    #[inline]
+    pub fn at(&self, t: R) -> Vec3<R> {
+        self.origin + self.direction * t
+    }
+}
+
+/// What a shape reports about the closest hit of a ray (in the space the ray was given in).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit<R> {
+    /// Ray parameter of the hit.
+    pub t: R,
+    /// The hit point.
+    pub point: Vec3<R>,
+    /// Unit geometric normal, pointing out of the surface (not flipped toward the ray).
+    pub normal: Vec3<R>,
+    /// Unit shading normal (interpolated on meshes), on the same side as `normal`.
+    pub shading_normal: Vec3<R>,
+    /// Surface coordinates.
+    pub uv: [R; 2],
+    /// Unit tangent along increasing u (for bump mapping).
+    pub tangent: Vec3<R>,
+    /// The point in the shape's own space (solid textures move with the object).
+    pub local: Vec3<R>,
+    /// A per-triangle material override (`u16::MAX` for none).
+    pub material: u16,
+    /// Absolute error bound of `point`, per axis, for offsetting spawned rays (pbrt-v4 §6.8).
+    pub error: Vec3<R>,
+}

@@ -1,0 +1,187 @@
+//! The number types the kernel is generic over.
+//!
+//! [`Real`] is sealed: it is implemented by `f32`, `f64` and [`Fixed`](crate::Fixed) (Q16.16),
+//! and by nothing else, so the kernel can rely on the documented behaviour of each (floats follow
+//! IEEE 754, fixed point saturates). Every float function goes through [`crate::math`], which
+//! calls `libm`, so an `f32` render is the same on every target.
+
+use core::fmt::Debug;
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use crate::math;
+use crate::srgb;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+    impl Sealed for crate::Fixed {}
+}
+
+/// A real number type the kernel computes in: `f32`, `f64` or [`Fixed`](crate::Fixed).
+///
+/// Arithmetic on [`Fixed`](crate::Fixed) saturates instead of wrapping and division by zero
+/// gives the saturated value of the numerator's sign, so no operation panics.
+pub trait Real:
+    sealed::Sealed
+    + Copy
+    + Debug
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + Send
+    + Sync
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// 2.
+    const TWO: Self;
+    /// 0.5.
+    const HALF: Self;
+    /// The largest finite value; the kernel uses it for "no upper bound" on a ray.
+    const MAX: Self;
+    /// The lowest finite value, `-MAX`.
+    const LOWEST: Self;
+    /// The spacing of representable numbers just above 1.
+    const EPSILON: Self;
+    /// The smallest absolute offset that moves a spawned ray off its surface, in the units of
+    /// the type (0 for floats, whose offsets are relative; a few steps for fixed point).
+    const MIN_OFFSET: Self;
+    /// A short lowercase name: `"f32"`, `"f64"` or `"fixed"`.
+    const NAME: &'static str;
+
+    /// Converts from `f64`: rounds for floats, saturates (and maps NaN to 0) for fixed point.
+    fn from_f64(value: f64) -> Self;
+    /// Converts to `f64` exactly (every value of every implementing type is an `f64`).
+    fn to_f64(self) -> f64;
+    /// Converts a small integer.
+    fn from_i32(value: i32) -> Self;
+    /// Square root; negative input gives 0.
+    fn sqrt(self) -> Self;
+    /// Absolute value (saturating for fixed point).
+    fn abs(self) -> Self;
+    /// Largest integer not above `self`.
+    fn floor(self) -> Self;
+    /// `floor(self)` as an `i32`, saturating; NaN gives 0.
+    fn floor_i32(self) -> i32;
+    /// The smaller of two values (a NaN operand loses).
+    fn min(self, other: Self) -> Self;
+    /// The larger of two values (a NaN operand loses).
+    fn max(self, other: Self) -> Self;
+    /// `self` raised to `exponent` for `self` in [0, 1] (Phong lobes). Fixed point rounds the
+    /// exponent to the nearest integer and squares repeatedly.
+    fn pow_unit(self, exponent: Self) -> Self;
+    /// Whether the value is neither NaN nor infinite (always true for fixed point).
+    fn is_finite(self) -> bool;
+    /// Encodes a linear intensity as an sRGB byte with exact rounding; clamps to [0, 1].
+    fn to_srgb8(self) -> u8;
+    /// Decodes an sRGB byte to a linear intensity.
+    fn from_srgb8(byte: u8) -> Self;
+    /// `a * b - c * d` with its sign exact: the edge functions of the watertight triangle test
+    /// need it (Woop et al. 2013 fall back to double precision when an edge is zero).
+    fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self;
+
+    /// `self` clamped to [`lo`, `hi`].
+    #[inline]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
+}
+
+macro_rules! impl_float {
+    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path) => {
+        impl Real for $t {
+            const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
+            const TWO: Self = 2.0;
+            const HALF: Self = 0.5;
+            const MAX: Self = $t::MAX;
+            const LOWEST: Self = -$t::MAX;
+            const EPSILON: Self = $t::EPSILON;
+            const MIN_OFFSET: Self = 0.0;
+            const NAME: &'static str = $name;
+
+            #[inline]
+            fn from_f64(value: f64) -> Self {
+                value as $t
+            }
+            #[inline]
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+            #[inline]
+            fn from_i32(value: i32) -> Self {
+                value as $t
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                if self > 0.0 {
+                    $sqrt(self)
+                } else {
+                    0.0
+                }
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                $t::abs(self)
+            }
+            #[inline]
+            fn floor(self) -> Self {
+                $floor(self)
+            }
+            #[inline]
+            fn floor_i32(self) -> i32 {
+                // `as` saturates and maps NaN to 0.
+                $floor(self) as i32
+            }
+            #[inline]
+            fn min(self, other: Self) -> Self {
+                $t::min(self, other)
+            }
+            #[inline]
+            fn max(self, other: Self) -> Self {
+                $t::max(self, other)
+            }
+            #[inline]
+            fn pow_unit(self, exponent: Self) -> Self {
+                if self <= 0.0 {
+                    0.0
+                } else {
+                    $pow(self, exponent)
+                }
+            }
+            #[inline]
+            fn is_finite(self) -> bool {
+                $t::is_finite(self)
+            }
+            #[inline]
+            fn to_srgb8(self) -> u8 {
+                srgb::encode_f64(self as f64)
+            }
+            #[inline]
+            fn from_srgb8(byte: u8) -> Self {
+                srgb::decode_f64(byte) as $t
+            }
+            #[inline]
+            fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
+                // f32 products are exact in f64, so the sign of the difference is exact; f64
+                // keeps its own precision (its rounding error is far below what f32 scenes see).
+                ((a as f64) * (b as f64) - (c as f64) * (d as f64)) as $t
+            }
+        }
+    };
+}
+
+impl_float!(f32, "f32", math::sqrtf, math::floorf, math::powf);
+impl_float!(f64, "f64", math::sqrt, math::floor, math::pow);

@@ -1,0 +1,347 @@
+//! The Whitted tracer (the study's eq. 2.9) and the tile renderer.
+
+use crate::error::Error;
+use crate::frame::{FrameMut, Tile};
+use crate::light::Illuminate;
+use crate::map::{self, MapContext};
+use crate::material::{Material, Model};
+use crate::optics::{reflect, refract, schlick};
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::scene::Scene;
+use crate::vec::{Color, Vec3};
+
+/// How many rays of each kind a render shot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Camera rays.
+    pub primary: u64,
+    /// Rays towards lights.
+    pub shadow: u64,
+    /// Mirror rays.
+    pub reflected: u64,
+    /// Refracted rays.
+    pub refracted: u64,
+}
+
+impl RayCounts {
+    /// Adds another count to this one.
+    pub fn add(&mut self, o: &RayCounts) {
+        self.primary += o.primary;
+        self.shadow += o.shadow;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+    }
+    /// Every ray.
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.reflected + self.refracted
+    }
+}
+
+/// Most transparent surfaces a shadow ray passes through before it counts as blocked.
+const MAX_SHADOW_LAYERS: usize = 16;
+
+/// Offsets a spawned ray's origin off the surface by the hit point's error bound, along the
+/// geometric normal to the side `towards` points to (pbrt-v4 §6.8.6, `OffsetRayOrigin`).
+#[inline]
+fn offset_origin<R: Real>(hit: &Hit<R>, towards: Vec3<R>) -> Vec3<R> {
+    let n = hit.normal;
+    let d = n.abs().dot(hit.error) * R::TWO + R::MIN_OFFSET;
+    let offset = if towards.dot(n) < R::ZERO {
+        -(n * d)
+    } else {
+        n * d
+    };
+    hit.point + offset
+}
+
+struct Tracer<'s, 'a, R> {
+    scene: &'s Scene<'a, R>,
+    counts: RayCounts,
+}
+
+impl<R: Real> Tracer<'_, '_, R> {
+    /// The fraction of the light that reaches through (1 where nothing blocks).
+    fn shadow(&mut self, origin: Vec3<R>, direction: Vec3<R>, distance: R) -> Color<R> {
+        let scene = self.scene;
+        self.counts.shadow += 1;
+        // The segment ends just short of the light.
+        let t_max = if distance >= R::MAX {
+            R::MAX
+        } else {
+            distance * (R::ONE - R::EPSILON * R::from_i32(64))
+        };
+        if !scene.features.transparent_shadows {
+            let blocked = scene.occluded(&Ray::segment(origin, direction, t_max));
+            return if blocked { Color::ZERO } else { Color::ONE };
+        }
+        // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
+        let mut through = Color::ONE;
+        let mut ray = Ray::segment(origin, direction, t_max);
+        for _ in 0..MAX_SHADOW_LAYERS {
+            let Some((hit, obj)) = scene.intersect(&ray) else {
+                return through;
+            };
+            let m = self.material_of(&hit, obj);
+            if !m.is_transparent() {
+                return Color::ZERO;
+            }
+            through = through.hadamard(m.transmission);
+            if through.max_component() <= R::ZERO {
+                return Color::ZERO;
+            }
+            let next = offset_origin(&hit, direction);
+            let advanced = (next - ray.origin).dot(direction);
+            ray = Ray::segment(
+                next,
+                direction,
+                if ray.t_max >= R::MAX {
+                    R::MAX
+                } else {
+                    ray.t_max - advanced
+                },
+            );
+        }
+        Color::ZERO
+    }
+
+    fn material_of(&self, hit: &Hit<R>, object: usize) -> Material<R> {
+        let s = self.scene;
+        let index = if hit.material != u16::MAX {
+            hit.material
+        } else {
+            s.objects.get(object).map_or(0, |o| o.material)
+        };
+        s.materials
+            .get(index as usize)
+            .copied()
+            .unwrap_or(Material::matte(Color::ZERO))
+    }
+
+    /// Traces a ray; returns linear colour and whether it hit anything.
+    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R) -> (Color<R>, bool) {
+        let scene = self.scene;
+        let Some((hit, object)) = scene.intersect(ray) else {
+            return (scene.settings.background, false);
+        };
+        let m = self.material_of(&hit, object);
+        let d = ray.direction;
+        let entering = hit.normal.dot(d) < R::ZERO;
+        // Face both normals towards the viewer; refraction needs `entering` to swap η.
+        let (ng, mut n) = if entering {
+            (hit.normal, hit.shading_normal)
+        } else {
+            (-hit.normal, -hit.shading_normal)
+        };
+        let ctx = MapContext {
+            local: hit.local,
+            uv: hit.uv,
+        };
+        let maps = scene.maps;
+        if let Some(b) = m.bump {
+            n = bump(maps, b.map, b.strength, &hit, &ctx, n);
+        }
+        let v = -d;
+        let mut color = m.emissive.eval(maps, &ctx);
+        let ka = m.ambient.eval(maps, &ctx);
+        color += ka.hadamard(scene.settings.ambient);
+        let kd = m.diffuse.eval(maps, &ctx);
+        let ks = if m.model == Model::Lambert || m.specular.is_black() {
+            None
+        } else {
+            Some(m.specular.eval(maps, &ctx))
+        };
+        let lit_point = Hit { normal: ng, ..hit };
+        for light in scene.lights {
+            let Some(sample) = light.illuminate(hit.point) else {
+                continue;
+            };
+            let l = sample.direction;
+            let n_dot_l = n.dot(l);
+            // Skip lights behind the surface before any shadow work.
+            if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
+                continue;
+            }
+            let s = if light.shadows {
+                let o = offset_origin(&lit_point, l);
+                let dist = if sample.distance >= R::MAX {
+                    R::MAX
+                } else {
+                    (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
+                };
+                let s = self.shadow(o, l, dist);
+                if s == Color::ZERO {
+                    continue;
+                }
+                s
+            } else {
+                Color::ONE
+            };
+            let mut term = kd * n_dot_l;
+            if let Some(ks) = ks {
+                let lobe = match m.model {
+                    Model::Phong => reflect(-l, n).dot(v),
+                    _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
+                };
+                if lobe > R::ZERO {
+                    term += ks * lobe.pow_unit(m.shininess);
+                }
+            }
+            color += term.hadamard(sample.intensity).hadamard(s);
+        }
+        if depth < scene.settings.max_depth {
+            color += self.secondary(&m, &hit, ng, n, d, entering, depth, weight);
+        }
+        (color, true)
+    }
+
+    /// k_r I_r + k_t I_t, with Fresnel weighting and total internal reflection.
+    #[allow(clippy::too_many_arguments)]
+    fn secondary(
+        &mut self,
+        m: &Material<R>,
+        hit: &Hit<R>,
+        ng: Vec3<R>,
+        n: Vec3<R>,
+        d: Vec3<R>,
+        entering: bool,
+        depth: u8,
+        weight: R,
+    ) -> Color<R> {
+        let mut kr = m.reflection;
+        let mut kt = m.transmission;
+        if kr == Color::ZERO && kt == Color::ZERO {
+            return Color::ZERO;
+        }
+        let (n1, n2) = if entering {
+            (R::ONE, m.ior)
+        } else {
+            (m.ior, R::ONE)
+        };
+        let cos_i = (-d.dot(n)).clamp(R::ZERO, R::ONE);
+        if m.fresnel {
+            let f = schlick(cos_i, n1, n2);
+            kr = kr * f;
+            kt = kt * (R::ONE - f);
+        }
+        let mut color = Color::ZERO;
+        // A contribution below half a step of 8-bit output cannot change a pixel.
+        let cutoff = R::from_f64(0.5 / 255.0);
+        let placed = Hit { normal: ng, ..*hit };
+        if kt != Color::ZERO {
+            match refract(d, n, n1 / n2) {
+                Some(t) => {
+                    let w = weight * kt.max_component();
+                    if w > cutoff {
+                        self.counts.refracted += 1;
+                        let ray = Ray::new(offset_origin(&placed, t), t);
+                        color += kt.hadamard(self.trace(&ray, depth + 1, w).0);
+                    }
+                }
+                // Total internal reflection: the transmitted share is reflected.
+                None => kr += kt,
+            }
+        }
+        if kr != Color::ZERO {
+            let w = weight * kr.max_component();
+            if w > cutoff {
+                let r = reflect(d, n);
+                // A bumped normal may send the mirror ray under the surface; use the true one.
+                let r = if r.dot(ng) > R::ZERO {
+                    r
+                } else {
+                    reflect(d, ng)
+                };
+                self.counts.reflected += 1;
+                let ray = Ray::new(offset_origin(&placed, r), r);
+                color += kr.hadamard(self.trace(&ray, depth + 1, w).0);
+            }
+        }
+        color
+    }
+}
+
+/// Tilts `n` by the gradient of the bump map's luminance, by central differences along the
+/// surface tangent frame (in both the solid point and UV).
+fn bump<R: Real>(
+    maps: &[crate::map::Map<'_, R>],
+    index: u16,
+    strength: R,
+    hit: &Hit<R>,
+    ctx: &MapContext<R>,
+    n: Vec3<R>,
+) -> Vec3<R> {
+    let t = (hit.tangent - n * n.dot(hit.tangent)).normalize_or(n.orthonormal_basis().0);
+    let b = n.cross(t);
+    let h = R::from_f64(1.0 / 512.0);
+    let at = |dp: Vec3<R>, du: R, dv: R| {
+        let c = MapContext {
+            local: ctx.local + dp,
+            uv: [ctx.uv[0] + du, ctx.uv[1] + dv],
+        };
+        map::eval(maps, index, &c).luminance()
+    };
+    let z = R::ZERO;
+    let du = (at(t * h, h, z) - at(-(t * h), -h, z)) / (h * R::TWO);
+    let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
+    (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
+}
+
+/// Renders `tile` of the scene's image into `frame`, which is either the whole image (the tile
+/// lands at its place) or exactly the tile's size (the tile lands at the frame's origin).
+/// Every pixel depends only on its own coordinates, so any tiling gives the same bytes.
+///
+/// Colour is linear light written sRGB-encoded (RGBA8) or linear (f32); alpha is coverage:
+/// the average over samples of 1 for a hit and the background alpha for a miss.
+pub fn render_tile<R: Real>(
+    scene: &Scene<'_, R>,
+    tile: Tile,
+    frame: &mut FrameMut<'_>,
+) -> Result<RayCounts, Error> {
+    let cam = &scene.settings.camera;
+    let (w, h) = (cam.width(), cam.height());
+    if tile.x.checked_add(tile.width).is_none_or(|r| r > w)
+        || tile.y.checked_add(tile.height).is_none_or(|b| b > h)
+    {
+        return Err(Error::TileOutOfBounds);
+    }
+    let (ox, oy) = if frame.width() == w && frame.height() == h {
+        (0, 0)
+    } else if frame.width() == tile.width && frame.height() == tile.height {
+        (tile.x, tile.y)
+    } else {
+        return Err(Error::FrameMismatch);
+    };
+    let n = scene.settings.samples_per_axis as i32;
+    let inv_count = R::ONE / R::from_i32(n * n);
+    let mut tracer = Tracer {
+        scene,
+        counts: RayCounts::default(),
+    };
+    for y in tile.y..tile.y + tile.height {
+        for x in tile.x..tile.x + tile.width {
+            let mut sum = Color::ZERO;
+            let mut alpha = R::ZERO;
+            for sy in 0..n {
+                for sx in 0..n {
+                    // Sample centres of an n × n grid: (x + (sx + 1/2) / n) = (2 n x + 2 sx + 1) / 2n.
+                    let xn = 2 * n * x as i32 + 2 * sx + 1;
+                    let yn = 2 * n * y as i32 + 2 * sy + 1;
+                    let ray = cam.ray(xn, yn, 2 * n);
+                    tracer.counts.primary += 1;
+                    let (c, hit) = tracer.trace(&ray, 1, R::ONE);
+                    if hit {
+                        sum += c;
+                        alpha += R::ONE;
+                    } else {
+                        sum += c * scene.settings.background_alpha;
+                        alpha += scene.settings.background_alpha;
+                    }
+                }
+            }
+            let c = sum * inv_count;
+            frame.put(x - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
+        }
+    }
+    Ok(tracer.counts)
+}

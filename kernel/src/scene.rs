@@ -1,0 +1,410 @@
+//! The scene: borrowed slices of objects, meshes, materials, maps and lights, validated once.
+
+use crate::camera::Camera;
+use crate::error::Error;
+use crate::light::{Light, LightKind};
+use crate::map::{self, Map};
+use crate::material::Material;
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::shape::{Aabb, Intersect, Mesh, Shape};
+use crate::transform::Transform;
+use crate::vec::{Color, Vec3};
+
+/// A shape placed in the world with a material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Object<R> {
+    /// The shape in object space.
+    pub shape: Shape<R>,
+    /// Index into the scene's materials.
+    pub material: u16,
+    /// `world_from_object`; `None` is the identity (and skips the transform).
+    pub transform: Option<Transform<R>>,
+}
+
+impl<R: Real> Object<R> {
+    /// An object without a transform.
+    pub fn new(shape: Shape<R>, material: u16) -> Self {
+        Object {
+            shape,
+            material,
+            transform: None,
+        }
+    }
+    /// The same object placed by `world_from_object`.
+    pub fn with_transform(mut self, transform: Transform<R>) -> Self {
+        self.transform = Some(transform);
+        self
+    }
+
+    fn shape_intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
+        match &self.shape {
+            Shape::Plane(s) => s.intersect(ray),
+            Shape::Sphere(s) => s.intersect(ray),
+            Shape::Cylinder(s) => s.intersect(ray),
+            Shape::Ellipsoid(s) => s.intersect(ray),
+            Shape::Box(s) => s.intersect(ray),
+            Shape::Disk(s) => s.intersect(ray),
+            Shape::Mesh(i) => meshes.get(*i as usize)?.intersect(ray),
+        }
+    }
+
+    fn shape_occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
+        match &self.shape {
+            Shape::Plane(s) => s.occluded(ray),
+            Shape::Sphere(s) => s.occluded(ray),
+            Shape::Cylinder(s) => s.occluded(ray),
+            Shape::Ellipsoid(s) => s.occluded(ray),
+            Shape::Box(s) => s.occluded(ray),
+            Shape::Disk(s) => s.occluded(ray),
+            Shape::Mesh(i) => meshes.get(*i as usize).is_some_and(|m| m.occluded(ray)),
+        }
+    }
+
+    /// The ray in object space with a unit direction, and the factor from world `t` to object `t`.
+    #[inline]
+    fn to_object(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
+        let d = t.inverse_vector(ray.direction);
+        let len = d.length();
+        let dir = d.normalize()?;
+        let t_max = if ray.t_max >= R::MAX {
+            R::MAX
+        } else {
+            ray.t_max * len
+        };
+        Some((Ray::segment(t.inverse_point(ray.origin), dir, t_max), len))
+    }
+
+    /// The closest hit in world space.
+    pub fn intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
+        let Some(t) = &self.transform else {
+            return self.shape_intersect(meshes, ray);
+        };
+        let (local_ray, len) = Self::to_object(t, ray)?;
+        let h = self.shape_intersect(meshes, &local_ray)?;
+        let point = t.point(h.point);
+        let normal = t.normal(h.normal).normalize()?;
+        let shading_normal = t.normal(h.shading_normal).normalize_or(normal);
+        let hit_t = h.t / len;
+        if !(hit_t < ray.t_max) {
+            return None;
+        }
+        Some(Hit {
+            t: hit_t,
+            point,
+            normal,
+            shading_normal,
+            uv: h.uv,
+            tangent: t
+                .vector(h.tangent)
+                .normalize_or(normal.orthonormal_basis().0),
+            local: h.local,
+            material: h.material,
+            error: t.point_error(h.point, h.error),
+        })
+    }
+
+    /// Whether anything of the object lies on the ray's interval.
+    pub fn occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
+        match &self.transform {
+            None => self.shape_occluded(meshes, ray),
+            Some(t) => {
+                Self::to_object(t, ray).is_some_and(|(r, _)| self.shape_occluded(meshes, &r))
+            }
+        }
+    }
+
+    /// World-space bounds (`None` for planes).
+    pub fn bounds(&self, meshes: &[Mesh<'_, R>]) -> Option<Aabb<R>> {
+        let b = match &self.shape {
+            Shape::Plane(s) => s.bounds(),
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Cylinder(s) => s.bounds(),
+            Shape::Ellipsoid(s) => s.bounds(),
+            Shape::Box(s) => s.bounds(),
+            Shape::Disk(s) => s.bounds(),
+            Shape::Mesh(i) => meshes.get(*i as usize).and_then(|m| m.bounds()),
+        }?;
+        let Some(t) = &self.transform else {
+            return Some(b);
+        };
+        let mut out = Aabb::EMPTY;
+        for i in 0..8 {
+            let pick = |bit: usize, lo: R, hi: R| if i & bit == 0 { lo } else { hi };
+            let c = Vec3::new(
+                pick(1, b.min.x, b.max.x),
+                pick(2, b.min.y, b.max.y),
+                pick(4, b.min.z, b.max.z),
+            );
+            out = out.grow(t.point(c));
+        }
+        Some(out)
+    }
+
+    fn validate(&self, meshes: usize, materials: usize) -> Result<(), Error> {
+        if self.material as usize >= materials {
+            return Err(Error::IndexOutOfRange);
+        }
+        let positive = |v: R| {
+            if !v.is_finite() {
+                Err(Error::NotFinite)
+            } else if v > R::ZERO {
+                Ok(())
+            } else {
+                Err(Error::NotPositive)
+            }
+        };
+        let finite = |v: Vec3<R>| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::NotFinite)
+            }
+        };
+        match &self.shape {
+            Shape::Plane(p) => {
+                finite(p.normal)?;
+                if !p.offset.is_finite() {
+                    return Err(Error::NotFinite);
+                }
+                if p.normal == Vec3::ZERO {
+                    return Err(Error::ZeroVector);
+                }
+            }
+            Shape::Sphere(s) => {
+                finite(s.centre)?;
+                positive(s.radius)?;
+            }
+            Shape::Cylinder(c) => {
+                positive(c.radius)?;
+                positive(c.height)?;
+            }
+            Shape::Ellipsoid(e) => {
+                positive(e.radii.x)?;
+                positive(e.radii.y)?;
+                positive(e.radii.z)?;
+            }
+            Shape::Box(b) => {
+                finite(b.min)?;
+                finite(b.max)?;
+                positive((b.max - b.min).abs().max_component())?;
+            }
+            Shape::Disk(d) => {
+                finite(d.centre)?;
+                finite(d.normal)?;
+                positive(d.radius)?;
+            }
+            Shape::Mesh(i) => {
+                if *i as usize >= meshes {
+                    return Err(Error::IndexOutOfRange);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Image-wide settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings<R> {
+    /// The camera (it carries the image size).
+    pub camera: Camera<R>,
+    /// Colour of rays that escape.
+    pub background: Color<R>,
+    /// Alpha of escaping rays: 1 for an opaque background, 0 to composite over something.
+    pub background_alpha: R,
+    /// I_a: the scene's one ambient light.
+    pub ambient: Color<R>,
+    /// Samples per pixel along each axis (n × n stratified), 1 to 16.
+    pub samples_per_axis: u8,
+    /// Maximum recursion depth of reflection and refraction (primary rays are depth 1), 1 to 16.
+    pub max_depth: u8,
+}
+
+/// What a scene uses; computed once so that work it does not need can be skipped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Features {
+    /// Some light casts shadows.
+    pub shadows: bool,
+    /// Some shadow could be attenuated rather than blocked (a transparent material).
+    pub transparent_shadows: bool,
+    /// Some material reflects.
+    pub reflection: bool,
+    /// Some material refracts.
+    pub refraction: bool,
+    /// Some material reads a map.
+    pub maps: bool,
+    /// Some material has a specular term.
+    pub specular: bool,
+    /// There is a spot light.
+    pub spot_lights: bool,
+    /// There is a mesh.
+    pub meshes: bool,
+}
+
+/// A validated scene over borrowed data.
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a, R> {
+    pub(crate) objects: &'a [Object<R>],
+    pub(crate) meshes: &'a [Mesh<'a, R>],
+    pub(crate) materials: &'a [Material<R>],
+    pub(crate) maps: &'a [Map<'a, R>],
+    pub(crate) lights: &'a [Light<R>],
+    pub(crate) settings: Settings<R>,
+    pub(crate) features: Features,
+}
+
+impl<'a, R: Real> Scene<'a, R> {
+    /// Validates everything and computes the feature set. An empty scene (no objects) is valid
+    /// and renders the background.
+    pub fn new(
+        objects: &'a [Object<R>],
+        meshes: &'a [Mesh<'a, R>],
+        materials: &'a [Material<R>],
+        maps: &'a [Map<'a, R>],
+        lights: &'a [Light<R>],
+        settings: Settings<R>,
+    ) -> Result<Self, Error> {
+        if materials.len() > u16::MAX as usize || meshes.len() > u32::MAX as usize {
+            return Err(Error::TooLarge);
+        }
+        if !(1..=16).contains(&settings.samples_per_axis) || !(1..=16).contains(&settings.max_depth)
+        {
+            return Err(Error::TooLarge);
+        }
+        if !settings.background.is_finite()
+            || !settings.ambient.is_finite()
+            || !settings.background_alpha.is_finite()
+        {
+            return Err(Error::NotFinite);
+        }
+        map::validate(maps)?;
+        for m in materials {
+            m.validate(maps.len())?;
+        }
+        for o in objects {
+            o.validate(meshes.len(), materials.len())?;
+        }
+        for mesh in meshes {
+            if mesh
+                .triangles()
+                .iter()
+                .any(|t| t.material != u16::MAX && t.material as usize >= materials.len())
+            {
+                return Err(Error::IndexOutOfRange);
+            }
+        }
+        for l in lights {
+            if !l.intensity.is_finite() {
+                return Err(Error::NotFinite);
+            }
+            let ok = match l.kind {
+                LightKind::Point { position } => position.is_finite(),
+                LightKind::Spot {
+                    position,
+                    direction,
+                    cos_inner,
+                    cos_outer,
+                } => {
+                    if direction.normalize().is_none() {
+                        return Err(Error::ZeroVector);
+                    }
+                    position.is_finite()
+                        && cos_inner.is_finite()
+                        && cos_outer.is_finite()
+                        && cos_inner > cos_outer
+                }
+                LightKind::Directional { direction } => {
+                    if direction.normalize().is_none() {
+                        return Err(Error::ZeroVector);
+                    }
+                    true
+                }
+            };
+            if !ok {
+                return Err(Error::NotFinite);
+            }
+        }
+        let mut f = Features {
+            shadows: lights.iter().any(|l| l.shadows),
+            spot_lights: lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Spot { .. })),
+            meshes: !meshes.is_empty(),
+            ..Features::default()
+        };
+        // Only materials something uses count: a scene file's unused library costs nothing.
+        let mut mark = |index: u16| {
+            if let Some(m) = materials.get(index as usize) {
+                f.reflection |= m.reflection != Color::ZERO;
+                f.refraction |= m.is_transparent();
+                f.maps |= m.ambient.is_map()
+                    || m.diffuse.is_map()
+                    || m.specular.is_map()
+                    || m.emissive.is_map()
+                    || m.bump.is_some();
+                f.specular |= m.model != crate::material::Model::Lambert && !m.specular.is_black();
+            }
+        };
+        for o in objects {
+            mark(o.material);
+        }
+        for mesh in meshes {
+            for t in mesh.triangles() {
+                if t.material != u16::MAX {
+                    mark(t.material);
+                }
+            }
+        }
+        f.transparent_shadows = f.shadows && f.refraction;
+        Ok(Scene {
+            objects,
+            meshes,
+            materials,
+            maps,
+            lights,
+            settings,
+            features: f,
+        })
+    }
+
+    /// What the scene uses.
+    pub fn features(&self) -> Features {
+        self.features
+    }
+    /// The image-wide settings.
+    pub fn settings(&self) -> &Settings<R> {
+        &self.settings
+    }
+    /// The objects.
+    pub fn objects(&self) -> &'a [Object<R>] {
+        self.objects
+    }
+    /// The box around every bounded object.
+    pub fn bounds(&self) -> Option<Aabb<R>> {
+        let b = self
+            .objects
+            .iter()
+            .filter_map(|o| o.bounds(self.meshes))
+            .fold(Aabb::EMPTY, |a, b| a.union(b));
+        b.is_valid().then_some(b)
+    }
+
+    /// The closest hit along `ray` and the index of the object hit.
+    pub fn intersect(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
+        let mut best: Option<(Hit<R>, usize)> = None;
+        let mut r = *ray;
+        for (i, o) in self.objects.iter().enumerate() {
+            if let Some(h) = o.intersect(self.meshes, &r) {
+                r.t_max = h.t;
+                best = Some((h, i));
+            }
+        }
+        best
+    }
+
+    /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
+    pub fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.objects.iter().any(|o| o.occluded(self.meshes, ray))
+    }
+}

@@ -1,0 +1,174 @@
+//! An axis-aligned box by the slab method.
+
+use super::{inverse_direction, point_error, Aabb, Intersect};
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A solid axis-aligned box (rotate it with the object's transform).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisBox<R> {
+    /// The lowest corner.
+    pub min: Vec3<R>,
+    /// The highest corner.
+    pub max: Vec3<R>,
+}
+
+impl<R: Real> AxisBox<R> {
+    /// A box from two corners (in any order).
+    pub fn new(a: Vec3<R>, b: Vec3<R>) -> Self {
+        AxisBox {
+            min: a.min(b),
+            max: a.max(b),
+        }
+    }
+
+    /// The parameter and the face (axis, +1/-1) of the nearest crossing in (0, t_max).
+    fn root(&self, ray: &Ray<R>) -> Option<(R, usize, bool)> {
+        let inv = inverse_direction(ray.direction);
+        let mut t_near = -R::MAX;
+        let mut t_far = R::MAX;
+        let mut near_axis = 0;
+        let mut far_axis = 0;
+        for axis in 0..3 {
+            let o = ray.origin.axis(axis);
+            let i = inv.axis(axis);
+            let a = (self.min.axis(axis) - o) * i;
+            let b = (self.max.axis(axis) - o) * i;
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            if lo > t_near {
+                t_near = lo;
+                near_axis = axis;
+            }
+            if hi < t_far {
+                t_far = hi;
+                far_axis = axis;
+            }
+        }
+        if t_near > t_far {
+            return None;
+        }
+        let d = |axis: usize| ray.direction.axis(axis);
+        if t_near > R::ZERO && t_near < ray.t_max {
+            // Entering: the face normal points against the ray.
+            Some((t_near, near_axis, d(near_axis) < R::ZERO))
+        } else if t_far > R::ZERO && t_far < ray.t_max {
+            Some((t_far, far_axis, d(far_axis) > R::ZERO))
+        } else {
+            None
+        }
+    }
+}
+
+impl<R: Real> Intersect<R> for AxisBox<R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let (t, axis, positive) = self.root(ray)?;
+        let point = ray.at(t);
+        let s = if positive { R::ONE } else { -R::ONE };
+        let (normal, tangent) = match axis {
+            0 => (
+                Vec3::new(s, R::ZERO, R::ZERO),
+                Vec3::new(R::ZERO, R::ZERO, -s),
+            ),
+            1 => (
+                Vec3::new(R::ZERO, s, R::ZERO),
+                Vec3::new(R::ONE, R::ZERO, R::ZERO),
+            ),
+            _ => (
+                Vec3::new(R::ZERO, R::ZERO, s),
+                Vec3::new(s, R::ZERO, R::ZERO),
+            ),
+        };
+        let size = self.max - self.min;
+        let rel = point - self.min;
+        let frac = |a: usize| {
+            let e = size.axis(a);
+            if e > R::ZERO {
+                rel.axis(a) / e
+            } else {
+                R::ZERO
+            }
+        };
+        let uv = match axis {
+            0 => [frac(2), frac(1)],
+            1 => [frac(0), frac(2)],
+            _ => [frac(0), frac(1)],
+        };
+        Some(Hit {
+            t,
+            point,
+            normal,
+            shading_normal: normal,
+            uv,
+            tangent,
+            local: point,
+            material: u16::MAX,
+            error: point_error(point),
+        })
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.root(ray).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        Some(Aabb {
+            min: self.min,
+            max: self.max,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    macro_rules! box_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn hits_lie_on_a_face() {
+                    let b = AxisBox::new(
+                        Vec3::<R>::from_f64(-0.5, -0.3, -0.4),
+                        Vec3::from_f64(0.6, 0.3, 0.4),
+                    );
+                    let hits = check_hits(&b, 2000, 4.0, |p| {
+                        let [x, y, z] = p.to_f64();
+                        let dx = (x + 0.5).abs().min((x - 0.6).abs());
+                        let dy = (y + 0.3).abs().min((y - 0.3).abs());
+                        let dz = (z + 0.4).abs().min((z - 0.4).abs());
+                        let inside = x >= -0.5 - 1e-3
+                            && x <= 0.6 + 1e-3
+                            && y >= -0.3 - 1e-3
+                            && y <= 0.3 + 1e-3
+                            && z >= -0.4 - 1e-3
+                            && z <= 0.4 + 1e-3;
+                        if inside {
+                            dx.min(dy).min(dz)
+                        } else {
+                            1.0
+                        }
+                    });
+                    assert!(hits > 500, "{hits}");
+                }
+
+                #[test]
+                fn axis_parallel_ray_gets_the_face_normal() {
+                    let b = AxisBox::new(Vec3::<R>::splat(-R::ONE), Vec3::splat(R::ONE));
+                    let ray = Ray::new(
+                        Vec3::from_f64(0.2, 0.1, -5.0),
+                        Vec3::from_f64(0.0, 0.0, 1.0),
+                    );
+                    let hit = b.intersect(&ray).expect("hit");
+                    assert!((hit.t.to_f64() - 4.0).abs() < tolerance::<R>() * 4.0);
+                    assert_eq!(hit.normal, Vec3::new(R::ZERO, R::ZERO, -R::ONE));
+                }
+            }
+        };
+    }
+    box_tests!(tests_f32, f32);
+    box_tests!(tests_f64, f64);
+    box_tests!(tests_fixed, crate::Fixed);
+}

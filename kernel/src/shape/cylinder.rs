@@ -1,0 +1,183 @@
+//! A finite cylinder around +y from y = 0 to y = height, capped or open.
+
+use super::{around_y_tangent, point_error, stable_roots, Aabb, Intersect};
+use crate::math;
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A cylinder of `radius` around the y axis from 0 to `height`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder<R> {
+    /// Radius, greater than zero.
+    pub radius: R,
+    /// Height, greater than zero.
+    pub height: R,
+    /// Whether the two ends are closed by disks.
+    pub capped: bool,
+}
+
+#[derive(Clone, Copy)]
+enum Part {
+    Side,
+    Bottom,
+    Top,
+}
+
+impl<R: Real> Cylinder<R> {
+    /// A cylinder; see the fields.
+    pub fn new(radius: R, height: R, capped: bool) -> Self {
+        Cylinder {
+            radius,
+            height,
+            capped,
+        }
+    }
+
+    fn root(&self, ray: &Ray<R>) -> Option<(R, Part)> {
+        let o = ray.origin;
+        let d = ray.direction;
+        let mut best: Option<(R, Part)> = None;
+        let mut consider = |t: R, part: Part| {
+            if t > R::ZERO && t < ray.t_max && best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, part));
+            }
+        };
+        // The side: a 2D circle test in xz with Haines' discriminant (in units of the radius).
+        let inv_r = R::ONE / self.radius;
+        let (fx, fz) = (o.x * inv_r, o.z * inv_r);
+        let a = d.x * d.x + d.z * d.z;
+        if a > R::ZERO {
+            let b = -(fx * d.x + fz * d.z);
+            let (lx, lz) = (fx + d.x * (b / a), fz + d.z * (b / a));
+            let disc = (R::ONE - (lx * lx + lz * lz)) * a;
+            if disc >= R::ZERO {
+                let c = fx * fx + fz * fz - R::ONE;
+                // Roots of a s^2 - 2 b s + c = 0 in the scaled frame; s * r is t.
+                let (q0, q1) = stable_roots(b, c, disc);
+                for t in [q0 * self.radius, q1 * self.radius / a] {
+                    let y = o.y + d.y * t;
+                    if y >= R::ZERO && y <= self.height {
+                        consider(t, Part::Side);
+                    }
+                }
+            }
+        }
+        if self.capped && d.y != R::ZERO {
+            for (h, part) in [(R::ZERO, Part::Bottom), (self.height, Part::Top)] {
+                let t = (h - o.y) / d.y;
+                let x = (o.x + d.x * t) * inv_r;
+                let z = (o.z + d.z * t) * inv_r;
+                if x * x + z * z <= R::ONE {
+                    consider(t, part);
+                }
+            }
+        }
+        best
+    }
+}
+
+impl<R: Real> Intersect<R> for Cylinder<R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let (t, part) = self.root(ray)?;
+        let point = ray.at(t);
+        let inv_r = R::ONE / self.radius;
+        let (normal, uv, tangent) = match part {
+            Part::Side => {
+                let n = Vec3::new(point.x, R::ZERO, point.z).normalize_or(Vec3::new(
+                    R::ONE,
+                    R::ZERO,
+                    R::ZERO,
+                ));
+                let tau = R::from_f64(core::f64::consts::TAU);
+                let mut phi = math::atan2(n.z, n.x);
+                if phi < R::ZERO {
+                    phi += tau;
+                }
+                (n, [phi / tau, point.y / self.height], around_y_tangent(n))
+            }
+            Part::Bottom | Part::Top => {
+                let n = if matches!(part, Part::Top) {
+                    Vec3::Y
+                } else {
+                    -Vec3::Y
+                };
+                let uv = [
+                    (point.x * inv_r + R::ONE) * R::HALF,
+                    (point.z * inv_r + R::ONE) * R::HALF,
+                ];
+                (n, uv, Vec3::new(R::ONE, R::ZERO, R::ZERO))
+            }
+        };
+        Some(Hit {
+            t,
+            point,
+            normal,
+            shading_normal: normal,
+            uv,
+            tangent,
+            local: point,
+            material: u16::MAX,
+            error: point_error(point),
+        })
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.root(ray).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        Some(Aabb {
+            min: Vec3::new(-self.radius, R::ZERO, -self.radius),
+            max: Vec3::new(self.radius, self.height, self.radius),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    macro_rules! cylinder_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                fn off_surface(p: Vec3<R>, r: f64, h: f64) -> f64 {
+                    let [x, y, z] = p.to_f64();
+                    let radial = libm::sqrt(x * x + z * z);
+                    let side = (radial - r).abs() + (-y).max(0.0) + (y - h).max(0.0);
+                    let caps = y.abs().min((y - h).abs()) + (radial - r).max(0.0);
+                    side.min(caps)
+                }
+
+                #[test]
+                fn capped_hits_lie_on_side_or_caps() {
+                    let c = Cylinder::new(R::from_f64(0.6), R::from_f64(1.2), true);
+                    let hits = check_hits(&c, 2000, 4.0, |p| off_surface(p, 0.6, 1.2));
+                    assert!(hits > 500, "{hits}");
+                }
+
+                #[test]
+                fn open_cylinder_is_seen_through_its_ends() {
+                    let open = Cylinder::new(R::from_f64(0.5), R::ONE, false);
+                    let capped = Cylinder::new(R::from_f64(0.5), R::ONE, true);
+                    let down = Ray::new(Vec3::from_f64(0.0, 3.0, 0.0), -Vec3::Y);
+                    assert!(open.intersect(&down).is_none());
+                    let hit = capped.intersect(&down).expect("cap");
+                    assert!((hit.t.to_f64() - 2.0).abs() < tolerance::<R>() * 4.0);
+                    assert!(hit.normal.y > R::ZERO);
+                    let side = Ray::new(
+                        Vec3::from_f64(-2.0, 0.5, 0.0),
+                        Vec3::from_f64(1.0, 0.0, 0.0),
+                    );
+                    let hit = open.intersect(&side).expect("side");
+                    assert!((hit.t.to_f64() - 1.5).abs() < tolerance::<R>() * 4.0);
+                }
+            }
+        };
+    }
+    cylinder_tests!(tests_f32, f32);
+    cylinder_tests!(tests_f64, f64);
+    cylinder_tests!(tests_fixed, crate::Fixed);
+}

@@ -1,0 +1,114 @@
+//! A flat disk: a plane cut to a radius around a centre.
+
+use super::{point_error, Aabb, Intersect};
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A disk with centre, unit normal and radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disk<R> {
+    /// Centre.
+    pub centre: Vec3<R>,
+    /// Unit normal.
+    pub normal: Vec3<R>,
+    /// Radius, greater than zero.
+    pub radius: R,
+    tangent: Vec3<R>,
+    bitangent: Vec3<R>,
+}
+
+impl<R: Real> Disk<R> {
+    /// A disk; `None` if the normal is zero.
+    pub fn new(centre: Vec3<R>, normal: Vec3<R>, radius: R) -> Option<Self> {
+        let normal = normal.normalize()?;
+        let (tangent, bitangent) = normal.orthonormal_basis();
+        Some(Disk {
+            centre,
+            normal,
+            radius,
+            tangent,
+            bitangent,
+        })
+    }
+
+    #[inline]
+    fn root(&self, ray: &Ray<R>) -> Option<(R, R, R)> {
+        let denom = self.normal.dot(ray.direction);
+        if denom == R::ZERO {
+            return None;
+        }
+        let t = (self.centre - ray.origin).dot(self.normal) / denom;
+        if !(t > R::ZERO && t < ray.t_max) {
+            return None;
+        }
+        let d = ray.at(t) - self.centre;
+        // Compare in units of the radius so fixed point never squares a large distance.
+        let u = d.dot(self.tangent) / self.radius;
+        let v = d.dot(self.bitangent) / self.radius;
+        (u * u + v * v <= R::ONE).then_some((t, u, v))
+    }
+}
+
+impl<R: Real> Intersect<R> for Disk<R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let (t, u, v) = self.root(ray)?;
+        let point = ray.at(t);
+        Some(Hit {
+            t,
+            point,
+            normal: self.normal,
+            shading_normal: self.normal,
+            uv: [(u + R::ONE) * R::HALF, (v + R::ONE) * R::HALF],
+            tangent: self.tangent,
+            local: point - self.centre,
+            material: u16::MAX,
+            error: point_error(point),
+        })
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.root(ray).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        // Extent of a disk along each axis: r * sqrt(1 - n_i^2).
+        let n = self.normal;
+        let e = |c: R| (R::ONE - c * c).max(R::ZERO).sqrt() * self.radius;
+        let ext = Vec3::new(e(n.x), e(n.y), e(n.z));
+        Some(Aabb {
+            min: self.centre - ext,
+            max: self.centre + ext,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    macro_rules! disk_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn hits_lie_on_the_disk() {
+                    let c = Vec3::<R>::from_f64(0.1, 0.0, -0.1);
+                    let d = Disk::new(c, Vec3::from_f64(0.0, 1.0, 1.0), R::from_f64(0.8))
+                        .expect("disk");
+                    let n = d.normal;
+                    let hits = check_hits(&d, 2000, 4.0, |x| {
+                        let off = (x - c).dot(n).abs().to_f64();
+                        let r = (x - c).length().to_f64();
+                        off + (r - 0.8).max(0.0)
+                    });
+                    assert!(hits > 100, "{hits}");
+                }
+            }
+        };
+    }
+    disk_tests!(tests_f32, f32);
+    disk_tests!(tests_f64, f64);
+    disk_tests!(tests_fixed, crate::Fixed);
+}

@@ -1,0 +1,107 @@
+//! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
+
+use super::{
+    around_y_tangent, nearest_root, point_error, spherical_uv, stable_roots, Aabb, Intersect,
+};
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// An ellipsoid centred on the origin with the given semi-axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ellipsoid<R> {
+    /// Semi-axes along x, y and z, each greater than zero.
+    pub radii: Vec3<R>,
+    inv_radii: Vec3<R>,
+}
+
+impl<R: Real> Ellipsoid<R> {
+    /// An ellipsoid from its semi-axes.
+    pub fn new(radii: Vec3<R>) -> Self {
+        let inv = |v: R| R::ONE / v;
+        Ellipsoid {
+            radii,
+            inv_radii: Vec3::new(inv(radii.x), inv(radii.y), inv(radii.z)),
+        }
+    }
+
+    fn root(&self, ray: &Ray<R>) -> Option<R> {
+        // Scale space so the ellipsoid is the unit sphere; the direction stops being unit, so
+        // normalise it and convert the parameter back by its length.
+        let o = ray.origin.hadamard(self.inv_radii);
+        let d = ray.direction.hadamard(self.inv_radii);
+        let len = d.length();
+        let dn = d.normalize()?;
+        let b = -o.dot(dn);
+        let l = o + dn * b;
+        let disc = R::ONE - l.dot(l);
+        if disc < R::ZERO {
+            return None;
+        }
+        let c = o.dot(o) - R::ONE;
+        let (t0, t1) = stable_roots(b, c, disc);
+        nearest_root(t0 / len, t1 / len, ray.t_max)
+    }
+}
+
+impl<R: Real> Intersect<R> for Ellipsoid<R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let t = self.root(ray)?;
+        let point = ray.at(t);
+        let unit = point.hadamard(self.inv_radii);
+        // The gradient of x^2/a^2 + ...: the point divided by the squared radii.
+        let normal = unit.hadamard(self.inv_radii).normalize_or(Vec3::Y);
+        let sphere_dir = unit.normalize_or(Vec3::Y);
+        Some(Hit {
+            t,
+            point,
+            normal,
+            shading_normal: normal,
+            uv: spherical_uv(sphere_dir),
+            tangent: around_y_tangent(point),
+            local: point,
+            material: u16::MAX,
+            error: point_error(point),
+        })
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.root(ray).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        Some(Aabb {
+            min: -self.radii,
+            max: self.radii,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    macro_rules! ellipsoid_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn hits_satisfy_the_implicit_equation() {
+                    let e = Ellipsoid::new(Vec3::<R>::from_f64(0.8, 0.4, 0.55));
+                    let hits = check_hits(&e, 2000, 3.0, |p| {
+                        let [x, y, z] = p.to_f64();
+                        let v = libm::sqrt(
+                            (x / 0.8) * (x / 0.8) + (y / 0.4) * (y / 0.4) + (z / 0.55) * (z / 0.55),
+                        );
+                        (v - 1.0).abs() * 0.4
+                    });
+                    assert!(hits > 500, "{hits}");
+                }
+            }
+        };
+    }
+    ellipsoid_tests!(tests_f32, f32);
+    ellipsoid_tests!(tests_f64, f64);
+    ellipsoid_tests!(tests_fixed, crate::Fixed);
+}

@@ -1,0 +1,445 @@
+//! Indexed triangle meshes with shared vertices, watertight intersection (Woop, Benthin and
+//! Wald, "Watertight Ray/Triangle Intersection", JCGT 2013) and a BVH in borrowed storage.
+
+use super::{inverse_direction, point_error, Aabb, Intersect};
+use crate::accel::bvh::{self, BvhNode};
+use crate::error::Error;
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// One triangle: three vertex indices (shared by position, normal and UV arrays) and a
+/// material index (`u16::MAX` uses the object's material).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Triangle {
+    /// Vertex indices, counter-clockwise seen from the front.
+    pub vertices: [u32; 3],
+    /// Material of this triangle, or `u16::MAX` for the object's.
+    pub material: u16,
+}
+
+/// A mesh over borrowed arrays; several objects may instance the same mesh.
+#[derive(Clone, Copy, Debug)]
+pub struct Mesh<'a, R> {
+    positions: &'a [Vec3<R>],
+    normals: &'a [Vec3<R>],
+    uvs: &'a [[R; 2]],
+    triangles: &'a [Triangle],
+    nodes: &'a [BvhNode<R>],
+    order: &'a [u32],
+}
+
+/// Builds the BVH of a mesh into `nodes` (at least [`bvh::nodes_needed`]`(triangles.len())`) and
+/// `order` (exactly `triangles.len()`). Returns the number of nodes used.
+pub fn build_bvh<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+    nodes: &mut [BvhNode<R>],
+    order: &mut [u32],
+) -> Result<usize, Error> {
+    if order.len() != triangles.len() {
+        return Err(Error::StorageTooSmall);
+    }
+    check_indices(positions.len(), triangles)?;
+    bvh::build(
+        |i| {
+            triangles
+                .get(i as usize)
+                .map(|t| triangle_bounds(positions, t))
+                .unwrap_or(Aabb::EMPTY)
+        },
+        order,
+        nodes,
+    )
+}
+
+fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Error> {
+    if triangles
+        .iter()
+        .any(|t| t.vertices.iter().any(|&v| v as usize >= vertex_count))
+    {
+        return Err(Error::IndexOutOfRange);
+    }
+    Ok(())
+}
+
+fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
+    let mut b = Aabb::EMPTY;
+    for &v in &t.vertices {
+        if let Some(&p) = positions.get(v as usize) {
+            b = b.grow(p);
+        }
+    }
+    b
+}
+
+/// Per-ray constants of the watertight test: the axis permutation and the shear.
+#[derive(Clone, Copy)]
+struct Shear<R> {
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: R,
+    sy: R,
+    sz: R,
+}
+
+impl<R: Real> Shear<R> {
+    fn new(d: Vec3<R>) -> Self {
+        let kz = d.max_abs_axis();
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        // Swap to keep the winding when the dominant component is negative.
+        if d.axis(kz) < R::ZERO {
+            core::mem::swap(&mut kx, &mut ky);
+        }
+        let dz = d.axis(kz);
+        Shear {
+            kx,
+            ky,
+            kz,
+            sx: d.axis(kx) / dz,
+            sy: d.axis(ky) / dz,
+            sz: R::ONE / dz,
+        }
+    }
+}
+
+/// The watertight test; returns `t` and the barycentric weights of the three corners.
+#[inline]
+fn intersect_triangle<R: Real>(
+    s: &Shear<R>,
+    origin: Vec3<R>,
+    p: [Vec3<R>; 3],
+    t_max: R,
+) -> Option<(R, [R; 3])> {
+    let a = p[0] - origin;
+    let b = p[1] - origin;
+    let c = p[2] - origin;
+    let ax = a.axis(s.kx) - s.sx * a.axis(s.kz);
+    let ay = a.axis(s.ky) - s.sy * a.axis(s.kz);
+    let bx = b.axis(s.kx) - s.sx * b.axis(s.kz);
+    let by = b.axis(s.ky) - s.sy * b.axis(s.kz);
+    let cx = c.axis(s.kx) - s.sx * c.axis(s.kz);
+    let cy = c.axis(s.ky) - s.sy * c.axis(s.kz);
+    let u = R::diff_of_products(cx, by, cy, bx);
+    let v = R::diff_of_products(ax, cy, ay, cx);
+    let w = R::diff_of_products(bx, ay, by, ax);
+    let z = R::ZERO;
+    if (u < z || v < z || w < z) && (u > z || v > z || w > z) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == z {
+        return None;
+    }
+    let az = s.sz * a.axis(s.kz);
+    let bz = s.sz * b.axis(s.kz);
+    let cz = s.sz * c.axis(s.kz);
+    let t_scaled = u * az + v * bz + w * cz;
+    // Compare t * det against the interval without dividing (the paper's sign trick).
+    let (t_scaled, det_abs) = if det < z {
+        (-t_scaled, -det)
+    } else {
+        (t_scaled, det)
+    };
+    if t_scaled <= z || t_scaled >= t_max * det_abs {
+        return None;
+    }
+    let inv = R::ONE / det;
+    let t = t_scaled / det_abs;
+    if !(t > z) {
+        return None;
+    }
+    Some((t, [u * inv, v * inv, w * inv]))
+}
+
+impl<'a, R: Real> Mesh<'a, R> {
+    /// A mesh over borrowed arrays. `normals` and `uvs` are either empty or one per position;
+    /// `nodes` and `order` come from [`build_bvh`] over the same positions and triangles.
+    /// Degenerate (zero-area) triangles are allowed and never hit.
+    pub fn new(
+        positions: &'a [Vec3<R>],
+        normals: &'a [Vec3<R>],
+        uvs: &'a [[R; 2]],
+        triangles: &'a [Triangle],
+        nodes: &'a [BvhNode<R>],
+        order: &'a [u32],
+    ) -> Result<Self, Error> {
+        if !(normals.is_empty() || normals.len() == positions.len())
+            || !(uvs.is_empty() || uvs.len() == positions.len())
+        {
+            return Err(Error::LengthMismatch);
+        }
+        if order.len() != triangles.len() || nodes.is_empty() {
+            return Err(Error::StorageTooSmall);
+        }
+        if positions.iter().any(|p| !p.is_finite())
+            || normals.iter().any(|n| !n.is_finite())
+            || uvs
+                .iter()
+                .any(|uv| !(uv[0].is_finite() && uv[1].is_finite()))
+        {
+            return Err(Error::NotFinite);
+        }
+        check_indices(positions.len(), triangles)?;
+        if order.iter().any(|&o| o as usize >= triangles.len())
+            || nodes.iter().any(|n| {
+                if n.count == 0 {
+                    n.first as usize + 1 >= nodes.len()
+                } else {
+                    n.first as usize + n.count as usize > order.len()
+                }
+            })
+        {
+            return Err(Error::IndexOutOfRange);
+        }
+        Ok(Mesh {
+            positions,
+            normals,
+            uvs,
+            triangles,
+            nodes,
+            order,
+        })
+    }
+
+    /// The triangles.
+    pub fn triangles(&self) -> &'a [Triangle] {
+        self.triangles
+    }
+
+    fn corners(&self, t: &Triangle) -> Option<[Vec3<R>; 3]> {
+        let get = |i: u32| self.positions.get(i as usize).copied();
+        Some([
+            get(t.vertices[0])?,
+            get(t.vertices[1])?,
+            get(t.vertices[2])?,
+        ])
+    }
+
+    fn closest(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
+        let shear = Shear::new(ray.direction);
+        let inv = inverse_direction(ray.direction);
+        let mut t_found = ray.t_max;
+        bvh::traverse(
+            self.nodes,
+            self.order,
+            ray.origin,
+            inv,
+            ray.t_max,
+            any,
+            |prim, t_max| {
+                let tri = self.triangles.get(prim as usize)?;
+                let p = self.corners(tri)?;
+                let (t, bary) = intersect_triangle(&shear, ray.origin, p, t_max.min(t_found))?;
+                t_found = t;
+                Some((t, (t, prim, bary)))
+            },
+        )
+    }
+
+    fn hit_from(&self, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
+        let tri = self.triangles.get(prim as usize)?;
+        let p = self.corners(tri)?;
+        // Interpolate the point from the corners (more accurate than o + t d).
+        let point = p[0] * bary[0] + p[1] * bary[1] + p[2] * bary[2];
+        let e1 = p[1] - p[0];
+        let e2 = p[2] - p[0];
+        let normal = e1.cross(e2).normalize()?;
+        let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
+        let shading_normal = match (
+            self.normals.get(i0),
+            self.normals.get(i1),
+            self.normals.get(i2),
+        ) {
+            (Some(&n0), Some(&n1), Some(&n2)) => {
+                let n = (n0 * bary[0] + n1 * bary[1] + n2 * bary[2]).normalize_or(normal);
+                // Keep the shading normal on the geometric side.
+                if n.dot(normal) < R::ZERO {
+                    -n
+                } else {
+                    n
+                }
+            }
+            _ => normal,
+        };
+        let (uv, tangent) = match (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2)) {
+            (Some(&t0), Some(&t1), Some(&t2)) => {
+                let uv = [
+                    t0[0] * bary[0] + t1[0] * bary[1] + t2[0] * bary[2],
+                    t0[1] * bary[0] + t1[1] * bary[1] + t2[1] * bary[2],
+                ];
+                // dp/du from the UV parametrisation (pbrt-v4 §6.5.3).
+                let (du1, dv1) = (t1[0] - t0[0], t1[1] - t0[1]);
+                let (du2, dv2) = (t2[0] - t0[0], t2[1] - t0[1]);
+                let det = du1 * dv2 - dv1 * du2;
+                let tangent = if det != R::ZERO {
+                    ((e1 * dv2 - e2 * dv1) * (R::ONE / det)).normalize()
+                } else {
+                    None
+                };
+                (
+                    uv,
+                    tangent.unwrap_or_else(|| e1.normalize_or(normal.orthonormal_basis().0)),
+                )
+            }
+            _ => (
+                [bary[1], bary[2]],
+                e1.normalize_or(normal.orthonormal_basis().0),
+            ),
+        };
+        Some(Hit {
+            t,
+            point,
+            normal,
+            shading_normal,
+            uv,
+            tangent,
+            local: point,
+            material: tri.material,
+            error: point_error(point),
+        })
+    }
+}
+
+impl<R: Real> Intersect<R> for Mesh<'_, R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let (t, prim, bary) = self.closest(ray, false)?;
+        self.hit_from(t, prim, bary)
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.closest(ray, true).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        self.nodes.first().map(|n| n.bounds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    /// An octahedron: a closed mesh whose vertices and edges rays can be aimed at.
+    fn octahedron<R: Real>() -> ([Vec3<R>; 6], [Triangle; 8]) {
+        let o = R::ONE;
+        let z = R::ZERO;
+        let p = [
+            Vec3::new(o, z, z),
+            Vec3::new(-o, z, z),
+            Vec3::new(z, o, z),
+            Vec3::new(z, -o, z),
+            Vec3::new(z, z, o),
+            Vec3::new(z, z, -o),
+        ];
+        let f = |a, b, c| Triangle {
+            vertices: [a, b, c],
+            material: u16::MAX,
+        };
+        let t = [
+            f(0, 2, 4),
+            f(2, 1, 4),
+            f(1, 3, 4),
+            f(3, 0, 4),
+            f(2, 0, 5),
+            f(1, 2, 5),
+            f(3, 1, 5),
+            f(0, 3, 5),
+        ];
+        (p, t)
+    }
+
+    macro_rules! mesh_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn rays_at_vertices_and_edges_never_escape() {
+                    let (p, t) = octahedron::<R>();
+                    let mut nodes = [BvhNode::default(); 15];
+                    let mut order = [0u32; 8];
+                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
+                    let origin = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
+                    let mut escapes = 0;
+                    for tri in &t {
+                        let c = tri.vertices.map(|v| p[v as usize]);
+                        for target in [
+                            c[0],
+                            c[1],
+                            (c[0] + c[1]) * R::HALF,
+                            (c[1] + c[2]) * R::HALF,
+                            c[0].lerp(c[2], R::from_f64(0.3)),
+                        ] {
+                            let ray = Ray::new(origin, (target - origin).normalize().expect("dir"));
+                            if mesh.intersect(&ray).is_none() {
+                                escapes += 1;
+                            }
+                        }
+                    }
+                    assert_eq!(escapes, 0);
+                }
+
+                #[test]
+                fn hits_lie_on_the_octahedron() {
+                    let (p, t) = octahedron::<R>();
+                    let mut nodes = [BvhNode::default(); 15];
+                    let mut order = [0u32; 8];
+                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
+                    let hits = check_hits(&mesh, 2000, 4.0, |x| {
+                        let [a, b, c] = x.to_f64();
+                        (a.abs() + b.abs() + c.abs() - 1.0).abs()
+                    });
+                    assert!(hits > 500, "{hits}");
+                }
+
+                #[test]
+                fn bad_storage_and_indices_are_typed_errors() {
+                    let (p, mut t) = octahedron::<R>();
+                    let mut nodes = [BvhNode::default(); 3];
+                    let mut order = [0u32; 8];
+                    assert_eq!(
+                        build_bvh(&p, &t, &mut nodes, &mut order),
+                        Err(Error::StorageTooSmall)
+                    );
+                    t[3].vertices[1] = 99;
+                    let mut nodes = [BvhNode::default(); 15];
+                    assert_eq!(
+                        build_bvh(&p, &t, &mut nodes, &mut order),
+                        Err(Error::IndexOutOfRange)
+                    );
+                }
+
+                #[test]
+                fn degenerate_triangle_is_never_hit() {
+                    let z = R::ZERO;
+                    let p = [
+                        Vec3::new(z, z, R::ONE),
+                        Vec3::new(R::ONE, z, R::ONE),
+                        Vec3::new(R::TWO, z, R::ONE),
+                    ];
+                    let t = [Triangle {
+                        vertices: [0, 1, 2],
+                        material: 0,
+                    }];
+                    let mut nodes = [BvhNode::default(); 1];
+                    let mut order = [0u32; 1];
+                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
+                    for x in [0.0, 0.5, 1.0, 1.5] {
+                        let ray =
+                            Ray::new(Vec3::from_f64(x, 0.0, 0.0), Vec3::from_f64(0.0, 0.0, 1.0));
+                        assert!(mesh.intersect(&ray).is_none());
+                    }
+                }
+            }
+        };
+    }
+    mesh_tests!(tests_f32, f32);
+    mesh_tests!(tests_f64, f64);
+    mesh_tests!(tests_fixed, crate::Fixed);
+}

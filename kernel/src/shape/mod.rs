@@ -1,0 +1,273 @@
+//! Shapes: each intersects itself in its own (object) space.
+//!
+//! Directions handed to [`Intersect`] are unit length; [`crate::scene::Object`] transforms a
+//! world ray into object space, normalises it, and maps the hit back.
+
+mod aabb_box;
+mod cylinder;
+mod disk;
+mod ellipsoid;
+pub mod mesh;
+mod plane;
+mod sphere;
+
+pub use aabb_box::AxisBox;
+pub use cylinder::Cylinder;
+pub use disk::Disk;
+pub use ellipsoid::Ellipsoid;
+pub use mesh::{Mesh, Triangle};
+pub use plane::Plane;
+pub use sphere::Sphere;
+
+use crate::math;
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb<R> {
+    /// The lowest corner.
+    pub min: Vec3<R>,
+    /// The highest corner.
+    pub max: Vec3<R>,
+}
+
+impl<R: Real> Aabb<R> {
+    /// The box that contains nothing; growing it by a point gives that point.
+    pub const EMPTY: Self = Aabb {
+        min: Vec3::splat(R::MAX),
+        max: Vec3::splat(R::LOWEST),
+    };
+    /// The smallest box containing both.
+    #[inline]
+    pub fn union(self, o: Self) -> Self {
+        Aabb {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+    /// The smallest box containing this one and `p`.
+    #[inline]
+    pub fn grow(self, p: Vec3<R>) -> Self {
+        Aabb {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+    /// The centre.
+    #[inline]
+    pub fn centre(self) -> Vec3<R> {
+        (self.min + self.max) * R::HALF
+    }
+    /// Whether `min <= max` on every axis.
+    #[inline]
+    pub fn is_valid(self) -> bool {
+        self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z
+    }
+    /// Slab test: the entry distance if the ray meets the box within (0, `t_max`).
+    #[inline]
+    pub fn hit_distance(&self, origin: Vec3<R>, inv_dir: Vec3<R>, t_max: R) -> Option<R> {
+        let mut t0 = R::ZERO;
+        let mut t1 = t_max;
+        for axis in 0..3 {
+            let o = origin.axis(axis);
+            let inv = inv_dir.axis(axis);
+            let a = (self.min.axis(axis) - o) * inv;
+            let b = (self.max.axis(axis) - o) * inv;
+            let (near, far) = if a <= b { (a, b) } else { (b, a) };
+            // `max`/`min` drop NaN (0 * inf on a slab plane), keeping the interval.
+            t0 = t0.max(near);
+            t1 = t1.min(far);
+            if t0 > t1 {
+                return None;
+            }
+        }
+        Some(t0)
+    }
+}
+
+/// Component-wise reciprocal of a direction, saturating where a component is zero.
+#[inline]
+pub fn inverse_direction<R: Real>(d: Vec3<R>) -> Vec3<R> {
+    let inv = |v: R| {
+        if v == R::ZERO {
+            R::MAX
+        } else {
+            R::ONE / v
+        }
+    };
+    Vec3::new(inv(d.x), inv(d.y), inv(d.z))
+}
+
+/// The seam a shape fills: closest hit, any hit, and bounds, in the shape's own space.
+pub trait Intersect<R: Real> {
+    /// The closest hit with `t` in (0, `ray.t_max`), if any.
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>>;
+    /// Whether anything is hit with `t` in (0, `ray.t_max`); may stop at the first hit found.
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.intersect(ray).is_some()
+    }
+    /// A box around the shape, or `None` when it is unbounded (the plane).
+    fn bounds(&self) -> Option<Aabb<R>>;
+}
+
+/// The built-in shapes, dispatched by one `match` per query (pbrt-v4's tagged dispatch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Shape<R> {
+    /// An infinite plane.
+    Plane(Plane<R>),
+    /// A sphere.
+    Sphere(Sphere<R>),
+    /// A finite cylinder along +y, capped or open.
+    Cylinder(Cylinder<R>),
+    /// An ellipsoid centred on the origin.
+    Ellipsoid(Ellipsoid<R>),
+    /// An axis-aligned box.
+    Box(AxisBox<R>),
+    /// A flat disk.
+    Disk(Disk<R>),
+    /// An instance of the scene's mesh with this index.
+    Mesh(u32),
+}
+
+/// A relative error factor for hit points computed by a handful of operations, in units of
+/// the type's epsilon (pbrt-v4's gamma(n) with n generous enough to cover every shape here).
+#[inline]
+pub(crate) fn point_error<R: Real>(p: Vec3<R>) -> Vec3<R> {
+    let k = R::EPSILON * R::from_i32(32);
+    let a = p.abs();
+    let m = R::MIN_OFFSET;
+    Vec3::new(a.x * k + m, a.y * k + m, a.z * k + m)
+}
+
+/// Spherical coordinates of a unit-ish direction: u around +y in [0, 1), v from the bottom.
+#[inline]
+pub(crate) fn spherical_uv<R: Real>(n: Vec3<R>) -> [R; 2] {
+    let tau = R::from_f64(core::f64::consts::TAU);
+    let pi = R::from_f64(core::f64::consts::PI);
+    let mut phi = math::atan2(n.z, n.x);
+    if phi < R::ZERO {
+        phi += tau;
+    }
+    let horizontal = (n.x * n.x + n.z * n.z).sqrt();
+    let theta = math::atan2(horizontal, -n.y);
+    [phi / tau, theta / pi]
+}
+
+/// The tangent of increasing u around +y at `p`; a fixed direction on the axis.
+#[inline]
+pub(crate) fn around_y_tangent<R: Real>(p: Vec3<R>) -> Vec3<R> {
+    Vec3::new(-p.z, R::ZERO, p.x).normalize_or(Vec3::new(R::ONE, R::ZERO, R::ZERO))
+}
+
+/// Picks the nearer root in (0, t_max) of a pair.
+#[inline]
+pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_max: R) -> Option<R> {
+    let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+    if near > R::ZERO && near < t_max {
+        Some(near)
+    } else if far > R::ZERO && far < t_max {
+        Some(far)
+    } else {
+        None
+    }
+}
+
+/// Stable roots of t^2 - 2 b t + c = 0 given the discriminant `disc` = b^2 - c computed
+/// without cancellation (Haines et al., Ray Tracing Gems ch. 7, eq. 7.5 and 7.6).
+#[inline]
+pub(crate) fn stable_roots<R: Real>(b: R, c: R, disc: R) -> (R, R) {
+    let s = disc.sqrt();
+    let q = if b >= R::ZERO { b + s } else { b - s };
+    if q == R::ZERO {
+        return (R::ZERO, R::ZERO);
+    }
+    (c / q, q)
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    //! Helpers shared by the shape tests of every type.
+    use super::*;
+
+    /// A deterministic xorshift generator (tests only; the kernel has no randomness).
+    pub struct Rng(pub u64);
+    impl Rng {
+        pub fn next_f64(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next_f64()
+        }
+        pub fn unit<R: Real>(&mut self) -> Vec3<R> {
+            loop {
+                let v = [
+                    self.range(-1.0, 1.0),
+                    self.range(-1.0, 1.0),
+                    self.range(-1.0, 1.0),
+                ];
+                let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                if l2 > 0.01 && l2 <= 1.0 {
+                    let l = libm::sqrt(l2);
+                    return Vec3::from_f64(v[0] / l, v[1] / l, v[2] / l);
+                }
+            }
+        }
+    }
+
+    /// Tolerance for "lies on the surface" checks per type.
+    pub fn tolerance<R: Real>() -> f64 {
+        match R::NAME {
+            "f32" => 1e-4,
+            "f64" => 1e-9,
+            _ => 3e-3,
+        }
+    }
+
+    /// Shoots `n` rays from random points around a shape towards points near the origin and
+    /// checks each hit: finite, unit normal, `t` consistent with the point, and `on_surface`.
+    pub fn check_hits<R: Real, S: Intersect<R>>(
+        shape: &S,
+        n: usize,
+        reach: f64,
+        on_surface: impl Fn(Vec3<R>) -> f64,
+    ) -> usize {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let tol = tolerance::<R>();
+        let mut hits = 0;
+        for _ in 0..n {
+            let origin: Vec3<R> = rng.unit::<R>() * R::from_f64(reach);
+            let target = Vec3::<R>::from_f64(
+                rng.range(-0.5, 0.5),
+                rng.range(-0.5, 0.5),
+                rng.range(-0.5, 0.5),
+            );
+            let Some(dir) = (target - origin).normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            if let Some(hit) = shape.intersect(&ray) {
+                hits += 1;
+                assert!(hit.point.is_finite() && hit.t.is_finite());
+                assert!(hit.t > R::ZERO);
+                let nl = hit.normal.length().to_f64();
+                assert!((nl - 1.0).abs() < tol * 10.0, "normal length {nl}");
+                let d = (ray.at(hit.t) - hit.point).length().to_f64();
+                assert!(d < tol * 10.0, "point off the ray by {d}");
+                let off = on_surface(hit.point);
+                assert!(
+                    off < tol * 10.0,
+                    "point off the surface by {off} at {:?}",
+                    hit.point
+                );
+                assert!(shape.occluded(&ray));
+            }
+        }
+        hits
+    }
+}

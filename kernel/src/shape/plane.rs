@@ -1,0 +1,104 @@
+//! The infinite plane n . x + d = 0 (the study's eq. 2.2 and 2.3).
+
+use super::{point_error, Aabb, Intersect};
+use crate::ray::{Hit, Ray};
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// An infinite plane through `normal * -offset` with unit `normal`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane<R> {
+    /// Unit normal.
+    pub normal: Vec3<R>,
+    /// `d` in n . x + d = 0.
+    pub offset: R,
+    /// Unit tangent (u direction of the plane's texture coordinates).
+    pub tangent: Vec3<R>,
+    /// Unit bitangent (v direction).
+    pub bitangent: Vec3<R>,
+}
+
+impl<R: Real> Plane<R> {
+    /// A plane from a normal (normalised here; `None` if zero) and offset `d`.
+    pub fn new(normal: Vec3<R>, offset: R) -> Option<Self> {
+        let normal = normal.normalize()?;
+        let (tangent, bitangent) = normal.orthonormal_basis();
+        Some(Plane {
+            normal,
+            offset,
+            tangent,
+            bitangent,
+        })
+    }
+
+    /// Eq. 2.3: t = -(n . P0 + d) / (n . a); none when the ray runs parallel.
+    #[inline]
+    fn root(&self, ray: &Ray<R>) -> Option<R> {
+        let denom = self.normal.dot(ray.direction);
+        if denom == R::ZERO {
+            return None;
+        }
+        let t = -(self.normal.dot(ray.origin) + self.offset) / denom;
+        (t > R::ZERO && t < ray.t_max).then_some(t)
+    }
+}
+
+impl<R: Real> Intersect<R> for Plane<R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let t = self.root(ray)?;
+        let point = ray.at(t);
+        Some(Hit {
+            t,
+            point,
+            normal: self.normal,
+            shading_normal: self.normal,
+            uv: [point.dot(self.tangent), point.dot(self.bitangent)],
+            tangent: self.tangent,
+            local: point,
+            material: u16::MAX,
+            error: point_error(point),
+        })
+    }
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.root(ray).is_some()
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::*;
+    use super::*;
+
+    macro_rules! plane_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn hits_lie_on_the_plane() {
+                    let p = Plane::new(Vec3::<R>::from_f64(0.3, 1.0, -0.2), R::from_f64(0.25))
+                        .expect("plane");
+                    let n = p.normal;
+                    let hits = check_hits(&p, 1000, 4.0, |x| (n.dot(x) + p.offset).abs().to_f64());
+                    assert!(hits > 300, "{hits}");
+                }
+
+                #[test]
+                fn parallel_ray_misses_and_zero_normal_is_rejected() {
+                    let p = Plane::new(Vec3::<R>::Y, R::ZERO).expect("plane");
+                    let ray =
+                        Ray::new(Vec3::from_f64(0.0, 1.0, 0.0), Vec3::from_f64(1.0, 0.0, 0.0));
+                    assert!(p.intersect(&ray).is_none());
+                    assert!(Plane::new(Vec3::<R>::ZERO, R::ZERO).is_none());
+                }
+            }
+        };
+    }
+    plane_tests!(tests_f32, f32);
+    plane_tests!(tests_f64, f64);
+    plane_tests!(tests_fixed, crate::Fixed);
+}

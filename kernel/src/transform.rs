@@ -1,0 +1,255 @@
+//! Affine transforms: `world_from_object` and its inverse, built and inverted in `f64`.
+
+use crate::error::Error;
+use crate::math;
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// A 3×4 affine matrix in `f64` rows, for composing transforms exactly before conversion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Affine {
+    /// Rows `[m00 m01 m02 t0]`, `[m10 m11 m12 t1]`, `[m20 m21 m22 t2]`.
+    pub rows: [[f64; 4]; 3],
+}
+
+impl Default for Affine {
+    fn default() -> Self {
+        Affine::IDENTITY
+    }
+}
+
+impl Affine {
+    /// The identity.
+    pub const IDENTITY: Affine = Affine {
+        rows: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ],
+    };
+    /// A translation.
+    pub fn translate(x: f64, y: f64, z: f64) -> Self {
+        Affine {
+            rows: [[1.0, 0.0, 0.0, x], [0.0, 1.0, 0.0, y], [0.0, 0.0, 1.0, z]],
+        }
+    }
+    /// A (possibly non-uniform) scale.
+    pub fn scale(x: f64, y: f64, z: f64) -> Self {
+        Affine {
+            rows: [[x, 0.0, 0.0, 0.0], [0.0, y, 0.0, 0.0], [0.0, 0.0, z, 0.0]],
+        }
+    }
+    /// A rotation about x by `degrees` (right-handed).
+    pub fn rotate_x(degrees: f64) -> Self {
+        let (s, c) = sin_cos(degrees);
+        Affine {
+            rows: [[1.0, 0.0, 0.0, 0.0], [0.0, c, -s, 0.0], [0.0, s, c, 0.0]],
+        }
+    }
+    /// A rotation about y by `degrees` (right-handed).
+    pub fn rotate_y(degrees: f64) -> Self {
+        let (s, c) = sin_cos(degrees);
+        Affine {
+            rows: [[c, 0.0, s, 0.0], [0.0, 1.0, 0.0, 0.0], [-s, 0.0, c, 0.0]],
+        }
+    }
+    /// A rotation about z by `degrees` (right-handed).
+    pub fn rotate_z(degrees: f64) -> Self {
+        let (s, c) = sin_cos(degrees);
+        Affine {
+            rows: [[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        }
+    }
+    /// `self ∘ other`: applies `other` first, then `self`.
+    pub fn then_after(&self, other: &Affine) -> Affine {
+        let a = &self.rows;
+        let b = &other.rows;
+        let mut r = [[0.0; 4]; 3];
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, cell) in row.iter_mut().enumerate() {
+                let mut s = if j == 3 { a[i][3] } else { 0.0 };
+                for (k, bk) in b.iter().enumerate() {
+                    s += a[i][k] * bk[j];
+                }
+                *cell = s;
+            }
+        }
+        Affine { rows: r }
+    }
+    /// The inverse, or an error when the matrix is singular or not finite.
+    pub fn inverse(&self) -> Result<Affine, Error> {
+        let m = &self.rows;
+        if m.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::NotFinite);
+        }
+        let c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+        let c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+        let c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+        let det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+        let scale = m
+            .iter()
+            .flat_map(|r| r[..3].iter())
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        if !(det.abs() > 1e-12 * scale * scale * scale) || !det.is_finite() {
+            return Err(Error::SingularTransform);
+        }
+        let inv_det = 1.0 / det;
+        let mut r = [[0.0; 4]; 3];
+        r[0][0] = c00 * inv_det;
+        r[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) * inv_det;
+        r[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) * inv_det;
+        r[1][0] = c01 * inv_det;
+        r[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) * inv_det;
+        r[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) * inv_det;
+        r[2][0] = c02 * inv_det;
+        r[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) * inv_det;
+        r[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) * inv_det;
+        for i in 0..3 {
+            r[i][3] = -(r[i][0] * m[0][3] + r[i][1] * m[1][3] + r[i][2] * m[2][3]);
+        }
+        Ok(Affine { rows: r })
+    }
+    /// Applies the transform to a point.
+    pub fn point(&self, p: [f64; 3]) -> [f64; 3] {
+        let m = &self.rows;
+        [0, 1, 2].map(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
+    }
+    /// Whether it is the identity.
+    pub fn is_identity(&self) -> bool {
+        *self == Affine::IDENTITY
+    }
+}
+
+fn sin_cos(degrees: f64) -> (f64, f64) {
+    let r = degrees.to_radians();
+    (math::sin(r), math::cos(r))
+}
+
+/// A transform in the kernel's number type, with its inverse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform<R> {
+    m: [[R; 4]; 3],
+    inv: [[R; 4]; 3],
+}
+
+fn convert<R: Real>(a: &Affine) -> [[R; 4]; 3] {
+    a.rows.map(|row| row.map(R::from_f64))
+}
+
+impl<R: Real> Transform<R> {
+    /// `world_from_object` from an [`Affine`]; fails when it cannot be inverted.
+    pub fn new(world_from_object: &Affine) -> Result<Self, Error> {
+        let inv = world_from_object.inverse()?;
+        Ok(Transform {
+            m: convert(world_from_object),
+            inv: convert(&inv),
+        })
+    }
+    fn apply(m: &[[R; 4]; 3], v: Vec3<R>, w: R) -> Vec3<R> {
+        let row = |r: &[R; 4]| r[0] * v.x + r[1] * v.y + r[2] * v.z + r[3] * w;
+        Vec3::new(row(&m[0]), row(&m[1]), row(&m[2]))
+    }
+    /// Object point to world.
+    #[inline]
+    pub fn point(&self, p: Vec3<R>) -> Vec3<R> {
+        Self::apply(&self.m, p, R::ONE)
+    }
+    /// Object vector to world.
+    #[inline]
+    pub fn vector(&self, v: Vec3<R>) -> Vec3<R> {
+        Self::apply(&self.m, v, R::ZERO)
+    }
+    /// World point to object.
+    #[inline]
+    pub fn inverse_point(&self, p: Vec3<R>) -> Vec3<R> {
+        Self::apply(&self.inv, p, R::ONE)
+    }
+    /// World vector to object.
+    #[inline]
+    pub fn inverse_vector(&self, v: Vec3<R>) -> Vec3<R> {
+        Self::apply(&self.inv, v, R::ZERO)
+    }
+    /// Object normal to world (by the inverse transpose; not normalised).
+    #[inline]
+    pub fn normal(&self, n: Vec3<R>) -> Vec3<R> {
+        let i = &self.inv;
+        Vec3::new(
+            i[0][0] * n.x + i[1][0] * n.y + i[2][0] * n.z,
+            i[0][1] * n.x + i[1][1] * n.y + i[2][1] * n.z,
+            i[0][2] * n.x + i[1][2] * n.y + i[2][2] * n.z,
+        )
+    }
+    /// The error bound of a transformed point: |M| times the incoming bound plus the rounding
+    /// of the product itself (pbrt-v4 §6.8.6).
+    #[inline]
+    pub fn point_error(&self, p: Vec3<R>, err: Vec3<R>) -> Vec3<R> {
+        let m = &self.m;
+        let k = R::EPSILON * R::from_i32(8);
+        let row = |r: &[R; 4]| {
+            let mag = r[0].abs() * p.x.abs()
+                + r[1].abs() * p.y.abs()
+                + r[2].abs() * p.z.abs()
+                + r[3].abs();
+            let prop = r[0].abs() * err.x + r[1].abs() * err.y + r[2].abs() * err.z;
+            prop * (R::ONE + k) + mag * k + R::MIN_OFFSET
+        };
+        Vec3::new(row(&m[0]), row(&m[1]), row(&m[2]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::test_support::Rng;
+
+    macro_rules! transform_tests {
+        ($name:ident, $t:ty, $tol:expr) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                #[test]
+                fn points_round_trip() {
+                    let mut rng = Rng(77);
+                    for _ in 0..200 {
+                        let a = Affine::translate(
+                            rng.range(-5.0, 5.0),
+                            rng.range(-5.0, 5.0),
+                            rng.range(-5.0, 5.0),
+                        )
+                        .then_after(&Affine::rotate_y(rng.range(-180.0, 180.0)))
+                        .then_after(&Affine::rotate_x(rng.range(-180.0, 180.0)))
+                        .then_after(&Affine::scale(
+                            rng.range(0.2, 3.0),
+                            rng.range(0.2, 3.0),
+                            rng.range(0.2, 3.0),
+                        ));
+                        let t = Transform::<R>::new(&a).expect("invertible");
+                        let p = Vec3::<R>::from_f64(
+                            rng.range(-3.0, 3.0),
+                            rng.range(-3.0, 3.0),
+                            rng.range(-3.0, 3.0),
+                        );
+                        let back = t.inverse_point(t.point(p));
+                        assert!((back - p).length().to_f64() < $tol, "{:?} vs {:?}", back, p);
+                    }
+                }
+
+                #[test]
+                fn singular_is_rejected() {
+                    assert_eq!(
+                        Transform::<R>::new(&Affine::scale(1.0, 0.0, 1.0)),
+                        Err(Error::SingularTransform)
+                    );
+                    assert_eq!(
+                        Transform::<R>::new(&Affine::translate(f64::NAN, 0.0, 0.0)),
+                        Err(Error::NotFinite)
+                    );
+                }
+            }
+        };
+    }
+    transform_tests!(tests_f32, f32, 1e-4);
+    transform_tests!(tests_f64, f64, 1e-10);
+    transform_tests!(tests_fixed, crate::Fixed, 2e-2);
+}
