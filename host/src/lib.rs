@@ -1,1 +1,27 @@
-//! Strahl host.
+//! The std host of Strahl: scene files (TOML), OBJ meshes, PNG/JPEG textures, PNG output,
+//! rendering on every core, and the `strahl` command line. Tests and benches reuse it.
+//!
+//! ```no_run
+//! use strahl_host::{render, scene_file};
+//! let scene = scene_file::load("scenes/whitted.toml".as_ref(), &Default::default())?;
+//! let opts = render::RenderOptions {
+//!     precision: render::Precision::F32,
+//!     threads: 0,
+//!     overrides: Default::default(),
+//! };
+//! let image = render::render(&scene, &opts, &|_, _| {})?;
+//! strahl_host::png::write_rgba("whitted.png".as_ref(), image.width, image.height, &image.rgba)?;
+//! # Ok::<(), strahl_host::Error>(())
+//! ```
+
+pub mod cli;
+pub mod error;
+pub mod info;
+pub mod kernel_scene;
+pub mod mesh;
+pub mod png;
+pub mod render;
+pub mod scene_file;
+pub mod texture;
+
+pub use error::Error;

@@ -107,10 +107,10 @@ impl<R: Real> Tracer<'_, '_, R> {
 
     fn material_of(&self, hit: &Hit<R>, object: usize) -> Material<R> {
         let s = self.scene;
-        let index = if hit.material != u16::MAX {
-            hit.material
-        } else {
-            s.objects.get(object).map_or(0, |o| o.material)
+        let index = match s.objects.get(object) {
+            Some(o) if hit.material == u16::MAX || !o.mesh_materials => o.material,
+            Some(_) => hit.material,
+            None => 0,
         };
         s.materials
             .get(index as usize)

@@ -20,6 +20,8 @@ pub struct Object<R> {
     pub material: u16,
     /// `world_from_object`; `None` is the identity (and skips the transform).
     pub transform: Option<Transform<R>>,
+    /// Whether a mesh's per-triangle materials win over `material` (true by default).
+    pub mesh_materials: bool,
 }
 
 impl<R: Real> Object<R> {
@@ -29,6 +31,7 @@ impl<R: Real> Object<R> {
             shape,
             material,
             transform: None,
+            mesh_materials: true,
         }
     }
     /// The same object placed by `world_from_object`.

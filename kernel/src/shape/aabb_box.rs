@@ -103,7 +103,7 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
             tangent,
             local: point,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

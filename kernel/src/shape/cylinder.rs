@@ -118,7 +118,7 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
             tangent,
             local: point,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -63,7 +63,7 @@ impl<R: Real> Intersect<R> for Disk<R> {
             tangent: self.tangent,
             local: point - self.centre,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -61,7 +61,7 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
             tangent: around_y_tangent(point),
             local: point,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -239,7 +239,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         )
     }
 
-    fn hit_from(&self, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
+    fn hit_from(&self, ray: &Ray<R>, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
         let tri = self.triangles.get(prim as usize)?;
         let p = self.corners(tri)?;
         // Interpolate the point from the corners (more accurate than o + t d).
@@ -298,7 +298,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             tangent,
             local: point,
             material: tri.material,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
 }
@@ -306,7 +306,7 @@ impl<'a, R: Real> Mesh<'a, R> {
 impl<R: Real> Intersect<R> for Mesh<'_, R> {
     fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, prim, bary) = self.closest(ray, false)?;
-        self.hit_from(t, prim, bary)
+        self.hit_from(ray, t, prim, bary)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.closest(ray, true).is_some()

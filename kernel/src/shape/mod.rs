@@ -132,14 +132,15 @@ pub enum Shape<R> {
     Mesh(u32),
 }
 
-/// A relative error factor for hit points computed by a handful of operations, in units of
-/// the type's epsilon (pbrt-v4's gamma(n) with n generous enough to cover every shape here).
+/// The error bound of a hit point `origin + t * direction` (or an interpolation of corners
+/// near it): a few roundings relative to the largest magnitude involved, the same on every
+/// axis, because rounding in one coordinate of o + t d feeds from all of them (pbrt-v4's
+/// gamma(n) bounds, with n generous enough for every shape here).
 #[inline]
-pub(crate) fn point_error<R: Real>(p: Vec3<R>) -> Vec3<R> {
+pub(crate) fn point_error<R: Real>(p: Vec3<R>, origin: Vec3<R>) -> Vec3<R> {
     let k = R::EPSILON * R::from_i32(32);
-    let a = p.abs();
-    let m = R::MIN_OFFSET;
-    Vec3::new(a.x * k + m, a.y * k + m, a.z * k + m)
+    let scale = p.abs().max_component() + origin.abs().max_component();
+    Vec3::splat(scale * k + R::MIN_OFFSET)
 }
 
 /// Spherical coordinates of a unit-ish direction: u around +y in [0, 1), v from the bottom.

@@ -56,7 +56,7 @@ impl<R: Real> Intersect<R> for Plane<R> {
             tangent: self.tangent,
             local: point,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

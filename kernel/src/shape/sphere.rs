@@ -54,7 +54,7 @@ impl<R: Real> Intersect<R> for Sphere<R> {
             tangent: around_y_tangent(normal),
             local,
             material: u16::MAX,
-            error: point_error(point),
+            error: point_error(point, ray.origin),
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

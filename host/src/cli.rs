@@ -1,0 +1,231 @@
+//! The `strahl` command line: arguments in, work done through the library, exit code out.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::Error;
+use crate::kernel_scene::Overrides;
+use crate::render::{self, Precision, RenderOptions};
+use crate::scene_file::{self, Limits};
+
+/// Strahl: a small, exact, fast Whitted ray tracer.
+#[derive(Debug, Parser)]
+#[command(name = "strahl", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Limits that protect against scenes beyond sane bounds.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LimitArgs {
+    /// Most pixels an image may have.
+    #[arg(long, default_value_t = 1 << 28)]
+    pub max_pixels: u64,
+    /// Most samples per pixel.
+    #[arg(long, default_value_t = 4096)]
+    pub max_spp: u32,
+    /// Most triangles over all meshes.
+    #[arg(long, default_value_t = 20_000_000)]
+    pub max_triangles: u64,
+}
+
+impl LimitArgs {
+    fn limits(&self) -> Limits {
+        Limits {
+            max_pixels: self.max_pixels,
+            max_spp: self.max_spp,
+            max_triangles: self.max_triangles,
+        }
+    }
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene file (or the built-in showcase) to a PNG.
+    Render {
+        /// The scene file; without it the built-in showcase scene is rendered.
+        scene: Option<PathBuf>,
+        /// Output PNG.
+        #[arg(short, long, default_value = "strahl.png")]
+        output: PathBuf,
+        /// Image width (overrides the scene).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Image height (overrides the scene).
+        #[arg(long)]
+        height: Option<u32>,
+        /// Samples per pixel, a square number (overrides the scene).
+        #[arg(long)]
+        spp: Option<u32>,
+        /// Number type of the kernel.
+        #[arg(long, value_enum, default_value = "f32")]
+        precision: Precision,
+        /// Threads (default: every core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Maximum recursion depth (overrides the scene).
+        #[arg(long)]
+        max_depth: Option<u8>,
+        /// Write timing and ray counts as JSON to this file.
+        #[arg(long)]
+        stats_json: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+        /// Limits.
+        #[command(flatten)]
+        limits: LimitArgs,
+    },
+    /// Describe a scene: counts, bounds and the features it uses.
+    Info {
+        /// The scene file.
+        scene: PathBuf,
+        /// Limits.
+        #[command(flatten)]
+        limits: LimitArgs,
+    },
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Info { scene, limits } => {
+            let s = scene_file::load(&scene, &limits.limits())?;
+            print!("{}", crate::info::summary(&s)?);
+            Ok(())
+        }
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            spp,
+            precision,
+            threads,
+            max_depth,
+            stats_json,
+            quiet,
+            limits,
+        } => {
+            let limits = limits.limits();
+            let t0 = Instant::now();
+            let loaded = match &scene {
+                Some(p) => scene_file::load(p, &limits)?,
+                None => scene_file::parse(
+                    scene_file::SHOWCASE,
+                    Path::new("<built-in showcase>"),
+                    &limits,
+                )?,
+            };
+            let w = width.unwrap_or(loaded.image.width);
+            let h = height.unwrap_or(loaded.image.height);
+            if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
+                return Err(Error::Usage(format!(
+                    "--width and --height must be 1 to 65536, not {w} x {h}"
+                )));
+            }
+            if w as u64 * h as u64 > limits.max_pixels {
+                return Err(Error::Limit {
+                    what: format!("{w} x {h} = {} pixels", w as u64 * h as u64),
+                    limit: format!("{} pixels", limits.max_pixels),
+                    flag: "--max-pixels",
+                });
+            }
+            let samples_per_axis = spp.map(|s| scene_file::check_spp(s, &limits)).transpose()?;
+            if let Some(d) = max_depth {
+                if !(1..=16).contains(&d) {
+                    return Err(Error::Usage(format!(
+                        "--max-depth must be 1 to 16, not {d}"
+                    )));
+                }
+            }
+            let parse_seconds = t0.elapsed().as_secs_f64();
+            let opts = RenderOptions {
+                precision,
+                threads,
+                overrides: Overrides {
+                    width,
+                    height,
+                    samples_per_axis,
+                    max_depth,
+                },
+            };
+            let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+                let b = indicatif::ProgressBar::new(0);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} tiles  {elapsed} ETA {eta}  {msg}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                b
+            });
+            let started = Instant::now();
+            let pixels = w as f64 * h as f64;
+            let progress = |done: u64, total: u64| {
+                if let Some(b) = &bar {
+                    b.set_length(total);
+                    b.set_position(done);
+                    let secs = started.elapsed().as_secs_f64().max(1e-9);
+                    let frac = done as f64 / total.max(1) as f64;
+                    b.set_message(format!("{:.2} Mpixel/s", pixels * frac / secs / 1e6));
+                }
+            };
+            let image = render::render(&loaded, &opts, &progress)?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            crate::png::write_rgba(&output, image.width, image.height, &image.rgba)?;
+            let secs = image.render_time.as_secs_f64();
+            let threads_used = if threads == 0 {
+                rayon::current_num_threads()
+            } else {
+                threads
+            };
+            if let Some(path) = stats_json {
+                let r = &image.rays;
+                let json = serde_json::json!({
+                    "width": image.width,
+                    "height": image.height,
+                    "spp": samples_per_axis.map_or(loaded.image.spp, |n| n as u32 * n as u32),
+                    "precision": precision.name(),
+                    "threads": threads_used,
+                    "parse_seconds": parse_seconds,
+                    "prepare_seconds": image.prepare_time.as_secs_f64(),
+                    "render_seconds": secs,
+                    "rays": {"primary": r.primary, "shadow": r.shadow, "reflected": r.reflected, "refracted": r.refracted},
+                });
+                std::fs::write(&path, format!("{json}\n")).map_err(|source| Error::Io {
+                    path: path.clone(),
+                    what: "write the stats",
+                    source,
+                })?;
+            }
+            if !quiet {
+                let r = &image.rays;
+                eprintln!(
+                    "{}: {}x{} {} on {} threads in {:.3} s (prepare {:.3} s): {} primary, {} shadow, {} reflected, {} refracted rays, {:.2} Mrays/s",
+                    output.display(),
+                    image.width,
+                    image.height,
+                    precision.name(),
+                    threads_used,
+                    secs,
+                    image.prepare_time.as_secs_f64(),
+                    r.primary,
+                    r.shadow,
+                    r.reflected,
+                    r.refracted,
+                    r.total() as f64 / secs.max(1e-9) / 1e6
+                );
+            }
+            Ok(())
+        }
+    }
+}
