@@ -1157,13 +1157,15 @@ impl Resolver<'_> {
             "disk" => &["centre", "normal", "radius"],
             "mesh" => &["mesh"],
             "group" => &["children"],
-            other => return Err(self.invalid(
-                d.kind.span().start,
-                "objects.type",
-                &format!(
+            other => {
+                return Err(self.invalid(
+                    d.kind.span().start,
+                    "objects.type",
+                    &format!(
                     "plane, sphere, cylinder, ellipsoid, box, disk, mesh or group (not `{other}`)"
                 ),
-            )),
+                ))
+            }
         };
         let present = [
             ("centre", d.centre.is_some()),

@@ -1,0 +1,265 @@
+//! The `strahl` binary: every error class gives a message that names the place, a non-zero
+//! exit status, and writes no file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn strahl() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_strahl"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("strahl-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+const GOOD: &str = r#"
+[image]
+width = 16
+height = 12
+
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40
+
+[[lights]]
+type = "point"
+position = [3.0, 5.0, 3.0]
+
+[materials.red]
+diffuse = [0.8, 0.1, 0.1]
+
+[[objects]]
+type = "sphere"
+radius = 1.0
+material = "red"
+"#;
+
+/// Runs `render` on `text` and returns (success, stderr, whether the PNG exists).
+fn render_text(name: &str, text: &str, extra: &[&str]) -> (bool, String, bool) {
+    let dir = scratch(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).expect("write scene");
+    let out = dir.join("out.png");
+    let o = strahl()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .expect("runs");
+    let leftovers = std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    // Nothing half-written either: only the scene (and on success the PNG) is in the folder.
+    assert!(leftovers <= 2, "{name}: stray files in {}", dir.display());
+    (o.status.success(), err, out.exists())
+}
+
+fn assert_fails(name: &str, text: &str, extra: &[&str], needles: &[&str]) {
+    let (ok, err, written) = render_text(name, text, extra);
+    assert!(!ok, "{name}: should fail");
+    assert!(!written, "{name}: wrote a file");
+    for n in needles {
+        assert!(err.contains(n), "{name}: `{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn good_scene_renders_and_writes_stats() {
+    let dir = scratch("good");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, GOOD).expect("write");
+    let out = dir.join("out.png");
+    let stats = dir.join("stats.json");
+    let o = strahl()
+        .args(["render", "--quiet", "--stats-json"])
+        .arg(&stats)
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "--quiet printed something");
+    let img = image::open(&out).expect("png").to_rgba8();
+    assert_eq!(img.dimensions(), (16, 12));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).expect("stats")).expect("json");
+    assert_eq!(json["width"], 16);
+    assert_eq!(json["rays"]["primary"], 16 * 12);
+    assert!(json["render_seconds"].as_f64().expect("seconds") >= 0.0);
+}
+
+#[test]
+fn syntax_error_names_line_and_column() {
+    let text = GOOD.replace("fov = 40", "fov = = 40");
+    assert_fails("syntax", &text, &[], &["scene.toml:", "expected"]);
+    let (_, err, _) = render_text("syntax2", &text, &[]);
+    let line = GOOD
+        .lines()
+        .position(|l| l.starts_with("fov"))
+        .expect("fov line")
+        + 1;
+    assert!(err.contains(&format!(":{line}:")), "{err}");
+}
+
+#[test]
+fn unknown_keys_are_rejected_by_name() {
+    let text = GOOD.replace("radius = 1.0", "radius = 1.0\nradious = 2.0");
+    assert_fails("unknown-key", &text, &[], &["radious"]);
+    let text = GOOD.replace("[image]", "[image]\nwidht = 3");
+    assert_fails("unknown-key2", &text, &[], &["widht"]);
+}
+
+#[test]
+fn wrong_types_are_errors_with_a_place() {
+    let text = GOOD.replace("width = 16", "width = \"sixteen\"");
+    assert_fails("type", &text, &[], &["scene.toml:3:"]);
+}
+
+#[test]
+fn unknown_material_and_mesh_are_named() {
+    let text = GOOD.replace("material = \"red\"", "material = \"blue\"");
+    assert_fails("material", &text, &[], &["no material named `blue`"]);
+    let text =
+        format!("{GOOD}\n[[objects]]\ntype = \"mesh\"\nmesh = \"teapot\"\nmaterial = \"red\"\n");
+    assert_fails("mesh", &text, &[], &["no mesh named `teapot`"]);
+}
+
+#[test]
+fn missing_files_are_named_with_the_line_that_refers_to_them() {
+    let text = format!("{GOOD}\n[meshes.bunny]\nfile = \"nowhere/bunny.obj\"\n");
+    let line = text
+        .lines()
+        .position(|l| l.contains("nowhere"))
+        .expect("line")
+        + 1;
+    assert_fails(
+        "missing-mesh",
+        &text,
+        &[],
+        &["nowhere/bunny.obj", &format!("scene.toml:{line}:")],
+    );
+    let text = format!("{GOOD}\n[maps.wood]\ntype = \"bitmap\"\nfile = \"wood.png\"\n");
+    assert_fails("missing-texture", &text, &[], &["wood.png"]);
+    let (ok, err, _) = render_text("missing-scene", GOOD, &[]);
+    assert!(ok, "{err}");
+    let o = strahl()
+        .args([
+            "render",
+            "/nonexistent/scene.toml",
+            "-o",
+            "/tmp/strahl-never.png",
+        ])
+        .output()
+        .expect("runs");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/scene.toml"));
+    assert!(!Path::new("/tmp/strahl-never.png").exists());
+}
+
+#[test]
+fn out_of_range_values_name_the_field() {
+    let cases = [
+        (
+            "radius",
+            GOOD.replace("radius = 1.0", "radius = -1.0"),
+            "radius",
+        ),
+        ("fov", GOOD.replace("fov = 40", "fov = 180"), "camera.fov"),
+        ("fov0", GOOD.replace("fov = 40", "fov = 0"), "camera.fov"),
+        (
+            "ior",
+            GOOD.replace(
+                "diffuse = [0.8, 0.1, 0.1]",
+                "diffuse = [0.8, 0.1, 0.1]\nior = 0.0",
+            ),
+            "ior",
+        ),
+        (
+            "nan",
+            GOOD.replace("radius = 1.0", "radius = nan"),
+            "radius",
+        ),
+        (
+            "nan-colour",
+            GOOD.replace("[0.8, 0.1, 0.1]", "[0.8, nan, 0.1]"),
+            "diffuse",
+        ),
+        (
+            "light",
+            GOOD.replace("type = \"point\"", "type = \"laser\""),
+            "lights.type",
+        ),
+    ];
+    for (name, text, field) in cases {
+        assert_fails(name, &text, &[], &[field, "expected"]);
+    }
+}
+
+#[test]
+fn limits_name_the_flag_that_raises_them() {
+    assert_fails("spp", GOOD, &["--spp", "4900"], &["--max-spp"]);
+    assert_fails(
+        "pixels",
+        GOOD,
+        &["--width", "60000", "--height", "60000"],
+        &["--max-pixels"],
+    );
+    let text = GOOD
+        .replace("width = 16", "width = 20000")
+        .replace("height = 12", "height = 20000");
+    assert_fails("pixels-file", &text, &[], &["--max-pixels"]);
+    let dir = scratch("tris");
+    let obj = dir.join("tri.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n",
+    )
+    .expect("obj");
+    let text = format!("{GOOD}\n[meshes.m]\nfile = \"{}\"\n", obj.display());
+    assert_fails(
+        "triangles",
+        &text,
+        &["--max-triangles", "1"],
+        &["--max-triangles"],
+    );
+    assert_fails("spp-square", GOOD, &["--spp", "3"], &["square"]);
+}
+
+#[test]
+fn info_reports_counts_and_features() {
+    let o = strahl()
+        .args(["info"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/whitted.toml"))
+        .output()
+        .expect("runs");
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("objects    6"), "{s}");
+    assert!(s.contains("lights     1"), "{s}");
+    assert!(
+        s.contains("reflection") && s.contains("refraction") && s.contains("shadows"),
+        "{s}"
+    );
+}
+
+#[test]
+fn default_scene_renders_without_a_file() {
+    let dir = scratch("default");
+    let out = dir.join("s.png");
+    let o = strahl()
+        .args(["render", "--width", "40", "--height", "30", "--quiet", "-o"])
+        .arg(&out)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        image::open(&out).expect("png").to_rgba8().dimensions(),
+        (40, 30)
+    );
+}

@@ -1,0 +1,93 @@
+//! Golden images: every scene in scenes/ rendered at 64×48.
+//!
+//! - f64 against the stored golden image (itself an f64 render): at most 0.1 % of pixels off
+//!   by more than 1/255 (libm makes f64 identical on every target; the slack is for a libm
+//!   update that moves a last bit).
+//! - f32 against f64: within 1/255 on 99.9 % of pixels (measured: at most 1 pixel of 3072
+//!   over 1/255 on any scene).
+//! - fixed against f64: bounds measured on these scenes (see `FIXED_*` below).
+//!
+//! `STRAHL_BLESS=1 cargo test -p strahl-tests --test golden` rewrites the golden images.
+
+use strahl_host::render::Precision;
+use strahl_tests::{difference, render_scene, root};
+
+const W: u32 = 64;
+const H: u32 = 48;
+const SCENES: &[&str] = &[
+    "whitted",
+    "primitives",
+    "castle",
+    "reflections",
+    "checkerboard",
+    "glass",
+    "bunny",
+    "textures",
+    "lights",
+    "showcase",
+];
+
+/// Largest share of pixels off by more than 8/255 in fixed point against f64 over these scenes
+/// at 64×48. Measured worst: castle 3.3 % (whitted 1.8 %). Q16.16's step of 1.5e-5 moves
+/// silhouettes, shadow edges and checker edges seen at grazing angles by a pixel where a
+/// pixel is a few thousandths of a unit wide; the bound is the worst measured plus headroom.
+const FIXED_FRAC_OVER_8: f64 = 0.04;
+/// Smallest PSNR of fixed point against f64 on these scenes. Measured worst: glass 30.9 dB.
+const FIXED_MIN_PSNR_DB: f64 = 30.0;
+
+fn golden_path(name: &str) -> std::path::PathBuf {
+    root()
+        .join("tests/images/scenes")
+        .join(format!("{name}.png"))
+}
+
+#[test]
+fn f64_matches_golden_images() {
+    let bless = std::env::var_os("STRAHL_BLESS").is_some();
+    for name in SCENES {
+        let img = render_scene(name, Precision::F64, W, H, 2);
+        let path = golden_path(name);
+        if bless {
+            strahl_host::png::write_rgba(&path, W, H, &img.rgba).expect("bless");
+            continue;
+        }
+        let (w, h, golden) = strahl_host::png::read_rgba(&path)
+            .expect("golden image exists (run with STRAHL_BLESS=1)");
+        assert_eq!((w, h), (W, H));
+        let d = difference(&img.rgba, &golden);
+        assert!(d.frac_over_1 <= 0.001, "{name}: {d:?}");
+    }
+}
+
+#[test]
+fn f32_is_within_one_step_of_f64() {
+    for name in SCENES {
+        let a = render_scene(name, Precision::F64, W, H, 2);
+        let b = render_scene(name, Precision::F32, W, H, 2);
+        let d = difference(&a.rgba, &b.rgba);
+        eprintln!("f32 vs f64 {name}: {d:?}");
+        assert!(d.frac_over_1 <= 0.001, "{name}: {d:?}");
+    }
+}
+
+#[test]
+fn fixed_is_within_its_measured_bound_of_f64() {
+    for name in SCENES {
+        let a = render_scene(name, Precision::F64, W, H, 2);
+        let b = render_scene(name, Precision::Fixed, W, H, 2);
+        let d = difference(&a.rgba, &b.rgba);
+        eprintln!("fixed vs f64 {name}: {d:?}");
+        assert!(d.frac_over_8 <= FIXED_FRAC_OVER_8, "{name}: {d:?}");
+        assert!(d.psnr_db >= FIXED_MIN_PSNR_DB, "{name}: {d:?}");
+    }
+}
+
+#[test]
+fn thread_count_does_not_change_the_bytes() {
+    for name in ["whitted", "bunny", "glass"] {
+        let one = render_scene(name, Precision::F32, 97, 61, 1);
+        let two = render_scene(name, Precision::F32, 97, 61, 2);
+        assert!(one.rgba == two.rgba, "{name}: 1 and 2 threads differ");
+        assert_eq!(one.rays, two.rays);
+    }
+}
