@@ -499,6 +499,9 @@ pub struct Object {
     pub transform: Affine,
 }
 
+/// Eye, target, up and vertical field of view in degrees.
+pub type CameraSpec = ([f64; 3], [f64; 3], [f64; 3], f64);
+
 /// A scene loaded and resolved: everything the kernel needs, in `f64`, owned.
 #[derive(Clone, Debug)]
 pub struct LoadedScene {
@@ -507,7 +510,7 @@ pub struct LoadedScene {
     /// Image settings.
     pub image: ImageDesc,
     /// Eye, target, up and vertical fov.
-    pub camera: ([f64; 3], [f64; 3], [f64; 3], f64),
+    pub camera: CameraSpec,
     /// Ambient light colour times intensity.
     pub ambient: [f64; 3],
     /// Lights.
@@ -687,11 +690,7 @@ impl Resolver<'_> {
         })
     }
 
-    fn camera(
-        &self,
-        c: &CameraDesc,
-        img: &ImageDesc,
-    ) -> Result<([f64; 3], [f64; 3], [f64; 3], f64), Error> {
+    fn camera(&self, c: &CameraDesc, img: &ImageDesc) -> Result<CameraSpec, Error> {
         if !finite3(&c.position) || !finite3(&c.look_at) || !finite3(&c.up) {
             return Err(self.invalid(0, "camera", "finite position, look_at and up"));
         }
@@ -1258,7 +1257,7 @@ impl Resolver<'_> {
                         let axis = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
                         let height =
                             (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-                        if !(height > 0.0) {
+                        if height.is_nan() || height <= 0.0 {
                             return Err(self.invalid(
                                 span,
                                 &field("to"),

@@ -104,8 +104,8 @@ impl Affine {
         r[2][0] = c02 * inv_det;
         r[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) * inv_det;
         r[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) * inv_det;
-        for i in 0..3 {
-            r[i][3] = -(r[i][0] * m[0][3] + r[i][1] * m[1][3] + r[i][2] * m[2][3]);
+        for row in r.iter_mut() {
+            row[3] = -(row[0] * m[0][3] + row[1] * m[1][3] + row[2] * m[2][3]);
         }
         Ok(Affine { rows: r })
     }

@@ -139,12 +139,10 @@ mod tests {
                         let dx = (x + 0.5).abs().min((x - 0.6).abs());
                         let dy = (y + 0.3).abs().min((y - 0.3).abs());
                         let dz = (z + 0.4).abs().min((z - 0.4).abs());
-                        let inside = x >= -0.5 - 1e-3
-                            && x <= 0.6 + 1e-3
-                            && y >= -0.3 - 1e-3
-                            && y <= 0.3 + 1e-3
-                            && z >= -0.4 - 1e-3
-                            && z <= 0.4 + 1e-3;
+                        let e = 1e-3;
+                        let inside = (-0.5 - e..=0.6 + e).contains(&x)
+                            && (-0.3 - e..=0.3 + e).contains(&y)
+                            && (-0.4 - e..=0.4 + e).contains(&z);
                         if inside {
                             dx.min(dy).min(dz)
                         } else {
