@@ -345,3 +345,182 @@ pub fn render_tile<R: Real>(
     }
     Ok(tracer.counts)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::light::{Light, LightKind};
+    use crate::scene::{Object, Settings};
+    use crate::shape::{Cylinder, Plane, Shape, Sphere};
+
+    macro_rules! render_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                fn settings() -> Settings<R> {
+                    Settings {
+                        camera: Camera::look_at(
+                            [0.0, 1.0, 4.0],
+                            [0.0; 3],
+                            [0.0, 1.0, 0.0],
+                            50.0,
+                            12,
+                            9,
+                        )
+                        .unwrap(),
+                        background: Vec3::from_f64(0.2, 0.4, 0.6),
+                        background_alpha: R::ONE,
+                        ambient: Vec3::splat(R::from_f64(0.1)),
+                        samples_per_axis: 2,
+                        max_depth: 6,
+                    }
+                }
+
+                fn light() -> Light<R> {
+                    Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(2.0, 3.0, 2.0),
+                        },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        shadows: true,
+                    }
+                }
+
+                fn render_f32(scene: &Scene<'_, R>) -> [f32; 12 * 9 * 4] {
+                    let mut px = [0f32; 12 * 9 * 4];
+                    let mut f = FrameMut::from_f32(&mut px, 12, 9).unwrap();
+                    render_tile(scene, Tile::from_xywh(0, 0, 12, 9).unwrap(), &mut f).unwrap();
+                    px
+                }
+
+                #[test]
+                fn empty_scene_renders_the_background() {
+                    let s = Scene::new(&[], &[], &[], &[], &[], settings()).unwrap();
+                    let px = render_f32(&s);
+                    for p in px.chunks_exact(4) {
+                        assert!(
+                            (p[0] as f64 - 0.2).abs() < 1e-3 && (p[2] as f64 - 0.6).abs() < 1e-3,
+                            "{p:?}"
+                        );
+                        assert_eq!(p[3], 1.0);
+                    }
+                    let mut clear = settings();
+                    clear.background_alpha = R::ZERO;
+                    let s = Scene::new(&[], &[], &[], &[], &[], clear).unwrap();
+                    assert!(
+                        render_f32(&s).iter().all(|&v| v == 0.0),
+                        "transparent background is all zero"
+                    );
+                }
+
+                #[test]
+                fn bad_input_is_a_typed_error() {
+                    let m = [Material::matte(Vec3::ONE)];
+                    let sphere =
+                        |c: Vec3<R>, r: R| [Object::new(Shape::Sphere(Sphere::new(c, r)), 0)];
+                    let ok = settings();
+                    assert_eq!(
+                        Scene::new(&sphere(Vec3::ZERO, R::ZERO), &[], &m, &[], &[], ok).err(),
+                        Some(Error::NotPositive)
+                    );
+                    assert_eq!(
+                        Scene::new(&sphere(Vec3::ZERO, -R::ONE), &[], &m, &[], &[], ok).err(),
+                        Some(Error::NotPositive)
+                    );
+                    let o = [Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)),
+                        1,
+                    )];
+                    assert_eq!(
+                        Scene::new(&o, &[], &m, &[], &[], ok).err(),
+                        Some(Error::IndexOutOfRange)
+                    );
+                    let o = [Object::new(Shape::Mesh(0), 0)];
+                    assert_eq!(
+                        Scene::new(&o, &[], &m, &[], &[], ok).err(),
+                        Some(Error::IndexOutOfRange)
+                    );
+                    let o = [Object::new(
+                        Shape::Cylinder(Cylinder::new(R::ONE, R::ZERO, true)),
+                        0,
+                    )];
+                    assert_eq!(
+                        Scene::new(&o, &[], &m, &[], &[], ok).err(),
+                        Some(Error::NotPositive)
+                    );
+                    let dark = [Light {
+                        kind: LightKind::Directional {
+                            direction: Vec3::ZERO,
+                        },
+                        ..light()
+                    }];
+                    assert_eq!(
+                        Scene::new(&[], &[], &m, &[], &dark, ok).err(),
+                        Some(Error::ZeroVector)
+                    );
+                    let mut bad = m;
+                    bad[0].ior = R::ZERO;
+                    assert_eq!(
+                        Scene::new(&[], &[], &bad, &[], &[], ok).err(),
+                        Some(Error::IndexOfRefraction)
+                    );
+                    let mut s0 = ok;
+                    s0.samples_per_axis = 0;
+                    assert_eq!(
+                        Scene::new(&[], &[], &m, &[], &[], s0).err(),
+                        Some(Error::NotPositive)
+                    );
+                    s0.samples_per_axis = 17;
+                    assert_eq!(
+                        Scene::new(&[], &[], &m, &[], &[], s0).err(),
+                        Some(Error::TooLarge)
+                    );
+                }
+
+                #[test]
+                fn mirror_glass_and_grazing_planes_give_finite_output() {
+                    let mut glass = Material::matte(Vec3::ZERO);
+                    glass.transmission = Vec3::ONE;
+                    glass.reflection = Vec3::ONE;
+                    glass.ior = R::from_f64(1.5);
+                    glass.fresnel = true;
+                    let mut mirror = Material::matte(Vec3::splat(R::from_f64(0.1)));
+                    mirror.reflection = Vec3::splat(R::from_f64(0.9));
+                    let m = [Material::matte(Vec3::splat(R::HALF)), glass, mirror];
+                    let plane = Plane::new(Vec3::Y, R::ZERO).unwrap();
+                    // A second plane through the camera's eye level: rays run parallel to it.
+                    let level = Plane::new(Vec3::Y, -R::ONE).unwrap();
+                    let o = [
+                        Object::new(Shape::Plane(plane), 0),
+                        Object::new(Shape::Plane(level), 2),
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(-0.5, 0.5, 0.0), R::HALF)),
+                            1,
+                        ),
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(0.6, 0.5, 0.0), R::HALF)),
+                            2,
+                        ),
+                        // Coincident with the first plane.
+                        Object::new(Shape::Plane(plane), 2),
+                    ];
+                    let lights = [light()];
+                    let s = Scene::new(&o, &[], &m, &[], &lights, settings()).unwrap();
+                    assert!(s.features().transparent_shadows && s.features().reflection);
+                    let px = render_f32(&s);
+                    assert!(
+                        px.iter().all(|v| v.is_finite() && *v >= 0.0),
+                        "non-finite or negative output"
+                    );
+                }
+            }
+        };
+    }
+    render_tests!(tests_f32, f32);
+    render_tests!(tests_f64, f64);
+    render_tests!(tests_fixed, crate::Fixed);
+}

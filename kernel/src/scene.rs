@@ -271,8 +271,10 @@ impl<'a, R: Real> Scene<'a, R> {
         if materials.len() > u16::MAX as usize || meshes.len() > u32::MAX as usize {
             return Err(Error::TooLarge);
         }
-        if !(1..=16).contains(&settings.samples_per_axis) || !(1..=16).contains(&settings.max_depth)
-        {
+        if settings.samples_per_axis == 0 || settings.max_depth == 0 {
+            return Err(Error::NotPositive);
+        }
+        if settings.samples_per_axis > 16 || settings.max_depth > 16 {
             return Err(Error::TooLarge);
         }
         if !settings.background.is_finite()

@@ -75,3 +75,7 @@ pub fn difference(a: &[u8], b: &[u8]) -> Difference {
         },
     }
 }
+
+/// The README's Rust examples, compiled and run as doc tests.
+#[doc = include_str!("../../README.md")]
+pub mod readme {}
