@@ -82,6 +82,19 @@ pub enum Command {
         #[command(flatten)]
         limits: LimitArgs,
     },
+    /// Compare two images: RMSE, PSNR, largest error, share of pixels off by > 1/255 and > 8/255.
+    Compare {
+        /// First image.
+        a: PathBuf,
+        /// Second image.
+        b: PathBuf,
+        /// Only this rectangle: x,y,width,height in pixels (repeatable).
+        #[arg(long)]
+        region: Vec<crate::compare::Region>,
+        /// Print the metrics as JSON on the last line.
+        #[arg(long)]
+        json: bool,
+    },
     /// Describe a scene: counts, bounds and the features it uses.
     Info {
         /// The scene file.
@@ -95,6 +108,7 @@ pub enum Command {
 /// Runs the command line; returns the process exit code.
 pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
+        Command::Compare { a, b, region, json } => compare(&a, &b, &region, json),
         Command::Info { scene, limits } => {
             let s = scene_file::load(&scene, &limits.limits())?;
             print!("{}", crate::info::summary(&s)?);
@@ -228,4 +242,57 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
     }
+}
+
+fn compare(
+    a: &Path,
+    b: &Path,
+    regions: &[crate::compare::Region],
+    json: bool,
+) -> Result<(), Error> {
+    let (wa, ha, pa) = crate::png::read_rgba(a)?;
+    let (wb, hb, pb) = crate::png::read_rgba(b)?;
+    if (wa, ha) != (wb, hb) {
+        return Err(Error::Usage(format!(
+            "{} is {wa}x{ha} but {} is {wb}x{hb}: images must have the same size",
+            a.display(),
+            b.display()
+        )));
+    }
+    let wanted: Vec<Option<crate::compare::Region>> = if regions.is_empty() {
+        vec![None]
+    } else {
+        regions.iter().copied().map(Some).collect()
+    };
+    for r in wanted {
+        let m = crate::compare::compare(&pa, &pb, wa, ha, r).ok_or_else(|| {
+            Error::Usage(format!("region {r:?} lies outside the {wa}x{ha} image"))
+        })?;
+        let label = r.map_or("image".to_string(), |r| {
+            format!("region {},{},{},{}", r.x, r.y, r.width, r.height)
+        });
+        if json {
+            let v = serde_json::json!({
+                "rmse": m.rmse,
+                "psnr_db": if m.psnr_db.is_finite() { serde_json::json!(m.psnr_db) } else { serde_json::json!("inf") },
+                "max_abs": m.max_abs,
+                "frac_over_1": m.frac_over_1,
+                "frac_over_8": m.frac_over_8,
+            });
+            println!("{v}");
+        } else {
+            println!(
+                "{label}: rmse {:.3}/255, psnr {:.2} dB, max {}/255, {:.3}% > 1/255, {:.3}% > 8/255, mean A-B [{:+.2}, {:+.2}, {:+.2}]/255",
+                m.rmse,
+                m.psnr_db,
+                m.max_abs,
+                100.0 * m.frac_over_1,
+                100.0 * m.frac_over_8,
+                m.mean_diff[0],
+                m.mean_diff[1],
+                m.mean_diff[2]
+            );
+        }
+    }
+    Ok(())
 }

@@ -15,6 +15,7 @@
 //! ```
 
 pub mod cli;
+pub mod compare;
 pub mod error;
 pub mod info;
 pub mod kernel_scene;
