@@ -181,14 +181,12 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 b
             });
             let started = Instant::now();
-            let pixels = w as f64 * h as f64;
-            let progress = |done: u64, total: u64| {
+            let progress = |done: u64, total: u64, rays: u64| {
                 if let Some(b) = &bar {
                     b.set_length(total);
                     b.set_position(done);
                     let secs = started.elapsed().as_secs_f64().max(1e-9);
-                    let frac = done as f64 / total.max(1) as f64;
-                    b.set_message(format!("{:.2} Mpixel/s", pixels * frac / secs / 1e6));
+                    b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
                 }
             };
             let image = render::render(&loaded, &opts, &progress)?;

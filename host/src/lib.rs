@@ -9,7 +9,7 @@
 //!     threads: 0,
 //!     overrides: Default::default(),
 //! };
-//! let image = render::render(&scene, &opts, &|_, _| {})?;
+//! let image = render::render(&scene, &opts, &|_, _, _| {})?;
 //! strahl_host::png::write_rgba("whitted.png".as_ref(), image.width, image.height, &image.rgba)?;
 //! # Ok::<(), strahl_host::Error>(())
 //! ```

@@ -64,11 +64,11 @@ pub struct RenderOptions {
     pub overrides: Overrides,
 }
 
-/// Renders a scene; `progress(done, total)` is called as tiles finish.
+/// Renders a scene; `progress(tiles_done, tiles_total, rays_so_far)` is called as tiles finish.
 pub fn render(
     scene: &LoadedScene,
     opts: &RenderOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
     match opts.precision {
         Precision::F32 => render_as::<f32>(scene, opts, progress),
@@ -80,7 +80,7 @@ pub fn render(
 fn render_as<R: Real>(
     scene: &LoadedScene,
     opts: &RenderOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
     let t0 = Instant::now();
     let data = KernelData::<R>::new(scene, &opts.overrides)?;
@@ -99,6 +99,7 @@ fn render_as<R: Real>(
         .collect();
     let total = tiles.len() as u64;
     let done = AtomicU64::new(0);
+    let rays_done = AtomicU64::new(0);
     let t1 = Instant::now();
     let result = data.with_scene(scene, |s| {
         pool.install(|| {
@@ -108,7 +109,9 @@ fn render_as<R: Real>(
                     let mut buf = vec![0u8; tile.width as usize * tile.height as usize * 4];
                     let mut frame = FrameMut::from_bytes(&mut buf, tile.width, tile.height)?;
                     let counts = render_tile(s, tile, &mut frame)?;
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                    let rays =
+                        rays_done.fetch_add(counts.total(), Ordering::Relaxed) + counts.total();
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total, rays);
                     Ok::<_, strahl::Error>((tile, buf, counts))
                 })
                 .collect::<Result<Vec<_>, _>>()

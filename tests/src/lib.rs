@@ -32,7 +32,7 @@ pub fn render_scene(
             max_depth: None,
         },
     };
-    render(&scene, &opts, &|_, _| {}).expect("renders")
+    render(&scene, &opts, &|_, _, _| {}).expect("renders")
 }
 
 /// How two RGBA8 images differ (colour channels only).

@@ -29,6 +29,6 @@ fn scene_format_example_parses_and_renders() {
             max_depth: None,
         },
     };
-    let img = render(&scene, &opts, &|_, _| {}).expect("renders");
+    let img = render(&scene, &opts, &|_, _, _| {}).expect("renders");
     assert_eq!(img.rgba.len(), 32 * 24 * 4);
 }

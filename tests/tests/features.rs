@@ -66,7 +66,9 @@ fn cases() -> Vec<(&'static str, String)> {
     let material = |m: &str| {
         format!("{POINT}\n[materials.test]\n{m}\n\n[[objects]]\ntype = \"sphere\"\ncentre = [0.0, 0.7, 0.0]\nradius = 0.7\nmaterial = \"test\"\n\n[[objects]]\ntype = \"box\"\nmin = [0.9, 0.0, -1.5]\nmax = [1.4, 1.2, -1.0]\nmaterial = \"red\"\n")
     };
-    let light = |l: &str| format!("{l}\n[[objects]]\ntype = \"sphere\"\ncentre = [0.0, 0.7, 0.0]\nradius = 0.7\nmaterial = \"red\"\n");
+    let light = |l: &str| {
+        format!("{l}\n[[objects]]\ntype = \"sphere\"\ncentre = [0.0, 0.7, 0.0]\nradius = 0.7\nmaterial = \"red\"\n")
+    };
     let map = |m: &str, slot: &str| {
         format!("{POINT}\n{m}\n[materials.test]\n{slot}\n\n[[objects]]\ntype = \"sphere\"\ncentre = [-0.8, 0.7, 0.0]\nradius = 0.7\nmaterial = \"test\"\n\n[[objects]]\ntype = \"box\"\nmin = [0.2, 0.0, -0.5]\nmax = [1.4, 1.2, 0.5]\nrotate = [0.0, 20.0, 0.0]\nmaterial = \"test\"\n")
     };
@@ -115,7 +117,7 @@ fn render_case(text: &str, precision: Precision) -> Rendered {
             ..Default::default()
         },
     };
-    render(&scene, &opts, &|_, _| {}).expect("renders")
+    render(&scene, &opts, &|_, _, _| {}).expect("renders")
 }
 
 #[test]
@@ -125,15 +127,21 @@ fn every_feature_matches_its_golden_image_in_all_three_types() {
     for (name, tail) in cases() {
         let text = format!("{HEAD}{tail}");
         let f64_img = render_case(&text, Precision::F64);
-        let path = root().join("tests/images/features").join(format!("{name}.png"));
+        let path = root()
+            .join("tests/images/features")
+            .join(format!("{name}.png"));
         if bless {
             strahl_host::png::write_rgba(&path, W, H, &f64_img.rgba).expect("bless");
         }
-        let (_, _, golden) = strahl_host::png::read_rgba(&path).expect("golden image (bless with STRAHL_BLESS=1)");
+        let (_, _, golden) =
+            strahl_host::png::read_rgba(&path).expect("golden image (bless with STRAHL_BLESS=1)");
         let d64 = difference(&f64_img.rgba, &golden);
         let d32 = difference(&render_case(&text, Precision::F32).rgba, &f64_img.rgba);
         let dfx = difference(&render_case(&text, Precision::Fixed).rgba, &f64_img.rgba);
-        eprintln!("{name:28} f32 {:.4} >1, fixed {:.4} >8, {:.1} dB", d32.frac_over_1, dfx.frac_over_8, dfx.psnr_db);
+        eprintln!(
+            "{name:28} f32 {:.4} >1, fixed {:.4} >8, {:.1} dB",
+            d32.frac_over_1, dfx.frac_over_8, dfx.psnr_db
+        );
         if d64.frac_over_1 > 0.001 {
             failures.push(format!("{name}: f64 vs golden {d64:?}"));
         }
