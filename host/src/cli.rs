@@ -95,6 +95,27 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Shoot the primary rays of the Embree harness (../shared/peers/embree_bench.c) at a mesh
+    /// on one thread: build time, memory, Mrays/s single and coherent, hit count.
+    Raybench {
+        /// A Wavefront OBJ mesh.
+        mesh: PathBuf,
+        /// Image width (rays per row).
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        /// Image height.
+        #[arg(long, default_value_t = 1024)]
+        height: u32,
+        /// Timed passes per path (the median is reported).
+        #[arg(long, default_value_t = 9)]
+        passes: usize,
+        /// Timed BVH builds (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        builds: usize,
+        /// Print the figures as JSON on the last line.
+        #[arg(long)]
+        json: bool,
+    },
     /// Describe a scene: counts, bounds and the features it uses.
     Info {
         /// The scene file.
@@ -109,6 +130,38 @@ pub enum Command {
 pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Compare { a, b, region, json } => compare(&a, &b, &region, json),
+        Command::Raybench {
+            mesh,
+            width,
+            height,
+            passes,
+            builds,
+            json,
+        } => {
+            if width == 0 || height == 0 || width as u64 * height as u64 > 1 << 26 {
+                return Err(Error::Usage(format!(
+                    "--width and --height must give 1 to 2^26 rays, not {width} x {height}"
+                )));
+            }
+            let r = crate::raybench::run(&mesh, width, height, passes, builds)?;
+            println!(
+                "{}: {} triangles, build {:.4} s, {:.1} bytes/triangle, single {:.2} Mrays/s, coherent {:.2} Mrays/s, hits {} of {} (primID sum {}, t sum {:.6e})",
+                mesh.display(),
+                r.triangles,
+                r.build_seconds,
+                r.bytes_per_triangle,
+                r.mrays_per_second,
+                r.coherent_mrays_per_second,
+                r.hits,
+                width as u64 * height as u64,
+                r.prim_sum,
+                r.t_sum
+            );
+            if json {
+                println!("{}", serde_json::to_string(&r).unwrap_or_default());
+            }
+            Ok(())
+        }
         Command::Info { scene, limits } => {
             let s = scene_file::load(&scene, &limits.limits())?;
             print!("{}", crate::info::summary(&s)?);

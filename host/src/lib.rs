@@ -21,6 +21,7 @@ pub mod info;
 pub mod kernel_scene;
 pub mod mesh;
 pub mod png;
+pub mod raybench;
 pub mod render;
 pub mod scene_file;
 pub mod texture;

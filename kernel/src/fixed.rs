@@ -222,6 +222,15 @@ impl Real for Fixed {
         Fixed::from_bits(srgb::decode_fixed(byte))
     }
     #[inline]
+    fn edge_functions(a: [Self; 2], b: [Self; 2], c: [Self; 2]) -> (Self, Self, Self) {
+        // Rounded products could lose the sign of a small edge value: always exact.
+        (
+            Self::diff_of_products(c[0], b[1], c[1], b[0]),
+            Self::diff_of_products(a[0], c[1], a[1], c[0]),
+            Self::diff_of_products(b[0], a[1], b[1], a[0]),
+        )
+    }
+    #[inline]
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
         // Both products are exact in i64 (|raw| < 2^31, so each is below 2^62).
         let exact = (a.to_bits() as i64) * (b.to_bits() as i64)

@@ -79,6 +79,25 @@ pub trait Real:
     fn min(self, other: Self) -> Self;
     /// The larger of two values (a NaN operand loses).
     fn max(self, other: Self) -> Self;
+    /// `if self > other { self } else { other }`: one instruction on most targets, for hot
+    /// paths whose operands are never NaN (the slab test). With a NaN it returns `other`.
+    #[inline]
+    fn max_fast(self, other: Self) -> Self {
+        if self > other {
+            self
+        } else {
+            other
+        }
+    }
+    /// `if self < other { self } else { other }`; see [`Real::max_fast`].
+    #[inline]
+    fn min_fast(self, other: Self) -> Self {
+        if self < other {
+            self
+        } else {
+            other
+        }
+    }
     /// `self` raised to `exponent` for `self` in [0, 1] (Phong lobes). Fixed point rounds the
     /// exponent to the nearest integer and squares repeatedly.
     fn pow_unit(self, exponent: Self) -> Self;
@@ -91,6 +110,26 @@ pub trait Real:
     /// `a * b - c * d` with its sign exact: the edge functions of the watertight triangle test
     /// need it (Woop et al. 2013 fall back to double precision when an edge is zero).
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self;
+
+    /// The three 2D edge functions of the watertight test for sheared vertices `a`, `b`, `c`:
+    /// (c × b, a × c, b × a). Floats compute them in their own precision and redo them exactly
+    /// only when one is zero (Woop et al. 2013, §3): a nonzero value computed by the same
+    /// formula for both triangles of a shared edge is exactly negated, so no ray slips through.
+    #[inline]
+    fn edge_functions(a: [Self; 2], b: [Self; 2], c: [Self; 2]) -> (Self, Self, Self) {
+        let u = c[0] * b[1] - c[1] * b[0];
+        let v = a[0] * c[1] - a[1] * c[0];
+        let w = b[0] * a[1] - b[1] * a[0];
+        if u == Self::ZERO || v == Self::ZERO || w == Self::ZERO {
+            (
+                Self::diff_of_products(c[0], b[1], c[1], b[0]),
+                Self::diff_of_products(a[0], c[1], a[1], c[0]),
+                Self::diff_of_products(b[0], a[1], b[1], a[0]),
+            )
+        } else {
+            (u, v, w)
+        }
+    }
 
     /// `self` clamped to [`lo`, `hi`].
     #[inline]

@@ -58,14 +58,11 @@ impl<R: Real> Vec3<R> {
     pub fn to_f64(self) -> [f64; 3] {
         [self.x.to_f64(), self.y.to_f64(), self.z.to_f64()]
     }
-    /// Component `axis` (0, 1 or 2; anything else gives z).
+    /// Component `axis` (0, 1 or 2; 3 gives z, larger values wrap modulo 4).
     #[inline]
     pub fn axis(self, axis: usize) -> R {
-        match axis {
-            0 => self.x,
-            1 => self.y,
-            _ => self.z,
-        }
+        // An index masked into a 4-array: no branch and no bounds check.
+        [self.x, self.y, self.z, self.z][axis & 3]
     }
     /// Dot product.
     #[inline]

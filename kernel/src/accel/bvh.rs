@@ -199,6 +199,57 @@ pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
     Ok(used)
 }
 
+/// Per-ray constants of the slab test.
+#[derive(Clone, Copy, Debug)]
+pub struct RayBoxes<R> {
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
+    negative: [bool; 3],
+    widen: R,
+}
+
+impl<R: Real> RayBoxes<R> {
+    /// Precomputes the reciprocal direction (saturated where a component is zero) and the
+    /// octant, so each box test picks its near and far planes without comparing.
+    #[inline]
+    pub fn new(origin: Vec3<R>, inv_dir: Vec3<R>) -> Self {
+        RayBoxes {
+            origin,
+            inv_dir,
+            negative: [
+                inv_dir.x < R::ZERO,
+                inv_dir.y < R::ZERO,
+                inv_dir.z < R::ZERO,
+            ],
+            widen: R::EPSILON * R::from_i32(4),
+        }
+    }
+
+    /// The entry distance if the ray meets `b` within [0, `t_max`].
+    ///
+    /// `(plane - o) * inv` never forms 0 × ∞ (the reciprocal saturates to `MAX`), so no NaN
+    /// arises. The far distance is widened by a few ulps so that rounding never culls a box the
+    /// ray grazes (pbrt-v4 §6.1.2 scales it by 1 + 2γ₃).
+    #[inline]
+    pub fn entry(&self, b: &Aabb<R>, t_max: R) -> Option<R> {
+        let o = self.origin;
+        let i = self.inv_dir;
+        let pick = |neg: bool, lo: R, hi: R| if neg { (hi, lo) } else { (lo, hi) };
+        let (nx, fx) = pick(self.negative[0], b.min.x, b.max.x);
+        let (ny, fy) = pick(self.negative[1], b.min.y, b.max.y);
+        let (nz, fz) = pick(self.negative[2], b.min.z, b.max.z);
+        let t0 = ((nx - o.x) * i.x)
+            .max_fast((ny - o.y) * i.y)
+            .max_fast((nz - o.z) * i.z)
+            .max_fast(R::ZERO);
+        let t1 = ((fx - o.x) * i.x)
+            .min_fast((fy - o.y) * i.y)
+            .min_fast((fz - o.z) * i.z);
+        let t1 = (t1 + t1.abs() * self.widen).min_fast(t_max);
+        (t0 <= t1).then_some(t0)
+    }
+}
+
 /// Visits the leaves a ray may reach, nearest box first, and returns the closest result.
 ///
 /// `test(prim, t_max)` intersects one primitive and returns its hit parameter and payload;
@@ -212,18 +263,16 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     any: bool,
     mut test: F,
 ) -> Option<T> {
+    let rb = RayBoxes::new(origin, inv_dir);
     let mut best: Option<T> = None;
     let mut t_best = t_max;
     let root = nodes.first()?;
-    root.bounds.hit_distance(origin, inv_dir, t_best)?;
-    let mut stack = [0u32; MAX_DEPTH + 2];
-    let mut top = 1usize;
-    while top > 0 {
-        top -= 1;
-        let Some(node) = stack.get(top).and_then(|&i| nodes.get(i as usize)) else {
-            continue;
-        };
-        if node.count > 0 {
+    rb.entry(&root.bounds, t_best)?;
+    let mut stack = [(0u32, R::ZERO); MAX_DEPTH + 2];
+    let mut top = 0usize;
+    let mut current = 0u32;
+    while let Some(node) = nodes.get(current as usize) {
+        let next = if node.count > 0 {
             let first = node.first as usize;
             let prims = order.get(first..first + node.count as usize).unwrap_or(&[]);
             for &p in prims {
@@ -235,29 +284,49 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
                     }
                 }
             }
-            continue;
-        }
-        let (a, b) = (node.first, node.first + 1);
-        let hit = |i: u32| {
-            nodes
-                .get(i as usize)
-                .and_then(|n| n.bounds.hit_distance(origin, inv_dir, t_best))
-        };
-        let (ta, tb) = (hit(a), hit(b));
-        // Push the farther child first so the nearer one is visited next.
-        let order_pair = match (ta, tb) {
-            (Some(x), Some(y)) if y < x => [Some(a), Some(b)],
-            (Some(_), Some(_)) => [Some(b), Some(a)],
-            (Some(_), None) => [None, Some(a)],
-            (None, Some(_)) => [None, Some(b)],
-            (None, None) => [None, None],
-        };
-        for child in order_pair.into_iter().flatten() {
-            if let Some(s) = stack.get_mut(top) {
-                *s = child;
-                top += 1;
+            None
+        } else {
+            let (a, b) = (node.first, node.first + 1);
+            let hit = |i: u32| {
+                nodes
+                    .get(i as usize)
+                    .and_then(|n| rb.entry(&n.bounds, t_best))
+            };
+            match (hit(a), hit(b)) {
+                (Some(ta), Some(tb)) => {
+                    // Go to the nearer child; remember the farther with its entry distance.
+                    let (near, far, t_far) = if tb < ta { (b, a, ta) } else { (a, b, tb) };
+                    if let Some(slot) = stack.get_mut(top) {
+                        *slot = (far, t_far);
+                        top += 1;
+                    }
+                    Some(near)
+                }
+                (Some(_), None) => Some(a),
+                (None, Some(_)) => Some(b),
+                (None, None) => None,
             }
-        }
+        };
+        current = match next {
+            Some(n) => n,
+            None => {
+                // Pop, skipping nodes whose entry lies beyond the closest hit found since.
+                let mut found = None;
+                while top > 0 {
+                    top -= 1;
+                    if let Some(&(n, t)) = stack.get(top) {
+                        if t <= t_best {
+                            found = Some(n);
+                            break;
+                        }
+                    }
+                }
+                match found {
+                    Some(n) => n,
+                    None => break,
+                }
+            }
+        };
     }
     best
 }

@@ -122,9 +122,7 @@ fn intersect_triangle<R: Real>(
     let by = b.axis(s.ky) - s.sy * b.axis(s.kz);
     let cx = c.axis(s.kx) - s.sx * c.axis(s.kz);
     let cy = c.axis(s.ky) - s.sy * c.axis(s.kz);
-    let u = R::diff_of_products(cx, by, cy, bx);
-    let v = R::diff_of_products(ax, cy, ay, cx);
-    let w = R::diff_of_products(bx, ay, by, ax);
+    let (u, v, w) = R::edge_functions([ax, ay], [bx, by], [cx, cy]);
     let z = R::ZERO;
     if (u < z || v < z || w < z) && (u > z || v > z || w > z) {
         return None;
@@ -218,7 +216,13 @@ impl<'a, R: Real> Mesh<'a, R> {
         ])
     }
 
-    fn closest(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
+    /// The parameter and triangle index of the closest hit, without building a [`Hit`]
+    /// (what a throughput benchmark or a visibility query needs).
+    pub fn closest_hit(&self, ray: &Ray<R>) -> Option<(R, u32)> {
+        self.find(ray, false).map(|(t, prim, _)| (t, prim))
+    }
+
+    fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
         let mut t_found = ray.t_max;
@@ -305,11 +309,11 @@ impl<'a, R: Real> Mesh<'a, R> {
 
 impl<R: Real> Intersect<R> for Mesh<'_, R> {
     fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let (t, prim, bary) = self.closest(ray, false)?;
+        let (t, prim, bary) = self.find(ray, false)?;
         self.hit_from(ray, t, prim, bary)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.closest(ray, true).is_some()
+        self.find(ray, true).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         self.nodes.first().map(|n| n.bounds)
