@@ -73,7 +73,8 @@ impl Cam {
         let ctr = mul(add(lo, hi), 0.5);
         let d = sub(hi, lo);
         let r = 0.5 * dot(d, d).sqrt();
-        let th = 40.0f32 * 3.141_592_7 / 360.0;
+        // The harness writes 3.14159265358979f, which rounds to exactly this f32.
+        let th = 40.0f32 * std::f32::consts::PI / 360.0;
         let ty = th.tan();
         let tx = ty * w as f32 / h as f32;
         let eye = add(ctr, mul(norm([0.35, 0.45, -1.0]), r / th.sin() / 1.6));
