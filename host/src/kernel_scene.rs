@@ -1,9 +1,10 @@
 //! From a loaded scene (owned, `f64`) to the kernel's borrowed scene in any number type.
 
-use strahl::accel::bvh::{self, BvhNode};
+use strahl::accel::bvh::BvhNode;
+use strahl::accel::wide::Bvh4Node;
 use strahl::light::{Light, LightKind};
 use strahl::map::{Bitmap, CheckerSpace, Filter, Map, Texels, Wrap};
-use strahl::shape::{self, mesh::build_bvh, Mesh, Triangle};
+use strahl::shape::{self, mesh, Mesh, Triangle};
 use strahl::{Camera, Material, Object, Real, Scene, Settings, Slot, Transform, Vec3};
 
 use crate::error::Error;
@@ -23,7 +24,7 @@ struct MeshArrays<R> {
     normals: Vec<Vec3<R>>,
     uvs: Vec<[R; 2]>,
     triangles: Vec<Triangle>,
-    nodes: Vec<BvhNode<R>>,
+    nodes: Vec<Bvh4Node<R>>,
     order: Vec<u32>,
 }
 
@@ -81,9 +82,12 @@ impl<R: Real> KernelData<R> {
                     material: mat,
                 })
                 .collect();
-            let mut nodes = vec![BvhNode::default(); bvh::nodes_needed(triangles.len())];
+            let (binary_len, wide_len) = mesh::storage_needed(triangles.len());
+            let mut binary = vec![BvhNode::default(); binary_len];
+            let mut nodes = vec![Bvh4Node::default(); wide_len];
             let mut order = vec![0u32; triangles.len()];
-            let used = build_bvh(&positions, &triangles, &mut nodes, &mut order)?;
+            let used =
+                mesh::build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
             nodes.truncate(used);
             meshes.push(MeshArrays {
                 positions,

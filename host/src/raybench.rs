@@ -5,8 +5,9 @@
 use std::path::Path;
 use std::time::Instant;
 
-use strahl::accel::bvh::{self, BvhNode};
-use strahl::shape::mesh::{build_bvh, Mesh, Triangle};
+use strahl::accel::bvh::BvhNode;
+use strahl::accel::wide::Bvh4Node;
+use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::{Ray, Vec3};
 
 use crate::error::Error;
@@ -160,19 +161,22 @@ pub fn run(
             path.display()
         )));
     }
-    let mut nodes = vec![BvhNode::<f32>::default(); bvh::nodes_needed(triangles.len())];
+    let (binary_len, wide_len) = storage_needed(triangles.len());
+    let mut binary = vec![BvhNode::<f32>::default(); binary_len];
+    let mut nodes = vec![Bvh4Node::<f32>::default(); wide_len];
     let mut order = vec![0u32; triangles.len()];
     let mut build_times = Vec::new();
     let mut used = 0;
     for _ in 0..builds.max(1) {
         let t0 = Instant::now();
-        used = build_bvh(&positions, &triangles, &mut nodes, &mut order)?;
+        used = build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
         build_times.push(t0.elapsed().as_secs_f64());
     }
     nodes.truncate(used);
+    drop(binary);
     let bytes = positions.len() * size_of::<Vec3<f32>>()
         + triangles.len() * size_of::<Triangle>()
-        + nodes.len() * size_of::<BvhNode<f32>>()
+        + nodes.len() * size_of::<Bvh4Node<f32>>()
         + order.len() * size_of::<u32>();
     let mesh = Mesh::new(&positions, &[], &[], &triangles, &nodes, &order)?;
     // The camera frames the bounds of the vertices the triangles use (Embree's scene bounds).

@@ -131,6 +131,23 @@ pub trait Real:
         }
     }
 
+    /// Four slab tests at once (the children of a 4-wide BVH node): entry distances and a
+    /// bit mask of the lanes whose box the ray meets within [0, `t_max`]. `near` and `far` are
+    /// the per-axis planes already chosen by the ray's octant. Floats widen the far distance
+    /// by `widen` relative (pbrt-v4's 1 + 2γ₃) so rounding never culls a grazed box. `f32`
+    /// runs this on SIMD lanes through glam.
+    #[inline]
+    fn slab4(
+        near: [&[Self; 4]; 3],
+        far: [&[Self; 4]; 3],
+        origin: [Self; 3],
+        inv: [Self; 3],
+        t_max: Self,
+        widen: Self,
+    ) -> ([Self; 4], u8) {
+        slab4_generic(near, far, origin, inv, t_max, widen)
+    }
+
     /// `self` clamped to [`lo`, `hi`].
     #[inline]
     fn clamp(self, lo: Self, hi: Self) -> Self {
@@ -139,7 +156,7 @@ pub trait Real:
 }
 
 macro_rules! impl_float {
-    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path) => {
+    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path, $slab:ident) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -213,6 +230,17 @@ macro_rules! impl_float {
                 srgb::decode_f64(byte) as $t
             }
             #[inline]
+            fn slab4(
+                near: [&[Self; 4]; 3],
+                far: [&[Self; 4]; 3],
+                origin: [Self; 3],
+                inv: [Self; 3],
+                t_max: Self,
+                widen: Self,
+            ) -> ([Self; 4], u8) {
+                $slab(near, far, origin, inv, t_max, widen)
+            }
+            #[inline]
             fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
                 // f32 products are exact in f64, so the sign of the difference is exact; f64
                 // keeps its own precision (its rounding error is far below what f32 scenes see).
@@ -222,5 +250,68 @@ macro_rules! impl_float {
     };
 }
 
-impl_float!(f32, "f32", math::sqrtf, math::floorf, math::powf);
-impl_float!(f64, "f64", math::sqrt, math::floor, math::pow);
+impl_float!(f32, "f32", math::sqrtf, math::floorf, math::powf, slab4_f32);
+impl_float!(
+    f64,
+    "f64",
+    math::sqrt,
+    math::floor,
+    math::pow,
+    slab4_generic
+);
+
+/// [`Real::slab4`] for `f32` on four SIMD lanes.
+#[inline]
+fn slab4_f32(
+    near: [&[f32; 4]; 3],
+    far: [&[f32; 4]; 3],
+    origin: [f32; 3],
+    inv: [f32; 3],
+    t_max: f32,
+    widen: f32,
+) -> ([f32; 4], u8) {
+    use glam::Vec4;
+    let mut t0 = Vec4::ZERO;
+    let mut t1 = Vec4::splat(t_max);
+    let w = Vec4::splat(widen);
+    for axis in 0..3 {
+        let o = Vec4::splat(origin[axis]);
+        let i = Vec4::splat(inv[axis]);
+        let tn = (Vec4::from_array(*near[axis]) - o) * i;
+        let tf = (Vec4::from_array(*far[axis]) - o) * i;
+        // Vec4::max/min are maxps/minps: a NaN lane (never formed here) would yield the
+        // second operand, as max_fast does.
+        t0 = t0.max(tn);
+        t1 = t1.min(tf + tf.abs() * w);
+    }
+    (t0.to_array(), t0.cmple(t1).bitmask() as u8)
+}
+
+/// [`Real::slab4`]'s lane-by-lane body for the types without a SIMD path.
+#[inline]
+fn slab4_generic<R: Real>(
+    near: [&[R; 4]; 3],
+    far: [&[R; 4]; 3],
+    origin: [R; 3],
+    inv: [R; 3],
+    t_max: R,
+    widen: R,
+) -> ([R; 4], u8) {
+    let mut t0 = [R::ZERO; 4];
+    let mut t1 = [t_max; 4];
+    for axis in 0..3 {
+        for k in 0..4 {
+            let tn = (near[axis][k] - origin[axis]) * inv[axis];
+            let tf = (far[axis][k] - origin[axis]) * inv[axis];
+            t0[k] = t0[k].max_fast(tn);
+            t1[k] = t1[k].min_fast(tf + tf.abs() * widen);
+        }
+    }
+    let mut mask = 0u8;
+    for k in 0..4 {
+        if t0[k] <= t1[k] {
+            mask |= 1 << k;
+        }
+    }
+    (t0, mask)
+}

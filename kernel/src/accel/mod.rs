@@ -1,3 +1,4 @@
 //! Acceleration structures built into storage the caller provides.
 
 pub mod bvh;
+pub mod wide;

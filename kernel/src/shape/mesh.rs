@@ -3,6 +3,7 @@
 
 use super::{inverse_direction, point_error, Aabb, Intersect};
 use crate::accel::bvh::{self, BvhNode};
+use crate::accel::wide::{self, Bvh4Node};
 use crate::error::Error;
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -25,23 +26,33 @@ pub struct Mesh<'a, R> {
     normals: &'a [Vec3<R>],
     uvs: &'a [[R; 2]],
     triangles: &'a [Triangle],
-    nodes: &'a [BvhNode<R>],
+    nodes: &'a [Bvh4Node<R>],
     order: &'a [u32],
+    bounds: Aabb<R>,
 }
 
-/// Builds the BVH of a mesh into `nodes` (at least [`bvh::nodes_needed`]`(triangles.len())`) and
-/// `order` (exactly `triangles.len()`). Returns the number of nodes used.
+/// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
+/// 4-wide nodes (kept by the mesh). The order array takes one `u32` per triangle.
+pub const fn storage_needed(triangles: usize) -> (usize, usize) {
+    let binary = bvh::nodes_needed(triangles);
+    (binary, wide::nodes_needed(binary))
+}
+
+/// Builds the BVH of a mesh: a binary SAH tree into `binary` (scratch), collapsed into the
+/// 4-wide `wide` tree the mesh traverses, sizes from [`storage_needed`]; `order` (exactly
+/// `triangles.len()`) receives the triangle order. Returns the number of wide nodes used.
 pub fn build_bvh<R: Real>(
     positions: &[Vec3<R>],
     triangles: &[Triangle],
-    nodes: &mut [BvhNode<R>],
+    binary: &mut [BvhNode<R>],
+    wide: &mut [Bvh4Node<R>],
     order: &mut [u32],
 ) -> Result<usize, Error> {
     if order.len() != triangles.len() {
         return Err(Error::StorageTooSmall);
     }
     check_indices(positions.len(), triangles)?;
-    bvh::build(
+    let used = bvh::build(
         |i| {
             triangles
                 .get(i as usize)
@@ -49,8 +60,9 @@ pub fn build_bvh<R: Real>(
                 .unwrap_or(Aabb::EMPTY)
         },
         order,
-        nodes,
-    )
+        binary,
+    )?;
+    wide::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
 }
 
 fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Error> {
@@ -154,14 +166,15 @@ fn intersect_triangle<R: Real>(
 
 impl<'a, R: Real> Mesh<'a, R> {
     /// A mesh over borrowed arrays. `normals` and `uvs` are either empty or one per position;
-    /// `nodes` and `order` come from [`build_bvh`] over the same positions and triangles.
+    /// `nodes` (the wide nodes) and `order` come from [`build_bvh`] over the same positions and
+    /// triangles.
     /// Degenerate (zero-area) triangles are allowed and never hit.
     pub fn new(
         positions: &'a [Vec3<R>],
         normals: &'a [Vec3<R>],
         uvs: &'a [[R; 2]],
         triangles: &'a [Triangle],
-        nodes: &'a [BvhNode<R>],
+        nodes: &'a [Bvh4Node<R>],
         order: &'a [u32],
     ) -> Result<Self, Error> {
         if !(normals.is_empty() || normals.len() == positions.len())
@@ -181,16 +194,29 @@ impl<'a, R: Real> Mesh<'a, R> {
             return Err(Error::NotFinite);
         }
         check_indices(positions.len(), triangles)?;
-        if order.iter().any(|&o| o as usize >= triangles.len())
-            || nodes.iter().any(|n| {
-                if n.count == 0 {
-                    n.first as usize + 1 >= nodes.len()
-                } else {
-                    n.first as usize + n.count as usize > order.len()
-                }
+        let in_range = |n: &Bvh4Node<R>| {
+            n.child.iter().zip(&n.count).all(|(&c, &k)| {
+                c == wide::EMPTY
+                    || if k == 0 {
+                        (c as usize) < nodes.len()
+                    } else {
+                        c as usize + k as usize <= order.len()
+                    }
             })
-        {
+        };
+        if order.iter().any(|&o| o as usize >= triangles.len()) || !nodes.iter().all(in_range) {
             return Err(Error::IndexOutOfRange);
+        }
+        let mut bounds = Aabb::EMPTY;
+        if let Some(root) = nodes.first() {
+            for k in 0..4 {
+                if root.child[k] != wide::EMPTY {
+                    bounds = bounds.union(Aabb {
+                        min: Vec3::new(root.min[0][k], root.min[1][k], root.min[2][k]),
+                        max: Vec3::new(root.max[0][k], root.max[1][k], root.max[2][k]),
+                    });
+                }
+            }
         }
         Ok(Mesh {
             positions,
@@ -199,6 +225,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             triangles,
             nodes,
             order,
+            bounds,
         })
     }
 
@@ -226,7 +253,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
         let mut t_found = ray.t_max;
-        bvh::traverse(
+        wide::traverse(
             self.nodes,
             self.order,
             ray.origin,
@@ -316,7 +343,7 @@ impl<R: Real> Intersect<R> for Mesh<'_, R> {
         self.find(ray, true).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
-        self.nodes.first().map(|n| n.bounds)
+        self.bounds.is_valid().then_some(self.bounds)
     }
 }
 
@@ -363,10 +390,11 @@ mod tests {
                 #[test]
                 fn rays_at_vertices_and_edges_never_escape() {
                     let (p, t) = octahedron::<R>();
-                    let mut nodes = [BvhNode::default(); 15];
+                    let mut binary = [BvhNode::default(); 15];
+                    let mut nodes = [Bvh4Node::default(); 15];
                     let mut order = [0u32; 8];
-                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
+                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
                     let origin = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
                     let mut escapes = 0;
                     for tri in &t {
@@ -390,10 +418,11 @@ mod tests {
                 #[test]
                 fn hits_lie_on_the_octahedron() {
                     let (p, t) = octahedron::<R>();
-                    let mut nodes = [BvhNode::default(); 15];
+                    let mut binary = [BvhNode::default(); 15];
+                    let mut nodes = [Bvh4Node::default(); 15];
                     let mut order = [0u32; 8];
-                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
+                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
                     let hits = check_hits(&mesh, 2000, 4.0, |x| {
                         let [a, b, c] = x.to_f64();
                         (a.abs() + b.abs() + c.abs() - 1.0).abs()
@@ -404,16 +433,17 @@ mod tests {
                 #[test]
                 fn bad_storage_and_indices_are_typed_errors() {
                     let (p, mut t) = octahedron::<R>();
-                    let mut nodes = [BvhNode::default(); 3];
+                    let mut binary = [BvhNode::default(); 3];
+                    let mut nodes = [Bvh4Node::default(); 15];
                     let mut order = [0u32; 8];
                     assert_eq!(
-                        build_bvh(&p, &t, &mut nodes, &mut order),
+                        build_bvh(&p, &t, &mut binary, &mut nodes, &mut order),
                         Err(Error::StorageTooSmall)
                     );
                     t[3].vertices[1] = 99;
-                    let mut nodes = [BvhNode::default(); 15];
+                    let mut binary = [BvhNode::default(); 15];
                     assert_eq!(
-                        build_bvh(&p, &t, &mut nodes, &mut order),
+                        build_bvh(&p, &t, &mut binary, &mut nodes, &mut order),
                         Err(Error::IndexOutOfRange)
                     );
                 }
@@ -430,9 +460,10 @@ mod tests {
                         vertices: [0, 1, 2],
                         material: 0,
                     }];
-                    let mut nodes = [BvhNode::default(); 1];
+                    let mut binary = [BvhNode::default(); 1];
+                    let mut nodes = [Bvh4Node::default(); 1];
                     let mut order = [0u32; 1];
-                    build_bvh(&p, &t, &mut nodes, &mut order).expect("bvh");
+                    build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
                     let mesh = Mesh::new(&p, &[], &[], &t, &nodes, &order).expect("mesh");
                     for x in [0.0, 0.5, 1.0, 1.5] {
                         let ray =

@@ -1,0 +1,227 @@
+//! A 4-wide BVH collapsed from the binary one: each node holds the boxes of up to four
+//! children in structure-of-arrays form, so one visit tests four boxes with the same
+//! instructions on four lanes (LLVM turns the lane loops into SSE for `f32`; fixed point and
+//! `f64` run the same code lane by lane).
+
+use crate::accel::bvh::{BvhNode, MAX_DEPTH};
+use crate::error::Error;
+use crate::real::Real;
+use crate::vec::Vec3;
+
+/// Marks an empty child slot.
+pub const EMPTY: u32 = u32::MAX;
+
+/// Four children's boxes and links.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bvh4Node<R> {
+    /// Lowest corners, per axis, per child.
+    pub min: [[R; 4]; 3],
+    /// Highest corners, per axis, per child.
+    pub max: [[R; 4]; 3],
+    /// Child node index (when `count` is 0), first primitive slot (leaf), or [`EMPTY`].
+    pub child: [u32; 4],
+    /// Primitives in a leaf child; 0 for an interior child.
+    pub count: [u32; 4],
+}
+
+impl<R: Real> Default for Bvh4Node<R> {
+    fn default() -> Self {
+        Bvh4Node {
+            // An empty box no ray enters: min above max.
+            min: [[R::MAX; 4]; 3],
+            max: [[R::LOWEST; 4]; 3],
+            child: [EMPTY; 4],
+            count: [0; 4],
+        }
+    }
+}
+
+/// How many 4-wide nodes [`collapse`] may use for a binary tree of `binary_nodes` nodes.
+pub const fn nodes_needed(binary_nodes: usize) -> usize {
+    if binary_nodes == 0 {
+        1
+    } else {
+        binary_nodes
+    }
+}
+
+/// Collapses a binary tree (from [`crate::accel::bvh::build`]) into `out`; each wide node takes
+/// the children of up to three binary levels, opening the child with the largest box first.
+/// Returns the number of wide nodes used.
+pub fn collapse<R: Real>(binary: &[BvhNode<R>], out: &mut [Bvh4Node<R>]) -> Result<usize, Error> {
+    let root = binary.first().ok_or(Error::StorageTooSmall)?;
+    if out.len() < nodes_needed(binary.len()) {
+        return Err(Error::StorageTooSmall);
+    }
+    // A wide root over a single leaf: one child slot.
+    if root.count > 0 {
+        let mut n = Bvh4Node::default();
+        set_child(&mut n, 0, root, root.first, root.count);
+        if let Some(slot) = out.get_mut(0) {
+            *slot = n;
+        }
+        return Ok(1);
+    }
+    let mut used = 1usize;
+    // (wide node to fill, binary interior node whose children it takes)
+    let mut stack = [(0u32, 0u32); MAX_DEPTH * 4 + 4];
+    let mut top = 1usize;
+    while top > 0 {
+        top -= 1;
+        let Some(&(wide, bin)) = stack.get(top) else {
+            break;
+        };
+        let Some(b) = binary.get(bin as usize) else {
+            return Err(Error::IndexOutOfRange);
+        };
+        // Start with the two children, then open interior ones while slots remain.
+        let mut kids = [b.first, b.first + 1, EMPTY, EMPTY];
+        let mut n = 2usize;
+        while n < 4 {
+            let mut best: Option<(usize, f64)> = None;
+            for (k, &c) in kids.iter().enumerate().take(n) {
+                if let Some(node) = binary.get(c as usize) {
+                    if node.count == 0 {
+                        let a = half_area(node);
+                        if best.is_none_or(|(_, ba)| a > ba) {
+                            best = Some((k, a));
+                        }
+                    }
+                }
+            }
+            let Some((k, _)) = best else { break };
+            let Some(open) = binary.get(kids[k] as usize) else {
+                break;
+            };
+            kids[k] = open.first;
+            kids[n] = open.first + 1;
+            n += 1;
+        }
+        let mut node = Bvh4Node::default();
+        for (slot, &c) in kids.iter().enumerate().take(n) {
+            let Some(child) = binary.get(c as usize) else {
+                return Err(Error::IndexOutOfRange);
+            };
+            if child.count > 0 {
+                set_child(&mut node, slot, child, child.first, child.count);
+            } else {
+                let index = used as u32;
+                used += 1;
+                if used > out.len() {
+                    return Err(Error::StorageTooSmall);
+                }
+                set_child(&mut node, slot, child, index, 0);
+                match stack.get_mut(top) {
+                    Some(s) => {
+                        *s = (index, c);
+                        top += 1;
+                    }
+                    None => return Err(Error::StorageTooSmall),
+                }
+            }
+        }
+        if let Some(slot) = out.get_mut(wide as usize) {
+            *slot = node;
+        }
+    }
+    Ok(used)
+}
+
+fn half_area<R: Real>(n: &BvhNode<R>) -> f64 {
+    let [x, y, z] = (n.bounds.max - n.bounds.min).to_f64();
+    x * y + y * z + z * x
+}
+
+fn set_child<R: Real>(node: &mut Bvh4Node<R>, slot: usize, b: &BvhNode<R>, child: u32, count: u32) {
+    let s = slot & 3;
+    let (lo, hi) = (b.bounds.min, b.bounds.max);
+    for axis in 0..3 {
+        node.min[axis][s] = lo.axis(axis);
+        node.max[axis][s] = hi.axis(axis);
+    }
+    node.child[s] = child;
+    node.count[s] = count;
+}
+
+/// Closest-hit (or any-hit) traversal of a 4-wide tree; `test(prim, t_max)` as in
+/// [`crate::accel::bvh::traverse`].
+#[inline]
+pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
+    t_max: R,
+    any: bool,
+    mut test: F,
+) -> Option<T> {
+    let o = [origin.x, origin.y, origin.z];
+    let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
+    let neg = [
+        inv_dir.x < R::ZERO,
+        inv_dir.y < R::ZERO,
+        inv_dir.z < R::ZERO,
+    ];
+    let widen = R::EPSILON * R::from_i32(4);
+    let mut best: Option<T> = None;
+    let mut t_best = t_max;
+    // Entries are (child, count, entry distance); count > 0 marks a leaf range.
+    let mut stack = [(0u32, 0u32, R::ZERO); MAX_DEPTH * 3 + 4];
+    let mut top = 1usize;
+    while top > 0 {
+        top -= 1;
+        let Some(&(child, count, t_entry)) = stack.get(top) else {
+            break;
+        };
+        if t_entry > t_best {
+            continue;
+        }
+        if count > 0 {
+            let first = child as usize;
+            for &p in order.get(first..first + count as usize).unwrap_or(&[]) {
+                if let Some((t, payload)) = test(p, t_best) {
+                    t_best = t;
+                    best = Some(payload);
+                    if any {
+                        return best;
+                    }
+                }
+            }
+            continue;
+        }
+        let Some(node) = nodes.get(child as usize) else {
+            continue;
+        };
+        let pick = |axis: usize| {
+            if neg[axis] {
+                (&node.max[axis], &node.min[axis])
+            } else {
+                (&node.min[axis], &node.max[axis])
+            }
+        };
+        let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+        let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
+        // Push hit children far to near, so the nearest is visited next.
+        let mut hits = [(R::ZERO, 0usize); 4];
+        let mut n = 0usize;
+        for k in 0..4 {
+            if mask & (1 << k) != 0 && node.child[k] != EMPTY {
+                // Insertion by entry distance, largest first.
+                let mut j = n;
+                while j > 0 && hits[j - 1].0 < t0[k] {
+                    hits[j] = hits[j - 1];
+                    j -= 1;
+                }
+                hits[j] = (t0[k], k);
+                n += 1;
+            }
+        }
+        for &(t, k) in hits.iter().take(n) {
+            if let Some(slot) = stack.get_mut(top) {
+                *slot = (node.child[k], node.count[k], t);
+                top += 1;
+            }
+        }
+    }
+    best
+}
