@@ -204,15 +204,15 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
         // Push hit children far to near, so the nearest is visited next.
         let mut hits = [(R::ZERO, 0usize); 4];
         let mut n = 0usize;
-        for k in 0..4 {
+        for (k, &t) in t0.iter().enumerate() {
             if mask & (1 << k) != 0 && node.child[k] != EMPTY {
                 // Insertion by entry distance, largest first.
                 let mut j = n;
-                while j > 0 && hits[j - 1].0 < t0[k] {
+                while j > 0 && hits[j - 1].0 < t {
                     hits[j] = hits[j - 1];
                     j -= 1;
                 }
-                hits[j] = (t0[k], k);
+                hits[j] = (t, k);
                 n += 1;
             }
         }
