@@ -93,6 +93,24 @@ impl<R: Real> Vec3<R> {
     pub fn max(self, o: Self) -> Self {
         Vec3::new(self.x.max(o.x), self.y.max(o.y), self.z.max(o.z))
     }
+    /// Component-wise minimum for operands that are never NaN (see [`Real::min_fast`]).
+    #[inline]
+    pub fn min_fast(self, o: Self) -> Self {
+        Vec3::new(
+            self.x.min_fast(o.x),
+            self.y.min_fast(o.y),
+            self.z.min_fast(o.z),
+        )
+    }
+    /// Component-wise maximum for operands that are never NaN (see [`Real::max_fast`]).
+    #[inline]
+    pub fn max_fast(self, o: Self) -> Self {
+        Vec3::new(
+            self.x.max_fast(o.x),
+            self.y.max_fast(o.y),
+            self.z.max_fast(o.z),
+        )
+    }
     /// Component-wise absolute value.
     #[inline]
     pub fn abs(self) -> Self {

@@ -11,6 +11,10 @@ use crate::vec::Vec3;
 /// Marks an empty child slot.
 pub const EMPTY: u32 = u32::MAX;
 
+/// Traversal stack entries: a wide tree is at most as deep as the binary tree it came from,
+/// and each level leaves at most three siblings pending.
+const STACK: usize = 3 * MAX_DEPTH + 1;
+
 /// Four children's boxes and links.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bvh4Node<R> {
@@ -165,62 +169,76 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     let widen = R::EPSILON * R::from_i32(4);
     let mut best: Option<T> = None;
     let mut t_best = t_max;
-    // Entries are (child, count, entry distance); count > 0 marks a leaf range.
-    let mut stack = [(0u32, 0u32, R::ZERO); MAX_DEPTH * 3 + 4];
-    let mut top = 1usize;
-    while top > 0 {
-        top -= 1;
-        let Some(&(child, count, t_entry)) = stack.get(top) else {
-            break;
-        };
-        if t_entry > t_best {
-            continue;
-        }
-        if count > 0 {
-            let first = child as usize;
-            for &p in order.get(first..first + count as usize).unwrap_or(&[]) {
-                if let Some((t, payload)) = test(p, t_best) {
-                    t_best = t;
-                    best = Some(payload);
-                    if any {
-                        return best;
+    // Interior nodes still to visit, with their entry distances; leaves are tested when met.
+    let mut stack = [(0u32, R::ZERO); STACK];
+    let mut top = 0usize;
+    let mut current = 0u32;
+    loop {
+        if let Some(node) = nodes.get(current as usize) {
+            let pick = |axis: usize| {
+                if neg[axis] {
+                    (&node.max[axis], &node.min[axis])
+                } else {
+                    (&node.min[axis], &node.max[axis])
+                }
+            };
+            let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+            let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
+            // Sort the hit lanes near to far (insertion sort of at most four).
+            let mut hits = [(R::ZERO, 0usize); 4];
+            let mut n = 0usize;
+            for (k, &t) in t0.iter().enumerate() {
+                if mask & (1 << k) != 0 && node.child[k] != EMPTY {
+                    let mut j = n;
+                    while j > 0 && hits[j - 1].0 > t {
+                        hits[j] = hits[j - 1];
+                        j -= 1;
+                    }
+                    hits[j] = (t, k);
+                    n += 1;
+                }
+            }
+            // Leaves now, near to far; interior children onto the stack far to near.
+            for &(t, k) in hits.iter().take(n) {
+                if node.count[k] > 0 && t <= t_best {
+                    let first = node.child[k] as usize;
+                    for &p in order
+                        .get(first..first + node.count[k] as usize)
+                        .unwrap_or(&[])
+                    {
+                        if let Some((t, payload)) = test(p, t_best) {
+                            t_best = t;
+                            best = Some(payload);
+                            if any {
+                                return best;
+                            }
+                        }
                     }
                 }
             }
-            continue;
-        }
-        let Some(node) = nodes.get(child as usize) else {
-            continue;
-        };
-        let pick = |axis: usize| {
-            if neg[axis] {
-                (&node.max[axis], &node.min[axis])
-            } else {
-                (&node.min[axis], &node.max[axis])
-            }
-        };
-        let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-        let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
-        // Push hit children far to near, so the nearest is visited next.
-        let mut hits = [(R::ZERO, 0usize); 4];
-        let mut n = 0usize;
-        for (k, &t) in t0.iter().enumerate() {
-            if mask & (1 << k) != 0 && node.child[k] != EMPTY {
-                // Insertion by entry distance, largest first.
-                let mut j = n;
-                while j > 0 && hits[j - 1].0 < t {
-                    hits[j] = hits[j - 1];
-                    j -= 1;
+            for &(t, k) in hits.iter().take(n).rev() {
+                if node.count[k] == 0 {
+                    if let Some(slot) = stack.get_mut(top) {
+                        *slot = (node.child[k], t);
+                        top += 1;
+                    }
                 }
-                hits[j] = (t, k);
-                n += 1;
             }
         }
-        for &(t, k) in hits.iter().take(n) {
-            if let Some(slot) = stack.get_mut(top) {
-                *slot = (node.child[k], node.count[k], t);
-                top += 1;
+        // Pop the nearest pending node whose entry still lies before the closest hit.
+        let mut next = None;
+        while top > 0 {
+            top -= 1;
+            if let Some(&(n, t)) = stack.get(top) {
+                if t <= t_best {
+                    next = Some(n);
+                    break;
+                }
             }
+        }
+        match next {
+            Some(n) => current = n,
+            None => break,
         }
     }
     best

@@ -39,20 +39,21 @@ impl<R: Real> Aabb<R> {
         min: Vec3::splat(R::MAX),
         max: Vec3::splat(R::LOWEST),
     };
-    /// The smallest box containing both.
+    /// The smallest box containing both (the kernel validates that coordinates are finite,
+    /// so the NaN-free minimum and maximum serve).
     #[inline]
     pub fn union(self, o: Self) -> Self {
         Aabb {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
+            min: self.min.min_fast(o.min),
+            max: self.max.max_fast(o.max),
         }
     }
     /// The smallest box containing this one and `p`.
     #[inline]
     pub fn grow(self, p: Vec3<R>) -> Self {
         Aabb {
-            min: self.min.min(p),
-            max: self.max.max(p),
+            min: self.min.min_fast(p),
+            max: self.max.max_fast(p),
         }
     }
     /// The centre.
