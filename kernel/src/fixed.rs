@@ -134,6 +134,9 @@ impl Real for Fixed {
     const EPSILON: Self = Fixed::from_bits(1);
     const MIN_OFFSET: Self = Fixed::from_bits(24);
     const NAME: &'static str = "fixed";
+    const PRESCALE_LENGTHS: bool = true;
+    const SQUARE_SAFE_MIN: Self = Fixed::from_bits(0);
+    const SQUARE_SAFE_MAX: Self = Fixed::from_bits(0);
 
     #[inline]
     fn from_f64(value: f64) -> Self {

@@ -73,6 +73,6 @@ pub use material::{Material, Model, Slot};
 pub use ray::{Hit, Ray};
 pub use real::Real;
 pub use render::{render_tile, RayCounts};
-pub use scene::{Features, Object, Scene, Settings};
+pub use scene::{accel_storage_needed, Features, Object, Scene, Settings, ACCEL_THRESHOLD};
 pub use transform::{Affine, Transform};
 pub use vec::{Color, Vec3};

@@ -79,8 +79,7 @@ impl<R: Real> Illuminate<R> for Light<R> {
             } => (position, Some((direction, cos_inner, cos_outer))),
         };
         let to_light = position - point;
-        let distance = to_light.length();
-        let direction = to_light.normalize()?;
+        let (distance, direction) = to_light.length_and_unit()?;
         let mut scale = R::ONE;
         if let Some((axis, cos_inner, cos_outer)) = cone {
             let c = -direction.dot(axis);

@@ -60,6 +60,14 @@ pub trait Real:
     const MIN_OFFSET: Self;
     /// A short lowercase name: `"f32"`, `"f64"` or `"fixed"`.
     const NAME: &'static str;
+    /// Whether lengths must be computed after scaling by the largest component (fixed point,
+    /// whose squares overflow past 181 and vanish below 0.004).
+    const PRESCALE_LENGTHS: bool;
+    /// Sums of squares from here up to [`Real::SQUARE_SAFE_MAX`] lose nothing to underflow or
+    /// overflow, so the direct length formula is exact to rounding.
+    const SQUARE_SAFE_MIN: Self;
+    /// See [`Real::SQUARE_SAFE_MIN`].
+    const SQUARE_SAFE_MAX: Self;
 
     /// Converts from `f64`: rounds for floats, saturates (and maps NaN to 0) for fixed point.
     fn from_f64(value: f64) -> Self;
@@ -167,6 +175,10 @@ macro_rules! impl_float {
             const EPSILON: Self = $t::EPSILON;
             const MIN_OFFSET: Self = 0.0;
             const NAME: &'static str = $name;
+            const PRESCALE_LENGTHS: bool = false;
+            // Squares of components near the normal range's ends lose bits: keep well inside.
+            const SQUARE_SAFE_MIN: Self = $t::MIN_POSITIVE * 4.0;
+            const SQUARE_SAFE_MAX: Self = $t::MAX / 4.0;
 
             #[inline]
             fn from_f64(value: f64) -> Self {

@@ -1,5 +1,7 @@
 //! The scene: borrowed slices of objects, meshes, materials, maps and lights, validated once.
 
+use crate::accel::bvh::{self, BvhNode};
+use crate::accel::wide::{self, Bvh4Node};
 use crate::camera::Camera;
 use crate::error::Error;
 use crate::light::{Light, LightKind};
@@ -7,7 +9,7 @@ use crate::map::{self, Map};
 use crate::material::Material;
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
-use crate::shape::{Aabb, Intersect, Mesh, Shape};
+use crate::shape::{inverse_direction, Aabb, Intersect, Mesh, Shape};
 use crate::transform::Transform;
 use crate::vec::{Color, Vec3};
 
@@ -67,9 +69,7 @@ impl<R: Real> Object<R> {
     /// The ray in object space with a unit direction, and the factor from world `t` to object `t`.
     #[inline]
     fn to_object(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
-        let d = t.inverse_vector(ray.direction);
-        let len = d.length();
-        let dir = d.normalize()?;
+        let (len, dir) = t.inverse_vector(ray.direction).length_and_unit()?;
         let t_max = if ray.t_max >= R::MAX {
             R::MAX
         } else {
@@ -243,6 +243,28 @@ pub struct Features {
     pub spot_lights: bool,
     /// There is a mesh.
     pub meshes: bool,
+    /// Rays find objects through the scene's BVH (see [`Scene::with_accel`]).
+    pub accelerated: bool,
+}
+
+/// Below this many bounded objects a scene is searched object by object: a BVH costs more
+/// than it saves (measured with `strahl render --general`; see benches/).
+pub const ACCEL_THRESHOLD: usize = 4;
+
+/// Storage [`Scene::with_accel`] needs for `objects` objects: binary nodes (scratch), wide
+/// nodes, and `u32` slots for the object order.
+pub const fn accel_storage_needed(objects: usize) -> (usize, usize, usize) {
+    let binary = bvh::nodes_needed(objects);
+    (binary, wide::nodes_needed(binary), objects)
+}
+
+/// The scene's top-level acceleration: a wide BVH over the bounded objects and the list of
+/// the unbounded ones (planes), tested one by one.
+#[derive(Clone, Copy, Debug)]
+struct Accel<'a, R> {
+    nodes: &'a [Bvh4Node<R>],
+    bounded: &'a [u32],
+    unbounded: &'a [u32],
 }
 
 /// A validated scene over borrowed data.
@@ -255,6 +277,7 @@ pub struct Scene<'a, R> {
     pub(crate) lights: &'a [Light<R>],
     pub(crate) settings: Settings<R>,
     pub(crate) features: Features,
+    accel: Option<Accel<'a, R>>,
 }
 
 impl<'a, R: Real> Scene<'a, R> {
@@ -370,7 +393,79 @@ impl<'a, R: Real> Scene<'a, R> {
             lights,
             settings,
             features: f,
+            accel: None,
         })
+    }
+
+    /// Adds a BVH over the objects, built into caller storage sized by
+    /// [`accel_storage_needed`]: `binary` is scratch, `wide` and `order` are kept. With
+    /// [`ACCEL_THRESHOLD`] bounded objects or fewer the scene stays without one (a plain loop
+    /// is faster there), and `force` builds it anyway.
+    pub fn with_accel(
+        mut self,
+        binary: &mut [BvhNode<R>],
+        wide_nodes: &'a mut [Bvh4Node<R>],
+        order: &'a mut [u32],
+        force: bool,
+    ) -> Result<Self, Error> {
+        let n = self.objects.len();
+        if order.len() < n || n > u32::MAX as usize / 2 {
+            return Err(Error::StorageTooSmall);
+        }
+        let order = order.get_mut(..n).ok_or(Error::StorageTooSmall)?;
+        // Bounded objects first, unbounded after.
+        let mut k = 0usize;
+        for (i, o) in self.objects.iter().enumerate() {
+            if o.bounds(self.meshes).is_some() {
+                if let Some(slot) = order.get_mut(k) {
+                    *slot = i as u32;
+                }
+                k += 1;
+            }
+        }
+        let mut u = k;
+        for (i, o) in self.objects.iter().enumerate() {
+            if o.bounds(self.meshes).is_none() {
+                if let Some(slot) = order.get_mut(u) {
+                    *slot = i as u32;
+                }
+                u += 1;
+            }
+        }
+        if k <= ACCEL_THRESHOLD && !force {
+            return Ok(self);
+        }
+        let (bounded, unbounded) = order.split_at_mut(k);
+        let meshes = self.meshes;
+        let objects = self.objects;
+        let used = bvh::build(
+            |i| {
+                objects
+                    .get(i as usize)
+                    .and_then(|o| o.bounds(meshes))
+                    .unwrap_or(Aabb::EMPTY)
+            },
+            bounded,
+            binary,
+        )?;
+        let wide_used = if k == 0 {
+            0
+        } else {
+            wide::collapse(
+                binary.get(..used).ok_or(Error::StorageTooSmall)?,
+                wide_nodes,
+            )?
+        };
+        let nodes: &'a [Bvh4Node<R>] = wide_nodes;
+        let bounded: &'a [u32] = bounded;
+        let unbounded: &'a [u32] = unbounded;
+        self.accel = Some(Accel {
+            nodes: nodes.get(..wide_used).unwrap_or(&[]),
+            bounded,
+            unbounded,
+        });
+        self.features.accelerated = true;
+        Ok(self)
     }
 
     /// What the scene uses.
@@ -399,17 +494,74 @@ impl<'a, R: Real> Scene<'a, R> {
     pub fn intersect(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
         let mut best: Option<(Hit<R>, usize)> = None;
         let mut r = *ray;
-        for (i, o) in self.objects.iter().enumerate() {
-            if let Some(h) = o.intersect(self.meshes, &r) {
+        let Some(accel) = &self.accel else {
+            for (i, o) in self.objects.iter().enumerate() {
+                if let Some(h) = o.intersect(self.meshes, &r) {
+                    r.t_max = h.t;
+                    best = Some((h, i));
+                }
+            }
+            return best;
+        };
+        for &i in accel.unbounded {
+            if let Some(h) = self
+                .objects
+                .get(i as usize)
+                .and_then(|o| o.intersect(self.meshes, &r))
+            {
                 r.t_max = h.t;
-                best = Some((h, i));
+                best = Some((h, i as usize));
             }
         }
-        best
+        if accel.nodes.is_empty() {
+            return best;
+        }
+        let inv = inverse_direction(r.direction);
+        let found = wide::traverse(
+            accel.nodes,
+            accel.bounded,
+            r.origin,
+            inv,
+            r.t_max,
+            false,
+            |i, t_max| {
+                let probe = Ray::segment(r.origin, r.direction, t_max);
+                let h = self
+                    .objects
+                    .get(i as usize)?
+                    .intersect(self.meshes, &probe)?;
+                Some((h.t, (h, i as usize)))
+            },
+        );
+        found.or(best)
     }
 
     /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
     pub fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.objects.iter().any(|o| o.occluded(self.meshes, ray))
+        let Some(accel) = &self.accel else {
+            return self.objects.iter().any(|o| o.occluded(self.meshes, ray));
+        };
+        let hit = |i: u32| {
+            self.objects
+                .get(i as usize)
+                .is_some_and(|o| o.occluded(self.meshes, ray))
+        };
+        if accel.unbounded.iter().any(|&i| hit(i)) {
+            return true;
+        }
+        if accel.nodes.is_empty() {
+            return false;
+        }
+        let inv = inverse_direction(ray.direction);
+        wide::traverse(
+            accel.nodes,
+            accel.bounded,
+            ray.origin,
+            inv,
+            ray.t_max,
+            true,
+            |i, _| hit(i).then_some((R::ZERO, ())),
+        )
+        .is_some()
     }
 }

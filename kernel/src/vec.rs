@@ -133,20 +133,29 @@ impl<R: Real> Vec3<R> {
             2
         }
     }
-    /// Euclidean length, computed after scaling by the largest component so that squares stay
-    /// in range for fixed point and do not underflow for tiny float vectors.
+    /// Euclidean length. Floats take the direct sum of squares when it is a normal number;
+    /// fixed point, and floats whose squares would underflow or overflow, scale by the
+    /// largest component first so that the squares stay in range.
     #[inline]
     pub fn length(self) -> R {
-        let m = self.abs().max_component();
-        if m <= R::ZERO {
-            return R::ZERO;
-        }
-        let s = self * (R::ONE / m);
-        s.dot(s).sqrt() * m
+        self.length_and_unit().map_or(R::ZERO, |(l, _)| l)
     }
     /// The unit vector in the same direction, or `None` for a zero (or non-finite) vector.
     #[inline]
     pub fn normalize(self) -> Option<Self> {
+        self.length_and_unit().map(|(_, u)| u)
+    }
+    /// The length and the unit vector together, with one square root; `None` for a zero
+    /// or non-finite vector.
+    #[inline]
+    pub fn length_and_unit(self) -> Option<(R, Self)> {
+        if !R::PRESCALE_LENGTHS {
+            let l2 = self.dot(self);
+            if l2 >= R::SQUARE_SAFE_MIN && l2 <= R::SQUARE_SAFE_MAX {
+                let len = l2.sqrt();
+                return Some((len, self * (R::ONE / len)));
+            }
+        }
         let m = self.abs().max_component();
         if !(m > R::ZERO) || !m.is_finite() {
             return None;
@@ -156,7 +165,7 @@ impl<R: Real> Vec3<R> {
         if !(len > R::ZERO) {
             return None;
         }
-        Some(s * (R::ONE / len))
+        Some((len * m, s * (R::ONE / len)))
     }
     /// [`normalize`](Self::normalize), falling back to `fallback` for a zero vector.
     #[inline]

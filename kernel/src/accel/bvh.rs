@@ -52,8 +52,9 @@ fn area<R: Real>(b: &Aabb<R>) -> f64 {
     x * y + y * z + z * x
 }
 
-/// Builds a tree over `order.len()` primitives whose boxes `bounds_of` gives. `order` is filled
-/// with the primitive indices in leaf order; returns the number of nodes used.
+/// Builds a tree over the primitives listed in `order` (their ids, as the caller filled them;
+/// `bounds_of(id)` gives each box) and permutes `order` into leaf order. Returns the number of
+/// nodes used.
 pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
     bounds_of: F,
     order: &mut [u32],
@@ -65,9 +66,6 @@ pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
     }
     if nodes.len() < nodes_needed(n) {
         return Err(Error::StorageTooSmall);
-    }
-    for (i, slot) in order.iter_mut().enumerate() {
-        *slot = i as u32;
     }
     let mut used = 1usize;
     let mut stack = [(0u32, 0u32, 0u32, 0u32); MAX_DEPTH + 1];

@@ -30,8 +30,7 @@ impl<R: Real> Ellipsoid<R> {
         // normalise it and convert the parameter back by its length.
         let o = ray.origin.hadamard(self.inv_radii);
         let d = ray.direction.hadamard(self.inv_radii);
-        let len = d.length();
-        let dn = d.normalize()?;
+        let (len, dn) = d.length_and_unit()?;
         let b = -o.dot(dn);
         let l = o + dn * b;
         let disc = R::ONE - l.dot(l);

@@ -52,6 +52,9 @@ pub fn build_bvh<R: Real>(
         return Err(Error::StorageTooSmall);
     }
     check_indices(positions.len(), triangles)?;
+    for (i, slot) in order.iter_mut().enumerate() {
+        *slot = i as u32;
+    }
     let used = bvh::build(
         |i| {
             triangles
