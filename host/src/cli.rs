@@ -78,6 +78,9 @@ pub enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Use the unspecialised renderer (to measure what specialisation saves; same image).
+        #[arg(long)]
+        general: bool,
         /// Limits.
         #[command(flatten)]
         limits: LimitArgs,
@@ -178,6 +181,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             max_depth,
             stats_json,
             quiet,
+            general,
             limits,
         } => {
             let limits = limits.limits();
@@ -222,6 +226,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     samples_per_axis,
                     max_depth,
                 },
+                general,
             };
             let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
                 let b = indicatif::ProgressBar::new(0);

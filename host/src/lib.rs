@@ -8,6 +8,7 @@
 //!     precision: render::Precision::F32,
 //!     threads: 0,
 //!     overrides: Default::default(),
+//!     general: false,
 //! };
 //! let image = render::render(&scene, &opts, &|_, _, _| {})?;
 //! strahl_host::png::write_rgba("whitted.png".as_ref(), image.width, image.height, &image.rgba)?;

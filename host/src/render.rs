@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
-use strahl::{render_tile, FrameMut, RayCounts, Real, Tile};
+use strahl::{render_tile, render_tile_general, FrameMut, RayCounts, Real, Tile};
 
 use crate::error::Error;
 use crate::kernel_scene::{KernelData, Overrides};
@@ -62,6 +62,8 @@ pub struct RenderOptions {
     pub threads: usize,
     /// Image overrides.
     pub overrides: Overrides,
+    /// Use the unspecialised tracer (for comparison; same image).
+    pub general: bool,
 }
 
 /// Renders a scene; `progress(tiles_done, tiles_total, rays_so_far)` is called as tiles finish.
@@ -108,7 +110,11 @@ fn render_as<R: Real>(
                 .map(|&tile| {
                     let mut buf = vec![0u8; tile.width as usize * tile.height as usize * 4];
                     let mut frame = FrameMut::from_bytes(&mut buf, tile.width, tile.height)?;
-                    let counts = render_tile(s, tile, &mut frame)?;
+                    let counts = if opts.general {
+                        render_tile_general(s, tile, &mut frame)?
+                    } else {
+                        render_tile(s, tile, &mut frame)?
+                    };
                     let rays =
                         rays_done.fetch_add(counts.total(), Ordering::Relaxed) + counts.total();
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total, rays);

@@ -72,7 +72,7 @@ pub use frame::{FrameMut, Tile};
 pub use material::{Material, Model, Slot};
 pub use ray::{Hit, Ray};
 pub use real::Real;
-pub use render::{render_tile, RayCounts};
+pub use render::{render_tile, render_tile_general, RayCounts};
 pub use scene::{accel_storage_needed, Features, Object, Scene, Settings, ACCEL_THRESHOLD};
 pub use transform::{Affine, Transform};
 pub use vec::{Color, Vec3};

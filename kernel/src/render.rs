@@ -55,12 +55,18 @@ fn offset_origin<R: Real>(hit: &Hit<R>, towards: Vec3<R>) -> Vec3<R> {
     hit.point + offset
 }
 
-struct Tracer<'s, 'a, R> {
+/// The tracer, specialised at compile time for what a scene uses (DESIGN §5): without
+/// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
+/// runs, and without `FULL` hits skip surface coordinates, tangents and error bounds (needed
+/// only by maps and by spawned rays). All flags on is the general renderer.
+struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,
 }
 
-impl<R: Real> Tracer<'_, '_, R> {
+impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool>
+    Tracer<'s, 'a, R, SHADOWS, SECONDARY, FULL>
+{
     /// The fraction of the light that reaches through (1 where nothing blocks).
     fn shadow(&mut self, origin: Vec3<R>, direction: Vec3<R>, distance: R) -> Color<R> {
         let scene = self.scene;
@@ -82,10 +88,9 @@ impl<R: Real> Tracer<'_, '_, R> {
             let Some((hit, obj)) = scene.intersect(&ray) else {
                 return through;
             };
-            let m = self.material_of(&hit, obj);
-            if !m.is_transparent() {
+            let Some(m) = self.material_of(&hit, obj).filter(|m| m.is_transparent()) else {
                 return Color::ZERO;
-            }
+            };
             through = through.hadamard(m.transmission);
             if through.max_component() <= R::ZERO {
                 return Color::ZERO;
@@ -105,26 +110,26 @@ impl<R: Real> Tracer<'_, '_, R> {
         Color::ZERO
     }
 
-    fn material_of(&self, hit: &Hit<R>, object: usize) -> Material<R> {
-        let s = self.scene;
+    /// The material of a hit (`None` only for indices Scene::new would have rejected).
+    fn material_of(&self, hit: &Hit<R>, object: usize) -> Option<&'a Material<R>> {
+        let s: &'s Scene<'a, R> = self.scene;
         let index = match s.objects.get(object) {
             Some(o) if hit.material == u16::MAX || !o.mesh_materials => o.material,
             Some(_) => hit.material,
             None => 0,
         };
-        s.materials
-            .get(index as usize)
-            .copied()
-            .unwrap_or(Material::matte(Color::ZERO))
+        s.materials.get(index as usize)
     }
 
     /// Traces a ray; returns linear colour and whether it hit anything.
     fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R) -> (Color<R>, bool) {
         let scene = self.scene;
-        let Some((hit, object)) = scene.intersect(ray) else {
+        let Some((hit, object)) = scene.intersect_with::<FULL>(ray) else {
             return (scene.settings.background, false);
         };
-        let m = self.material_of(&hit, object);
+        let Some(m) = self.material_of(&hit, object) else {
+            return (Color::ZERO, true);
+        };
         let d = ray.direction;
         let entering = hit.normal.dot(d) < R::ZERO;
         // Face both normals towards the viewer; refraction needs `entering` to swap η.
@@ -138,7 +143,7 @@ impl<R: Real> Tracer<'_, '_, R> {
             uv: hit.uv,
         };
         let maps = scene.maps;
-        if let Some(b) = m.bump {
+        if let (true, Some(b)) = (FULL, m.bump) {
             n = bump(maps, b.map, b.strength, &hit, &ctx, n);
         }
         let v = -d;
@@ -162,7 +167,7 @@ impl<R: Real> Tracer<'_, '_, R> {
             if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
                 continue;
             }
-            let s = if light.shadows {
+            let s = if SHADOWS && light.shadows {
                 let o = offset_origin(&lit_point, l);
                 let dist = if sample.distance >= R::MAX {
                     R::MAX
@@ -189,8 +194,8 @@ impl<R: Real> Tracer<'_, '_, R> {
             }
             color += term.hadamard(sample.intensity).hadamard(s);
         }
-        if depth < scene.settings.max_depth {
-            color += self.secondary(&m, &hit, ng, n, d, entering, depth, weight);
+        if SECONDARY && depth < scene.settings.max_depth {
+            color += self.secondary(m, &hit, ng, n, d, entering, depth, weight);
         }
         (color, true)
     }
@@ -293,7 +298,47 @@ fn bump<R: Real>(
 ///
 /// Colour is linear light written sRGB-encoded (RGBA8) or linear (f32); alpha is coverage:
 /// the average over samples of 1 for a hit and the background alpha for a miss.
+///
+/// With the `specialize` feature (on by default) the tile is rendered by a tracer compiled for
+/// the scene's [`Features`](crate::Features): shadow, reflection and refraction code and
+/// surface details the scene cannot use are absent from its loop. The image is the same as
+/// [`render_tile_general`]'s.
 pub fn render_tile<R: Real>(
+    scene: &Scene<'_, R>,
+    tile: Tile,
+    frame: &mut FrameMut<'_>,
+) -> Result<RayCounts, Error> {
+    #[cfg(feature = "specialize")]
+    {
+        let f = scene.features;
+        let shadows = f.shadows;
+        let secondary = f.reflection || f.refraction;
+        let full = f.maps || shadows || secondary;
+        match (shadows, secondary, full) {
+            (false, false, false) => render_with::<R, false, false, false>(scene, tile, frame),
+            (false, false, true) => render_with::<R, false, false, true>(scene, tile, frame),
+            (true, false, _) => render_with::<R, true, false, true>(scene, tile, frame),
+            (false, true, _) => render_with::<R, false, true, true>(scene, tile, frame),
+            (true, true, _) => render_with::<R, true, true, true>(scene, tile, frame),
+        }
+    }
+    #[cfg(not(feature = "specialize"))]
+    {
+        render_tile_general(scene, tile, frame)
+    }
+}
+
+/// [`render_tile`] by the unspecialised tracer that checks every feature at run time (for
+/// comparison, `strahl render --general`). Gives identical images.
+pub fn render_tile_general<R: Real>(
+    scene: &Scene<'_, R>,
+    tile: Tile,
+    frame: &mut FrameMut<'_>,
+) -> Result<RayCounts, Error> {
+    render_with::<R, true, true, true>(scene, tile, frame)
+}
+
+fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool>(
     scene: &Scene<'_, R>,
     tile: Tile,
     frame: &mut FrameMut<'_>,
@@ -314,7 +359,7 @@ pub fn render_tile<R: Real>(
     };
     let n = scene.settings.samples_per_axis as i32;
     let inv_count = R::ONE / R::from_i32(n * n);
-    let mut tracer = Tracer {
+    let mut tracer = Tracer::<'_, '_, R, SHADOWS, SECONDARY, FULL> {
         scene,
         counts: RayCounts::default(),
     };

@@ -42,15 +42,19 @@ impl<R: Real> Object<R> {
         self
     }
 
-    fn shape_intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
+    fn shape_intersect<const FULL: bool>(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        ray: &Ray<R>,
+    ) -> Option<Hit<R>> {
         match &self.shape {
-            Shape::Plane(s) => s.intersect(ray),
-            Shape::Sphere(s) => s.intersect(ray),
-            Shape::Cylinder(s) => s.intersect(ray),
-            Shape::Ellipsoid(s) => s.intersect(ray),
-            Shape::Box(s) => s.intersect(ray),
-            Shape::Disk(s) => s.intersect(ray),
-            Shape::Mesh(i) => meshes.get(*i as usize)?.intersect(ray),
+            Shape::Plane(s) => s.intersect_with::<FULL>(ray),
+            Shape::Sphere(s) => s.intersect_with::<FULL>(ray),
+            Shape::Cylinder(s) => s.intersect_with::<FULL>(ray),
+            Shape::Ellipsoid(s) => s.intersect_with::<FULL>(ray),
+            Shape::Box(s) => s.intersect_with::<FULL>(ray),
+            Shape::Disk(s) => s.intersect_with::<FULL>(ray),
+            Shape::Mesh(i) => meshes.get(*i as usize)?.intersect_with::<FULL>(ray),
         }
     }
 
@@ -69,7 +73,7 @@ impl<R: Real> Object<R> {
     /// The ray in object space with a unit direction, and the factor from world `t` to object `t`.
     #[inline]
     fn to_object(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
-        let (len, dir) = t.inverse_vector(ray.direction).length_and_unit()?;
+        let (len, dir) = t.object_direction(ray.direction)?;
         let t_max = if ray.t_max >= R::MAX {
             R::MAX
         } else {
@@ -80,11 +84,20 @@ impl<R: Real> Object<R> {
 
     /// The closest hit in world space.
     pub fn intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
+        self.intersect_with::<true>(meshes, ray)
+    }
+
+    /// The closest hit in world space; `FULL` as in [`Intersect::intersect_with`].
+    pub fn intersect_with<const FULL: bool>(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        ray: &Ray<R>,
+    ) -> Option<Hit<R>> {
         let Some(t) = &self.transform else {
-            return self.shape_intersect(meshes, ray);
+            return self.shape_intersect::<FULL>(meshes, ray);
         };
         let (local_ray, len) = Self::to_object(t, ray)?;
-        let h = self.shape_intersect(meshes, &local_ray)?;
+        let h = self.shape_intersect::<FULL>(meshes, &local_ray)?;
         let point = t.point(h.point);
         let normal = t.normal(h.normal).normalize()?;
         let shading_normal = t.normal(h.shading_normal).normalize_or(normal);
@@ -438,7 +451,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let (bounded, unbounded) = order.split_at_mut(k);
         let meshes = self.meshes;
         let objects = self.objects;
-        let used = bvh::build(
+        let used = bvh::build_with_leaf_size(
             |i| {
                 objects
                     .get(i as usize)
@@ -447,6 +460,7 @@ impl<'a, R: Real> Scene<'a, R> {
             },
             bounded,
             binary,
+            1,
         )?;
         let wide_used = if k == 0 {
             0
@@ -492,11 +506,16 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// The closest hit along `ray` and the index of the object hit.
     pub fn intersect(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
+        self.intersect_with::<true>(ray)
+    }
+
+    /// [`Scene::intersect`]; `FULL` as in [`Intersect::intersect_with`].
+    pub fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
         let mut best: Option<(Hit<R>, usize)> = None;
         let mut r = *ray;
         let Some(accel) = &self.accel else {
             for (i, o) in self.objects.iter().enumerate() {
-                if let Some(h) = o.intersect(self.meshes, &r) {
+                if let Some(h) = o.intersect_with::<FULL>(self.meshes, &r) {
                     r.t_max = h.t;
                     best = Some((h, i));
                 }

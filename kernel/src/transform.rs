@@ -130,6 +130,19 @@ fn sin_cos(degrees: f64) -> (f64, f64) {
 pub struct Transform<R> {
     m: [[R; 4]; 3],
     inv: [[R; 4]; 3],
+    kind: Kind<R>,
+}
+
+/// What the linear part of a transform is, found once so rays skip work it does not need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind<R> {
+    /// Only a translation: directions pass unchanged.
+    Translation,
+    /// A rotation times a uniform scale s: object-space directions have length |d| / s, known
+    /// without a square root (`inv_scale` = 1/s, `scale` = s).
+    Similarity { inv_scale: R, scale: R },
+    /// Anything else.
+    General,
 }
 
 fn convert<R: Real>(a: &Affine) -> [[R; 4]; 3] {
@@ -140,10 +153,48 @@ impl<R: Real> Transform<R> {
     /// `world_from_object` from an [`Affine`]; fails when it cannot be inverted.
     pub fn new(world_from_object: &Affine) -> Result<Self, Error> {
         let inv = world_from_object.inverse()?;
+        let r = &world_from_object.rows;
+        let linear_is = |want: [[f64; 3]; 3]| (0..3).all(|i| (0..3).all(|j| r[i][j] == want[i][j]));
+        // Columns of M: M^T M = s^2 I for a scaled rotation (checked to 1e-12 relative).
+        let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let s2 = dot(col(0), col(0));
+        let similar = s2 > 0.0
+            && (0..3).all(|i| {
+                (0..3).all(|j| {
+                    let want = if i == j { s2 } else { 0.0 };
+                    (dot(col(i), col(j)) - want).abs() <= 1e-12 * s2
+                })
+            });
+        let kind = if linear_is([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]) {
+            Kind::Translation
+        } else if similar {
+            let s = math::sqrt(s2);
+            Kind::Similarity {
+                inv_scale: R::from_f64(1.0 / s),
+                scale: R::from_f64(s),
+            }
+        } else {
+            Kind::General
+        };
         Ok(Transform {
             m: convert(world_from_object),
             inv: convert(&inv),
+            kind,
         })
+    }
+
+    /// A ray's direction in object space as a unit vector, and the factor from world `t` to
+    /// object `t` (the length of the transformed direction).
+    #[inline]
+    pub fn object_direction(&self, d: Vec3<R>) -> Option<(R, Vec3<R>)> {
+        match self.kind {
+            Kind::Translation => Some((R::ONE, d)),
+            Kind::Similarity { inv_scale, scale } => {
+                Some((inv_scale, self.inverse_vector(d) * scale))
+            }
+            Kind::General => self.inverse_vector(d).length_and_unit(),
+        }
     }
     fn apply(m: &[[R; 4]; 3], v: Vec3<R>, w: R) -> Vec3<R> {
         let row = |r: &[R; 4]| r[0] * v.x + r[1] * v.y + r[2] * v.z + r[3] * w;

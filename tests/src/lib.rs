@@ -19,6 +19,18 @@ pub fn render_scene(
     height: u32,
     threads: usize,
 ) -> Rendered {
+    render_scene_with(name, precision, width, height, threads, false)
+}
+
+/// [`render_scene`], choosing the specialised (`general` false) or the general renderer.
+pub fn render_scene_with(
+    name: &str,
+    precision: Precision,
+    width: u32,
+    height: u32,
+    threads: usize,
+    general: bool,
+) -> Rendered {
     let path = root().join("scenes").join(format!("{name}.toml"));
     let scene = scene_file::load(&path, &Limits::default()).expect("scene loads");
     let n = ((scene.image.spp as f64).sqrt().round() as u8).min(2);
@@ -31,6 +43,7 @@ pub fn render_scene(
             samples_per_axis: Some(n),
             max_depth: None,
         },
+        general,
     };
     render(&scene, &opts, &|_, _, _| {}).expect("renders")
 }

@@ -28,6 +28,7 @@ fn scene_format_example_parses_and_renders() {
             samples_per_axis: Some(1),
             max_depth: None,
         },
+        general: false,
     };
     let img = render(&scene, &opts, &|_, _, _| {}).expect("renders");
     assert_eq!(img.rgba.len(), 32 * 24 * 4);

@@ -116,6 +116,7 @@ fn render_case(text: &str, precision: Precision) -> Rendered {
             height: Some(H),
             ..Default::default()
         },
+        general: false,
     };
     render(&scene, &opts, &|_, _, _| {}).expect("renders")
 }

@@ -10,7 +10,7 @@
 //! `STRAHL_BLESS=1 cargo test -p strahl-tests --test golden` rewrites the golden images.
 
 use strahl_host::render::Precision;
-use strahl_tests::{difference, render_scene, root};
+use strahl_tests::{difference, render_scene, render_scene_with, root};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -89,5 +89,21 @@ fn thread_count_does_not_change_the_bytes() {
         let two = render_scene(name, Precision::F32, 97, 61, 2);
         assert!(one.rgba == two.rgba, "{name}: 1 and 2 threads differ");
         assert_eq!(one.rays, two.rays);
+    }
+}
+
+#[test]
+fn specialised_and_general_renderers_give_identical_bytes() {
+    for name in SCENES {
+        for p in [Precision::F32, Precision::Fixed] {
+            let s = render_scene_with(name, p, W, H, 2, false);
+            let g = render_scene_with(name, p, W, H, 2, true);
+            assert!(
+                s.rgba == g.rgba,
+                "{name} {}: specialised and general differ",
+                p.name()
+            );
+            assert_eq!(s.rays, g.rays, "{name}: ray counts differ");
+        }
     }
 }

@@ -11,7 +11,8 @@ use crate::vec::Vec3;
 /// The deepest tree the builder makes; traversal stacks are sized by it.
 pub const MAX_DEPTH: usize = 48;
 const BINS: usize = 12;
-const MAX_LEAF: usize = 4;
+/// Most primitives a leaf holds when the SAH does not ask for fewer (triangles).
+pub const MAX_LEAF: usize = 4;
 
 /// One node: an interior node (`count == 0`, children at `first` and `first + 1`) or a leaf
 /// (`count` primitives from `first` in the order array).
@@ -60,6 +61,18 @@ pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
     order: &mut [u32],
     nodes: &mut [BvhNode<R>],
 ) -> Result<usize, Error> {
+    build_with_leaf_size(bounds_of, order, nodes, MAX_LEAF)
+}
+
+/// [`build`] with leaves of at most `max_leaf` primitives (at least 1): scene objects, each
+/// far dearer to test than a box, take 1.
+pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
+    bounds_of: F,
+    order: &mut [u32],
+    nodes: &mut [BvhNode<R>],
+    max_leaf: usize,
+) -> Result<usize, Error> {
+    let max_leaf = max_leaf.max(1);
     let n = order.len();
     if n > u32::MAX as usize / 2 {
         return Err(Error::TooLarge);
@@ -99,7 +112,7 @@ pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
                 };
             }
         };
-        if count <= MAX_LEAF || depth as usize >= MAX_DEPTH - 1 || top + 2 > stack.len() {
+        if count <= max_leaf || depth as usize >= MAX_DEPTH - 1 || top + 2 > stack.len() {
             make_leaf(nodes);
             continue;
         }
@@ -160,7 +173,7 @@ pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
         // Traversal costs about one box per node against one primitive test per leaf entry.
         let leaf_cost = area(&bounds) * count as f64;
         let split_bin = best.1;
-        if split_bin == 0 || (best.0 + area(&bounds) >= leaf_cost && count <= 2 * MAX_LEAF) {
+        if split_bin == 0 || (best.0 + area(&bounds) >= leaf_cost && count <= 2 * max_leaf) {
             make_leaf(nodes);
             continue;
         }

@@ -61,7 +61,7 @@ impl<R: Real> AxisBox<R> {
 }
 
 impl<R: Real> Intersect<R> for AxisBox<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, axis, positive) = self.root(ray)?;
         let point = ray.at(t);
         let s = if positive { R::ONE } else { -R::ONE };
@@ -103,7 +103,11 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
             tangent,
             local: point,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -78,7 +78,7 @@ impl<R: Real> Cylinder<R> {
 }
 
 impl<R: Real> Intersect<R> for Cylinder<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, part) = self.root(ray)?;
         let point = ray.at(t);
         let inv_r = R::ONE / self.radius;
@@ -89,12 +89,16 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
                     R::ZERO,
                     R::ZERO,
                 ));
-                let tau = R::from_f64(core::f64::consts::TAU);
-                let mut phi = math::atan2(n.z, n.x);
-                if phi < R::ZERO {
-                    phi += tau;
+                if !FULL {
+                    (n, [R::ZERO; 2], Vec3::ZERO)
+                } else {
+                    let tau = R::from_f64(core::f64::consts::TAU);
+                    let mut phi = math::atan2(n.z, n.x);
+                    if phi < R::ZERO {
+                        phi += tau;
+                    }
+                    (n, [phi / tau, point.y / self.height], around_y_tangent(n))
                 }
-                (n, [phi / tau, point.y / self.height], around_y_tangent(n))
             }
             Part::Bottom | Part::Top => {
                 let n = if matches!(part, Part::Top) {
@@ -118,7 +122,11 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
             tangent,
             local: point,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

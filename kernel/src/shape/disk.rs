@@ -51,7 +51,7 @@ impl<R: Real> Disk<R> {
 }
 
 impl<R: Real> Intersect<R> for Disk<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, u, v) = self.root(ray)?;
         let point = ray.at(t);
         Some(Hit {
@@ -59,11 +59,19 @@ impl<R: Real> Intersect<R> for Disk<R> {
             point,
             normal: self.normal,
             shading_normal: self.normal,
-            uv: [(u + R::ONE) * R::HALF, (v + R::ONE) * R::HALF],
-            tangent: self.tangent,
+            uv: if FULL {
+                [(u + R::ONE) * R::HALF, (v + R::ONE) * R::HALF]
+            } else {
+                [R::ZERO; 2]
+            },
+            tangent: if FULL { self.tangent } else { Vec3::ZERO },
             local: point - self.centre,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -44,7 +44,7 @@ impl<R: Real> Ellipsoid<R> {
 }
 
 impl<R: Real> Intersect<R> for Ellipsoid<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let t = self.root(ray)?;
         let point = ray.at(t);
         let unit = point.hadamard(self.inv_radii);
@@ -56,11 +56,23 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
             point,
             normal,
             shading_normal: normal,
-            uv: spherical_uv(sphere_dir),
-            tangent: around_y_tangent(point),
+            uv: if FULL {
+                spherical_uv(sphere_dir)
+            } else {
+                [R::ZERO; 2]
+            },
+            tangent: if FULL {
+                around_y_tangent(point)
+            } else {
+                Vec3::ZERO
+            },
             local: point,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

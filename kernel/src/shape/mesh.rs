@@ -273,7 +273,13 @@ impl<'a, R: Real> Mesh<'a, R> {
         )
     }
 
-    fn hit_from(&self, ray: &Ray<R>, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
+    fn hit_from<const FULL: bool>(
+        &self,
+        ray: &Ray<R>,
+        t: R,
+        prim: u32,
+        bary: [R; 3],
+    ) -> Option<Hit<R>> {
         let tri = self.triangles.get(prim as usize)?;
         let p = self.corners(tri)?;
         // Interpolate the point from the corners (more accurate than o + t d).
@@ -298,7 +304,12 @@ impl<'a, R: Real> Mesh<'a, R> {
             }
             _ => normal,
         };
-        let (uv, tangent) = match (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2)) {
+        let uvs = if FULL {
+            (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2))
+        } else {
+            (None, None, None)
+        };
+        let (uv, tangent) = match uvs {
             (Some(&t0), Some(&t1), Some(&t2)) => {
                 let uv = [
                     t0[0] * bary[0] + t1[0] * bary[1] + t2[0] * bary[2],
@@ -332,15 +343,19 @@ impl<'a, R: Real> Mesh<'a, R> {
             tangent,
             local: point,
             material: tri.material,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
 }
 
 impl<R: Real> Intersect<R> for Mesh<'_, R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, prim, bary) = self.find(ray, false)?;
-        self.hit_from(ray, t, prim, bary)
+        self.hit_from::<FULL>(ray, t, prim, bary)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.find(ray, true).is_some()

@@ -103,8 +103,14 @@ pub fn inverse_direction<R: Real>(d: Vec3<R>) -> Vec3<R> {
 
 /// The seam a shape fills: closest hit, any hit, and bounds, in the shape's own space.
 pub trait Intersect<R: Real> {
-    /// The closest hit with `t` in (0, `ray.t_max`), if any.
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>>;
+    /// The closest hit with `t` in (0, `ray.t_max`), if any. With `FULL` false the surface
+    /// coordinates, tangent and error bound are left zero: a renderer that reads no maps and
+    /// spawns no rays skips computing them.
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>>;
+    /// The closest hit with every field filled.
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        self.intersect_with::<true>(ray)
+    }
     /// Whether anything is hit with `t` in (0, `ray.t_max`); may stop at the first hit found.
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.intersect(ray).is_some()

@@ -44,7 +44,7 @@ impl<R: Real> Plane<R> {
 }
 
 impl<R: Real> Intersect<R> for Plane<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let t = self.root(ray)?;
         let point = ray.at(t);
         Some(Hit {
@@ -52,11 +52,19 @@ impl<R: Real> Intersect<R> for Plane<R> {
             point,
             normal: self.normal,
             shading_normal: self.normal,
-            uv: [point.dot(self.tangent), point.dot(self.bitangent)],
-            tangent: self.tangent,
+            uv: if FULL {
+                [point.dot(self.tangent), point.dot(self.bitangent)]
+            } else {
+                [R::ZERO; 2]
+            },
+            tangent: if FULL { self.tangent } else { Vec3::ZERO },
             local: point,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {

@@ -40,7 +40,7 @@ impl<R: Real> Sphere<R> {
 }
 
 impl<R: Real> Intersect<R> for Sphere<R> {
-    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let t = self.root(ray)?;
         let point = ray.at(t);
         let local = point - self.centre;
@@ -50,11 +50,23 @@ impl<R: Real> Intersect<R> for Sphere<R> {
             point,
             normal,
             shading_normal: normal,
-            uv: spherical_uv(normal),
-            tangent: around_y_tangent(normal),
+            uv: if FULL {
+                spherical_uv(normal)
+            } else {
+                [R::ZERO; 2]
+            },
+            tangent: if FULL {
+                around_y_tangent(normal)
+            } else {
+                Vec3::ZERO
+            },
             local,
             material: u16::MAX,
-            error: point_error(point, ray.origin),
+            error: if FULL {
+                point_error(point, ray.origin)
+            } else {
+                Vec3::ZERO
+            },
         })
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
