@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Strahl against its peers, every figure from this one run on this machine.
+
+1. Embree (../shared/peers/embree_bench.c) against `strahl raybench` on bunny, terrain_100k,
+   terrain_1m and ico_noisy_1m: build time, Mrays/s single and coherent, hit counts, memory.
+2. POV-Ray (../shared/peers/tools/bench_povray.py) against `strahl render` on whitted, bunny
+   and terrain_1m at 640x480 (1 and 2 threads), and whitted at 2560x1920.
+3. A scaling table from 1k to 1M triangles (gen_mesh.py terrain): build time against n log n,
+   time per ray against log n.
+4. What each skip saves: specialised against --general, in seconds and in instructions
+   (valgrind --tool=callgrind), same scene, same run.
+
+Needs: cargo build --release; apt-get install povray libembree-dev valgrind;
+make -C ../shared/peers && make -C ../shared/peers data.
+Usage: python3 benches/peers.py [--quick] [--skip-callgrind]
+"""
+import argparse, json, math, os, re, statistics, subprocess, sys, tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PEERS = os.path.normpath(os.path.join(ROOT, '..', 'shared', 'peers'))
+OUT = '/tmp/peers-out'
+STRAHL = os.path.join(ROOT, 'target', 'release', 'strahl')
+EMBREE = os.path.join(OUT, 'embree_bench')
+
+
+def run(cmd, **kw):
+    p = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    if p.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{p.stdout}\n{p.stderr}")
+    return p.stdout + p.stderr
+
+
+def embree(mesh, passes):
+    out = run([EMBREE, mesh, '-passes', str(passes), '-builds', '3'])
+    r = {}
+    m = re.search(r'build .*?median ([\d.]+) s', out)
+    r['build'] = float(m.group(1))
+    for name in ['intersect1', 'intersect8', 'intersect16']:
+        m = re.search(name + r'\s+1 thread: median [\d.]+ s = ([\d.]+) Mrays/s.*?hits (\d+)', out)
+        r[name] = float(m.group(1))
+        r['hits'] = int(m.group(2))
+    return r
+
+
+def strahl_raybench(mesh, passes):
+    out = run([STRAHL, 'raybench', mesh, '--passes', str(passes), '--builds', '3', '--json'])
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def strahl_render(scene, threads, size=None, runs=3, extra=()):
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(runs):
+            cmd = [STRAHL, 'render', scene, '-o', os.path.join(tmp, 'o.png'), '--threads', str(threads), '--quiet',
+                   '--stats-json', os.path.join(tmp, 's.json'), *extra]
+            if size:
+                cmd += ['--width', str(size[0]), '--height', str(size[1])]
+            run(cmd)
+            with open(os.path.join(tmp, 's.json')) as f:
+                times.append(json.load(f)['render_seconds'])
+    return statistics.median(times)
+
+
+def povray(scene, threads, size, runs):
+    out = run([sys.executable, os.path.join(PEERS, 'tools', 'bench_povray.py'), '--runs', str(runs), '--threads', str(threads),
+               '--size', f'{size[0]}x{size[1]}', '--out', OUT, scene])
+    line = [l for l in out.splitlines() if l.startswith(scene)][-1].split()
+    return float(line[4])  # trace_med_s
+
+
+def callgrind(cmd):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = run(['valgrind', '--tool=callgrind', f'--callgrind-out-file={tmp}/cg.out', *cmd])
+        return int(re.search(r'refs:\s+([\d,]+)', out).group(1).replace(',', ''))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--quick', action='store_true', help='fewer passes and runs')
+    ap.add_argument('--skip-callgrind', action='store_true')
+    a = ap.parse_args()
+    passes = 3 if a.quick else 9
+    runs = 1 if a.quick else 3
+    print(f"machine: {open('/proc/cpuinfo').read().split('model name')[1].split(':')[1].splitlines()[0].strip()}, "
+          f"{os.cpu_count()} cores")
+
+    print('\n## Embree 3 against strahl raybench (1024x1024 primary rays, 1 thread, medians)')
+    print('| mesh | triangles | Embree build s | Strahl build s | build ratio | Embree i1 | Strahl single | ratio | Embree i8 | Strahl coherent | ratio | hits Embree | hits Strahl | hit diff % | bytes/tri |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    for mesh in [os.path.join(PEERS, 'data', 'bunny.obj'), f'{OUT}/terrain_100k.obj', f'{OUT}/terrain_1m.obj', f'{OUT}/ico_noisy_1m.obj']:
+        e = embree(mesh, passes)
+        s = strahl_raybench(mesh, passes)
+        print(f"| {os.path.basename(mesh)[:-4]} | {s['triangles']} | {e['build']:.4f} | {s['build_seconds']:.4f} | {e['build'] / s['build_seconds']:.2f}x faster | "
+              f"{e['intersect1']:.2f} | {s['mrays_per_second']:.2f} | {s['mrays_per_second'] / e['intersect1']:.2f} | "
+              f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {s['coherent_mrays_per_second'] / e['intersect8']:.2f} | "
+              f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} |", flush=True)
+
+    print('\n## POV-Ray 3.7 trace time against strahl render (f32, medians)')
+    print('| scene | size | threads | POV-Ray trace s | Strahl render s | Strahl speed-up |')
+    print('|---|---|---|---|---|---|')
+    terrain_scene = os.path.join(OUT, 'strahl_terrain_1m.toml')
+    with open(terrain_scene, 'w') as f:
+        f.write(TERRAIN.replace('MESH', f'{OUT}/terrain_1m.obj'))
+    if not os.path.exists(f'{OUT}/terrain_1m_mesh.inc'):
+        run(['make', '-C', PEERS, f'{OUT}/terrain_1m_mesh.inc'])
+    cases = [('whitted', os.path.join(ROOT, 'scenes', 'whitted.toml'), (640, 480)),
+             ('bunny', os.path.join(ROOT, 'scenes', 'bunny.toml'), (640, 480)),
+             ('terrain_1m', terrain_scene, (640, 480)),
+             ('whitted', os.path.join(ROOT, 'scenes', 'whitted.toml'), (2560, 1920))]
+    for name, scene, size in cases:
+        for threads in (1, 2):
+            p = povray(name, threads, size, runs)
+            s = strahl_render(scene, threads, size, runs)
+            print(f"| {name} | {size[0]}x{size[1]} | {threads} | {p:.3f} | {s:.3f} | {p / s:.2f}x |", flush=True)
+
+    print('\n## Scaling (terrain meshes, strahl raybench, 1 thread)')
+    print('| triangles | build s | build / (n log2 n) ns | ns per ray (single) | ns per ray / log2 n |')
+    print('|---|---|---|---|---|')
+    for n in [1000, 10000, 100000, 1000000]:
+        mesh = f'{OUT}/terrain_{n}.obj'
+        if not os.path.exists(mesh):
+            run([sys.executable, os.path.join(PEERS, 'tools', 'gen_mesh.py'), 'terrain', '--tris', str(n), '-o', mesh])
+        s = strahl_raybench(mesh, passes)
+        tri = s['triangles']
+        ns_ray = 1e3 / s['mrays_per_second']
+        print(f"| {tri} | {s['build_seconds']:.4f} | {s['build_seconds'] * 1e9 / (tri * math.log2(tri)):.1f} | {ns_ray:.1f} | {ns_ray / math.log2(tri):.2f} |", flush=True)
+
+    print('\n## Skipping what a scene does not need: specialised against --general (f32, 1 thread)')
+    print('| scene | features | specialised s | general s | speed-up | specialised instructions | general instructions | ratio |')
+    print('|---|---|---|---|---|---|---|---|')
+    for name in ['plain', 'primitives', 'whitted', 'glass', 'textures', 'bunny']:
+        scene = os.path.join(ROOT, 'scenes', f'{name}.toml')
+        info = run([STRAHL, 'info', scene])
+        feats = re.search(r'features\s+(.*)', info).group(1)
+        ts = strahl_render(scene, 1, None, runs)
+        tg = strahl_render(scene, 1, None, runs, ('--general',))
+        if a.skip_callgrind:
+            ci = cg = float('nan')
+        else:
+            small = ['--width', '160', '--height', '120', '--threads', '1', '--quiet', '-o', '/tmp/peers-out/cg.png']
+            ci = callgrind([STRAHL, 'render', scene, *small])
+            cg = callgrind([STRAHL, 'render', scene, *small, '--general'])
+        print(f"| {name} | {feats} | {ts:.4f} | {tg:.4f} | {tg / ts:.2f}x | {ci:,} | {cg:,} | {cg / ci:.2f}x |", flush=True)
+
+
+TERRAIN = '''# terrain_1m.pov rebuilt for Strahl (z negated; the OBJ is mirrored in z like the bunny).
+[image]
+width = 640
+height = 480
+max_depth = 5
+background = [0.35, 0.55, 0.85]
+
+[camera]
+position = [0.0, 1.6, 2.2]
+look_at = [0.0, 0.0, 0.0]
+hfov = 55
+
+[ambient]
+color = [1.0, 1.0, 1.0]
+
+[[lights]]
+type = "point"
+position = [-3.0, 5.0, 2.0]
+
+[materials.ground]
+model = "lambert"
+ambient = [0.055, 0.06, 0.045]
+diffuse = [0.44, 0.48, 0.36]
+
+[meshes.terrain]
+file = "MESH"
+
+[[objects]]
+type = "mesh"
+mesh = "terrain"
+scale = [1.0, 1.0, -1.0]
+material = "ground"
+'''
+
+if __name__ == '__main__':
+    main()

@@ -1,1 +1,0 @@
-//! Strahl benchmarks live in benches/.
