@@ -135,6 +135,7 @@ impl Real for Fixed {
     const MIN_OFFSET: Self = Fixed::from_bits(24);
     const NAME: &'static str = "fixed";
     const PRESCALE_LENGTHS: bool = true;
+    const BOX_SLACK: Self = Fixed::from_bits(1);
     const SQUARE_SAFE_MIN: Self = Fixed::from_bits(0);
     const SQUARE_SAFE_MAX: Self = Fixed::from_bits(0);
 
@@ -223,6 +224,24 @@ impl Real for Fixed {
     #[inline]
     fn from_srgb8(byte: u8) -> Self {
         Fixed::from_bits(srgb::decode_fixed(byte))
+    }
+    #[inline]
+    fn dot3_div(a: [Self; 3], b: [Self; 3], d: Self) -> Self {
+        let sum: i128 = (0..3)
+            .map(|k| a[k].to_bits() as i128 * b[k].to_bits() as i128)
+            .sum();
+        let den = d.to_bits() as i128;
+        if den == 0 {
+            return Fixed::ZERO;
+        }
+        // sum is in 2^-32 units and den in 2^-16: the quotient is in 2^-16. Round half away.
+        let half = den.abs() / 2;
+        let q = if (sum < 0) == (den < 0) {
+            (sum.abs() + half) / den.abs()
+        } else {
+            -((sum.abs() + half) / den.abs())
+        };
+        Fixed::from_bits(q.clamp(i32::MIN as i128 + 1, i32::MAX as i128) as i32)
     }
     #[inline]
     fn edge_functions(a: [Self; 2], b: [Self; 2], c: [Self; 2]) -> (Self, Self, Self) {

@@ -62,3 +62,21 @@ pub struct Hit<R> {
     /// Absolute error bound of `point`, per axis, for offsetting spawned rays (pbrt-v4 §6.8).
     pub error: Vec3<R>,
 }
+
+impl<R: Real> Hit<R> {
+    /// The origin for a ray spawned from this hit towards `direction`: the hit point moved off
+    /// the surface along the geometric normal, to the side `direction` points to, by the
+    /// point's error bound projected on the normal (pbrt-v4 §6.8.6, `OffsetRayOrigin`). A ray
+    /// from there cannot hit the surface it leaves through rounding.
+    #[inline]
+    pub fn spawn_origin(&self, direction: Vec3<R>) -> Vec3<R> {
+        let n = self.normal;
+        let d = n.abs().dot(self.error) * R::TWO + R::MIN_OFFSET;
+        let offset = if direction.dot(n) < R::ZERO {
+            -(n * d)
+        } else {
+            n * d
+        };
+        self.point + offset
+    }
+}

@@ -139,6 +139,17 @@ pub trait Real:
         }
     }
 
+    /// `(a · b) / d`. Fixed point accumulates the products exactly (in 128 bits) and rounds
+    /// once, so small operands keep their precision; floats compute it directly.
+    #[inline]
+    fn dot3_div(a: [Self; 3], b: [Self; 3], d: Self) -> Self {
+        (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / d
+    }
+
+    /// Positional slack per unit of distance that box tests grow boxes by (0 for floats, whose
+    /// rounding is relative; one step for fixed point, whose rounding is absolute).
+    const BOX_SLACK: Self;
+
     /// Four slab tests at once (the children of a 4-wide BVH node): entry distances and a
     /// bit mask of the lanes whose box the ray meets within [0, `t_max`]. `near` and `far` are
     /// the per-axis planes already chosen by the ray's octant. Floats widen the far distance
@@ -176,6 +187,7 @@ macro_rules! impl_float {
             const MIN_OFFSET: Self = 0.0;
             const NAME: &'static str = $name;
             const PRESCALE_LENGTHS: bool = false;
+            const BOX_SLACK: Self = 0.0;
             // Squares of components near the normal range's ends lose bits: keep well inside.
             const SQUARE_SAFE_MIN: Self = $t::MIN_POSITIVE * 4.0;
             const SQUARE_SAFE_MAX: Self = $t::MAX / 4.0;
@@ -312,11 +324,21 @@ fn slab4_generic<R: Real>(
     let mut t0 = [R::ZERO; 4];
     let mut t1 = [t_max; 4];
     for axis in 0..3 {
+        // Fixed point rounds by absolute steps: the triangle test's sheared ray can stand a
+        // few steps per unit of distance away from the ray the box test sees, which the
+        // reciprocal of a small direction component magnifies in t. Grow the box by that
+        // much (floats' errors are relative and covered by `widen`).
+        let magnify = inv[axis].abs() * R::BOX_SLACK;
         for k in 0..4 {
             let tn = (near[axis][k] - origin[axis]) * inv[axis];
             let tf = (far[axis][k] - origin[axis]) * inv[axis];
-            t0[k] = t0[k].max_fast(tn);
-            t1[k] = t1[k].min_fast(tf + tf.abs() * widen);
+            let slack = if R::PRESCALE_LENGTHS {
+                (R::from_i32(4) + tf.abs() * R::TWO) * magnify
+            } else {
+                R::ZERO
+            };
+            t0[k] = t0[k].max_fast(tn - slack);
+            t1[k] = t1[k].min_fast(tf + tf.abs() * widen + slack);
         }
     }
     let mut mask = 0u8;

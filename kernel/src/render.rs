@@ -41,20 +41,6 @@ impl RayCounts {
 /// Most transparent surfaces a shadow ray passes through before it counts as blocked.
 const MAX_SHADOW_LAYERS: usize = 16;
 
-/// Offsets a spawned ray's origin off the surface by the hit point's error bound, along the
-/// geometric normal to the side `towards` points to (pbrt-v4 §6.8.6, `OffsetRayOrigin`).
-#[inline]
-fn offset_origin<R: Real>(hit: &Hit<R>, towards: Vec3<R>) -> Vec3<R> {
-    let n = hit.normal;
-    let d = n.abs().dot(hit.error) * R::TWO + R::MIN_OFFSET;
-    let offset = if towards.dot(n) < R::ZERO {
-        -(n * d)
-    } else {
-        n * d
-    };
-    hit.point + offset
-}
-
 /// The tracer, specialised at compile time for what a scene uses (DESIGN §5): without
 /// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
 /// runs, and without `FULL` hits skip surface coordinates, tangents and error bounds (needed
@@ -95,7 +81,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
             if through.max_component() <= R::ZERO {
                 return Color::ZERO;
             }
-            let next = offset_origin(&hit, direction);
+            let next = hit.spawn_origin(direction);
             let advanced = (next - ray.origin).dot(direction);
             ray = Ray::segment(
                 next,
@@ -168,7 +154,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
                 continue;
             }
             let s = if SHADOWS && light.shadows {
-                let o = offset_origin(&lit_point, l);
+                let o = lit_point.spawn_origin(l);
                 let dist = if sample.distance >= R::MAX {
                     R::MAX
                 } else {
@@ -239,7 +225,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
                     let w = weight * kt.max_component();
                     if w > cutoff {
                         self.counts.refracted += 1;
-                        let ray = Ray::new(offset_origin(&placed, t), t);
+                        let ray = Ray::new(placed.spawn_origin(t), t);
                         color += kt.hadamard(self.trace(&ray, depth + 1, w).0);
                     }
                 }
@@ -258,7 +244,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
                     reflect(d, ng)
                 };
                 self.counts.reflected += 1;
-                let ray = Ray::new(offset_origin(&placed, r), r);
+                let ray = Ray::new(placed.spawn_origin(r), r);
                 color += kr.hadamard(self.trace(&ray, depth + 1, w).0);
             }
         }

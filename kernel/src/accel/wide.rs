@@ -147,8 +147,10 @@ fn set_child<R: Real>(node: &mut Bvh4Node<R>, slot: usize, b: &BvhNode<R>, child
     node.count[s] = count;
 }
 
-/// Closest-hit (or any-hit) traversal of a 4-wide tree; `test(prim, t_max)` as in
-/// [`crate::accel::bvh::traverse`].
+/// Visits the leaves a ray may reach, nearest boxes first, and returns the closest result.
+///
+/// `test(prim, t_max)` intersects one primitive and returns its hit parameter and payload;
+/// the search interval shrinks with every hit. With `any` set the walk stops at the first hit.
 #[inline]
 pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],

@@ -149,21 +149,13 @@ fn intersect_triangle<R: Real>(
     let az = s.sz * a.axis(s.kz);
     let bz = s.sz * b.axis(s.kz);
     let cz = s.sz * c.axis(s.kz);
-    let t_scaled = u * az + v * bz + w * cz;
-    // Compare t * det against the interval without dividing (the paper's sign trick).
-    let (t_scaled, det_abs) = if det < z {
-        (-t_scaled, -det)
-    } else {
-        (t_scaled, det)
-    };
-    if t_scaled <= z || t_scaled >= t_max * det_abs {
+    // t = (U az + V bz + W cz) / det; fixed point keeps the products exact, or a tiny
+    // triangle's depth would round away.
+    let t = R::dot3_div([u, v, w], [az, bz, cz], det);
+    if !(t > z && t < t_max) {
         return None;
     }
     let inv = R::ONE / det;
-    let t = t_scaled / det_abs;
-    if !(t > z) {
-        return None;
-    }
     Some((t, [u * inv, v * inv, w * inv]))
 }
 

@@ -1,0 +1,592 @@
+//! The numerical stress suite: watertightness, self-intersection, far spheres and degenerate
+//! input, seeded, in f32, f64 and (within its documented range) fixed point. Each test counts
+//! failures and asserts the count, so each can fail; the counts are printed (`--nocapture`).
+
+use strahl::accel::bvh::BvhNode;
+use strahl::accel::wide::Bvh4Node;
+use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
+use strahl::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Intersect, Plane, Shape, Sphere};
+use strahl::{Affine, Object, Ray, Real, Transform, Vec3};
+
+/// xorshift64*: deterministic and dependency-free.
+struct Rng(u64);
+impl Rng {
+    fn f64(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.f64()
+    }
+    fn unit(&mut self) -> [f64; 3] {
+        loop {
+            let v = [
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            ];
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if l > 0.1 && l <= 1.0 {
+                return v.map(|c| c / l);
+            }
+        }
+    }
+}
+
+fn v<R: Real>(a: [f64; 3]) -> Vec3<R> {
+    Vec3::from_f64(a[0], a[1], a[2])
+}
+
+/// A closed mesh in f64: vertices, triangles, a point inside.
+struct Closed {
+    name: &'static str,
+    positions: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    inside: [f64; 3],
+    /// The smallest feature (tube radius, sphere radius) at scale 1.
+    feature: f64,
+}
+
+fn icosphere(level: u32) -> Closed {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut p: Vec<[f64; 3]> = vec![
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ];
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid = std::collections::HashMap::new();
+        let mut next = Vec::new();
+        let mut midpoint = |a: u32, b: u32, p: &mut Vec<[f64; 3]>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (x, y) = (p[a as usize], p[b as usize]);
+                p.push([
+                    (x[0] + y[0]) / 2.0,
+                    (x[1] + y[1]) / 2.0,
+                    (x[2] + y[2]) / 2.0,
+                ]);
+                (p.len() - 1) as u32
+            })
+        };
+        for &[a, b, c] in &f {
+            let ab = midpoint(a, b, &mut p);
+            let bc = midpoint(b, c, &mut p);
+            let ca = midpoint(c, a, &mut p);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = next;
+    }
+    for q in &mut p {
+        let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        *q = q.map(|c| c / l);
+    }
+    Closed {
+        name: "icosphere",
+        positions: p,
+        triangles: f,
+        inside: [0.01, -0.02, 0.03],
+        feature: 1.0,
+    }
+}
+
+/// A closed tube of long skinny triangles: 64 segments around, one along 20 units, capped by
+/// fans of slivers.
+fn skinny_tube() -> Closed {
+    let n = 64u32;
+    let mut p = Vec::new();
+    for ring in 0..2 {
+        for i in 0..n {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            p.push([0.5 * a.cos(), 0.5 * a.sin(), ring as f64 * 20.0 - 10.0]);
+        }
+    }
+    p.push([0.0, 0.0, -10.0]);
+    p.push([0.0, 0.0, 10.0]);
+    let (c0, c1) = (2 * n, 2 * n + 1);
+    let mut f = Vec::new();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        f.push([i, j, n + j]);
+        f.push([i, n + j, n + i]);
+        f.push([c0, j, i]);
+        f.push([c1, n + i, n + j]);
+    }
+    Closed {
+        name: "skinny tube",
+        positions: p,
+        triangles: f,
+        inside: [0.01, 0.02, 0.3],
+        feature: 0.5,
+    }
+}
+
+/// The bunny: not closed (it has holes underneath), so only rays aimed exactly at its
+/// interior edges and vertices are guaranteed a hit.
+fn bunny() -> Closed {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/meshes/bunny.obj");
+    let (mut materials, mut maps, mut textures) = (Vec::new(), Vec::new(), Vec::new());
+    let m = strahl_host::mesh::load_obj(
+        path.as_ref(),
+        &mut materials,
+        &mut maps,
+        &mut textures,
+        &Default::default(),
+    )
+    .expect("bunny");
+    Closed {
+        name: "bunny",
+        positions: m.positions,
+        triangles: m.triangles,
+        inside: [0.0, 4.0, 0.2],
+        feature: 1.0,
+    }
+}
+
+/// Edges shared by exactly two triangles, and vertices all of whose edges are such.
+fn interior_targets(m: &Closed) -> (Vec<(u32, u32)>, Vec<u32>) {
+    let mut count = std::collections::HashMap::new();
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0u32) += 1;
+        }
+    }
+    let mut boundary = vec![false; m.positions.len()];
+    for (&(a, b), &c) in &count {
+        if c != 2 {
+            boundary[a as usize] = true;
+            boundary[b as usize] = true;
+        }
+    }
+    let mut edges: Vec<(u32, u32)> = count
+        .iter()
+        .filter(|(_, &c)| c == 2)
+        .map(|(&e, _)| e)
+        .collect();
+    edges.sort_unstable();
+    let vertices = (0..m.positions.len() as u32)
+        .filter(|&i| !boundary[i as usize])
+        .collect();
+    (edges, vertices)
+}
+
+/// Rays from inside `m` (scaled and moved) at its vertices and at points on its shared edges;
+/// returns (rays, escapes).
+fn escapes<R: Real>(
+    m: &Closed,
+    scale: f64,
+    shift: [f64; 3],
+    rays_wanted: usize,
+    rng: &mut Rng,
+) -> (usize, usize) {
+    let place = |p: [f64; 3]| {
+        [
+            p[0] * scale + shift[0],
+            p[1] * scale + shift[1],
+            p[2] * scale + shift[2],
+        ]
+    };
+    let positions: Vec<Vec3<R>> = m.positions.iter().map(|&p| v(place(p))).collect();
+    let triangles: Vec<Triangle> = m
+        .triangles
+        .iter()
+        .map(|&t| Triangle {
+            vertices: t,
+            material: u16::MAX,
+        })
+        .collect();
+    let (b, w) = storage_needed(triangles.len());
+    let mut binary = vec![BvhNode::default(); b];
+    let mut wide = vec![Bvh4Node::default(); w];
+    let mut order = vec![0u32; triangles.len()];
+    let used = build_bvh(&positions, &triangles, &mut binary, &mut wide, &mut order).expect("bvh");
+    let mesh = Mesh::new(&positions, &[], &[], &triangles, &wide[..used], &order).expect("mesh");
+    let origin: Vec3<R> = v(place(m.inside));
+    let (edges, vertices) = interior_targets(m);
+    let (mut shot, mut escaped) = (0, 0);
+    while shot < rays_wanted {
+        // Alternate vertices and edge points (midpoints and random points along the edge),
+        // computed in the type itself so the target lies on the edge as the type sees it.
+        let target = if shot % 3 == 0 {
+            positions
+                [vertices[(rng.f64() * vertices.len() as f64) as usize % vertices.len()] as usize]
+        } else {
+            let (a, b) = edges[(rng.f64() * edges.len() as f64) as usize % edges.len()];
+            let t = if shot % 3 == 1 { 0.5 } else { rng.f64() };
+            positions[a as usize].lerp(positions[b as usize], R::from_f64(t))
+        };
+        let Some(dir) = (target - origin).normalize() else {
+            continue;
+        };
+        shot += 1;
+        if mesh.closest_hit(&Ray::new(origin, dir)).is_none() {
+            escaped += 1;
+        }
+    }
+    (shot, escaped)
+}
+
+fn watertight<R: Real>(scales: &[f64], shifts: &[f64], rays_per_case: usize) -> (usize, usize) {
+    let meshes = [icosphere(4), skinny_tube(), bunny()];
+    let mut rng = Rng(0x5EED_0001);
+    let (mut total, mut escaped) = (0, 0);
+    for m in &meshes {
+        for &s in scales {
+            for &t in shifts {
+                // A mesh whose features are a few steps of the type at its position is no longer
+                // the closed mesh it was (its vertices snap together): that is beyond what the
+                // type can represent, not a crack. Require 64 steps across the smallest feature.
+                let step = (t.abs() + s).max(1.0) * R::EPSILON.to_f64();
+                if m.feature * s < 64.0 * step {
+                    eprintln!(
+                        "{} {}: scale {s:e} shift {t:e}: skipped, feature below 64 steps",
+                        R::NAME,
+                        m.name
+                    );
+                    continue;
+                }
+                let shift = [t, -0.5 * t, 0.25 * t];
+                let (n, e) = escapes::<R>(m, s, shift, rays_per_case, &mut rng);
+                if e > 0 {
+                    eprintln!(
+                        "{} {}: scale {s:e} shift {t:e}: {e} of {n} escaped",
+                        R::NAME,
+                        m.name
+                    );
+                }
+                total += n;
+                escaped += e;
+            }
+        }
+    }
+    eprintln!("watertight {}: {escaped} of {total} rays escaped", R::NAME);
+    (total, escaped)
+}
+
+const SCALES: [f64; 7] = [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3];
+const SHIFTS: [f64; 3] = [0.0, 1e2, 1e4];
+
+#[test]
+fn watertight_f32() {
+    // 3 meshes x 7 scales x 3 shifts (less 8 cases beyond f32) x 10 000 rays = 550 000 rays.
+    let (n, e) = watertight::<f32>(&SCALES, &SHIFTS, 10_000);
+    assert!(n >= 500_000);
+    assert_eq!(e, 0, "rays escaped closed meshes in f32");
+}
+
+#[test]
+fn watertight_f64() {
+    let (n, e) = watertight::<f64>(&SCALES, &SHIFTS, 8000);
+    assert!(n >= 500_000);
+    assert_eq!(e, 0, "rays escaped closed meshes in f64");
+}
+
+#[test]
+fn watertight_fixed_within_its_range() {
+    // Q16.16: scales 0.1 to 10 and shifts up to 100 (documented range: a scene within a few
+    // hundred units, features above a few thousandths).
+    let (n, e) = watertight::<strahl::Fixed>(&[1e-1, 1.0, 1e1], &[0.0, 1e2], 4000);
+    assert!(n >= 60_000);
+    assert_eq!(e, 0, "rays escaped closed meshes in fixed point");
+}
+
+/// One random convex shape of each kind under a random transform.
+fn random_object<R: Real>(
+    kind: usize,
+    rng: &mut Rng,
+    scale_range: (f64, f64),
+    shift: f64,
+) -> (Object<R>, &'static str) {
+    let (shape, name) = match kind {
+        0 => (
+            Shape::Sphere(Sphere::new(Vec3::ZERO, R::from_f64(rng.range(0.5, 2.0)))),
+            "sphere",
+        ),
+        1 => (
+            Shape::Ellipsoid(Ellipsoid::new(v([
+                rng.range(0.3, 2.0),
+                rng.range(0.3, 2.0),
+                rng.range(0.3, 2.0),
+            ]))),
+            "ellipsoid",
+        ),
+        2 => (
+            Shape::Box(AxisBox::new(
+                v([
+                    -rng.range(0.2, 1.5),
+                    -rng.range(0.2, 1.5),
+                    -rng.range(0.2, 1.5),
+                ]),
+                v([
+                    rng.range(0.2, 1.5),
+                    rng.range(0.2, 1.5),
+                    rng.range(0.2, 1.5),
+                ]),
+            )),
+            "box",
+        ),
+        3 => (
+            Shape::Cylinder(Cylinder::new(
+                R::from_f64(rng.range(0.3, 1.5)),
+                R::from_f64(rng.range(0.3, 3.0)),
+                true,
+            )),
+            "capped cylinder",
+        ),
+        4 => (
+            Shape::Disk(
+                Disk::new(Vec3::ZERO, v(rng.unit()), R::from_f64(rng.range(0.3, 2.0)))
+                    .expect("disk"),
+            ),
+            "disk",
+        ),
+        _ => (
+            Shape::Plane(
+                Plane::new(v(rng.unit()), R::from_f64(rng.range(-1.0, 1.0))).expect("plane"),
+            ),
+            "plane",
+        ),
+    };
+    let k = 10f64.powf(rng.range(scale_range.0.log10(), scale_range.1.log10()));
+    let a = Affine::translate(
+        rng.range(-shift, shift),
+        rng.range(-shift, shift),
+        rng.range(-shift, shift),
+    )
+    .then_after(&Affine::rotate_z(rng.range(-180.0, 180.0)))
+    .then_after(&Affine::rotate_y(rng.range(-180.0, 180.0)))
+    .then_after(&Affine::rotate_x(rng.range(-180.0, 180.0)))
+    .then_after(&Affine::scale(
+        k * rng.range(0.5, 2.0),
+        k * rng.range(0.5, 2.0),
+        k * rng.range(0.5, 2.0),
+    ));
+    (
+        Object::new(shape, 0).with_transform(Transform::new(&a).expect("invertible")),
+        name,
+    )
+}
+
+/// pbrt-v4's reintersection test: for each of `shapes` random shapes, find a hit, then spawn
+/// `spawned` rays from it into the outer hemisphere; a convex shape must not be hit again.
+fn self_hits<R: Real>(
+    shapes: usize,
+    spawned: usize,
+    scale_range: (f64, f64),
+    shift: f64,
+) -> (usize, usize) {
+    let mut rng = Rng(0x5EED_0002);
+    let (mut total, mut hits) = (0, 0);
+    for i in 0..shapes {
+        let (obj, name) = random_object::<R>(i % 6, &mut rng, scale_range, shift);
+        // A ray from far outside towards a point near the shape's origin.
+        let Some(b) = obj.bounds(&[]).or(Some(strahl::shape::Aabb {
+            min: Vec3::ZERO,
+            max: Vec3::ZERO,
+        })) else {
+            continue;
+        };
+        let c = b.centre();
+        let reach = (b.max - b.min).length().to_f64().max(1.0) * 4.0;
+        let from = c + v::<R>(rng.unit()) * R::from_f64(reach);
+        let Some(dir) = (c - from).normalize() else {
+            continue;
+        };
+        let Some(hit) = obj.intersect(&[], &Ray::new(from, dir)) else {
+            continue;
+        };
+        // The outer side faces the incoming ray.
+        let n = if hit.normal.dot(dir) < R::ZERO {
+            hit.normal
+        } else {
+            -hit.normal
+        };
+        let mut bad = 0;
+        for _ in 0..spawned {
+            let mut d = v::<R>(rng.unit());
+            if d.dot(n) < R::ZERO {
+                d = -d;
+            }
+            if d.dot(n) <= R::ZERO {
+                continue;
+            }
+            let ray = Ray::new(hit.spawn_origin(d), d);
+            total += 1;
+            if obj.intersect(&[], &ray).is_some() {
+                bad += 1;
+            }
+        }
+        if bad > 0 {
+            eprintln!(
+                "{} {name} #{i}: {bad} of {spawned} spawned rays hit it again",
+                R::NAME
+            );
+        }
+        hits += bad;
+    }
+    eprintln!(
+        "self-intersection {}: {hits} of {total} spawned rays",
+        R::NAME
+    );
+    (total, hits)
+}
+
+#[test]
+fn no_self_intersection_f32() {
+    let (n, h) = self_hits::<f32>(1000, 1000, (1e-4, 1e4), 1e4);
+    assert!(n > 800_000);
+    assert_eq!(h, 0);
+}
+
+#[test]
+fn no_self_intersection_f64() {
+    let (n, h) = self_hits::<f64>(1000, 1000, (1e-8, 1e8), 1e8);
+    assert!(n > 900_000);
+    assert_eq!(h, 0);
+}
+
+#[test]
+fn no_self_intersection_fixed_within_its_range() {
+    let (n, h) = self_hits::<strahl::Fixed>(1000, 200, (0.2, 5.0), 20.0);
+    assert!(n > 180_000);
+    assert_eq!(h, 0);
+}
+
+#[test]
+fn far_spheres_agree_with_f64() {
+    // Distance / radius up to 1e4 in f32, against the same rays in f64 (Haines et al.'s test).
+    let mut rng = Rng(0x5EED_0003);
+    let (mut total, mut disagree) = (0usize, 0usize);
+    for _ in 0..200_000 {
+        let ratio = 10f64.powf(rng.range(0.0, 4.0));
+        let r = 10f64.powf(rng.range(-2.0, 2.0));
+        let centre = rng.unit().map(|c| c * r * ratio);
+        // Aim within 1.5 radii of the centre: about half the rays hit, many graze.
+        let aim = rng.unit().map(|c| c * r * 1.5 * rng.f64());
+        let target = [centre[0] + aim[0], centre[1] + aim[1], centre[2] + aim[2]];
+        let l = (target[0].powi(2) + target[1].powi(2) + target[2].powi(2)).sqrt();
+        let d = target.map(|c| c / l);
+        // Both types see the same f32 inputs; f64 decides from them exactly enough.
+        let (c32, r32, d32) = (v::<f32>(centre), r as f32, v::<f32>(d));
+        let c64 = Vec3::<f64>::new(c32.x as f64, c32.y as f64, c32.z as f64);
+        let d64 = Vec3::<f64>::new(d32.x as f64, d32.y as f64, d32.z as f64);
+        let h32 = Sphere::new(c32, r32)
+            .intersect(&Ray::new(Vec3::ZERO, d32))
+            .is_some();
+        let h64 = Sphere::new(c64, r32 as f64)
+            .intersect(&Ray::new(Vec3::ZERO, d64))
+            .is_some();
+        total += 1;
+        disagree += (h32 != h64) as usize;
+    }
+    let agreement = 1.0 - disagree as f64 / total as f64;
+    eprintln!(
+        "far spheres: f32 agrees with f64 on {:.4}% of {total} rays ({disagree} differ)",
+        100.0 * agreement
+    );
+    assert!(agreement >= 0.9999);
+}
+
+#[test]
+fn degenerate_input_gives_finite_output() {
+    // Zero-area triangles, zero-length normals, rays parallel to planes, coincident surfaces.
+    let p = [
+        Vec3::new(0.0f32, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+    ];
+    let normals = [Vec3::ZERO; 6];
+    let t = [
+        Triangle {
+            vertices: [0, 1, 2],
+            material: u16::MAX,
+        }, // collinear
+        Triangle {
+            vertices: [3, 4, 5],
+            material: u16::MAX,
+        }, // two equal corners
+        Triangle {
+            vertices: [0, 0, 0],
+            material: u16::MAX,
+        }, // a point
+        Triangle {
+            vertices: [0, 1, 3],
+            material: u16::MAX,
+        }, // a real one
+    ];
+    let (b, w) = storage_needed(t.len());
+    let mut binary = vec![BvhNode::default(); b];
+    let mut wide = vec![Bvh4Node::default(); w];
+    let mut order = vec![0u32; t.len()];
+    let used = build_bvh(&p, &t, &mut binary, &mut wide, &mut order).expect("bvh");
+    let mesh = Mesh::new(&p, &normals, &[], &t, &wide[..used], &order)
+        .expect("degenerate triangles are allowed");
+    let plane = Plane::new(Vec3::Y, 0.0f32).expect("plane");
+    let mut rng = Rng(0x5EED_0004);
+    for _ in 0..100_000 {
+        let o = Vec3::new(
+            rng.range(-2.0, 3.0) as f32,
+            rng.range(-1.0, 2.0) as f32,
+            rng.range(-2.0, 2.0) as f32,
+        );
+        // Every third ray runs parallel to the plane y = 0 and the mesh's plane z = 0.
+        let d = if rng.f64() < 0.33 {
+            Vec3::new(1.0, 0.0, 0.0)
+        } else {
+            v::<f32>(rng.unit())
+        };
+        let ray = Ray::new(o, d);
+        for h in [
+            mesh.intersect(&ray),
+            plane.intersect(&ray),
+            Plane::new(Vec3::Y, 0.0).expect("p").intersect(&ray),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            assert!(
+                h.t.is_finite()
+                    && h.point.is_finite()
+                    && h.normal.is_finite()
+                    && h.shading_normal.is_finite()
+            );
+            assert!(h.uv[0].is_finite() && h.uv[1].is_finite() && h.tangent.is_finite());
+        }
+    }
+}
