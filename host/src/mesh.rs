@@ -43,6 +43,54 @@ pub fn load_obj(
     };
     let (models, mtl) =
         tobj::load_obj(path, &opts).map_err(|e| refer(format!("cannot load the OBJ mesh: {e}")))?;
+    assemble(path, models, mtl, materials, maps, textures, limits)
+}
+
+/// Parses OBJ text from memory (no MTL files are read): what the fuzzer and tests feed.
+pub fn parse_obj_bytes(bytes: &[u8], limits: &Limits) -> Result<MeshData, Error> {
+    let opts = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let path = Path::new("<memory>");
+    let mut reader = std::io::BufReader::new(bytes);
+    let (models, mtl) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
+            |e| Error::Referenced {
+                location: None,
+                path: path.to_path_buf(),
+                message: format!("cannot load the OBJ mesh: {e}"),
+            },
+        )?;
+    let (mut materials, mut maps, mut textures) = (Vec::new(), Vec::new(), Vec::new());
+    assemble(
+        path,
+        models,
+        mtl,
+        &mut materials,
+        &mut maps,
+        &mut textures,
+        limits,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    path: &Path,
+    models: Vec<tobj::Model>,
+    mtl: Result<Vec<tobj::Material>, tobj::LoadError>,
+    materials: &mut Vec<Material>,
+    maps: &mut Vec<Map>,
+    textures: &mut Vec<Texture>,
+    limits: &Limits,
+) -> Result<MeshData, Error> {
+    let refer = |message: String| Error::Referenced {
+        location: None,
+        path: path.to_path_buf(),
+        message,
+    };
     let dir = path.parent().unwrap_or(Path::new("."));
     let base = materials.len();
     let mut data = MeshData::default();

@@ -108,10 +108,22 @@ impl<'a> FrameMut<'a> {
             Pixels::RgbaF32(d) => {
                 if let Some(px) = d.get_mut(i..i + 4) {
                     for (c, v) in px.iter_mut().zip(rgba.iter()) {
-                        *c = v.to_f64() as f32;
+                        *c = finite_f32(v.to_f64());
                     }
                 }
             }
         }
+    }
+}
+
+/// The output guarantee: radiance that overflowed (absurd but finite inputs, such as a
+/// reflection coefficient of 1e160 raised to the recursion depth) is clamped to the largest
+/// `f32`, and a NaN becomes 0, so every value written is finite.
+#[inline]
+fn finite_f32(x: f64) -> f32 {
+    if x.is_nan() {
+        0.0
+    } else {
+        x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32
     }
 }

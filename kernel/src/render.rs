@@ -551,6 +551,46 @@ mod tests {
             }
         };
     }
+    /// Found by the kernel fuzzer: finite but absurd coefficients (reflection 5e163) overflow
+    /// radiance to infinity over a few bounces; the f32 frame must still hold finite values.
+    #[test]
+    fn fuzz_overflowing_reflection_gives_finite_pixels_f64() {
+        let mut mirror = Material::matte(Vec3::splat(0.5f64));
+        mirror.reflection = Vec3::splat(5.4e163);
+        let m = [mirror];
+        let plane = Plane::new(Vec3::Y, 0.0).unwrap();
+        let o = [
+            Object::new(Shape::Plane(plane), 0),
+            Object::new(Shape::Sphere(Sphere::new(Vec3::new(0.0, 1.0, 0.0), 0.5)), 0),
+        ];
+        let lights = [Light {
+            kind: LightKind::Point {
+                position: Vec3::new(-1.5e-154, -1.5e307, 1e-307),
+            },
+            intensity: Vec3::ONE,
+            inverse_square: false,
+            shadows: false,
+        }];
+        let settings = Settings {
+            camera: Camera::look_at([0.0, 1.0, 4.0], [0.0; 3], [0.0, 1.0, 0.0], 50.0, 12, 9)
+                .unwrap(),
+            background: Vec3::splat(0.5),
+            background_alpha: 1.0,
+            ambient: Vec3::splat(0.1),
+            samples_per_axis: 1,
+            max_depth: 6,
+        };
+        let s = Scene::new(&o, &[], &m, &[], &lights, settings).unwrap();
+        let mut px = [0f32; 12 * 9 * 4];
+        let mut f = FrameMut::from_f32(&mut px, 12, 9).unwrap();
+        render_tile(&s, Tile::from_xywh(0, 0, 12, 9).unwrap(), &mut f).unwrap();
+        assert!(px.iter().all(|v| v.is_finite()));
+        assert!(
+            px.iter().any(|&v| v == f32::MAX),
+            "the overflow is clamped, not hidden"
+        );
+    }
+
     render_tests!(tests_f32, f32);
     render_tests!(tests_f64, f64);
     render_tests!(tests_fixed, crate::Fixed);
