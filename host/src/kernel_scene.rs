@@ -54,7 +54,18 @@ pub struct Overrides {
 
 impl<R: Real> KernelData<R> {
     /// Converts a loaded scene, building each mesh's BVH.
-    pub fn new(s: &LoadedScene, o: &Overrides) -> Result<Self, Error> {
+    pub fn new(loaded: &LoadedScene, o: &Overrides) -> Result<Self, Error> {
+        // Render in a frame centred on the camera (in f64, before any conversion): precision
+        // is densest at the origin, and that is where the rays start, so a scene 10^4 units
+        // from the world origin renders as well as one at it.
+        let eye = loaded.camera.0;
+        let centred;
+        let s = if eye == [0.0; 3] {
+            loaded
+        } else {
+            centred = loaded.transformed(1.0, [-eye[0], -eye[1], -eye[2]]);
+            &centred
+        };
         let width = o.width.unwrap_or(s.image.width);
         let height = o.height.unwrap_or(s.image.height);
         let (eye, target, up, fov) = s.camera;

@@ -527,6 +527,36 @@ pub struct LoadedScene {
     pub objects: Vec<Object>,
 }
 
+impl LoadedScene {
+    /// The same scene scaled by `scale` about the origin and then moved by `translate`:
+    /// objects, lights and camera alike (inverse-square lights are brightened by scale² so the
+    /// image stays the same). The stress suite renders scenes far from the origin and at
+    /// extreme sizes with it.
+    pub fn transformed(&self, scale: f64, translate: [f64; 3]) -> LoadedScene {
+        let t = Affine::translate(translate[0], translate[1], translate[2])
+            .then_after(&Affine::scale(scale, scale, scale));
+        let p = |v: [f64; 3]| t.point(v);
+        let mut s = self.clone();
+        for o in &mut s.objects {
+            o.transform = t.then_after(&o.transform);
+        }
+        for l in &mut s.lights {
+            match &mut l.spec {
+                LightSpec::Point { position } | LightSpec::Spot { position, .. } => {
+                    *position = p(*position)
+                }
+                LightSpec::Directional { .. } => {}
+            }
+            if l.inverse_square {
+                l.intensity = l.intensity.map(|c| c * scale * scale);
+            }
+        }
+        let (eye, look, up, fov) = s.camera;
+        s.camera = (p(eye), p(look), up, fov);
+        s
+    }
+}
+
 /// The built-in showcase scene, rendered when no file is given.
 pub const SHOWCASE: &str = include_str!("../../scenes/showcase.toml");
 
