@@ -586,7 +586,7 @@ mod tests {
         render_tile(&s, Tile::from_xywh(0, 0, 12, 9).unwrap(), &mut f).unwrap();
         assert!(px.iter().all(|v| v.is_finite()));
         assert!(
-            px.iter().any(|&v| v == f32::MAX),
+            px.contains(&f32::MAX),
             "the overflow is clamped, not hidden"
         );
     }
