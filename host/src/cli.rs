@@ -97,6 +97,36 @@ pub enum Command {
         /// Print the metrics as JSON on the last line.
         #[arg(long)]
         json: bool,
+        /// Write A, B and their difference side by side, with a legend, to this PNG.
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+    },
+    /// Time against error: every precision x 1, 4, 16 spp per scene against an f64 reference
+    /// with 64 spp; writes results.csv and one chart per scene.
+    Bench {
+        /// Scene files (default: whitted, primitives, glass and bunny from scenes/).
+        scenes: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "bench-out")]
+        output: PathBuf,
+        /// Timed runs per cell (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Image width instead of each scene's own (with --height).
+        #[arg(long, requires = "height")]
+        width: Option<u32>,
+        /// Image height instead of each scene's own (with --width).
+        #[arg(long, requires = "width")]
+        height: Option<u32>,
+        /// Threads (default: every core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// No progress bar and no table.
+        #[arg(long)]
+        quiet: bool,
+        /// Limits.
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Shoot the primary rays of the Embree harness (../shared/peers/embree_bench.c) at a mesh
     /// on one thread: build time, memory, Mrays/s single and coherent, hit count.
@@ -132,7 +162,47 @@ pub enum Command {
 /// Runs the command line; returns the process exit code.
 pub fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Compare { a, b, region, json } => compare(&a, &b, &region, json),
+        Command::Compare {
+            a,
+            b,
+            region,
+            json,
+            heatmap,
+        } => compare(&a, &b, &region, json, heatmap.as_deref()),
+        Command::Bench {
+            scenes,
+            output,
+            runs,
+            width,
+            height,
+            threads,
+            quiet,
+            limits,
+        } => {
+            let scenes = if scenes.is_empty() {
+                ["whitted", "primitives", "glass", "bunny"]
+                    .map(|s| PathBuf::from(format!("scenes/{s}.toml")))
+                    .to_vec()
+            } else {
+                scenes
+            };
+            let opts = crate::bench::BenchOptions {
+                out_dir: output.clone(),
+                runs,
+                size: width.zip(height),
+                threads,
+                quiet,
+            };
+            let csv = crate::bench::run(&scenes, &opts, &limits.limits())?;
+            if !quiet {
+                print!("{csv}");
+                eprintln!(
+                    "wrote {} and the charts",
+                    output.join("results.csv").display()
+                );
+            }
+            Ok(())
+        }
         Command::Raybench {
             mesh,
             width,
@@ -305,6 +375,7 @@ fn compare(
     b: &Path,
     regions: &[crate::compare::Region],
     json: bool,
+    heatmap: Option<&Path>,
 ) -> Result<(), Error> {
     let (wa, ha, pa) = crate::png::read_rgba(a)?;
     let (wb, hb, pb) = crate::png::read_rgba(b)?;
@@ -314,6 +385,23 @@ fn compare(
             a.display(),
             b.display()
         )));
+    }
+    if let Some(out) = heatmap {
+        let name = |p: &Path| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("?")
+                .to_string()
+        };
+        crate::chart::heatmap(
+            &pa,
+            &pb,
+            wa,
+            ha,
+            &format!("A: {}", name(a)),
+            &format!("B: {}", name(b)),
+        )?
+        .save(out)?;
     }
     let wanted: Vec<Option<crate::compare::Region>> = if regions.is_empty() {
         vec![None]

@@ -15,6 +15,8 @@
 //! # Ok::<(), strahl_host::Error>(())
 //! ```
 
+pub mod bench;
+pub mod chart;
 pub mod cli;
 pub mod compare;
 pub mod error;

@@ -263,3 +263,66 @@ fn default_scene_renders_without_a_file() {
         (40, 30)
     );
 }
+
+#[test]
+fn compare_reports_metrics_and_draws_a_heatmap() {
+    let dir = scratch("compare");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, GOOD).expect("write");
+    for (p, name) in [("f64", "a.png"), ("fixed", "b.png")] {
+        let o = strahl()
+            .args(["render", "--quiet", "--precision", p, "-o"])
+            .arg(dir.join(name))
+            .arg(&scene)
+            .output()
+            .expect("runs");
+        assert!(o.status.success());
+    }
+    let o = strahl()
+        .args(["compare", "--json", "--heatmap"])
+        .arg(dir.join("heat.png"))
+        .arg(dir.join("a.png"))
+        .arg(dir.join("b.png"))
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let json: serde_json::Value =
+        serde_json::from_str(out.lines().last().expect("line")).expect("json");
+    for key in ["rmse", "psnr_db", "max_abs", "frac_over_1", "frac_over_8"] {
+        assert!(json.get(key).is_some(), "{key} missing in {out}");
+    }
+    let heat = image::open(dir.join("heat.png"))
+        .expect("heatmap")
+        .to_rgba8();
+    assert!(heat.width() > 3 * 16 && heat.height() > 12);
+    // Different sizes are an error.
+    let o = strahl()
+        .args(["compare"])
+        .arg(dir.join("a.png"))
+        .arg(dir.join("heat.png"))
+        .output()
+        .expect("runs");
+    assert!(!o.status.success());
+}
+
+#[test]
+fn bench_writes_a_csv_and_a_chart_per_scene() {
+    let dir = scratch("bench");
+    let scene = dir.join("tiny.toml");
+    std::fs::write(&scene, GOOD).expect("write");
+    let out = dir.join("out");
+    let o = strahl()
+        .args([
+            "bench", "--quiet", "--runs", "1", "--width", "8", "--height", "6", "-o",
+        ])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("results.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 1 + 9, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.starts_with("tiny,")));
+    assert!(image::open(out.join("tiny-time-error.png")).is_ok());
+}
