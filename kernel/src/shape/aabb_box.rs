@@ -1,6 +1,6 @@
 //! An axis-aligned box by the slab method.
 
-use super::{inverse_direction, point_error, Aabb, Intersect};
+use super::{inverse_direction, surface_hit, Aabb, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -79,36 +79,24 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
                 Vec3::new(s, R::ZERO, R::ZERO),
             ),
         };
-        let size = self.max - self.min;
-        let rel = point - self.min;
-        let frac = |a: usize| {
-            let e = size.axis(a);
-            if e > R::ZERO {
-                rel.axis(a) / e
-            } else {
-                R::ZERO
-            }
-        };
-        let uv = match axis {
-            0 => [frac(2), frac(1)],
-            1 => [frac(0), frac(2)],
-            _ => [frac(0), frac(1)],
-        };
-        Some(Hit {
-            t,
-            point,
-            normal,
-            shading_normal: normal,
-            uv,
-            tangent,
-            local: point,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
-            },
-        })
+        Some(surface_hit::<R, FULL>(ray, t, normal, point, || {
+            let size = self.max - self.min;
+            let rel = point - self.min;
+            let frac = |a: usize| {
+                let e = size.axis(a);
+                if e > R::ZERO {
+                    rel.axis(a) / e
+                } else {
+                    R::ZERO
+                }
+            };
+            let uv = match axis {
+                0 => [frac(2), frac(1)],
+                1 => [frac(0), frac(2)],
+                _ => [frac(0), frac(1)],
+            };
+            (uv, tangent)
+        }))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()

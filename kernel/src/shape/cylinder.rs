@@ -1,6 +1,6 @@
 //! A finite cylinder around +y from y = 0 to y = height, capped or open.
 
-use super::{around_y_tangent, point_error, stable_roots, Aabb, Intersect};
+use super::{around_y_tangent, stable_roots, surface_hit, Aabb, Intersect};
 use crate::math;
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -81,53 +81,39 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
     fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, part) = self.root(ray)?;
         let point = ray.at(t);
-        let inv_r = R::ONE / self.radius;
-        let (normal, uv, tangent) = match part {
-            Part::Side => {
-                let n = Vec3::new(point.x, R::ZERO, point.z).normalize_or(Vec3::new(
-                    R::ONE,
-                    R::ZERO,
-                    R::ZERO,
-                ));
-                if !FULL {
-                    (n, [R::ZERO; 2], Vec3::ZERO)
-                } else {
+        let normal = match part {
+            Part::Side => Vec3::new(point.x, R::ZERO, point.z).normalize_or(Vec3::new(
+                R::ONE,
+                R::ZERO,
+                R::ZERO,
+            )),
+            Part::Top => Vec3::Y,
+            Part::Bottom => -Vec3::Y,
+        };
+        Some(surface_hit::<R, FULL>(
+            ray,
+            t,
+            normal,
+            point,
+            || match part {
+                Part::Side => {
                     let tau = R::from_f64(core::f64::consts::TAU);
-                    let mut phi = math::atan2(n.z, n.x);
+                    let mut phi = math::atan2(normal.z, normal.x);
                     if phi < R::ZERO {
                         phi += tau;
                     }
-                    (n, [phi / tau, point.y / self.height], around_y_tangent(n))
+                    ([phi / tau, point.y / self.height], around_y_tangent(normal))
                 }
-            }
-            Part::Bottom | Part::Top => {
-                let n = if matches!(part, Part::Top) {
-                    Vec3::Y
-                } else {
-                    -Vec3::Y
-                };
-                let uv = [
-                    (point.x * inv_r + R::ONE) * R::HALF,
-                    (point.z * inv_r + R::ONE) * R::HALF,
-                ];
-                (n, uv, Vec3::new(R::ONE, R::ZERO, R::ZERO))
-            }
-        };
-        Some(Hit {
-            t,
-            point,
-            normal,
-            shading_normal: normal,
-            uv,
-            tangent,
-            local: point,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
+                Part::Bottom | Part::Top => {
+                    let inv_r = R::ONE / self.radius;
+                    let uv = [
+                        (point.x * inv_r + R::ONE) * R::HALF,
+                        (point.z * inv_r + R::ONE) * R::HALF,
+                    ];
+                    (uv, Vec3::new(R::ONE, R::ZERO, R::ZERO))
+                }
             },
-        })
+        ))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()

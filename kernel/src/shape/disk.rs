@@ -1,6 +1,6 @@
 //! A flat disk: a plane cut to a radius around a centre.
 
-use super::{point_error, Aabb, Intersect};
+use super::{surface_hit, Aabb, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -54,25 +54,18 @@ impl<R: Real> Intersect<R> for Disk<R> {
     fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let (t, u, v) = self.root(ray)?;
         let point = ray.at(t);
-        Some(Hit {
+        Some(surface_hit::<R, FULL>(
+            ray,
             t,
-            point,
-            normal: self.normal,
-            shading_normal: self.normal,
-            uv: if FULL {
-                [(u + R::ONE) * R::HALF, (v + R::ONE) * R::HALF]
-            } else {
-                [R::ZERO; 2]
+            self.normal,
+            point - self.centre,
+            || {
+                (
+                    [(u + R::ONE) * R::HALF, (v + R::ONE) * R::HALF],
+                    self.tangent,
+                )
             },
-            tangent: if FULL { self.tangent } else { Vec3::ZERO },
-            local: point - self.centre,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
-            },
-        })
+        ))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()

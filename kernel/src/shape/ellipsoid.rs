@@ -1,7 +1,7 @@
 //! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
 
 use super::{
-    around_y_tangent, nearest_root, point_error, spherical_uv, stable_roots, Aabb, Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Intersect,
 };
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -51,29 +51,9 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
         // The gradient of x^2/a^2 + ...: the point divided by the squared radii.
         let normal = unit.hadamard(self.inv_radii).normalize_or(Vec3::Y);
         let sphere_dir = unit.normalize_or(Vec3::Y);
-        Some(Hit {
-            t,
-            point,
-            normal,
-            shading_normal: normal,
-            uv: if FULL {
-                spherical_uv(sphere_dir)
-            } else {
-                [R::ZERO; 2]
-            },
-            tangent: if FULL {
-                around_y_tangent(point)
-            } else {
-                Vec3::ZERO
-            },
-            local: point,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
-            },
-        })
+        Some(surface_hit::<R, FULL>(ray, t, normal, point, || {
+            (spherical_uv(sphere_dir), around_y_tangent(point))
+        }))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()

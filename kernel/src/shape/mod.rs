@@ -150,6 +150,37 @@ pub(crate) fn point_error<R: Real>(p: Vec3<R>, origin: Vec3<R>) -> Vec3<R> {
     Vec3::splat(scale * k + R::MIN_OFFSET)
 }
 
+/// The hit record every quadric and flat shape returns: the shading normal is the geometric
+/// one, and with `FULL` the surface coordinates and tangent (`surface`, evaluated only then)
+/// and the error bound of the point are filled in.
+#[inline]
+pub(crate) fn surface_hit<R: Real, const FULL: bool>(
+    ray: &Ray<R>,
+    t: R,
+    normal: Vec3<R>,
+    local: Vec3<R>,
+    surface: impl FnOnce() -> ([R; 2], Vec3<R>),
+) -> Hit<R> {
+    let point = ray.at(t);
+    let (uv, tangent, error) = if FULL {
+        let (uv, tangent) = surface();
+        (uv, tangent, point_error(point, ray.origin))
+    } else {
+        ([R::ZERO; 2], Vec3::ZERO, Vec3::ZERO)
+    };
+    Hit {
+        t,
+        point,
+        normal,
+        shading_normal: normal,
+        uv,
+        tangent,
+        local,
+        material: u16::MAX,
+        error,
+    }
+}
+
 /// Spherical coordinates of a unit-ish direction: u around +y in [0, 1), v from the bottom.
 #[inline]
 pub(crate) fn spherical_uv<R: Real>(n: Vec3<R>) -> [R; 2] {

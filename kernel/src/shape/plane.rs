@@ -1,6 +1,6 @@
 //! The infinite plane n . x + d = 0 (the study's eq. 2.2 and 2.3).
 
-use super::{point_error, Aabb, Intersect};
+use super::{surface_hit, Aabb, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -47,25 +47,12 @@ impl<R: Real> Intersect<R> for Plane<R> {
     fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let t = self.root(ray)?;
         let point = ray.at(t);
-        Some(Hit {
-            t,
-            point,
-            normal: self.normal,
-            shading_normal: self.normal,
-            uv: if FULL {
-                [point.dot(self.tangent), point.dot(self.bitangent)]
-            } else {
-                [R::ZERO; 2]
-            },
-            tangent: if FULL { self.tangent } else { Vec3::ZERO },
-            local: point,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
-            },
-        })
+        Some(surface_hit::<R, FULL>(ray, t, self.normal, point, || {
+            (
+                [point.dot(self.tangent), point.dot(self.bitangent)],
+                self.tangent,
+            )
+        }))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()

@@ -1,7 +1,7 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, point_error, spherical_uv, stable_roots, Aabb, Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Intersect,
 };
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -45,29 +45,9 @@ impl<R: Real> Intersect<R> for Sphere<R> {
         let point = ray.at(t);
         let local = point - self.centre;
         let normal = (local * (R::ONE / self.radius)).normalize_or(Vec3::Y);
-        Some(Hit {
-            t,
-            point,
-            normal,
-            shading_normal: normal,
-            uv: if FULL {
-                spherical_uv(normal)
-            } else {
-                [R::ZERO; 2]
-            },
-            tangent: if FULL {
-                around_y_tangent(normal)
-            } else {
-                Vec3::ZERO
-            },
-            local,
-            material: u16::MAX,
-            error: if FULL {
-                point_error(point, ray.origin)
-            } else {
-                Vec3::ZERO
-            },
-        })
+        Some(surface_hit::<R, FULL>(ray, t, normal, local, || {
+            (spherical_uv(normal), around_y_tangent(normal))
+        }))
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.root(ray).is_some()
