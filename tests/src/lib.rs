@@ -6,6 +6,21 @@ use strahl_host::kernel_scene::Overrides;
 use strahl_host::render::{render, Precision, RenderOptions, Rendered};
 use strahl_host::scene_file::{self, Limits};
 
+/// Every scene in scenes/, the set the golden-image and stress tests go through.
+pub const SCENES: &[&str] = &[
+    "whitted",
+    "primitives",
+    "castle",
+    "reflections",
+    "checkerboard",
+    "glass",
+    "bunny",
+    "textures",
+    "lights",
+    "plain",
+    "showcase",
+];
+
 /// The workspace root.
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -10,22 +10,10 @@
 //! `STRAHL_BLESS=1 cargo test -p strahl-tests --test golden` rewrites the golden images.
 
 use strahl_host::render::Precision;
-use strahl_tests::{difference, render_scene, render_scene_with, root};
+use strahl_tests::{difference, render_scene, render_scene_with, root, SCENES};
 
 const W: u32 = 64;
 const H: u32 = 48;
-const SCENES: &[&str] = &[
-    "whitted",
-    "primitives",
-    "castle",
-    "reflections",
-    "checkerboard",
-    "glass",
-    "bunny",
-    "textures",
-    "lights",
-    "showcase",
-];
 
 /// Largest share of pixels off by more than 8/255 in fixed point against f64 over these scenes
 /// at 64×48. Measured worst: castle 3.3 % (whitted 1.8 %). Q16.16's step of 1.5e-5 moves

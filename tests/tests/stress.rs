@@ -651,18 +651,7 @@ fn fixed_point_psnr_on_every_scene() {
     // Reported for every scene at 640x480; asserted on whitted at the bound measured today
     // (30.7 dB; the goal of 35 dB is not met: the horizon, where 1 spp aliases the
     // checker, and the inside of the glass sphere account for the difference).
-    for name in [
-        "whitted",
-        "primitives",
-        "castle",
-        "reflections",
-        "checkerboard",
-        "glass",
-        "bunny",
-        "textures",
-        "lights",
-        "plain",
-    ] {
+    for &name in strahl_tests::SCENES {
         let a = render_moved(name, Precision::Fixed, 1.0, [0.0; 3]);
         let b = render_moved(name, Precision::F64, 1.0, [0.0; 3]);
         let d = strahl_tests::difference(&a, &b);
