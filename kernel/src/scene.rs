@@ -426,23 +426,19 @@ impl<'a, R: Real> Scene<'a, R> {
             return Err(Error::StorageTooSmall);
         }
         let order = order.get_mut(..n).ok_or(Error::StorageTooSmall)?;
-        // Bounded objects first, unbounded after.
-        let mut k = 0usize;
+        // One pass: bounded objects fill the order from the front, unbounded ones (planes,
+        // whose order does not matter) from the back.
+        let (mut k, mut u) = (0usize, n);
         for (i, o) in self.objects.iter().enumerate() {
-            if o.bounds(self.meshes).is_some() {
-                if let Some(slot) = order.get_mut(k) {
-                    *slot = i as u32;
-                }
+            let slot = if o.bounds(self.meshes).is_some() {
                 k += 1;
-            }
-        }
-        let mut u = k;
-        for (i, o) in self.objects.iter().enumerate() {
-            if o.bounds(self.meshes).is_none() {
-                if let Some(slot) = order.get_mut(u) {
-                    *slot = i as u32;
-                }
-                u += 1;
+                k - 1
+            } else {
+                u -= 1;
+                u
+            };
+            if let Some(s) = order.get_mut(slot) {
+                *s = i as u32;
             }
         }
         if k <= ACCEL_THRESHOLD && !force {

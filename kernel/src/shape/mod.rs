@@ -66,26 +66,6 @@ impl<R: Real> Aabb<R> {
     pub fn is_valid(self) -> bool {
         self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z
     }
-    /// Slab test: the entry distance if the ray meets the box within (0, `t_max`).
-    #[inline]
-    pub fn hit_distance(&self, origin: Vec3<R>, inv_dir: Vec3<R>, t_max: R) -> Option<R> {
-        let mut t0 = R::ZERO;
-        let mut t1 = t_max;
-        for axis in 0..3 {
-            let o = origin.axis(axis);
-            let inv = inv_dir.axis(axis);
-            let a = (self.min.axis(axis) - o) * inv;
-            let b = (self.max.axis(axis) - o) * inv;
-            let (near, far) = if a <= b { (a, b) } else { (b, a) };
-            // `max`/`min` drop NaN (0 * inf on a slab plane), keeping the interval.
-            t0 = t0.max(near);
-            t1 = t1.min(far);
-            if t0 > t1 {
-                return None;
-            }
-        }
-        Some(t0)
-    }
 }
 
 /// Component-wise reciprocal of a direction, saturating where a component is zero.
