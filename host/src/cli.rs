@@ -51,7 +51,7 @@ pub enum Command {
     Render {
         /// The scene file; without it the built-in showcase scene is rendered.
         scene: Option<PathBuf>,
-        /// Output PNG.
+        /// Output PNG (a name ending in `.rgba` gets the raw RGBA8 bytes, row by row).
         #[arg(short, long, default_value = "strahl.png")]
         output: PathBuf,
         /// Image width (overrides the scene).
@@ -149,6 +149,18 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write a scene (or the built-in showcase) as a kernel scene pack, the flat binary form
+    /// that embedded targets (web page, firmware) read; `render` reads scenes the same way.
+    Pack {
+        /// The scene file; without it the built-in showcase scene is written.
+        scene: Option<PathBuf>,
+        /// Output file.
+        #[arg(short, long, default_value = "scene.strahl")]
+        output: PathBuf,
+        /// Limits.
+        #[command(flatten)]
+        limits: LimitArgs,
+    },
     /// Describe a scene: counts, bounds and the features it uses.
     Info {
         /// The scene file.
@@ -235,6 +247,17 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+        Command::Pack {
+            scene,
+            output,
+            limits,
+        } => {
+            let loaded = load_or_showcase(scene.as_deref(), &limits.limits())?;
+            let bytes = crate::pack::encode(&loaded)?;
+            crate::png::write_atomic(&output, "write the pack", |tmp| std::fs::write(tmp, &bytes))?;
+            eprintln!("{}: {} bytes", output.display(), bytes.len());
+            Ok(())
+        }
         Command::Info { scene, limits } => {
             let s = scene_file::load(&scene, &limits.limits())?;
             print!("{}", crate::info::summary(&s)?);
@@ -256,14 +279,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let limits = limits.limits();
             let t0 = Instant::now();
-            let loaded = match &scene {
-                Some(p) => scene_file::load(p, &limits)?,
-                None => scene_file::parse(
-                    scene_file::SHOWCASE,
-                    Path::new("<built-in showcase>"),
-                    &limits,
-                )?,
-            };
+            let loaded = load_or_showcase(scene.as_deref(), &limits)?;
             let w = width.unwrap_or(loaded.image.width);
             let h = height.unwrap_or(loaded.image.height);
             if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
@@ -321,7 +337,13 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
-            crate::png::write_rgba(&output, image.width, image.height, &image.rgba)?;
+            if output.extension().is_some_and(|e| e == "rgba") {
+                crate::png::write_atomic(&output, "write the raw pixels", |tmp| {
+                    std::fs::write(tmp, &image.rgba)
+                })?;
+            } else {
+                crate::png::write_rgba(&output, image.width, image.height, &image.rgba)?;
+            }
             let secs = image.render_time.as_secs_f64();
             let threads_used = if threads == 0 {
                 rayon::current_num_threads()
@@ -367,6 +389,20 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+    }
+}
+
+fn load_or_showcase(
+    scene: Option<&Path>,
+    limits: &Limits,
+) -> Result<scene_file::LoadedScene, Error> {
+    match scene {
+        Some(p) => scene_file::load(p, limits),
+        None => scene_file::parse(
+            scene_file::SHOWCASE,
+            Path::new("<built-in showcase>"),
+            limits,
+        ),
     }
 }
 

@@ -9,7 +9,7 @@ use crate::scene_file::{LoadedScene, Shape};
 /// A human-readable summary of a loaded scene.
 pub fn summary(s: &LoadedScene) -> Result<String, Error> {
     let data = KernelData::<f64>::new(s, &Overrides::default())?;
-    let (features, bounds) = data.with_scene(s, |k| (k.features(), k.bounds()))?;
+    let (features, bounds) = data.with_scene(|k| (k.features(), k.bounds()))?;
     let triangles: usize = s
         .objects
         .iter()

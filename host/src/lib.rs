@@ -23,6 +23,7 @@ pub mod error;
 pub mod info;
 pub mod kernel_scene;
 pub mod mesh;
+pub mod pack;
 pub mod png;
 pub mod raybench;
 pub mod render;

@@ -103,7 +103,7 @@ fn render_as<R: Real>(
     let done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
     let t1 = Instant::now();
-    let result = data.with_scene(scene, |s| {
+    let result = data.with_scene(|s| {
         pool.install(|| {
             tiles
                 .par_iter()

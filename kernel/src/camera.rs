@@ -32,6 +32,23 @@ impl<R: Real> Camera<R> {
         width: u32,
         height: u32,
     ) -> Result<Self, Error> {
+        if !(vertical_fov_degrees > 0.0 && vertical_fov_degrees < 180.0) {
+            return Err(Error::FieldOfView);
+        }
+        let tan_half = math::tan(vertical_fov_degrees.to_radians() / 2.0);
+        Self::look_at_tan(position, target, up, tan_half, width, height)
+    }
+
+    /// [`Camera::look_at`] with the field of view given as `tan(vertical_fov / 2)`, the
+    /// number the camera keeps: scene packs store it, so embedded targets need no tangent.
+    pub fn look_at_tan(
+        position: [f64; 3],
+        target: [f64; 3],
+        up: [f64; 3],
+        tan_half_vertical_fov: f64,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, Error> {
         if width == 0 || height == 0 || width > 1 << 16 || height > 1 << 16 {
             return Err(Error::BadDimensions);
         }
@@ -43,7 +60,7 @@ impl<R: Real> Camera<R> {
         {
             return Err(Error::NotFinite);
         }
-        if !(vertical_fov_degrees > 0.0 && vertical_fov_degrees < 180.0) {
+        if !(tan_half_vertical_fov > 0.0 && tan_half_vertical_fov.is_finite()) {
             return Err(Error::FieldOfView);
         }
         // Build the frame in f64 and convert once (exact and identical for every type).
@@ -66,7 +83,7 @@ impl<R: Real> Camera<R> {
         let forward = norm(sub(target, position))?;
         let right = norm(cross(forward, up))?;
         let true_up = cross(right, forward);
-        let half_height = math::tan(vertical_fov_degrees.to_radians() / 2.0);
+        let half_height = tan_half_vertical_fov;
         let aspect = width as f64 / height as f64;
         let v = |a: [f64; 3]| Vec3::from_f64(a[0], a[1], a[2]);
         Ok(Camera {

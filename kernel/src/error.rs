@@ -36,6 +36,10 @@ pub enum Error {
     FieldOfView,
     /// An index of refraction is not positive.
     IndexOfRefraction,
+    /// A scene pack is truncated, has trailing bytes, or holds an unknown tag or version.
+    BadPack,
+    /// The scene needs a feature this build of the kernel leaves out (meshes).
+    Unsupported,
 }
 
 impl fmt::Display for Error {
@@ -56,6 +60,10 @@ impl fmt::Display for Error {
             Error::SingularTransform => "transform cannot be inverted",
             Error::FieldOfView => "field of view must be inside (0, 180) degrees",
             Error::IndexOfRefraction => "index of refraction must be greater than zero",
+            Error::Unsupported => "the scene needs a kernel feature this build leaves out",
+            Error::BadPack => {
+                "scene pack is malformed (truncated, trailing bytes, unknown tag or version)"
+            }
         };
         f.write_str(s)
     }

@@ -56,6 +56,7 @@ pub mod map;
 pub mod material;
 pub mod math;
 pub mod optics;
+pub mod pack;
 pub mod ray;
 pub mod real;
 pub mod render;

@@ -42,6 +42,7 @@ impl<R: Real> Object<R> {
         self
     }
 
+    #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
     fn shape_intersect<const FULL: bool>(
         &self,
         meshes: &[Mesh<'_, R>],
@@ -54,10 +55,14 @@ impl<R: Real> Object<R> {
             Shape::Ellipsoid(s) => s.intersect_with::<FULL>(ray),
             Shape::Box(s) => s.intersect_with::<FULL>(ray),
             Shape::Disk(s) => s.intersect_with::<FULL>(ray),
+            #[cfg(feature = "meshes")]
             Shape::Mesh(i) => meshes.get(*i as usize)?.intersect_with::<FULL>(ray),
+            #[cfg(not(feature = "meshes"))]
+            Shape::Mesh(_) => None,
         }
     }
 
+    #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
     fn shape_occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
         match &self.shape {
             Shape::Plane(s) => s.occluded(ray),
@@ -66,7 +71,10 @@ impl<R: Real> Object<R> {
             Shape::Ellipsoid(s) => s.occluded(ray),
             Shape::Box(s) => s.occluded(ray),
             Shape::Disk(s) => s.occluded(ray),
+            #[cfg(feature = "meshes")]
             Shape::Mesh(i) => meshes.get(*i as usize).is_some_and(|m| m.occluded(ray)),
+            #[cfg(not(feature = "meshes"))]
+            Shape::Mesh(_) => false,
         }
     }
 
@@ -306,6 +314,11 @@ impl<'a, R: Real> Scene<'a, R> {
     ) -> Result<Self, Error> {
         if materials.len() > u16::MAX as usize || meshes.len() > u32::MAX as usize {
             return Err(Error::TooLarge);
+        }
+        // Without the `meshes` feature a mesh would never be hit: refuse it rather than
+        // render an image without it.
+        if !cfg!(feature = "meshes") && !meshes.is_empty() {
+            return Err(Error::Unsupported);
         }
         if settings.samples_per_axis == 0 || settings.max_depth == 0 {
             return Err(Error::NotPositive);

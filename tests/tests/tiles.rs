@@ -14,7 +14,7 @@ fn tiling_matches_full_frame<R: Real>() {
         ..Default::default()
     };
     let data = KernelData::<R>::new(&scene, &o).unwrap();
-    data.with_scene(&scene, |s| {
+    data.with_scene(|s| {
         let mut full = vec![0u8; 45 * 33 * 4];
         let mut f = FrameMut::from_bytes(&mut full, 45, 33).unwrap();
         render_tile(s, Tile::from_xywh(0, 0, 45, 33).unwrap(), &mut f).unwrap();

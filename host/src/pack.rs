@@ -1,0 +1,314 @@
+//! Writes a loaded scene as a kernel scene pack (format: `strahl::pack`). The host renders
+//! through the same pack it hands to a web page or a microcontroller, so all of them read the
+//! same numbers with the same code.
+
+use strahl::pack::{tag, MAGIC, VERSION};
+
+use crate::error::Error;
+use crate::scene_file::{LightSpec, LoadedScene, Map, Material, Shape, Slot};
+
+/// The material meshes without MTL materials get (appended after the scene's own).
+fn default_material() -> Material {
+    Material {
+        name: String::from("default"),
+        model: strahl::Model::Phong,
+        ambient: Slot::Color([0.8; 3]),
+        diffuse: Slot::Color([0.8; 3]),
+        specular: Slot::Color([0.2; 3]),
+        emissive: Slot::Color([0.0; 3]),
+        shininess: 32.0,
+        reflection: [0.0; 3],
+        transmission: [0.0; 3],
+        ior: 1.0,
+        fresnel: false,
+        bump: None,
+    }
+}
+
+struct Out(Vec<u8>);
+
+impl Out {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u16(&mut self, v: u16) {
+        self.0.extend(v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend(v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend(v.to_le_bytes());
+    }
+    fn v3(&mut self, v: [f64; 3]) {
+        v.into_iter().for_each(|x| self.f64(x));
+    }
+    fn slot(&mut self, s: Slot) {
+        match s {
+            Slot::Color(c) => {
+                self.u8(tag::COLOR);
+                self.v3(c);
+            }
+            Slot::Map(m) => {
+                self.u8(tag::MAP);
+                self.u16(m);
+            }
+        }
+    }
+}
+
+fn count<T>(items: &[T], max: usize) -> Result<usize, Error> {
+    if items.len() > max {
+        Err(strahl::Error::TooLarge.into())
+    } else {
+        Ok(items.len())
+    }
+}
+
+/// The scene as a pack. It is written in a frame centred on the camera (in f64, before any
+/// conversion): precision is densest at the origin, and that is where the rays start, so a
+/// scene 10^4 units from the world origin renders as well as one at it.
+pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
+    let eye = loaded.camera.0;
+    let centred;
+    let s = if eye == [0.0; 3] {
+        loaded
+    } else {
+        centred = loaded.transformed(1.0, [-eye[0], -eye[1], -eye[2]]);
+        &centred
+    };
+    let mut header = Out(Vec::with_capacity(1024));
+    let o = &mut header;
+    o.0.extend(MAGIC);
+    o.u8(VERSION);
+    o.u32(s.image.width);
+    o.u32(s.image.height);
+    o.u8((s.image.spp as f64).sqrt().round().min(255.0) as u8);
+    o.u8(s.image.max_depth.min(255) as u8);
+    o.v3(s.image.background);
+    o.f64(s.image.background_alpha);
+    let (eye, target, up, fov) = s.camera;
+    o.v3(eye);
+    o.v3(target);
+    o.v3(up);
+    // The kernel's own tangent, so that the pack holds exactly what `Camera::look_at` uses.
+    o.f64(strahl::math::tan(fov.to_radians() / 2.0));
+    o.v3(s.ambient);
+    let lights = count(&s.lights, u16::MAX as usize)?;
+    let maps = count(&s.maps, u16::MAX as usize)?;
+    let materials = count(&s.materials, u16::MAX as usize - 1)? + 1;
+    let meshes = count(&s.meshes, u16::MAX as usize)?;
+    let objects = count(&s.objects, u32::MAX as usize)?;
+    o.u16(lights as u16);
+    o.u16(maps as u16);
+    o.u16(materials as u16);
+    o.u16(meshes as u16);
+    o.u32(objects as u32);
+    let mut section = Out(Vec::new());
+    let o = &mut section;
+    for l in &s.lights {
+        match l.spec {
+            LightSpec::Point { position } => {
+                o.u8(tag::POINT);
+                o.v3(position);
+            }
+            LightSpec::Spot {
+                position,
+                direction,
+                inner,
+                outer,
+            } => {
+                o.u8(tag::SPOT);
+                o.v3(position);
+                o.v3(direction);
+                o.f64(inner.to_radians().cos());
+                o.f64(outer.to_radians().cos());
+            }
+            LightSpec::Directional { direction } => {
+                o.u8(tag::DIRECTIONAL);
+                o.v3(direction);
+            }
+        }
+        o.v3(l.intensity);
+        let mut flags = 0;
+        if l.inverse_square {
+            flags |= tag::INVERSE_SQUARE;
+        }
+        if l.shadows {
+            flags |= tag::SHADOWS;
+        }
+        o.u8(flags);
+    }
+    let mut sections = vec![std::mem::take(&mut o.0)];
+    for m in &s.maps {
+        match *m {
+            Map::Solid(c) => {
+                o.u8(tag::SOLID);
+                o.v3(c);
+            }
+            Map::Checker {
+                even,
+                odd,
+                scale,
+                uv,
+            } => {
+                o.u8(tag::CHECKER);
+                o.u16(even);
+                o.u16(odd);
+                o.f64(scale);
+                o.u8(uv as u8);
+            }
+            Map::Bitmap {
+                texture,
+                scale,
+                bilinear,
+                clamp,
+            } => {
+                let t = s
+                    .textures
+                    .get(texture)
+                    .ok_or(strahl::Error::IndexOutOfRange)?;
+                o.u8(tag::BITMAP);
+                o.f64(scale[0]);
+                o.f64(scale[1]);
+                let mut flags = 0;
+                if bilinear {
+                    flags |= tag::BILINEAR;
+                }
+                if clamp {
+                    flags |= tag::CLAMP;
+                }
+                o.u8(flags);
+                o.u32(t.width);
+                o.u32(t.height);
+                o.0.extend(&t.rgba);
+            }
+            Map::Mix { a, b, amount } => {
+                o.u8(tag::MIX);
+                o.u16(a);
+                o.u16(b);
+                o.u16(amount);
+            }
+        }
+    }
+    sections.push(std::mem::take(&mut o.0));
+    let default = default_material();
+    for m in s.materials.iter().chain([&default]) {
+        o.u8(match m.model {
+            strahl::Model::Lambert => 0,
+            strahl::Model::Phong => 1,
+            strahl::Model::BlinnPhong => 2,
+        });
+        o.slot(m.ambient);
+        o.slot(m.diffuse);
+        o.slot(m.specular);
+        o.slot(m.emissive);
+        o.f64(m.shininess);
+        o.v3(m.reflection);
+        o.v3(m.transmission);
+        o.f64(m.ior);
+        let mut flags = 0;
+        if m.fresnel {
+            flags |= tag::FRESNEL;
+        }
+        if m.bump.is_some() {
+            flags |= tag::BUMP;
+        }
+        o.u8(flags);
+        if let Some((map, strength)) = m.bump {
+            o.u16(map);
+            o.f64(strength);
+        }
+    }
+    sections.push(std::mem::take(&mut o.0));
+    for m in &s.meshes {
+        o.u32(m.positions.len() as u32);
+        o.u32(m.triangles.len() as u32);
+        let mut flags = 0;
+        if !m.normals.is_empty() {
+            flags |= tag::NORMALS;
+        }
+        if !m.uvs.is_empty() {
+            flags |= tag::UVS;
+        }
+        o.u8(flags);
+        o.0.reserve(m.positions.len() * 64 + m.triangles.len() * 14);
+        m.positions.iter().for_each(|&p| o.v3(p));
+        m.normals.iter().for_each(|&n| o.v3(n));
+        m.uvs.iter().flatten().for_each(|&x| o.f64(x));
+        for (t, &mat) in m.triangles.iter().zip(&m.materials) {
+            t.iter().for_each(|&v| o.u32(v));
+            o.u16(mat);
+        }
+    }
+    sections.push(std::mem::take(&mut o.0));
+    let default_index = (materials - 1) as u16;
+    for obj in &s.objects {
+        match obj.shape {
+            Shape::Plane { normal, distance } => {
+                o.u8(tag::PLANE);
+                o.v3(normal);
+                o.f64(-distance);
+            }
+            Shape::Sphere { centre, radius } => {
+                o.u8(tag::SPHERE);
+                o.v3(centre);
+                o.f64(radius);
+            }
+            Shape::Cylinder {
+                radius,
+                height,
+                capped,
+            } => {
+                o.u8(tag::CYLINDER);
+                o.f64(radius);
+                o.f64(height);
+                o.u8(capped as u8);
+            }
+            Shape::Ellipsoid { radii } => {
+                o.u8(tag::ELLIPSOID);
+                o.v3(radii);
+            }
+            Shape::Box { min, max } => {
+                o.u8(tag::BOX);
+                o.v3(min);
+                o.v3(max);
+            }
+            Shape::Disk {
+                centre,
+                normal,
+                radius,
+            } => {
+                o.u8(tag::DISK);
+                o.v3(centre);
+                o.v3(normal);
+                o.f64(radius);
+            }
+            Shape::Mesh(i) => {
+                o.u8(tag::MESH);
+                o.u32(u32::try_from(i).map_err(|_| strahl::Error::TooLarge)?);
+            }
+        }
+        o.u16(obj.material.unwrap_or(default_index));
+        // An object's own material overrides the mesh's MTL materials.
+        let mut flags = 0;
+        if obj.material.is_none() {
+            flags |= tag::MESH_MATERIALS;
+        }
+        let transformed = !obj.transform.is_identity();
+        if transformed {
+            flags |= tag::TRANSFORM;
+        }
+        o.u8(flags);
+        if transformed {
+            obj.transform.rows.iter().flatten().for_each(|&x| o.f64(x));
+        }
+    }
+    sections.push(std::mem::take(&mut o.0));
+    for bytes in sections {
+        let len = u32::try_from(bytes.len()).map_err(|_| strahl::Error::TooLarge)?;
+        header.u32(len);
+        header.0.extend(bytes);
+    }
+    Ok(header.0)
+}
