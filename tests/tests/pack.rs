@@ -110,3 +110,15 @@ fn embedded_reading_gives_the_host_bytes_on_every_scene_without_meshes() {
     // Most scenes are quadrics only; the check must not pass by skipping them all.
     assert!(compared >= 16, "only {compared} renders compared");
 }
+
+#[test]
+fn the_firmware_pack_is_the_micro_scene() {
+    let loaded = scene_file::load(&root().join("scenes/micro.toml"), &Limits::default()).unwrap();
+    let fresh = strahl_host::pack::encode(&loaded).unwrap();
+    let committed = std::fs::read(root().join("examples/firmware/micro.strahl")).unwrap();
+    assert!(
+        fresh == committed,
+        "examples/firmware/micro.strahl is stale: run \
+         `strahl pack scenes/micro.toml -o examples/firmware/micro.strahl`"
+    );
+}

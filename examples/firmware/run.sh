@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Builds the firmware, runs it on QEMU's micro:bit (Cortex-M0) with exact instruction
+# counting, and exits 0 only if both images it sends (fixed point and soft-float f32) equal
+# the host's renders of scenes/micro.toml byte for byte. Prints the figures:
+#   flash=BYTES ram=BYTES instructions_per_pixel=N (fixed point; the f32 line follows).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+echo "== host: the scene pack and the reference renders"
+(cd "$root" && cargo build --release -q -p strahl-host --bin strahl)
+strahl="$root/target/release/strahl"
+"$strahl" pack "$root/scenes/micro.toml" -o "$work/micro.strahl" 2>/dev/null
+if ! cmp -s "$work/micro.strahl" "$here/micro.strahl"; then
+  echo "examples/firmware/micro.strahl is stale: run"
+  echo "  strahl pack scenes/micro.toml -o examples/firmware/micro.strahl"
+  exit 1
+fi
+for p in fixed f32; do
+  "$strahl" render "$root/scenes/micro.toml" --precision "$p" -o "$work/host-$p.rgba" --quiet
+done
+
+echo "== firmware (thumbv6m-none-eabi)"
+(cd "$here" && cargo build --release -q)
+elf="$here/target/thumbv6m-none-eabi/release/strahl-firmware"
+
+echo "== QEMU microbit, -icount shift=0 (one instruction per virtual nanosecond)"
+(cd "$work" && timeout 600 qemu-system-arm -M microbit -nographic -monitor none \
+  -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf") \
+  >"$work/out.txt" 2>&1 || { cat "$work/out.txt"; echo "the firmware failed or timed out"; exit 1; }
+cat "$work/out.txt"
+
+python3 - "$elf" "$work" <<'PY'
+import re, subprocess, sys
+elf, work = sys.argv[1], sys.argv[2]
+out = open(f"{work}/out.txt").read()
+sections = {}
+for line in subprocess.run(["readelf", "-S", "-W", elf], capture_output=True, text=True).stdout.splitlines():
+    m = re.match(r"\s*\[\s*\d+\]\s+(\S+)\s+\S+\s+([0-9a-f]+)\s+[0-9a-f]+\s+([0-9a-f]+)", line)
+    if m:
+        sections[m.group(1)] = (int(m.group(2), 16), int(m.group(3), 16))
+size = lambda n: sections.get(n, (0, 0))[1]
+flash = sum(size(n) for n in (".vector_table", ".text", ".rodata", ".data"))
+static_ram = sum(size(n) for n in (".data", ".bss", ".uninit"))
+cal = re.search(r"calibration instructions=(\d+) ticks=(\d+)", out)
+per_tick = int(cal.group(1)) / int(cal.group(2))
+figures = {}
+for p in ("fixed", "f32"):
+    m = re.search(rf"render {p} pixels=(\d+) ticks=(\d+) stack=(\d+)", out)
+    pixels, ticks, stack = map(int, m.groups())
+    depths = [int(b) for b in re.findall(rf"stack {p} depth=\d+ bytes=(\d+)", out)]
+    per_level = [b - a for a, b in zip(depths, depths[1:])]
+    figures[p] = (round(ticks * per_tick / pixels), stack, depths, per_level)
+ram = static_ram + max(f[1] for f in figures.values())
+print(f"calibration: {per_tick:g} instructions per SysTick tick")
+for p, (ipp, stack, depths, per_level) in figures.items():
+    print(f"{p}: stack {stack} bytes at the scene's depth; by depth {depths}; "
+          f"per recursion level {per_level}")
+print(f"flash={flash} ram={ram} instructions_per_pixel={figures['fixed'][0]}")
+print(f"f32: instructions_per_pixel={figures['f32'][0]} "
+      f"(fixed point needs {figures['f32'][0] / figures['fixed'][0]:.2f}x fewer)")
+limits_ok = flash <= 256 * 1024 and ram <= 16 * 1024
+print("fits the micro:bit (256 KB flash, 16 KB RAM):", "yes" if limits_ok else "NO")
+sys.exit(0 if limits_ok else 1)
+PY
+
+status=0
+for p in fixed f32; do
+  if cmp -s "$work/micro-$p.rgba" "$work/host-$p.rgba"; then
+    echo "$p: the firmware's image equals the host's render byte for byte"
+  else
+    echo "$p: the firmware's image differs from the host's render"
+    status=1
+  fi
+done
+exit $status
