@@ -64,8 +64,7 @@ impl Mul for Fixed {
     #[inline]
     fn mul(self, rhs: Self) -> Self {
         // Round to nearest: halves the error of the crate's truncating product.
-        let p = (self.0.to_bits() as i64) * (rhs.0.to_bits() as i64) + (1 << 15);
-        Fixed::from_bits(saturate(p >> 16))
+        Fixed::from_bits(saturate(mul_q16(self.to_bits(), rhs.to_bits())))
     }
 }
 impl Div for Fixed {
@@ -118,6 +117,50 @@ impl MulAssign for Fixed {
     }
 }
 
+/// The exact product `a * b`. ARMv6-M (Cortex-M0) has only a 32-bit multiply, and a call to
+/// `__aeabi_lmul` with sign-extended operands costs more than four 16-bit partial products;
+/// elsewhere the hardware's widening multiply is best. Both give the same bits.
+#[inline]
+fn wide_mul(a: i32, b: i32) -> i64 {
+    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    {
+        let (hh, mid, ll) = partial_products(a, b);
+        (hh << 32) + (mid << 16) + ll as i64
+    }
+    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    {
+        a as i64 * b as i64
+    }
+}
+
+/// `(a * b + 2^15) >> 16` exactly: the Q16.16 product rounded half up, before saturation.
+#[inline]
+fn mul_q16(a: i32, b: i32) -> i64 {
+    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    {
+        // a b = hh 2^32 + mid 2^16 + ll, and the first two terms are multiples of 2^16, so
+        // the shift distributes over the sum.
+        let (hh, mid, ll) = partial_products(a, b);
+        (hh << 16) + mid + ((ll as u64 + (1 << 15)) >> 16) as i64
+    }
+    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    {
+        (wide_mul(a, b) + (1 << 15)) >> 16
+    }
+}
+
+/// `a b` as `hh 2^32 + mid 2^16 + ll` from 16-bit halves (high halves signed, low halves
+/// unsigned): every partial product fits 32 bits, |hh| <= 2^30 and |mid| < 2^32.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline]
+fn partial_products(a: i32, b: i32) -> (i64, i64, u32) {
+    let (ah, al) = (a >> 16, a & 0xFFFF);
+    let (bh, bl) = (b >> 16, b & 0xFFFF);
+    // |ah bl| <= 2^15 (2^16 - 1) < 2^31, so each cross product fits an i32.
+    let mid = (ah * bl) as i64 + (al * bh) as i64;
+    ((ah * bh) as i64, mid, (al as u32) * (bl as u32))
+}
+
 /// Clamps to the symmetric range ±(2^31 - 1), so negation never overflows.
 #[inline]
 fn saturate(v: i64) -> i32 {
@@ -168,7 +211,7 @@ impl Real for Fixed {
             return Self::ZERO;
         }
         // sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16): an integer square root of a 48-bit value.
-        Fixed::from_bits(isqrt_u64((raw as u64) << 16) as i32)
+        Fixed::from_bits(isqrt_u48((raw as u64) << 16) as i32)
     }
     #[inline]
     fn abs(self) -> Self {
@@ -255,8 +298,7 @@ impl Real for Fixed {
     #[inline]
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
         // Both products are exact in i64 (|raw| < 2^31, so each is below 2^62).
-        let exact = (a.to_bits() as i64) * (b.to_bits() as i64)
-            - (c.to_bits() as i64) * (d.to_bits() as i64);
+        let exact = wide_mul(a.to_bits(), b.to_bits()) - wide_mul(c.to_bits(), d.to_bits());
         let rounded = saturate((exact + (1 << 15)) >> 16);
         // Keep the sign of a difference that rounds to zero.
         match (rounded, exact.signum()) {
@@ -267,23 +309,35 @@ impl Real for Fixed {
     }
 }
 
-/// Floor of the square root of a `u64`, bit by bit (no floats, no division).
-fn isqrt_u64(mut n: u64) -> u64 {
-    let mut result = 0u64;
-    let mut bit = 1u64 << 62;
-    while bit > n {
-        bit >>= 2;
-    }
-    while bit != 0 {
-        if n >= result + bit {
-            n -= result + bit;
-            result = (result >> 1) + bit;
-        } else {
-            result >>= 1;
+/// Floor of the square root of `n < 2^48`, two bits of `n` at a time (no floats, no
+/// division). The remainder stays below `2 root + 1 < 2^25`, so every step is 32-bit
+/// arithmetic with constant shifts: a Cortex-M0 does each in a handful of instructions
+/// instead of 64-bit ones.
+fn isqrt_u48(n: u64) -> u32 {
+    let (mut rem, mut root) = (0u32, 0u32);
+    let mut step = |word: &mut u32| {
+        rem = (rem << 2) | (*word >> 30);
+        *word <<= 2;
+        root <<= 1;
+        let trial = (root << 1) | 1;
+        if rem >= trial {
+            rem -= trial;
+            root |= 1;
         }
-        bit >>= 2;
+    };
+    // The high word holds at most 16 bits (8 pairs); values below 2^32 skip it.
+    let high = (n >> 32) as u32;
+    if high != 0 {
+        let mut word = high << 16;
+        for _ in 0..8 {
+            step(&mut word);
+        }
     }
-    result
+    let mut word = n as u32;
+    for _ in 0..16 {
+        step(&mut word);
+    }
+    root
 }
 
 #[cfg(test)]
@@ -292,6 +346,65 @@ mod tests {
 
     fn f(x: f64) -> Fixed {
         Fixed::from_f64(x)
+    }
+
+    #[test]
+    fn partial_products_give_the_exact_product() {
+        let edge = [
+            i32::MIN,
+            i32::MIN + 1,
+            -65536,
+            -65535,
+            -1,
+            0,
+            1,
+            65535,
+            65536,
+            i32::MAX,
+        ];
+        let mut x = 0x2545_f491u32;
+        let mut values = edge.to_vec();
+        for _ in 0..2000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            values.push(x as i32);
+        }
+        for &a in &values {
+            for &b in values.iter().take(64) {
+                let (hh, mid, ll) = partial_products(a, b);
+                let exact = a as i64 * b as i64;
+                assert_eq!((hh << 32) + (mid << 16) + ll as i64, exact, "{a} * {b}");
+                let q = (hh << 16) + mid + ((ll as u64 + (1 << 15)) >> 16) as i64;
+                assert_eq!(q, (exact + (1 << 15)) >> 16, "{a} * {b} rounded");
+            }
+        }
+    }
+
+    #[test]
+    fn isqrt_is_the_floor_of_the_root() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for k in 0..100_000u64 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let n = x >> (16 + k % 48);
+            let r = isqrt_u48(n) as u64;
+            assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
+        }
+        for n in [
+            0u64,
+            1,
+            2,
+            3,
+            4,
+            (1 << 48) - 1,
+            1 << 47,
+            (i32::MAX as u64) << 16,
+        ] {
+            let r = isqrt_u48(n) as u64;
+            assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
+        }
     }
 
     #[test]

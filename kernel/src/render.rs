@@ -262,7 +262,9 @@ fn bump<R: Real>(
     ctx: &MapContext<R>,
     n: Vec3<R>,
 ) -> Vec3<R> {
-    let t = (hit.tangent - n * n.dot(hit.tangent)).normalize_or(n.orthonormal_basis().0);
+    let t = (hit.tangent - n * n.dot(hit.tangent))
+        .normalize()
+        .unwrap_or_else(|| n.orthonormal_basis().0);
     let b = n.cross(t);
     let h = R::from_f64(1.0 / 512.0);
     let at = |dp: Vec3<R>, du: R, dv: R| {

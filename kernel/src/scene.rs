@@ -108,8 +108,15 @@ impl<R: Real> Object<R> {
         let h = self.shape_intersect::<FULL>(meshes, &local_ray)?;
         let point = t.point(h.point);
         let normal = t.normal(h.normal).normalize()?;
-        let shading_normal = t.normal(h.shading_normal).normalize_or(normal);
-        let hit_t = h.t / len;
+        // Quadrics shade with their geometric normal: reuse it instead of transforming and
+        // normalising the same vector twice.
+        let shading_normal = if h.shading_normal == h.normal {
+            normal
+        } else {
+            t.normal(h.shading_normal).normalize_or(normal)
+        };
+        // x / 1 is exact in every type: a translation skips the division.
+        let hit_t = if t.is_translation() { h.t } else { h.t / len };
         if !(hit_t < ray.t_max) {
             return None;
         }
@@ -121,7 +128,8 @@ impl<R: Real> Object<R> {
             uv: h.uv,
             tangent: t
                 .vector(h.tangent)
-                .normalize_or(normal.orthonormal_basis().0),
+                .normalize()
+                .unwrap_or_else(|| normal.orthonormal_basis().0),
             local: h.local,
             material: h.material,
             error: t.point_error(h.point, h.error),

@@ -200,20 +200,39 @@ impl<R: Real> Transform<R> {
         let row = |r: &[R; 4]| r[0] * v.x + r[1] * v.y + r[2] * v.z + r[3] * w;
         Vec3::new(row(&m[0]), row(&m[1]), row(&m[2]))
     }
+    fn offset(m: &[[R; 4]; 3]) -> Vec3<R> {
+        Vec3::new(m[0][3], m[1][3], m[2][3])
+    }
     /// Object point to world.
     #[inline]
     pub fn point(&self, p: Vec3<R>) -> Vec3<R> {
-        Self::apply(&self.m, p, R::ONE)
+        // A translation's linear part is exactly the identity: the products by 1 and 0 that
+        // `apply` would add are exact, so skipping them gives the same value.
+        match self.kind {
+            Kind::Translation => p + Self::offset(&self.m),
+            _ => Self::apply(&self.m, p, R::ONE),
+        }
     }
     /// Object vector to world.
     #[inline]
     pub fn vector(&self, v: Vec3<R>) -> Vec3<R> {
-        Self::apply(&self.m, v, R::ZERO)
+        match self.kind {
+            Kind::Translation => v,
+            _ => Self::apply(&self.m, v, R::ZERO),
+        }
     }
     /// World point to object.
     #[inline]
     pub fn inverse_point(&self, p: Vec3<R>) -> Vec3<R> {
-        Self::apply(&self.inv, p, R::ONE)
+        match self.kind {
+            Kind::Translation => p + Self::offset(&self.inv),
+            _ => Self::apply(&self.inv, p, R::ONE),
+        }
+    }
+    /// Whether this is a pure translation (directions and normals pass unchanged).
+    #[inline]
+    pub fn is_translation(&self) -> bool {
+        matches!(self.kind, Kind::Translation)
     }
     /// World vector to object.
     #[inline]
@@ -223,6 +242,9 @@ impl<R: Real> Transform<R> {
     /// Object normal to world (by the inverse transpose; not normalised).
     #[inline]
     pub fn normal(&self, n: Vec3<R>) -> Vec3<R> {
+        if let Kind::Translation = self.kind {
+            return n;
+        }
         let i = &self.inv;
         Vec3::new(
             i[0][0] * n.x + i[1][0] * n.y + i[2][0] * n.z,

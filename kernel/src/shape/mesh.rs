@@ -318,12 +318,16 @@ impl<'a, R: Real> Mesh<'a, R> {
                 };
                 (
                     uv,
-                    tangent.unwrap_or_else(|| e1.normalize_or(normal.orthonormal_basis().0)),
+                    tangent.unwrap_or_else(|| {
+                        e1.normalize()
+                            .unwrap_or_else(|| normal.orthonormal_basis().0)
+                    }),
                 )
             }
             _ => (
                 [bary[1], bary[2]],
-                e1.normalize_or(normal.orthonormal_basis().0),
+                e1.normalize()
+                    .unwrap_or_else(|| normal.orthonormal_basis().0),
             ),
         };
         Some(Hit {
