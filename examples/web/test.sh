@@ -31,8 +31,10 @@ echo "== host: scene pack and reference renders"
 strahl="$root/target/release/strahl"
 "$strahl" pack -o "$build/showcase.strahl"
 for p in f32 fixed; do
+  # One thread, for a native time beside the page's (render time only, as in the page).
   "$strahl" render -o "$work/host-$p.rgba" --precision "$p" --width "$WIDTH" --height "$HEIGHT" \
-    --spp $((SAMPLES * SAMPLES)) --quiet
+    --spp $((SAMPLES * SAMPLES)) --threads 1 --quiet --stats-json "$work/host-$p.json"
+  python3 -c "import json,sys; print('host $p, 1 thread: %.1f ms' % (1000 * json.load(open(sys.argv[1]))['render_seconds']))" "$work/host-$p.json"
 done
 
 echo "== page in headless Chromium"
