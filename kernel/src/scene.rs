@@ -120,19 +120,27 @@ impl<R: Real> Object<R> {
         if !(hit_t < ray.t_max) {
             return None;
         }
+        // Without FULL nothing reads the tangent or the error bound (as in the shapes).
+        let (tangent, error) = if FULL {
+            (
+                t.vector(h.tangent)
+                    .normalize()
+                    .unwrap_or_else(|| normal.orthonormal_basis().0),
+                t.point_error(h.point, h.error),
+            )
+        } else {
+            (h.tangent, h.error)
+        };
         Some(Hit {
             t: hit_t,
             point,
             normal,
             shading_normal,
             uv: h.uv,
-            tangent: t
-                .vector(h.tangent)
-                .normalize()
-                .unwrap_or_else(|| normal.orthonormal_basis().0),
+            tangent,
             local: h.local,
             material: h.material,
-            error: t.point_error(h.point, h.error),
+            error,
         })
     }
 
