@@ -141,6 +141,19 @@ fn error_colour(d: f32, max: f32) -> [u8; 3] {
     [0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * u) as u8)
 }
 
+/// The scale (1 to 1.5 of the 8-pixel font) and text of a title that fits `width` pixels.
+fn fit_title(title: &str, width: u32) -> (f32, String) {
+    let n = title.chars().count().max(1);
+    let scale = (width as f32 / (8.0 * n as f32)).clamp(1.0, 1.5);
+    let room = (width as f32 / (8.0 * scale)) as usize;
+    if n <= room {
+        (scale, title.to_string())
+    } else {
+        let kept: String = title.chars().take(room.saturating_sub(2)).collect();
+        (scale, kept + "..")
+    }
+}
+
 /// A, B and their difference (largest channel, in 1/255) side by side, with a legend.
 pub fn heatmap(
     a: &[u8],
@@ -174,7 +187,9 @@ pub fn heatmap(
     .enumerate()
     {
         let x = pad + k as u32 * (width + pad);
-        c.text(x as f32, 6.0, 1.5, dark, label);
+        // Each title stays over its own panel: smaller, then shortened, if it is too long.
+        let (scale, title) = fit_title(label, width);
+        c.text(x as f32, 6.0, scale, dark, &title);
         c.image(x, head, width, height, img);
     }
     // Legend: the colour bar with its scale.
@@ -330,4 +345,19 @@ pub fn time_error_chart(title: &str, points: &[Point]) -> Result<Canvas, Error> 
         "-- Pareto",
     );
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn titles_fit_their_panel() {
+        assert_eq!(fit_title("A: a.png", 160), (1.5, "A: a.png".to_string()));
+        let (scale, t) = fit_title("A: whitted-fixed-old-and-long.png", 160);
+        assert!(scale >= 1.0 && t.chars().count() as f32 * 8.0 * scale <= 160.0);
+        let (scale, t) = fit_title(&"x".repeat(100), 160);
+        assert_eq!((scale, t.chars().count()), (1.0, 20));
+        assert!(t.ends_with(".."));
+    }
 }
