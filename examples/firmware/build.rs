@@ -1,9 +1,17 @@
-//! Puts memory.x where cortex-m-rt's link.x finds it.
+//! Puts the memory layout of the board the target implies where cortex-m-rt's link.x finds
+//! it: the micro:bit (memory.x) for thumbv6m, the MPS2 AN385 for thumbv7m.
 use std::path::PathBuf;
 
 fn main() {
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR"));
-    std::fs::copy("memory.x", out.join("memory.x")).expect("copy memory.x");
+    let target = std::env::var("TARGET").unwrap_or_default();
+    let layout = if target.starts_with("thumbv7m") {
+        "memory-mps2-an385.x"
+    } else {
+        "memory.x"
+    };
+    std::fs::copy(layout, out.join("memory.x")).expect("copy the memory layout");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed=memory-mps2-an385.x");
 }

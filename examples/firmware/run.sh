@@ -3,6 +3,7 @@
 # counting, and exits 0 only if both images it sends (fixed point and soft-float f32) equal
 # the host's renders of scenes/micro.toml byte for byte. Prints the figures:
 #   flash=BYTES ram=BYTES instructions_per_pixel=N (fixed point; the f32 line follows).
+# Then the same on a Cortex-M3 (QEMU mps2-an385), which must match byte for byte too.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -22,19 +23,20 @@ for p in fixed f32; do
   "$strahl" render "$root/scenes/micro.toml" --precision "$p" -o "$work/host-$p.rgba" --quiet
 done
 
-echo "== firmware (thumbv6m-none-eabi)"
-(cd "$here" && cargo build --release -q)
-elf="$here/target/thumbv6m-none-eabi/release/strahl-firmware"
-
-echo "== QEMU microbit, -icount shift=0 (one instruction per virtual nanosecond)"
-(cd "$work" && timeout 600 qemu-system-arm -M microbit -nographic -monitor none \
-  -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf") \
-  >"$work/out.txt" 2>&1 || { cat "$work/out.txt"; echo "the firmware failed or timed out"; exit 1; }
-cat "$work/out.txt"
-
-python3 - "$elf" "$work" <<'PY'
+board() { # target machine label
+  local target="$1" machine="$2" label="$3"
+  local dir="$work/$machine"
+  mkdir -p "$dir"
+  echo "== $label: firmware for $target on QEMU $machine, -icount shift=0 (one instruction per virtual ns)"
+  (cd "$here" && cargo build --release -q --target "$target") || return 1
+  local elf="$here/target/$target/release/strahl-firmware"
+  (cd "$dir" && timeout 600 qemu-system-arm -M "$machine" -nographic -monitor none \
+    -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf") \
+    >"$dir/out.txt" 2>&1 || { cat "$dir/out.txt"; echo "the firmware failed or timed out"; return 1; }
+  cat "$dir/out.txt"
+  python3 - "$elf" "$dir" "$machine" <<'PY' || return 1
 import re, subprocess, sys
-elf, work = sys.argv[1], sys.argv[2]
+elf, work, machine = sys.argv[1], sys.argv[2], sys.argv[3]
 out = open(f"{work}/out.txt").read()
 sections = {}
 for line in subprocess.run(["readelf", "-S", "-W", elf], capture_output=True, text=True).stdout.splitlines():
@@ -61,18 +63,24 @@ for p, (ipp, stack, depths, per_level) in figures.items():
 print(f"flash={flash} ram={ram} instructions_per_pixel={figures['fixed'][0]}")
 print(f"f32: instructions_per_pixel={figures['f32'][0]} "
       f"(fixed point needs {figures['f32'][0] / figures['fixed'][0]:.2f}x fewer)")
-limits_ok = flash <= 256 * 1024 and ram <= 16 * 1024
-print("fits the micro:bit (256 KB flash, 16 KB RAM):", "yes" if limits_ok else "NO")
-sys.exit(0 if limits_ok else 1)
+if machine == "microbit":
+    ok = flash <= 256 * 1024 and ram <= 16 * 1024
+    print("fits the micro:bit (256 KB flash, 16 KB RAM):", "yes" if ok else "NO")
+    sys.exit(0 if ok else 1)
 PY
+  local p
+  for p in fixed f32; do
+    if cmp -s "$dir/micro-$p.rgba" "$work/host-$p.rgba"; then
+      echo "$label $p: the firmware's image equals the host's render byte for byte"
+    else
+      echo "$label $p: the firmware's image differs from the host's render"
+      return 1
+    fi
+  done
+}
 
 status=0
-for p in fixed f32; do
-  if cmp -s "$work/micro-$p.rgba" "$work/host-$p.rgba"; then
-    echo "$p: the firmware's image equals the host's render byte for byte"
-  else
-    echo "$p: the firmware's image differs from the host's render"
-    status=1
-  fi
-done
+board thumbv6m-none-eabi microbit "Cortex-M0 (micro:bit)" || status=1
+# The Cortex-M3 beside it: hardware 32x32->64 multiply and divide help fixed point.
+board thumbv7m-none-eabi mps2-an385 "Cortex-M3 (MPS2 AN385)" || status=1
 exit $status
