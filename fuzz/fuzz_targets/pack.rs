@@ -5,11 +5,8 @@
 use libfuzzer_sys::fuzz_target;
 use strahl::accel::bvh::BvhNode;
 use strahl::accel::wide::Bvh4Node;
-use strahl::light::{Light, LightKind};
-use strahl::map::Map;
-use strahl::pack::{self, Overrides, Pack};
-use strahl::shape::{Shape, Sphere};
-use strahl::{render_tile, FrameMut, Material, Object, Real, Tile, Vec3};
+use strahl::pack::{Overrides, Pack, Storage};
+use strahl::{render_tile, FrameMut, Real, Tile};
 
 const MAX: usize = 16;
 
@@ -17,17 +14,7 @@ fn run<R: Real>(pack: &Pack<'_>) {
     for m in pack.meshes().flatten() {
         let _ = m.positions::<R>().count() + m.triangles().count();
     }
-    let mut objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); MAX];
-    let mut materials = [Material::matte(Vec3::ZERO); MAX];
-    let mut maps = [Map::Solid(Vec3::ZERO); MAX];
-    let mut lights = [Light {
-        kind: LightKind::Point {
-            position: Vec3::ZERO,
-        },
-        intensity: Vec3::ZERO,
-        inverse_square: false,
-        shadows: false,
-    }; MAX];
+    let mut storage = Storage::<R, MAX>::default();
     let (b, w, k) = strahl::accel_storage_needed(MAX);
     let (mut binary, mut wide, mut order) = (
         vec![BvhNode::default(); b],
@@ -41,17 +28,7 @@ fn run<R: Real>(pack: &Pack<'_>) {
         samples_per_axis: Some(1),
         max_depth: None,
     };
-    let Ok(scene) = pack::build_scene(
-        pack,
-        &o,
-        &mut objects,
-        &mut materials,
-        &mut maps,
-        &mut lights,
-        &mut binary,
-        &mut wide,
-        &mut order,
-    ) else {
+    let Ok(scene) = storage.build(pack, &o, &mut binary, &mut wide, &mut order) else {
         return;
     };
     let mut px = [0f32; 8 * 6 * 4];

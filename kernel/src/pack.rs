@@ -416,13 +416,14 @@ pub fn fill<T>(
 /// [`accel_storage_needed`](crate::accel_storage_needed) for `objects.len()`. Packs with
 /// meshes need storage for vertices and mesh BVHs, which this helper does not take: they are
 /// refused with [`Error::StorageTooSmall`] (the std host reads them into vectors).
+/// [`Storage`] holds the four record arrays.
 #[allow(clippy::too_many_arguments)]
-pub fn build_scene<'a, R: Real>(
-    pack: &Pack<'a>,
+pub fn build_scene<'a, 'p: 'a, R: Real>(
+    pack: &Pack<'p>,
     overrides: &Overrides,
     objects: &'a mut [Object<R>],
     materials: &'a mut [Material<R>],
-    maps: &'a mut [Map<'a, R>],
+    maps: &'a mut [Map<'p, R>],
     lights: &'a mut [Light<R>],
     binary: &mut [BvhNode<R>],
     wide: &'a mut [Bvh4Node<R>],
@@ -433,7 +434,7 @@ pub fn build_scene<'a, R: Real>(
     }
     let objects = fill(objects, pack.objects())?;
     let materials = fill(materials, pack.materials())?;
-    let maps = fill(maps, pack.maps())?;
+    let maps: &'a [Map<'p, R>] = fill(maps, pack.maps())?;
     let lights = fill(lights, pack.lights())?;
     Scene::new(
         objects,
@@ -444,6 +445,66 @@ pub fn build_scene<'a, R: Real>(
         pack.settings(overrides)?,
     )?
     .with_accel(binary, wide, order, false)
+}
+
+/// Room for `N` objects, materials, maps and lights, filled with placeholders, for
+/// [`build_scene`] on targets without an allocator (on the stack or in a static).
+#[derive(Clone, Copy, Debug)]
+pub struct Storage<'p, R, const N: usize> {
+    /// Objects.
+    pub objects: [Object<R>; N],
+    /// Materials.
+    pub materials: [Material<R>; N],
+    /// Maps (bitmaps borrow from the pack).
+    pub maps: [Map<'p, R>; N],
+    /// Lights.
+    pub lights: [Light<R>; N],
+}
+
+impl<R: Real, const N: usize> Default for Storage<'_, R, N> {
+    fn default() -> Self {
+        Storage {
+            objects: [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); N],
+            materials: [Material::matte(Vec3::ZERO); N],
+            maps: [Map::Solid(Vec3::ZERO); N],
+            lights: [Light {
+                kind: LightKind::Point {
+                    position: Vec3::ZERO,
+                },
+                intensity: Vec3::ZERO,
+                inverse_square: false,
+                shadows: false,
+            }; N],
+        }
+    }
+}
+
+impl<'p, R: Real, const N: usize> Storage<'p, R, N> {
+    /// [`build_scene`] into these arrays, with the top-level BVH in `binary` (scratch),
+    /// `wide` and `order`, sized by [`accel_storage_needed`](crate::accel_storage_needed)`(N)`.
+    pub fn build<'a>(
+        &'a mut self,
+        pack: &Pack<'p>,
+        overrides: &Overrides,
+        binary: &mut [BvhNode<R>],
+        wide: &'a mut [Bvh4Node<R>],
+        order: &'a mut [u32],
+    ) -> Result<Scene<'a, R>, Error>
+    where
+        'p: 'a,
+    {
+        build_scene(
+            pack,
+            overrides,
+            &mut self.objects,
+            &mut self.materials,
+            &mut self.maps,
+            &mut self.lights,
+            binary,
+            wide,
+            order,
+        )
+    }
 }
 
 /// One mesh's arrays as stored: positions, optional normals and UVs, and triangles.
@@ -826,35 +887,15 @@ mod tests {
                     let s = pack.settings::<R>(&o).unwrap();
                     assert_eq!((s.camera.width(), s.camera.height()), (16, 12));
                     assert_eq!((s.samples_per_axis, s.max_depth), (1, 3));
-                    let mut objects =
-                        [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); 4];
-                    let mut materials = [Material::matte(Vec3::ZERO); 4];
-                    let mut maps = [Map::Solid(Vec3::ZERO); 4];
-                    let mut lights = [Light {
-                        kind: LightKind::Point {
-                            position: Vec3::ZERO,
-                        },
-                        intensity: Vec3::ZERO,
-                        inverse_square: false,
-                        shadows: false,
-                    }; 2];
+                    let mut storage = Storage::<R, 4>::default();
                     let (b, w, k) = crate::accel_storage_needed(4);
                     let mut binary = [BvhNode::default(); 8];
                     let mut wide = [Bvh4Node::default(); 8];
                     let mut order = [0u32; 4];
                     assert!(b <= 8 && w <= 8 && k <= 4);
-                    let scene = build_scene(
-                        &pack,
-                        &o,
-                        &mut objects,
-                        &mut materials,
-                        &mut maps,
-                        &mut lights,
-                        &mut binary,
-                        &mut wide,
-                        &mut order,
-                    )
-                    .unwrap();
+                    let scene = storage
+                        .build(&pack, &o, &mut binary, &mut wide, &mut order)
+                        .unwrap();
                     let f = scene.features();
                     assert!(f.shadows && f.reflection && f.maps && f.specular && !f.refraction);
                     let sphere = scene.objects()[1];

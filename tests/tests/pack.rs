@@ -1,14 +1,11 @@
 //! Scene packs: what the host writes is what it renders, and the allocation-free reading of
-//! embedded targets (`strahl::pack::build_scene` into fixed arrays, as the web page and the
+//! embedded targets (`strahl::pack::Storage` and `build_scene` into fixed arrays, as the web page and the
 //! firmware do) gives the host's bytes exactly.
 
 use strahl::accel::bvh::BvhNode;
 use strahl::accel::wide::Bvh4Node;
-use strahl::light::{Light, LightKind};
-use strahl::map::Map;
-use strahl::pack::{self, Pack};
-use strahl::shape::{Shape, Sphere};
-use strahl::{render_tile_general, FrameMut, Material, Object, Real, Tile, Vec3};
+use strahl::pack::{Pack, Storage};
+use strahl::{render_tile_general, FrameMut, Real, Tile};
 use strahl_host::kernel_scene::Overrides;
 use strahl_host::render::Precision;
 use strahl_host::scene_file::{self, Limits};
@@ -20,34 +17,14 @@ const MAX: usize = 64;
 /// by tile.
 fn render_embedded<R: Real>(bytes: &[u8], o: &Overrides) -> Result<Vec<u8>, strahl::Error> {
     let p = Pack::parse(bytes)?;
-    let mut objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); MAX];
-    let mut materials = [Material::matte(Vec3::ZERO); MAX];
-    let mut maps = [Map::Solid(Vec3::ZERO); MAX];
-    let mut lights = [Light {
-        kind: LightKind::Point {
-            position: Vec3::ZERO,
-        },
-        intensity: Vec3::ZERO,
-        inverse_square: false,
-        shadows: false,
-    }; MAX];
+    let mut storage = Storage::<R, MAX>::default();
     let (b, w, k) = strahl::accel_storage_needed(MAX);
     let (mut binary, mut wide, mut order) = (
         vec![BvhNode::default(); b],
         vec![Bvh4Node::default(); w],
         vec![0u32; k],
     );
-    let scene = pack::build_scene(
-        &p,
-        o,
-        &mut objects,
-        &mut materials,
-        &mut maps,
-        &mut lights,
-        &mut binary,
-        &mut wide,
-        &mut order,
-    )?;
+    let scene = storage.build(&p, o, &mut binary, &mut wide, &mut order)?;
     let (width, height) = (
         scene.settings().camera.width(),
         scene.settings().camera.height(),

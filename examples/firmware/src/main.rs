@@ -18,22 +18,16 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio, nr};
 use strahl::accel::bvh::BvhNode;
 use strahl::accel::wide::Bvh4Node;
-use strahl::light::{Light, LightKind};
-use strahl::map::Map;
-use strahl::pack::{self, Overrides, Pack};
-use strahl::shape::{Shape, Sphere};
+use strahl::pack::{Overrides, Pack, Storage};
 use strahl::{
-    accel_storage_needed, render_tile, Error, Fixed, FrameMut, Material, Object, Real, Tile, Vec3,
+    accel_storage_needed, render_tile, Error, Fixed, FrameMut, Material, Object, Real, Tile,
 };
 
 /// The scene, in flash.
 static PACK: &[u8] = include_bytes!("../micro.strahl");
 
-/// Capacities of the scene arrays (on the stack while rendering).
-const MAX_OBJECTS: usize = 8;
-const MAX_MATERIALS: usize = 8;
-const MAX_MAPS: usize = 8;
-const MAX_LIGHTS: usize = 2;
+/// Most objects, materials, maps and lights of a scene (arrays on the stack while rendering).
+const MAX_RECORDS: usize = 8;
 /// Widest image row the row buffer holds.
 const MAX_WIDTH: usize = 128;
 /// What stack painting writes into unused stack.
@@ -133,32 +127,12 @@ fn render<R: Real>(
 ) -> Result<(u32, u32, u32), Error> {
     let base = cortex_m::register::msp::read();
     paint_stack();
-    const ACCEL: (usize, usize, usize) = accel_storage_needed(MAX_OBJECTS);
-    let mut objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); MAX_OBJECTS];
-    let mut materials = [Material::matte(Vec3::ZERO); MAX_MATERIALS];
-    let mut maps = [Map::Solid(Vec3::ZERO); MAX_MAPS];
-    let mut lights = [Light {
-        kind: LightKind::Point {
-            position: Vec3::ZERO,
-        },
-        intensity: Vec3::ZERO,
-        inverse_square: false,
-        shadows: false,
-    }; MAX_LIGHTS];
+    const ACCEL: (usize, usize, usize) = accel_storage_needed(MAX_RECORDS);
+    let mut storage = Storage::<R, MAX_RECORDS>::default();
     let mut binary = [BvhNode::default(); ACCEL.0];
     let mut wide = [Bvh4Node::default(); ACCEL.1];
     let mut order = [0u32; ACCEL.2];
-    let scene = pack::build_scene(
-        pack,
-        o,
-        &mut objects,
-        &mut materials,
-        &mut maps,
-        &mut lights,
-        &mut binary,
-        &mut wide,
-        &mut order,
-    )?;
+    let scene = storage.build(pack, o, &mut binary, &mut wide, &mut order)?;
     let camera = scene.settings().camera;
     let (w, h) = (camera.width(), camera.height());
     let mut row = [0u8; MAX_WIDTH * 4];

@@ -17,19 +17,14 @@ use core::sync::atomic::{AtomicU32, AtomicU8, Ordering::Relaxed};
 
 use strahl::accel::bvh::BvhNode;
 use strahl::accel::wide::Bvh4Node;
-use strahl::light::{Light, LightKind};
-use strahl::map::Map;
 use strahl::pack::{self, Overrides, Pack};
-use strahl::shape::{Shape, Sphere};
-use strahl::{
-    accel_storage_needed, render_tile_general, Error, FrameMut, Material, Object, Real, Tile, Vec3,
-};
+use strahl::{accel_storage_needed, render_tile_general, Error, FrameMut, Real, Tile};
 
 /// Largest scene pack the module accepts, in bytes.
 pub const INPUT_CAPACITY: usize = 256 * 1024;
 /// Largest tile, in pixels.
 pub const TILE_CAPACITY: usize = 128 * 128;
-/// Most objects, materials and maps a scene may have here; lights up to a quarter of it.
+/// Most objects, materials, maps and lights a scene may have here.
 pub const MAX_RECORDS: usize = 64;
 
 static INPUT: [AtomicU8; INPUT_CAPACITY] = [const { AtomicU8::new(0) }; INPUT_CAPACITY];
@@ -39,6 +34,9 @@ static PRECISION: AtomicU32 = AtomicU32::new(0);
 static WIDTH: AtomicU32 = AtomicU32::new(0);
 static HEIGHT: AtomicU32 = AtomicU32::new(0);
 static SAMPLES: AtomicU32 = AtomicU32::new(0);
+/// The loaded scene's image size, found by `strahl_load` (0 until a load succeeds).
+static IMAGE_WIDTH: AtomicU32 = AtomicU32::new(0);
+static IMAGE_HEIGHT: AtomicU32 = AtomicU32::new(0);
 
 /// `precision` value for f32.
 pub const PRECISION_F32: u32 = 0;
@@ -94,9 +92,20 @@ pub extern "C" fn strahl_load(
     WIDTH.store(width, Relaxed);
     HEIGHT.store(height, Relaxed);
     SAMPLES.store(samples_per_axis, Relaxed);
-    // Build the scene once now, so that a bad pack is reported here and not per tile.
-    match dispatch(|_| Ok(())) {
-        Ok(()) => 0,
+    IMAGE_WIDTH.store(0, Relaxed);
+    IMAGE_HEIGHT.store(0, Relaxed);
+    // Build the scene once now, so that a bad pack is reported here and not per tile, and
+    // keep the image size it has.
+    let mut size = (0, 0);
+    match dispatch(|r| {
+        size = r.dims();
+        Ok(())
+    }) {
+        Ok(()) => {
+            IMAGE_WIDTH.store(size.0, Relaxed);
+            IMAGE_HEIGHT.store(size.1, Relaxed);
+            0
+        }
         Err(e) => error_code(e),
     }
 }
@@ -105,14 +114,14 @@ pub extern "C" fn strahl_load(
 #[no_mangle]
 #[allow(unsafe_code)]
 pub extern "C" fn strahl_width() -> u32 {
-    size().map_or(0, |s| s.0)
+    IMAGE_WIDTH.load(Relaxed)
 }
 
 /// The loaded scene's image height (0 before a successful [`strahl_load`]).
 #[no_mangle]
 #[allow(unsafe_code)]
 pub extern "C" fn strahl_height() -> u32 {
-    size().map_or(0, |s| s.1)
+    IMAGE_HEIGHT.load(Relaxed)
 }
 
 /// Renders the tile at (`x`, `y`) of `w` × `h` pixels (at most [`TILE_CAPACITY`]) into the
@@ -160,16 +169,6 @@ fn overrides() -> Overrides {
         samples_per_axis: nonzero(SAMPLES.load(Relaxed)).map(|n| n.min(255) as u8),
         max_depth: None,
     }
-}
-
-fn size() -> Option<(u32, u32)> {
-    let mut out = None;
-    dispatch(|r| {
-        out = Some(r.dims());
-        Ok(())
-    })
-    .ok()?;
-    out
 }
 
 /// What a call may do with the scene once it is built.
@@ -227,31 +226,11 @@ fn with_scene<R: Real>(
     job: &mut dyn FnMut(&dyn Dims) -> Result<(), Error>,
 ) -> Result<(), Error> {
     const ACCEL: (usize, usize, usize) = accel_storage_needed(MAX_RECORDS);
-    let mut objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0); MAX_RECORDS];
-    let mut materials = [Material::matte(Vec3::ZERO); MAX_RECORDS];
-    let mut maps = [Map::Solid(Vec3::ZERO); MAX_RECORDS];
-    let mut lights = [Light {
-        kind: LightKind::Point {
-            position: Vec3::ZERO,
-        },
-        intensity: Vec3::ZERO,
-        inverse_square: false,
-        shadows: false,
-    }; MAX_RECORDS / 4];
+    let mut storage = pack::Storage::<R, MAX_RECORDS>::default();
     let mut binary = [BvhNode::default(); ACCEL.0];
     let mut wide = [Bvh4Node::default(); ACCEL.1];
     let mut order = [0u32; ACCEL.2];
-    let scene = pack::build_scene(
-        pack,
-        &overrides(),
-        &mut objects,
-        &mut materials,
-        &mut maps,
-        &mut lights,
-        &mut binary,
-        &mut wide,
-        &mut order,
-    )?;
+    let scene = storage.build(pack, &overrides(), &mut binary, &mut wide, &mut order)?;
     let camera = scene.settings().camera;
     let call = Call {
         scene: &scene,
