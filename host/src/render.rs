@@ -18,7 +18,7 @@ pub enum Precision {
     F32,
     /// IEEE double precision.
     F64,
-    /// Q16.16 fixed point.
+    /// Q12.20 fixed point.
     Fixed,
 }
 

@@ -115,10 +115,11 @@ impl<R: Real> Camera<R> {
         // ndc = 2 x / W - 1 = (2 x_num - W den) / (W den), one rounding per coordinate.
         let w = self.width as i64 * den as i64;
         let h = self.height as i64 * den as i64;
-        let sx = R::from_i32((2 * x_num as i64 - w).clamp(i32::MIN as i64, i32::MAX as i64) as i32);
-        let sy = R::from_i32((h - 2 * y_num as i64).clamp(i32::MIN as i64, i32::MAX as i64) as i32);
-        let u = sx / R::from_i32(w.min(i32::MAX as i64) as i32) * self.half_width;
-        let v = sy / R::from_i32(h.min(i32::MAX as i64) as i32) * self.half_height;
+        // The parts reach W den (5120 at 640 px and 16 spp), past fixed point's range: divide
+        // as integers.
+        let clamp = |x: i64| x.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+        let u = R::ratio(clamp(2 * x_num as i64 - w), clamp(w)) * self.half_width;
+        let v = R::ratio(clamp(h - 2 * y_num as i64), clamp(h)) * self.half_height;
         let d = self.forward + self.right * u + self.up * v;
         Ray::new(self.origin, d.normalize_or(self.forward))
     }
@@ -157,6 +158,24 @@ mod tests {
                         (right.direction.x.to_f64() / -right.direction.z.to_f64() - 2.0).abs()
                             < 1e-3
                     );
+                }
+
+                #[test]
+                fn large_images_with_many_samples_keep_their_rays() {
+                    // 4096 px at 16 spp: numerators and denominators reach 32768, far past
+                    // fixed point's range; the rays must still match f64's.
+                    let args = ([0.0, 1.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0], 60.0, 4096, 3072);
+                    let c = Camera::<R>::look_at(args.0, args.1, args.2, args.3, args.4, args.5)
+                        .expect("camera");
+                    let r = Camera::<f64>::look_at(args.0, args.1, args.2, args.3, args.4, args.5)
+                        .expect("camera");
+                    for (x, y) in [(1, 1), (32767, 24575), (16384, 12288), (3, 24000)] {
+                        let (a, b) = (c.ray(x, y, 8).direction, r.ray(x, y, 8).direction);
+                        let err = (a.to_f64()[0] - b.x).abs()
+                            + (a.to_f64()[1] - b.y).abs()
+                            + (a.to_f64()[2] - b.z).abs();
+                        assert!(err < 1e-5, "({x}, {y}): {a:?} vs {b:?}");
+                    }
                 }
 
                 #[test]

@@ -1,35 +1,50 @@
-//! Q16.16 fixed point: the number type for cores without an FPU.
+//! Q12.20 fixed point: the number type for cores without an FPU.
 //!
-//! A newtype over the `fixed` crate's [`I16F16`] rather than an alias, so that every operator
+//! A newtype over the `fixed` crate's [`I12F20`] rather than an alias, so that every operator
 //! saturates (tiny-skia's `fixed_point.rs` regrets its bare aliases). Products and quotients use
-//! 64-bit intermediates, which Cortex-M's `SMULL` computes in one instruction.
+//! 64-bit intermediates, which Cortex-M's `SMULL` computes in one instruction (the Cortex-M0,
+//! which has no `SMULL`, uses four 16-bit products in 32-bit arithmetic).
 //!
-//! Range: about ±32768 with a step of 1/65536 (1.5e-5). Squares of lengths overflow past about
-//! 181 units, so the kernel keeps products small (normalising by the largest component first,
-//! Haines' sphere test) and scenes should be scaled into a box of a few hundred units.
+//! Range: about ±2048 with a step of 2^-20 (9.5e-7). Twenty fractional bits rather than
+//! sixteen because a unit direction is only as good as its step, and a hit point at distance t
+//! on a surface seen at grazing angle θ moves by about t · step / sin θ: with Q16.16 the
+//! checkered floor of the Whitted scene landed in the wrong cell towards the horizon (30.7 dB
+//! against f64 at 640×480; 39.4 dB with Q12.20). Squares of
+//! lengths overflow past about 45 units, so the kernel keeps products small (normalising by
+//! the largest component first, Haines' sphere test, the far-root form of the quadratic) and
+//! the host re-centres scenes on the camera.
 
 use core::fmt;
 use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-use fixed::types::I16F16;
+use fixed::types::I12F20;
 
 use crate::real::Real;
 use crate::srgb;
 
-/// A Q16.16 fixed-point number whose arithmetic saturates and never panics.
+/// Fractional bits of [`Fixed`].
+pub(crate) const FRAC: u32 = 20;
+// The Cortex-M0 product (`mul_from_partials`) splits at bit 16 and needs FRAC above it.
+const _: () = assert!(FRAC > 16 && FRAC < 31);
+/// The raw value of 1.
+const ONE_RAW: i32 = 1 << FRAC;
+/// The raw value of 1 as an `f64`, for conversions.
+pub(crate) const SCALE: f64 = ONE_RAW as f64;
+
+/// A Q12.20 fixed-point number whose arithmetic saturates and never panics.
 #[derive(Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Fixed(I16F16);
+pub struct Fixed(I12F20);
 
 impl Fixed {
-    /// The raw bits (value × 65536).
+    /// The raw bits (value × 2^20).
     #[inline]
     pub const fn to_bits(self) -> i32 {
         self.0.to_bits()
     }
-    /// A value from its raw bits (value × 65536).
+    /// A value from its raw bits (value × 2^20).
     #[inline]
     pub const fn from_bits(bits: i32) -> Self {
-        Fixed(I16F16::from_bits(bits))
+        Fixed(I12F20::from_bits(bits))
     }
 }
 
@@ -64,7 +79,7 @@ impl Mul for Fixed {
     #[inline]
     fn mul(self, rhs: Self) -> Self {
         // Round to nearest: halves the error of the crate's truncating product.
-        Fixed::from_bits(saturate(mul_q16(self.to_bits(), rhs.to_bits())))
+        Fixed::from_bits(mul_raw(self.to_bits(), rhs.to_bits()))
     }
 }
 impl Div for Fixed {
@@ -80,8 +95,8 @@ impl Div for Fixed {
                 _ => Fixed::from_bits(0),
             };
         }
-        // |n << 16| < 2^47, so the shift cannot overflow; round half away from zero.
-        let num = n << 16;
+        // |n << FRAC| < 2^(31 + FRAC), so the shift cannot overflow; round half away from zero.
+        let num = n << FRAC;
         let half = d.abs() / 2;
         let q = if (num < 0) == (d < 0) {
             (num.abs() + half) / d.abs()
@@ -124,8 +139,8 @@ impl MulAssign for Fixed {
 fn wide_mul(a: i32, b: i32) -> i64 {
     #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
     {
-        let (hh, mid, ll) = partial_products(a, b);
-        (hh << 32) + (mid << 16) + ll as i64
+        let [hh, m1, m2, ll] = partial_products(a, b);
+        ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as u32 as i64
     }
     #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
     {
@@ -133,32 +148,56 @@ fn wide_mul(a: i32, b: i32) -> i64 {
     }
 }
 
-/// `(a * b + 2^15) >> 16` exactly: the Q16.16 product rounded half up, before saturation.
+/// `(a * b + 2^(FRAC-1)) >> FRAC`, saturated: the product rounded half up.
 #[inline]
-fn mul_q16(a: i32, b: i32) -> i64 {
+fn mul_raw(a: i32, b: i32) -> i32 {
     #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
     {
-        // a b = hh 2^32 + mid 2^16 + ll, and the first two terms are multiples of 2^16, so
-        // the shift distributes over the sum.
-        let (hh, mid, ll) = partial_products(a, b);
-        (hh << 16) + mid + ((ll as u64 + (1 << 15)) >> 16) as i64
+        let [hh, m1, m2, ll] = partial_products(a, b);
+        mul_from_partials(hh, m1, m2, ll as u32)
     }
     #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
     {
-        (wide_mul(a, b) + (1 << 15)) >> 16
+        saturate((wide_mul(a, b) + (1 << (FRAC - 1))) >> FRAC)
     }
 }
 
-/// `a b` as `hh 2^32 + mid 2^16 + ll` from 16-bit halves (high halves signed, low halves
-/// unsigned): every partial product fits 32 bits, |hh| <= 2^30 and |mid| < 2^32.
+/// `a b = hh 2^32 + (m1 + m2) 2^16 + ll` from 16-bit halves (high halves signed, low halves
+/// unsigned): `|hh| <= 2^30`, `|m1|, |m2| < 2^31` (`|ah bl| <= 2^15 (2^16 - 1)`), and `ll` is
+/// the unsigned product of the low halves, returned as its bits.
 #[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
 #[inline]
-fn partial_products(a: i32, b: i32) -> (i64, i64, u32) {
+fn partial_products(a: i32, b: i32) -> [i32; 4] {
     let (ah, al) = (a >> 16, a & 0xFFFF);
     let (bh, bl) = (b >> 16, b & 0xFFFF);
-    // |ah bl| <= 2^15 (2^16 - 1) < 2^31, so each cross product fits an i32.
-    let mid = (ah * bl) as i64 + (al * bh) as i64;
-    ((ah * bh) as i64, mid, (al as u32) * (bl as u32))
+    [
+        ah * bh,
+        ah * bl,
+        al * bh,
+        ((al as u32) * (bl as u32)) as i32,
+    ]
+}
+
+/// The rounded, saturated product from [`partial_products`], in 32-bit arithmetic whenever
+/// the result fits (which is almost always): with `F = FRAC`, `k = F - 16`, `m = m' 2^k + r`
+/// (`0 <= r < 2^k`) and `ll = llh 2^16 + lll`,
+/// `a b + 2^(F-1) = hh 2^32 + (m1' + m2') 2^F + (r1 + r2 + llh + 2^(k-1)) 2^16 + lll`, and
+/// `lll < 2^16` cannot carry past bit `F`, so the result is
+/// `hh 2^(32-F) + m1' + m2' + ((r1 + r2 + llh + 2^(k-1)) >> k)`.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline]
+fn mul_from_partials(hh: i32, m1: i32, m2: i32, ll: u32) -> i32 {
+    const K: u32 = FRAC - 16;
+    const MASK: i32 = (1 << K) - 1;
+    // |hh 2^(32-F)| < 2^31 - 2^29 here, and the other terms add less than 2^(32-k) + 2^16.
+    const FAST: i32 = (1 << (FRAC - 1)) - (1 << (FRAC - 3));
+    if hh > -FAST && hh < FAST {
+        let low = (m1 & MASK) + (m2 & MASK) + (ll >> 16) as i32 + (1 << (K - 1));
+        (hh << (32 - FRAC)) + (m1 >> K) + (m2 >> K) + (low >> K)
+    } else {
+        let exact = ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as i64;
+        saturate((exact + (1 << (FRAC - 1))) >> FRAC)
+    }
 }
 
 /// Clamps to the symmetric range ±(2^31 - 1), so negation never overflows.
@@ -169,9 +208,9 @@ fn saturate(v: i64) -> i32 {
 
 impl Real for Fixed {
     const ZERO: Self = Fixed::from_bits(0);
-    const ONE: Self = Fixed::from_bits(1 << 16);
-    const TWO: Self = Fixed::from_bits(2 << 16);
-    const HALF: Self = Fixed::from_bits(1 << 15);
+    const ONE: Self = Fixed::from_bits(ONE_RAW);
+    const TWO: Self = Fixed::from_bits(2 * ONE_RAW);
+    const HALF: Self = Fixed::from_bits(ONE_RAW / 2);
     const MAX: Self = Fixed::from_bits(i32::MAX);
     const LOWEST: Self = Fixed::from_bits(i32::MIN + 1);
     const EPSILON: Self = Fixed::from_bits(1);
@@ -187,7 +226,7 @@ impl Real for Fixed {
         if value.is_nan() {
             return Self::ZERO;
         }
-        let scaled = value * 65536.0;
+        let scaled = value * SCALE;
         // Round to nearest; `as` saturates.
         let r = if scaled >= 0.0 {
             scaled + 0.5
@@ -198,11 +237,11 @@ impl Real for Fixed {
     }
     #[inline]
     fn to_f64(self) -> f64 {
-        self.to_bits() as f64 / 65536.0
+        self.to_bits() as f64 / SCALE
     }
     #[inline]
     fn from_i32(value: i32) -> Self {
-        Fixed::from_bits(saturate((value as i64) << 16))
+        Fixed::from_bits(saturate((value as i64) << FRAC))
     }
     #[inline]
     fn sqrt(self) -> Self {
@@ -210,8 +249,9 @@ impl Real for Fixed {
         if raw <= 0 {
             return Self::ZERO;
         }
-        // sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16): an integer square root of a 48-bit value.
-        Fixed::from_bits(isqrt_u48((raw as u64) << 16) as i32)
+        // sqrt(raw / 2^FRAC) * 2^FRAC = sqrt(raw * 2^FRAC): an integer square root of a
+        // (31 + FRAC)-bit value.
+        Fixed::from_bits(isqrt_wide((raw as u64) << FRAC) as i32)
     }
     #[inline]
     fn abs(self) -> Self {
@@ -219,11 +259,11 @@ impl Real for Fixed {
     }
     #[inline]
     fn floor(self) -> Self {
-        Fixed::from_bits(self.to_bits() & !0xFFFF)
+        Fixed::from_bits(self.to_bits() & !(ONE_RAW - 1))
     }
     #[inline]
     fn floor_i32(self) -> i32 {
-        self.to_bits() >> 16
+        self.to_bits() >> FRAC
     }
     #[inline]
     fn min(self, other: Self) -> Self {
@@ -238,7 +278,8 @@ impl Real for Fixed {
             return Self::ZERO;
         }
         // Round the exponent; square-and-multiply keeps the error near one step per product.
-        let mut e = ((exponent.to_bits() as i64 + (1 << 15)) >> 16).clamp(0, 1 << 20) as u32;
+        let mut e =
+            ((exponent.to_bits() as i64 + (ONE_RAW as i64 / 2)) >> FRAC).clamp(0, 1 << 20) as u32;
         let mut base = self;
         let mut result = Self::ONE;
         while e > 0 {
@@ -269,6 +310,23 @@ impl Real for Fixed {
         Fixed::from_bits(srgb::decode_fixed(byte))
     }
     #[inline]
+    fn ratio(num: i32, den: i32) -> Self {
+        if den == 0 {
+            return Self::ZERO;
+        }
+        // |num << FRAC| < 2^51: exact in i64; round half away from zero, as Div does.
+        let (n, d) = ((num as i64) << FRAC, den as i64);
+        let q = (n.abs() + d.abs() / 2) / d.abs();
+        Fixed::from_bits(saturate(if (n < 0) == (d < 0) { q } else { -q }))
+    }
+    #[inline]
+    fn scale_floor(self, n: i32, minus: Self) -> (i32, Self) {
+        // Exact: |raw n| < 2^62.
+        let x = self.to_bits() as i64 * n as i64 - minus.to_bits() as i64;
+        let whole = (x >> FRAC).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+        (whole, Fixed::from_bits((x & (ONE_RAW as i64 - 1)) as i32))
+    }
+    #[inline]
     fn dot3_div(a: [Self; 3], b: [Self; 3], d: Self) -> Self {
         let sum: i128 = (0..3)
             .map(|k| a[k].to_bits() as i128 * b[k].to_bits() as i128)
@@ -277,7 +335,8 @@ impl Real for Fixed {
         if den == 0 {
             return Fixed::ZERO;
         }
-        // sum is in 2^-32 units and den in 2^-16: the quotient is in 2^-16. Round half away.
+        // sum is in 2^-2FRAC units and den in 2^-FRAC: the quotient is in 2^-FRAC. Round
+        // half away.
         let half = den.abs() / 2;
         let q = if (sum < 0) == (den < 0) {
             (sum.abs() + half) / den.abs()
@@ -299,7 +358,7 @@ impl Real for Fixed {
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
         // Both products are exact in i64 (|raw| < 2^31, so each is below 2^62).
         let exact = wide_mul(a.to_bits(), b.to_bits()) - wide_mul(c.to_bits(), d.to_bits());
-        let rounded = saturate((exact + (1 << 15)) >> 16);
+        let rounded = saturate((exact + (1 << (FRAC - 1))) >> FRAC);
         // Keep the sign of a difference that rounds to zero.
         match (rounded, exact.signum()) {
             (0, 1) => Fixed::from_bits(1),
@@ -309,11 +368,11 @@ impl Real for Fixed {
     }
 }
 
-/// Floor of the square root of `n < 2^48`, two bits of `n` at a time (no floats, no
-/// division). The remainder stays below `2 root + 1 < 2^25`, so every step is 32-bit
-/// arithmetic with constant shifts: a Cortex-M0 does each in a handful of instructions
-/// instead of 64-bit ones.
-fn isqrt_u48(n: u64) -> u32 {
+/// Floor of the square root of `n < 2^(31 + FRAC)`, two bits of `n` at a time (no floats, no
+/// division). The remainder stays below `2 root + 1 < 2^(17 + FRAC / 2)`, so every step is
+/// 32-bit arithmetic with constant shifts: a Cortex-M0 does each in a handful of
+/// instructions instead of 64-bit ones.
+fn isqrt_wide(n: u64) -> u32 {
     let (mut rem, mut root) = (0u32, 0u32);
     let mut step = |word: &mut u32| {
         rem = (rem << 2) | (*word >> 30);
@@ -325,11 +384,12 @@ fn isqrt_u48(n: u64) -> u32 {
             root |= 1;
         }
     };
-    // The high word holds at most 16 bits (8 pairs); values below 2^32 skip it.
+    // The high word holds fewer than 2 HIGH_PAIRS bits; values below 2^32 skip it.
+    const HIGH_PAIRS: u32 = FRAC.div_ceil(2);
     let high = (n >> 32) as u32;
     if high != 0 {
-        let mut word = high << 16;
-        for _ in 0..8 {
+        let mut word = high << (32 - 2 * HIGH_PAIRS);
+        for _ in 0..HIGH_PAIRS {
             step(&mut word);
         }
     }
@@ -353,6 +413,7 @@ mod tests {
         let edge = [
             i32::MIN,
             i32::MIN + 1,
+            -(1 << 30),
             -65536,
             -65535,
             -1,
@@ -360,23 +421,31 @@ mod tests {
             1,
             65535,
             65536,
+            1 << 30,
             i32::MAX,
         ];
         let mut x = 0x2545_f491u32;
         let mut values = edge.to_vec();
-        for _ in 0..2000 {
+        for k in 0..4000 {
             x ^= x << 13;
             x ^= x >> 17;
             x ^= x << 5;
-            values.push(x as i32);
+            // Every magnitude, so that both branches of mul_from_partials are taken.
+            values.push((x as i32) >> (k % 31));
         }
         for &a in &values {
-            for &b in values.iter().take(64) {
-                let (hh, mid, ll) = partial_products(a, b);
+            for &b in values.iter().step_by(37) {
+                let [hh, m1, m2, ll] = partial_products(a, b);
                 let exact = a as i64 * b as i64;
-                assert_eq!((hh << 32) + (mid << 16) + ll as i64, exact, "{a} * {b}");
-                let q = (hh << 16) + mid + ((ll as u64 + (1 << 15)) >> 16) as i64;
-                assert_eq!(q, (exact + (1 << 15)) >> 16, "{a} * {b} rounded");
+                let sum = ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as u32 as i64;
+                assert_eq!(sum, exact, "{a} * {b}");
+                let want = saturate((exact + (1 << (FRAC - 1))) >> FRAC);
+                assert_eq!(
+                    mul_from_partials(hh, m1, m2, ll as u32),
+                    want,
+                    "{a} * {b} rounded"
+                );
+                assert_eq!(mul_raw(a, b), want, "{a} * {b}");
             }
         }
     }
@@ -388,8 +457,8 @@ mod tests {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;
-            let n = x >> (16 + k % 48);
-            let r = isqrt_u48(n) as u64;
+            let n = x >> (33 - FRAC as u64 + k % (31 + FRAC as u64));
+            let r = isqrt_wide(n) as u64;
             assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
         }
         for n in [
@@ -398,11 +467,11 @@ mod tests {
             2,
             3,
             4,
-            (1 << 48) - 1,
-            1 << 47,
-            (i32::MAX as u64) << 16,
+            (1 << (31 + FRAC)) - 1,
+            1 << (30 + FRAC),
+            (i32::MAX as u64) << FRAC,
         ] {
-            let r = isqrt_u48(n) as u64;
+            let r = isqrt_wide(n) as u64;
             assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
         }
     }
@@ -427,10 +496,10 @@ mod tests {
         for (a, b) in [(1.5, 2.25), (-3.1, 0.7), (0.001, 0.002), (100.0, -0.33)] {
             let p = (f(a) * f(b)).to_f64();
             let want = f(a).to_f64() * f(b).to_f64();
-            assert!((p - want).abs() <= 0.5 / 65536.0 + 1e-12, "{a}*{b}");
+            assert!((p - want).abs() <= 0.5 / SCALE + 1e-12, "{a}*{b}");
             let q = (f(a) / f(b)).to_f64();
             let want = f(a).to_f64() / f(b).to_f64();
-            assert!((q - want).abs() <= 0.5 / 65536.0 + 1e-12, "{a}/{b}");
+            assert!((q - want).abs() <= 0.5 / SCALE + 1e-12, "{a}/{b}");
         }
     }
 
@@ -440,7 +509,7 @@ mod tests {
             let s = f(x).sqrt().to_f64();
             let exact = libm::sqrt(f(x).to_f64());
             assert!(
-                s <= exact + 1e-12 && exact - s < 1.0 / 65536.0,
+                s <= exact + 1e-12 && exact - s < 1.0 / SCALE,
                 "sqrt {x}: {s}"
             );
         }

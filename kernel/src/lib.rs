@@ -1,7 +1,7 @@
 //! # Strahl
 //!
 //! A Whitted ray tracing kernel that runs anywhere: `#![no_std]`, no allocator, no `unsafe`,
-//! generic over `f32`, `f64` and Q16.16 fixed point ([`Fixed`]). Everything it reads is
+//! generic over `f32`, `f64` and Q12.20 fixed point ([`Fixed`]). Everything it reads is
 //! borrowed from the caller, and it renders tiles into buffers the caller owns.
 //!
 //! The seams follow the study it grows from: a shape intersects itself ([`shape::Intersect`]),

@@ -247,18 +247,13 @@ fn texel<R: Real>(b: &Bitmap<'_>, x: i32, y: i32) -> Color<R> {
 
 /// Samples a bitmap at (u, v) with v pointing up (row 0 is the top).
 pub fn sample<R: Real>(b: &Bitmap<'_>, u: R, v: R) -> Color<R> {
-    let w = R::from_i32(b.width as i32);
-    let h = R::from_i32(b.height as i32);
-    let x = u * w;
-    let y = (R::ONE - v) * h;
+    let (w, h) = (b.width as i32, b.height as i32);
+    let v = R::ONE - v;
     match b.filter {
-        Filter::Nearest => texel(b, x.floor_i32(), y.floor_i32()),
+        Filter::Nearest => texel(b, u.scale_floor(w, R::ZERO).0, v.scale_floor(h, R::ZERO).0),
         Filter::Bilinear => {
-            let xs = x - R::HALF;
-            let ys = y - R::HALF;
-            let (x0, y0) = (xs.floor_i32(), ys.floor_i32());
-            let fx = xs - xs.floor();
-            let fy = ys - ys.floor();
+            let (x0, fx) = u.scale_floor(w, R::HALF);
+            let (y0, fy) = v.scale_floor(h, R::HALF);
             let (x1, y1) = (x0.saturating_add(1), y0.saturating_add(1));
             let top = texel::<R>(b, x0, y0).lerp(texel(b, x1, y0), fx);
             let bottom = texel::<R>(b, x0, y1).lerp(texel(b, x1, y1), fx);
@@ -369,6 +364,31 @@ mod tests {
                         wrap: Wrap::Repeat,
                     };
                     assert!((sample::<R>(&f, R::HALF, R::HALF).y.to_f64() - 0.25).abs() < 1e-4);
+                }
+
+                #[test]
+                fn wide_bitmaps_and_repeated_uv_find_their_texel() {
+                    // 4096 x 1, texel k holding k mod 256: u * width passes fixed point's
+                    // range (±2048) although the texel index and its fraction do not.
+                    let texels: [u8; 4096 * 4] = core::array::from_fn(|i| (i / 4 % 256) as u8);
+                    let mut b = Bitmap {
+                        texels: Texels::Rgba8(&texels),
+                        width: 4096,
+                        height: 1,
+                        filter: Filter::Nearest,
+                        wrap: Wrap::Repeat,
+                    };
+                    for (u, texel) in [(0.9, 3686u32), (2.6, 2457), (0.5001, 2048)] {
+                        let got = sample::<R>(&b, R::from_f64(u), R::HALF).x;
+                        assert_eq!(got, R::from_srgb8((texel % 256) as u8), "u = {u}");
+                    }
+                    b.filter = Filter::Bilinear;
+                    // Halfway between texels 3000 and 3001.
+                    let got = sample::<R>(&b, R::from_f64(3001.0 / 4096.0), R::HALF)
+                        .x
+                        .to_f64();
+                    let want = (R::from_srgb8(184).to_f64() + R::from_srgb8(185).to_f64()) / 2.0;
+                    assert!((got - want).abs() < 1e-3, "{got} vs {want}");
                 }
             }
         };

@@ -33,6 +33,15 @@ impl<R: Real> Ray<R> {
             t_max,
         }
     }
+    /// Whether a hit at `t > 0` lies within the ray: `t < t_max`, or `t` saturated to MAX on an
+    /// unbounded ray. Near the horizon a fixed-point plane hit saturates; the ray still hits
+    /// the plane there, at the far end of what the type holds, rather than seeing a row of
+    /// background. A bounded (shadow) ray is not blocked by it, and floats overflow to
+    /// infinity instead, so they never meet the second case.
+    #[inline]
+    pub fn reaches(&self, t: R) -> bool {
+        t < self.t_max || (t == R::MAX && self.t_max == R::MAX)
+    }
     /// The point at parameter `t`.
     #[inline]
     pub fn at(&self, t: R) -> Vec3<R> {

@@ -1,6 +1,6 @@
 //! The number types the kernel is generic over.
 //!
-//! [`Real`] is sealed: it is implemented by `f32`, `f64` and [`Fixed`](crate::Fixed) (Q16.16),
+//! [`Real`] is sealed: it is implemented by `f32`, `f64` and [`Fixed`](crate::Fixed) (Q12.20),
 //! and by nothing else, so the kernel can rely on the documented behaviour of each (floats follow
 //! IEEE 754, fixed point saturates). Every float function goes through [`crate::math`], which
 //! calls `libm`, so an `f32` render is the same on every target.
@@ -61,7 +61,7 @@ pub trait Real:
     /// A short lowercase name: `"f32"`, `"f64"` or `"fixed"`.
     const NAME: &'static str;
     /// Whether lengths must be computed after scaling by the largest component (fixed point,
-    /// whose squares overflow past 181 and vanish below 0.004).
+    /// whose squares overflow past 45 and vanish below 0.001).
     const PRESCALE_LENGTHS: bool;
     /// Sums of squares from here up to [`Real::SQUARE_SAFE_MAX`] lose nothing to underflow or
     /// overflow, so the direct length formula is exact to rounding.
@@ -144,6 +144,25 @@ pub trait Real:
     #[inline]
     fn dot3_div(a: [Self; 3], b: [Self; 3], d: Self) -> Self {
         (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / d
+    }
+
+    /// `num / den` rounded once, for ratios of integers whose parts may lie outside fixed
+    /// point's range (image coordinates in subsamples); `den` must not be 0 (0 is returned).
+    #[inline]
+    fn ratio(num: i32, den: i32) -> Self {
+        if den == 0 {
+            return Self::ZERO;
+        }
+        Self::from_i32(num) / Self::from_i32(den)
+    }
+
+    /// `x = self · n − minus` split into `(floor(x), x − floor(x))`: texel coordinates, whose
+    /// product may lie outside fixed point's range (wide textures, repeated uv) although the
+    /// texel index and the fraction do not. Fixed point computes it exactly.
+    #[inline]
+    fn scale_floor(self, n: i32, minus: Self) -> (i32, Self) {
+        let x = self * Self::from_i32(n) - minus;
+        (x.floor_i32(), x - x.floor())
     }
 
     /// Positional slack per unit of distance that box tests grow boxes by (0 for floats, whose

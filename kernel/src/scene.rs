@@ -117,7 +117,7 @@ impl<R: Real> Object<R> {
         };
         // x / 1 is exact in every type: a translation skips the division.
         let hit_t = if t.is_translation() { h.t } else { h.t / len };
-        if !(hit_t < ray.t_max) {
+        if !(hit_t > R::ZERO && ray.reaches(hit_t)) {
             return None;
         }
         // Without FULL nothing reads the tangent or the error bound (as in the shapes).

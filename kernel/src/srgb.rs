@@ -62,8 +62,8 @@ const fn build_fixed_thresholds() -> [i32; 255] {
     let mut t = [0; 255];
     let mut i = 0;
     while i < 255 {
-        // Smallest raw Q16.16 value at or above the threshold.
-        let v = THRESHOLDS[i] * 65536.0;
+        // Smallest raw fixed-point value at or above the threshold.
+        let v = THRESHOLDS[i] * crate::fixed::SCALE;
         let r = v as i32;
         t[i] = if (r as f64) < v { r + 1 } else { r };
         i += 1;
@@ -75,7 +75,7 @@ const fn build_fixed_decode() -> [i32; 256] {
     let mut t = [0; 256];
     let mut i = 0;
     while i < 256 {
-        let v = DECODE[i] * 65536.0 + 0.5;
+        let v = DECODE[i] * crate::fixed::SCALE + 0.5;
         t[i] = v as i32;
         i += 1;
     }
@@ -86,9 +86,9 @@ const fn build_fixed_decode() -> [i32; 256] {
 pub(crate) const DECODE: [f64; 256] = build_decode();
 /// `THRESHOLDS[k]` is the linear value from which the byte is at least `k + 1`.
 pub(crate) const THRESHOLDS: [f64; 255] = build_thresholds();
-/// [`THRESHOLDS`] in raw Q16.16 units.
+/// [`THRESHOLDS`] in raw fixed-point units.
 pub(crate) const FIXED_THRESHOLDS: [i32; 255] = build_fixed_thresholds();
-/// [`DECODE`] in raw Q16.16 units.
+/// [`DECODE`] in raw fixed-point units.
 pub(crate) const FIXED_DECODE: [i32; 256] = build_fixed_decode();
 
 /// Counts the thresholds at or below `x` by binary search: that count is the byte.
@@ -115,7 +115,7 @@ pub(crate) fn encode_f64(x: f64) -> u8 {
     count_below(&THRESHOLDS, x)
 }
 
-/// Encodes a raw Q16.16 linear value as an sRGB byte.
+/// Encodes a raw fixed-point linear value as an sRGB byte.
 #[inline]
 pub(crate) fn encode_fixed(raw: i32) -> u8 {
     count_below(&FIXED_THRESHOLDS, raw)
@@ -127,7 +127,7 @@ pub(crate) fn decode_f64(byte: u8) -> f64 {
     DECODE.get(byte as usize).copied().unwrap_or(0.0)
 }
 
-/// Decodes an sRGB byte to raw Q16.16.
+/// Decodes an sRGB byte to raw fixed point.
 #[inline]
 pub(crate) fn decode_fixed(byte: u8) -> i32 {
     FIXED_DECODE.get(byte as usize).copied().unwrap_or(0)
@@ -178,10 +178,13 @@ mod tests {
 
     #[test]
     fn fixed_encode_agrees_with_float_encode() {
-        for raw in (0..=70_000).step_by(7) {
+        let one = crate::fixed::SCALE as i32;
+        // Both sides of every threshold, and a sweep past 1.
+        let edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t]);
+        for raw in edges.chain((0..=one + one / 8).step_by(61)) {
             assert_eq!(
                 encode_fixed(raw),
-                encode_f64(raw as f64 / 65536.0),
+                encode_f64(raw as f64 / crate::fixed::SCALE),
                 "raw {raw}"
             );
         }

@@ -13,13 +13,13 @@ use strahl_tests::{difference, root};
 const W: u32 = 64;
 const H: u32 = 48;
 
-/// Fixed point against f64 on these scenes: worst measured share over 8/255 is 1.9 % (glass)
-/// and worst PSNR 26.8 dB (directional light). Nearly all of it is the checkered floor near
-/// the horizon, hundreds of units away, where a Q16.16 hit point (step 1.5e-5, relative error
-/// ~1e-3 at that range) lands in the neighbouring cell of a pattern that aliases anyway; the
-/// objects themselves agree. The bounds add headroom to the worst measured.
-const FIXED_FRAC_OVER_8: f64 = 0.03;
-const FIXED_MIN_PSNR_DB: f64 = 25.0;
+/// Fixed point against f64 on these scenes: worst measured share over 8/255 is 0.33 % (glass)
+/// and worst PSNR 39.8 dB (glass with Fresnel). What is left sits where refraction magnifies
+/// a Q12.20 direction's step (9.5e-7) into a neighbouring checker cell; with Q16.16 it was
+/// 1.9 % and 26.8 dB, mostly on the floor near the horizon. The bounds add headroom to the
+/// worst measured.
+const FIXED_FRAC_OVER_8: f64 = 0.01;
+const FIXED_MIN_PSNR_DB: f64 = 36.0;
 
 const HEAD: &str = r#"
 [image]

@@ -16,12 +16,13 @@ const W: u32 = 64;
 const H: u32 = 48;
 
 /// Largest share of pixels off by more than 8/255 in fixed point against f64 over these scenes
-/// at 64×48. Measured worst: castle 3.3 % (whitted 1.8 %). Q16.16's step of 1.5e-5 moves
-/// silhouettes, shadow edges and checker edges seen at grazing angles by a pixel where a
-/// pixel is a few thousandths of a unit wide; the bound is the worst measured plus headroom.
-const FIXED_FRAC_OVER_8: f64 = 0.04;
-/// Smallest PSNR of fixed point against f64 on these scenes. Measured worst: glass 30.9 dB.
-const FIXED_MIN_PSNR_DB: f64 = 30.0;
+/// at 64×48. Measured worst: checkerboard 0.94 % (castle 0.46 %; with Q16.16 castle had
+/// 3.3 %). Q12.20's step of 9.5e-7 still moves checker edges seen at grazing angles into the
+/// neighbouring cell now and then; the bound is the worst measured plus headroom.
+const FIXED_FRAC_OVER_8: f64 = 0.015;
+/// Smallest PSNR of fixed point against f64 on these scenes. Measured worst: whitted 39.8 dB
+/// (with Q16.16: glass 30.9 dB).
+const FIXED_MIN_PSNR_DB: f64 = 36.0;
 
 fn golden_path(name: &str) -> std::path::PathBuf {
     root()

@@ -1,5 +1,5 @@
 //! Seeded property tests of the kernel's math laws, one body per number type.
-//! Tolerances per type: f64 1e-9, f32 1e-4, fixed (Q16.16, step 1.5e-5) 4e-3.
+//! Tolerances per type: f64 1e-9, f32 1e-4, fixed (Q12.20, step 9.5e-7) 4e-3.
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};

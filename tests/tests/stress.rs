@@ -316,8 +316,8 @@ fn watertight_f64() {
 
 #[test]
 fn watertight_fixed_within_its_range() {
-    // Q16.16: scales 0.1 to 10 and shifts up to 100 (documented range: a scene within a few
-    // hundred units, features above a few thousandths).
+    // Q12.20: scales 0.1 to 10 and shifts up to 100 (documented range: a scene within about
+    // a hundred units of the camera, features above a thousandth).
     let (n, e) = watertight::<strahl::Fixed>(&[1e-1, 1.0, 1e1], &[0.0, 1e2], 4000);
     assert!(n >= 60_000);
     assert_eq!(e, 0, "rays escaped closed meshes in fixed point");
@@ -598,6 +598,17 @@ fn render_moved(
     scale: f64,
     shift: [f64; 3],
 ) -> Vec<u8> {
+    render_moved_spp(name, precision, scale, shift, 1)
+}
+
+/// [`render_moved`] with `n` × `n` samples per pixel.
+fn render_moved_spp(
+    name: &str,
+    precision: strahl_host::render::Precision,
+    scale: f64,
+    shift: [f64; 3],
+    n: u8,
+) -> Vec<u8> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../scenes")
         .join(format!("{name}.toml"));
@@ -610,7 +621,7 @@ fn render_moved(
         overrides: strahl_host::kernel_scene::Overrides {
             width: Some(640),
             height: Some(480),
-            samples_per_axis: Some(1),
+            samples_per_axis: Some(n),
             max_depth: None,
         },
         general: false,
@@ -648,9 +659,9 @@ fn whitted_at_extreme_scales_f32_against_f64() {
 #[test]
 fn fixed_point_psnr_on_every_scene() {
     use strahl_host::render::Precision;
-    // Reported for every scene at 640x480; asserted on whitted at the bound measured today
-    // (30.7 dB; the goal of 35 dB is not met: the horizon, where 1 spp aliases the
-    // checker, and the inside of the glass sphere account for the difference).
+    // Reported for every scene at 640x480; asserted on whitted against the goal of
+    // 35 dB (measured 39.4 dB with Q12.20; Q16.16 reached 30.7 dB, losing the horizon, where
+    // 1 spp aliases the checker, and the inside of the glass sphere).
     for &name in strahl_tests::SCENES {
         let a = render_moved(name, Precision::Fixed, 1.0, [0.0; 3]);
         let b = render_moved(name, Precision::F64, 1.0, [0.0; 3]);
@@ -661,9 +672,25 @@ fn fixed_point_psnr_on_every_scene() {
             100.0 * d.frac_over_8
         );
         if name == "whitted" {
-            assert!(d.psnr_db >= 30.5, "{d:?}");
+            assert!(d.psnr_db >= 35.0, "{d:?}");
         }
     }
+}
+
+#[test]
+fn fixed_point_with_many_samples_against_f64() {
+    use strahl_host::render::Precision;
+    // At 640 px and 4 spp the camera's subsample coordinates reach 2560, past Q12.20's range:
+    // they must be divided as integers (before that fix this scene measured 14 dB).
+    let a = render_moved_spp("whitted", Precision::Fixed, 1.0, [0.0; 3], 2);
+    let b = render_moved_spp("whitted", Precision::F64, 1.0, [0.0; 3], 2);
+    let d = strahl_tests::difference(&a, &b);
+    eprintln!(
+        "fixed vs f64 whitted 640x480 4 spp: {:.2} dB, {:.3}% > 8/255",
+        d.psnr_db,
+        100.0 * d.frac_over_8
+    );
+    assert!(d.psnr_db >= 40.0, "{d:?}");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! under QEMU by `run.sh`.
 //!
 //! It reads the scene pack in flash (`micro.strahl`, written by `strahl pack
-//! scenes/micro.toml`), renders it row by row in Q16.16 fixed point and then in soft-float
+//! scenes/micro.toml`), renders it row by row in Q12.20 fixed point and then in soft-float
 //! f32, and sends each image to the host over semihosting as `micro-<precision>.rgba`. On
 //! stdout it prints, per precision, the SysTick ticks spent rendering (instructions, under
 //! QEMU's `-icount shift=0`, after the calibration below) and the most stack used at each

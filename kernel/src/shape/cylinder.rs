@@ -54,7 +54,7 @@ impl<R: Real> Cylinder<R> {
             if disc >= R::ZERO {
                 let c = fx * fx + fz * fz - R::ONE;
                 // Roots of a s^2 - 2 b s + c = 0 in the scaled frame; s * r is t.
-                let (q0, q1) = stable_roots(b, c, disc);
+                let (q0, q1) = stable_roots(a, b, c, disc);
                 for t in [q0 * self.radius, q1 * self.radius / a] {
                     let y = o.y + d.y * t;
                     if y >= R::ZERO && y <= self.height {

@@ -38,7 +38,7 @@ impl<R: Real> Ellipsoid<R> {
             return None;
         }
         let c = o.dot(o) - R::ONE;
-        let (t0, t1) = stable_roots(b, c, disc);
+        let (t0, t1) = stable_roots(R::ONE, b, c, disc);
         nearest_root(t0 / len, t1 / len, ray.t_max)
     }
 }

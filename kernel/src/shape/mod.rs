@@ -194,14 +194,23 @@ pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_max: R) -> Option<R> {
     }
 }
 
-/// Stable roots of t^2 - 2 b t + c = 0 given the discriminant `disc` = b^2 - c computed
-/// without cancellation (Haines et al., Ray Tracing Gems ch. 7, eq. 7.5 and 7.6).
+/// Stable roots of a t^2 - 2 b t + c = 0 given the discriminant `disc` = b^2 - a c computed
+/// without cancellation (Haines et al., Ray Tracing Gems ch. 7, eq. 7.5 and 7.6): returns
+/// `(c / q, q)` with `q = b + sign(b) sqrt(disc)`, so the roots are `c / q` and `q / a`.
+///
+/// `c` is a squared distance, which fixed point saturates (past sqrt(MAX / 2) ≈ 32 units of
+/// the shape's size for Q12.20). There the origin is far from the surface, and the cancelling
+/// form `(b - sign(b) sqrt(disc)) / a` of the near root loses only the absolute steps that
+/// fixed point always has. Float squares never come near MAX / 2, so floats always take `c / q`.
 #[inline]
-pub(crate) fn stable_roots<R: Real>(b: R, c: R, disc: R) -> (R, R) {
+pub(crate) fn stable_roots<R: Real>(a: R, b: R, c: R, disc: R) -> (R, R) {
     let s = disc.sqrt();
     let q = if b >= R::ZERO { b + s } else { b - s };
     if q == R::ZERO {
         return (R::ZERO, R::ZERO);
+    }
+    if c >= R::MAX * R::HALF {
+        return ((b - (q - b)) / a, q);
     }
     (c / q, q)
 }

@@ -39,7 +39,7 @@ impl<R: Real> Plane<R> {
             return None;
         }
         let t = -(self.normal.dot(ray.origin) + self.offset) / denom;
-        (t > R::ZERO && t < ray.t_max).then_some(t)
+        (t > R::ZERO && ray.reaches(t)).then_some(t)
     }
 }
 

@@ -34,7 +34,7 @@ impl<R: Real> Sphere<R> {
             return None;
         }
         let c = f.dot(f) - r * r;
-        let (t0, t1) = stable_roots(b, c, disc);
+        let (t0, t1) = stable_roots(R::ONE, b, c, disc);
         nearest_root(t0, t1, ray.t_max)
     }
 }

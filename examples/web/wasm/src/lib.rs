@@ -40,7 +40,7 @@ static IMAGE_HEIGHT: AtomicU32 = AtomicU32::new(0);
 
 /// `precision` value for f32.
 pub const PRECISION_F32: u32 = 0;
-/// `precision` value for Q16.16 fixed point.
+/// `precision` value for Q12.20 fixed point.
 pub const PRECISION_FIXED: u32 = 1;
 
 /// Where the page writes the scene pack.
