@@ -146,6 +146,16 @@ pub trait Real:
         (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / d
     }
 
+    /// `sqrt(x² + y² + z²)` with the sum taken left to right, for operands whose squares
+    /// neither overflow nor underflow. `f32` takes glam's `Vec3A::length`, which sums in the
+    /// same order and then uses the hardware square root where glam has SIMD (SSE2, simd128,
+    /// NEON) and libm's elsewhere; both are correctly rounded, so every target gets the same
+    /// bits, and the kernel itself needs no `unsafe`.
+    #[inline]
+    fn length3(x: Self, y: Self, z: Self) -> Self {
+        (x * x + y * y + z * z).sqrt()
+    }
+
     /// `num / den` rounded once, for ratios of integers whose parts may lie outside fixed
     /// point's range (image coordinates in subsamples); `den` must not be 0 (0 is returned).
     #[inline]
@@ -194,7 +204,7 @@ pub trait Real:
 }
 
 macro_rules! impl_float {
-    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path, $slab:ident) => {
+    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path, $slab:ident, $len3:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -230,6 +240,10 @@ macro_rules! impl_float {
                 } else {
                     0.0
                 }
+            }
+            #[inline]
+            fn length3(x: Self, y: Self, z: Self) -> Self {
+                $len3(x, y, z)
             }
             #[inline]
             fn abs(self) -> Self {
@@ -293,15 +307,36 @@ macro_rules! impl_float {
     };
 }
 
-impl_float!(f32, "f32", math::sqrtf, math::floorf, math::powf, slab4_f32);
+impl_float!(
+    f32,
+    "f32",
+    math::sqrtf,
+    math::floorf,
+    math::powf,
+    slab4_f32,
+    length3_f32
+);
 impl_float!(
     f64,
     "f64",
     math::sqrt,
     math::floor,
     math::pow,
-    slab4_generic
+    slab4_generic,
+    length3_f64
 );
+
+/// [`Real::length3`] for `f32`: glam's `Vec3A::length` (see there).
+#[inline]
+fn length3_f32(x: f32, y: f32, z: f32) -> f32 {
+    glam::Vec3A::new(x, y, z).length()
+}
+
+/// [`Real::length3`] for `f64`: glam has no SIMD `f64` path, so libm's square root.
+#[inline]
+fn length3_f64(x: f64, y: f64, z: f64) -> f64 {
+    math::sqrt(x * x + y * y + z * z)
+}
 
 /// [`Real::slab4`] for `f32` on four SIMD lanes.
 #[inline]

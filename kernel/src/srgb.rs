@@ -1,6 +1,6 @@
 //! sRGB transfer functions (IEC 61966-2-1) as tables built at compile time.
 //!
-//! Encoding compares against the 255 linear values at which the encoded value crosses a
+//! Encoding counts the 255 linear values at which the encoded value crosses a
 //! half-step, so the byte is the correctly rounded `255 * encode(x)` for every type, and the
 //! fixed-point path needs no float arithmetic at all.
 
@@ -91,8 +91,9 @@ pub(crate) const FIXED_THRESHOLDS: [i32; 255] = build_fixed_thresholds();
 /// [`DECODE`] in raw fixed-point units.
 pub(crate) const FIXED_DECODE: [i32; 256] = build_fixed_decode();
 
-/// Counts the thresholds at or below `x` by binary search: that count is the byte.
-#[inline]
+/// Counts the thresholds at or below `x` by binary search: that count is the byte. The
+/// table lookups of [`encode_f64`] and [`encode_fixed`] are tested against it.
+#[cfg(test)]
 fn count_below<T: PartialOrd + Copy>(table: &[T; 255], x: T) -> u8 {
     let mut lo = 0usize;
     let mut hi = table.len();
@@ -106,19 +107,91 @@ fn count_below<T: PartialOrd + Copy>(table: &[T; 255], x: T) -> u8 {
     lo as u8
 }
 
-/// Encodes a linear `f64` as an sRGB byte; NaN gives 0.
-#[inline]
-pub(crate) fn encode_f64(x: f64) -> u8 {
-    if x.is_nan() {
-        return 0;
+/// Octaves below 1 that [`START`] covers; the first threshold lies above 2^-13.
+const OCTAVES: u64 = 13;
+/// Buckets per octave (the top mantissa bits of an `f64`).
+const BUCKET_BITS: u64 = 7;
+/// The bits of 2^-OCTAVES, where the buckets start.
+const FIRST_BITS: u64 = (1023 - OCTAVES) << 52;
+
+/// `START[i]`: how many thresholds lie at or below the smallest value of bucket `i`, a
+/// lower bound on the byte of every value in the bucket. A bucket spans 1/128 of an octave,
+/// so at most two thresholds fall inside one and the search after the lookup is short.
+const START: [u8; (OCTAVES << BUCKET_BITS) as usize] = build_start();
+
+const fn build_start() -> [u8; (OCTAVES << BUCKET_BITS) as usize] {
+    let mut t = [0u8; (OCTAVES << BUCKET_BITS) as usize];
+    let mut i = 0;
+    let mut k = 0;
+    while i < t.len() {
+        let low = f64::from_bits(FIRST_BITS + ((i as u64) << (52 - BUCKET_BITS)));
+        while k < THRESHOLDS.len() && THRESHOLDS[k] <= low {
+            k += 1;
+        }
+        t[i] = k as u8;
+        i += 1;
     }
-    count_below(&THRESHOLDS, x)
+    t
 }
 
-/// Encodes a raw fixed-point linear value as an sRGB byte.
+/// Encodes a linear `f64` as an sRGB byte; NaN gives 0. The byte is the number of
+/// thresholds at or below `x`, as a binary search over all 255 would count them: a table on
+/// the exponent and top mantissa bits gives a lower bound, and at most a few steps finish it.
+#[inline]
+pub(crate) fn encode_f64(x: f64) -> u8 {
+    if !(x >= f64::from_bits(FIRST_BITS)) {
+        // Below the first bucket (and NaN): below every threshold.
+        return 0;
+    }
+    if x >= 1.0 {
+        return 255;
+    }
+    let bucket = ((x.to_bits() - FIRST_BITS) >> (52 - BUCKET_BITS)) as usize;
+    let mut byte = START.get(bucket).copied().unwrap_or(0) as usize;
+    while THRESHOLDS.get(byte).is_some_and(|&t| t <= x) {
+        byte += 1;
+    }
+    byte as u8
+}
+
+/// Raw fixed-point values per bucket of [`FIXED_START`] (2^8: narrower than the closest two
+/// thresholds, about 318 raw steps apart near 0).
+const FIXED_BUCKET_BITS: u32 = 8;
+/// Buckets up to the raw value of 1.
+const FIXED_BUCKETS: usize = (crate::fixed::SCALE as usize >> FIXED_BUCKET_BITS) + 1;
+/// `FIXED_START[i]`: how many fixed-point thresholds lie at or below `i << 8`.
+const FIXED_START: [u8; FIXED_BUCKETS] = build_fixed_start();
+
+const fn build_fixed_start() -> [u8; FIXED_BUCKETS] {
+    let mut t = [0u8; FIXED_BUCKETS];
+    let mut i = 0;
+    let mut k = 0;
+    while i < FIXED_BUCKETS {
+        while k < FIXED_THRESHOLDS.len() && FIXED_THRESHOLDS[k] <= (i << FIXED_BUCKET_BITS) as i32 {
+            k += 1;
+        }
+        t[i] = k as u8;
+        i += 1;
+    }
+    t
+}
+
+/// Encodes a raw fixed-point linear value as an sRGB byte: the count of thresholds at or
+/// below `raw`, from a table lower bound and a step or two (as [`encode_f64`]).
 #[inline]
 pub(crate) fn encode_fixed(raw: i32) -> u8 {
-    count_below(&FIXED_THRESHOLDS, raw)
+    if raw <= 0 {
+        return 0;
+    }
+    let bucket = (raw >> FIXED_BUCKET_BITS) as usize;
+    let Some(&start) = FIXED_START.get(bucket) else {
+        return 255;
+    };
+    let mut byte = start as usize;
+    while FIXED_THRESHOLDS.get(byte).is_some_and(|&t| t <= raw) {
+        byte += 1;
+    }
+    byte as u8
 }
 
 /// Decodes an sRGB byte to linear `f64`.
@@ -185,6 +258,40 @@ mod tests {
             assert_eq!(
                 encode_fixed(raw),
                 encode_f64(raw as f64 / crate::fixed::SCALE),
+                "raw {raw}"
+            );
+        }
+    }
+
+    #[test]
+    fn table_encode_counts_like_a_binary_search() {
+        // Both sides of every threshold, every bucket start, and a dense sweep.
+        let edges = THRESHOLDS.iter().flat_map(|&t| {
+            [
+                t,
+                f64::from_bits(t.to_bits() - 1),
+                f64::from_bits(t.to_bits() + 1),
+            ]
+        });
+        let starts =
+            (0..START.len() as u64).map(|i| f64::from_bits(FIRST_BITS + (i << (52 - BUCKET_BITS))));
+        let sweep = (0..=100_000).map(|i| i as f64 / 90_000.0);
+        for x in edges
+            .chain(starts)
+            .chain(sweep)
+            .chain([0.0, -0.0, 1e-300, 1.0, 2.0])
+        {
+            assert_eq!(encode_f64(x), count_below(&THRESHOLDS, x), "x = {x:e}");
+        }
+        let one = crate::fixed::SCALE as i32;
+        let fixed_edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t, t + 1]);
+        let raws = (-300..=one + 5000)
+            .step_by(37)
+            .chain([i32::MIN, i32::MAX, one, one - 1]);
+        for raw in fixed_edges.chain(raws) {
+            assert_eq!(
+                encode_fixed(raw),
+                count_below(&FIXED_THRESHOLDS, raw),
                 "raw {raw}"
             );
         }

@@ -152,7 +152,8 @@ impl<R: Real> Vec3<R> {
         if !R::PRESCALE_LENGTHS {
             let l2 = self.dot(self);
             if l2 >= R::SQUARE_SAFE_MIN && l2 <= R::SQUARE_SAFE_MAX {
-                let len = l2.sqrt();
+                // The same sum again, with the fastest correctly rounded root the target has.
+                let len = R::length3(self.x, self.y, self.z);
                 return Some((len, self * (R::ONE / len)));
             }
         }
