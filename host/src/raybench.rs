@@ -202,16 +202,32 @@ pub fn run(
             }
         }
     };
+    // The coherent path: 8×8 tiles walked in packets of PW × PH neighbouring rays, each packet
+    // one walk of the BVH (Mesh::closest_hits). Rays of a packet that fall off the image edge
+    // are replaced by the packet's first ray and their results dropped.
+    const PW: u32 = 4;
+    const PH: u32 = 4;
     let coherent = |s: &mut Sums| {
         const T: u32 = 8;
         for j0 in (0..height).step_by(T as usize) {
             for i0 in (0..width).step_by(T as usize) {
-                for j in j0..(j0 + T).min(height) {
-                    for i in i0..(i0 + T).min(width) {
-                        if let Some((t, prim)) = mesh.closest_hit(&cam.ray(i, j)) {
-                            s.hits += 1;
-                            s.prims += prim as u64;
-                            s.t += t as f64;
+                for pj in (j0..(j0 + T).min(height)).step_by(PH as usize) {
+                    for pi in (i0..(i0 + T).min(width)).step_by(PW as usize) {
+                        let at = |k: usize| (pi + k as u32 % PW, pj + k as u32 / PW);
+                        let inside = |k: usize| {
+                            let (i, j) = at(k);
+                            i < width && j < height
+                        };
+                        let rays: [Ray<f32>; (PW * PH) as usize] = std::array::from_fn(|k| {
+                            let (i, j) = if inside(k) { at(k) } else { (pi, pj) };
+                            cam.ray(i, j)
+                        });
+                        for (k, hit) in mesh.closest_hits(&rays).into_iter().enumerate() {
+                            if let (true, Some((t, prim))) = (inside(k), hit) {
+                                s.hits += 1;
+                                s.prims += prim as u64;
+                                s.t += t as f64;
+                            }
                         }
                     }
                 }
@@ -233,7 +249,15 @@ pub fn run(
         (rays / median(times) / 1e6, warm)
     };
     let (mrays, sums) = time(&single);
-    let (coherent_mrays, _) = time(&coherent);
+    let (coherent_mrays, coherent_sums) = time(&coherent);
+    // The packets find every hit the single rays find (a tie between two triangles at the
+    // same distance may name either, so only the hit count must agree exactly).
+    if coherent_sums.hits != sums.hits {
+        return Err(Error::Usage(format!(
+            "the coherent path found {} hits where single rays found {}",
+            coherent_sums.hits, sums.hits
+        )));
+    }
     Ok(RayBench {
         triangles: triangles.len(),
         build_seconds: median(build_times),

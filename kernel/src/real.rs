@@ -60,6 +60,10 @@ pub trait Real:
     const MIN_OFFSET: Self;
     /// A short lowercase name: `"f32"`, `"f64"` or `"fixed"`.
     const NAME: &'static str;
+    /// Whether [`Real::edge_functions`] is the three rounded differences of products except
+    /// when one of them is zero (floats), so that lanes may compute those first and call it
+    /// only for a lane with a zero; fixed point always computes them exactly.
+    const ROUNDED_EDGES: bool;
     /// Whether lengths must be computed after scaling by the largest component (fixed point,
     /// whose squares overflow past 45 and vanish below 0.001).
     const PRESCALE_LENGTHS: bool;
@@ -156,6 +160,21 @@ pub trait Real:
         (x * x + y * y + z * z).sqrt()
     }
 
+    /// The four-ray watertight triangle test of `shape::mesh` (Woop, Benthin and Wald 2013):
+    /// the corners `p` already permuted into ray-space axis order, the four rays' shears
+    /// `s = [sx, sy, sz]` and permuted origins `o`, lane by lane; each lane's `t` in
+    /// (0, `t_max`), or `None`. Every lane computes what the one-ray test computes, in the same
+    /// order, so it gives the same bits; `f32` runs the lanes on SIMD through glam.
+    #[inline]
+    fn triangle4(
+        p: [[Self; 3]; 3],
+        s: [[Self; 4]; 3],
+        o: [[Self; 4]; 3],
+        t_max: [Self; 4],
+    ) -> [Option<Self>; 4] {
+        triangle4_lanes(p, s, o, t_max)
+    }
+
     /// `num / den` rounded once, for ratios of integers whose parts may lie outside fixed
     /// point's range (image coordinates in subsamples); `den` must not be 0 (0 is returned).
     #[inline]
@@ -204,7 +223,16 @@ pub trait Real:
 }
 
 macro_rules! impl_float {
-    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path, $slab:ident, $len3:path) => {
+    (
+        $t:ident,
+        $name:literal,
+        $sqrt:path,
+        $floor:path,
+        $pow:path,
+        $slab:ident,
+        $len3:path,
+        $tri4:path
+    ) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -216,6 +244,7 @@ macro_rules! impl_float {
             const MIN_OFFSET: Self = 0.0;
             const NAME: &'static str = $name;
             const PRESCALE_LENGTHS: bool = false;
+            const ROUNDED_EDGES: bool = true;
             const BOX_SLACK: Self = 0.0;
             // Squares of components near the normal range's ends lose bits: keep well inside.
             const SQUARE_SAFE_MIN: Self = $t::MIN_POSITIVE * 4.0;
@@ -244,6 +273,15 @@ macro_rules! impl_float {
             #[inline]
             fn length3(x: Self, y: Self, z: Self) -> Self {
                 $len3(x, y, z)
+            }
+            #[inline]
+            fn triangle4(
+                p: [[Self; 3]; 3],
+                s: [[Self; 4]; 3],
+                o: [[Self; 4]; 3],
+                t_max: [Self; 4],
+            ) -> [Option<Self>; 4] {
+                $tri4(p, s, o, t_max)
             }
             #[inline]
             fn abs(self) -> Self {
@@ -314,7 +352,8 @@ impl_float!(
     math::floorf,
     math::powf,
     slab4_f32,
-    length3_f32
+    length3_f32,
+    triangle4_f32
 );
 impl_float!(
     f64,
@@ -323,8 +362,108 @@ impl_float!(
     math::floor,
     math::pow,
     slab4_generic,
-    length3_f64
+    length3_f64,
+    triangle4_lanes
 );
+
+/// [`Real::triangle4`]'s lane-by-lane default, for `f64`.
+#[inline]
+fn triangle4_lanes<R: Real>(
+    p: [[R; 3]; 3],
+    s: [[R; 4]; 3],
+    o: [[R; 4]; 3],
+    t_max: [R; 4],
+) -> [Option<R>; 4] {
+    core::array::from_fn(|l| {
+        let z = R::ZERO;
+        let [sx, sy, sz] = [s[0][l], s[1][l], s[2][l]];
+        let rel = |c: usize| [p[c][0] - o[0][l], p[c][1] - o[1][l], p[c][2] - o[2][l]];
+        let (a, b, c) = (rel(0), rel(1), rel(2));
+        let (u, v, w) = R::edge_functions(
+            [a[0] - sx * a[2], a[1] - sy * a[2]],
+            [b[0] - sx * b[2], b[1] - sy * b[2]],
+            [c[0] - sx * c[2], c[1] - sy * c[2]],
+        );
+        if (u < z || v < z || w < z) && (u > z || v > z || w > z) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == z {
+            return None;
+        }
+        let t = R::dot3_div([u, v, w], [sz * a[2], sz * b[2], sz * c[2]], det);
+        (t > z && t < t_max[l]).then_some(t)
+    })
+}
+
+/// [`Real::triangle4`] for `f32` on four SIMD lanes (glam's `Vec4`: SSE2, simd128, NEON or
+/// scalar). Lane by lane the same IEEE operations in the same order as the one-ray test; a
+/// lane with a zero edge value takes the exact recomputation of [`Real::edge_functions`].
+#[inline]
+fn triangle4_f32(
+    p: [[f32; 3]; 3],
+    s: [[f32; 4]; 3],
+    o: [[f32; 4]; 3],
+    t_max: [f32; 4],
+) -> [Option<f32>; 4] {
+    use glam::Vec4;
+    let (sx, sy, sz) = (
+        Vec4::from_array(s[0]),
+        Vec4::from_array(s[1]),
+        Vec4::from_array(s[2]),
+    );
+    let (ox, oy, oz) = (
+        Vec4::from_array(o[0]),
+        Vec4::from_array(o[1]),
+        Vec4::from_array(o[2]),
+    );
+    let rel = |c: usize| {
+        (
+            Vec4::splat(p[c][0]) - ox,
+            Vec4::splat(p[c][1]) - oy,
+            Vec4::splat(p[c][2]) - oz,
+        )
+    };
+    let (a, b, c) = (rel(0), rel(1), rel(2));
+    let (ax, ay) = (a.0 - sx * a.2, a.1 - sy * a.2);
+    let (bx, by) = (b.0 - sx * b.2, b.1 - sy * b.2);
+    let (cx, cy) = (c.0 - sx * c.2, c.1 - sy * c.2);
+    let mut u = cx * by - cy * bx;
+    let mut v = ax * cy - ay * cx;
+    let mut w = bx * ay - by * ax;
+    let zero = Vec4::ZERO;
+    let zeros = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
+    if zeros != 0 {
+        let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
+        let (axa, aya, bxa, bya, cxa, cya) = (
+            ax.to_array(),
+            ay.to_array(),
+            bx.to_array(),
+            by.to_array(),
+            cx.to_array(),
+            cy.to_array(),
+        );
+        for l in 0..4 {
+            if zeros & (1 << l) != 0 {
+                (ua[l], va[l], wa[l]) =
+                    f32::edge_functions([axa[l], aya[l]], [bxa[l], bya[l]], [cxa[l], cya[l]]);
+            }
+        }
+        (u, v, w) = (
+            Vec4::from_array(ua),
+            Vec4::from_array(va),
+            Vec4::from_array(wa),
+        );
+    }
+    let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+    let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+    let det = u + v + w;
+    let t = (u * (sz * a.2) + v * (sz * b.2) + w * (sz * c.2)) / det;
+    let ok =
+        !(negative & positive) & det.cmpne(zero) & t.cmpgt(zero) & t.cmplt(Vec4::from_array(t_max));
+    let (bits, t) = (ok.bitmask(), t.to_array());
+    core::array::from_fn(|l| (bits & (1 << l) != 0).then_some(t[l]))
+}
 
 /// [`Real::length3`] for `f32`: glam's `Vec3A::length` (see there).
 #[inline]

@@ -17,6 +17,9 @@ const STACK: usize = 3 * MAX_DEPTH + 1;
 
 /// Four children's boxes and links.
 #[derive(Clone, Copy, Debug, PartialEq)]
+// A cache line's alignment: an f32 node is exactly two lines, and unaligned it would touch a
+// third on most visits.
+#[repr(C, align(64))]
 pub struct Bvh4Node<R> {
     /// Lowest corners, per axis, per child.
     pub min: [[R; 4]; 3],
@@ -186,11 +189,14 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             };
             let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
             let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
-            // Sort the hit lanes near to far (insertion sort of at most four).
+            // Sort the hit lanes near to far (insertion sort of at most four), visiting only
+            // the set bits. An empty slot's box (min above max) is never hit, and a slot
+            // marked EMPTY that a malformed tree gives a box leads to no primitive and no
+            // node, so no separate EMPTY test is needed.
             let mut hits = [(R::ZERO, 0usize); 4];
             let mut n = 0usize;
             for (k, &t) in t0.iter().enumerate() {
-                if mask & (1 << k) != 0 && node.child[k] != EMPTY {
+                if mask & (1 << k) != 0 {
                     let mut j = n;
                     while j > 0 && hits[j - 1].0 > t {
                         hits[j] = hits[j - 1];
@@ -200,30 +206,43 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
                     n += 1;
                 }
             }
-            // Leaves now, near to far; interior children onto the stack far to near.
+            // Leaves now, near to far; then the nearest interior child is visited next and
+            // the others wait on the stack, far to near (the order a push of all of them and
+            // a pop would give).
+            let mut nearest: Option<(usize, R)> = None;
             for &(t, k) in hits.iter().take(n) {
-                if node.count[k] > 0 && t <= t_best {
-                    let first = node.child[k] as usize;
-                    for &p in order
-                        .get(first..first + node.count[k] as usize)
-                        .unwrap_or(&[])
-                    {
-                        if let Some((t, payload)) = test(p, t_best) {
-                            t_best = t;
-                            best = Some(payload);
-                            if any {
-                                return best;
+                if node.count[k] > 0 {
+                    if t <= t_best {
+                        let first = node.child[k] as usize;
+                        for &p in order
+                            .get(first..first + node.count[k] as usize)
+                            .unwrap_or(&[])
+                        {
+                            if let Some((t, payload)) = test(p, t_best) {
+                                t_best = t;
+                                best = Some(payload);
+                                if any {
+                                    return best;
+                                }
                             }
                         }
                     }
+                } else if nearest.is_none() {
+                    nearest = Some((k, t));
                 }
             }
-            for &(t, k) in hits.iter().take(n).rev() {
-                if node.count[k] == 0 {
-                    if let Some(slot) = stack.get_mut(top) {
-                        *slot = (node.child[k], t);
-                        top += 1;
+            if let Some((k_first, t_first)) = nearest {
+                for &(t, k) in hits.iter().take(n).rev() {
+                    if node.count[k] == 0 && k != k_first {
+                        if let Some(slot) = stack.get_mut(top) {
+                            *slot = (node.child[k], t);
+                            top += 1;
+                        }
                     }
+                }
+                if t_first <= t_best {
+                    current = node.child[k_first];
+                    continue;
                 }
             }
         }
@@ -241,6 +260,135 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
         match next {
             Some(n) => current = n,
             None => break,
+        }
+    }
+    best
+}
+
+/// Visits the leaves that any of `N` rays may reach, as one walk: the coherent path for
+/// primary rays. Each node's four boxes are tested against every ray still in the walk below
+/// it (the `N` slab tests are independent, so they overlap in the pipeline where a single ray
+/// waits on each), and each leaf's primitives are tested against the rays that reached it.
+/// Every ray keeps its own closest hit, so the result is the one [`traverse`] gives ray by
+/// ray, up to which of two primitives at exactly the same distance is reported.
+///
+/// `active` has bit `i` set for each ray that takes part. `test(prim, rays, t_best, best)`
+/// intersects primitive `prim` with each ray `i` whose bit is set in `rays`, and where ray
+/// `i` hits it before `t_best[i]` stores the distance there and its payload in `best[i]`
+/// (so a primitive is fetched once for all the rays that reach it).
+#[inline]
+pub fn traverse_packet<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origins: &[Vec3<R>; N],
+    inv_dirs: &[Vec3<R>; N],
+    t_max: [R; N],
+    active: u32,
+    mut test: F,
+) -> [Option<T>; N]
+where
+    F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
+{
+    let widen = R::EPSILON * R::from_i32(4);
+    let mut best: [Option<T>; N] = [None; N];
+    let mut t_best = t_max;
+    let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
+    let active = active & all;
+    let mut o = [[R::ZERO; 3]; N];
+    let mut inv = [[R::ZERO; 3]; N];
+    let mut neg = [[false; 3]; N];
+    for i in 0..N {
+        o[i] = [origins[i].x, origins[i].y, origins[i].z];
+        inv[i] = [inv_dirs[i].x, inv_dirs[i].y, inv_dirs[i].z];
+        neg[i] = [
+            inv[i][0] < R::ZERO,
+            inv[i][1] < R::ZERO,
+            inv[i][2] < R::ZERO,
+        ];
+    }
+    // Pending nodes with the rays that entered them and the nearest of their entries.
+    let mut stack = [(0u32, 0u32, R::ZERO); STACK];
+    let mut top = 0usize;
+    let (mut current, mut rays) = (0u32, active);
+    while rays != 0 {
+        if let Some(node) = nodes.get(current as usize) {
+            // Per child: the rays whose slab test passed, and the nearest entry among them.
+            let mut child_rays = [0u32; 4];
+            let mut child_t = [R::MAX; 4];
+            for i in 0..N {
+                if rays & (1 << i) == 0 {
+                    continue;
+                }
+                let pick = |axis: usize| {
+                    if neg[i][axis] {
+                        (&node.max[axis], &node.min[axis])
+                    } else {
+                        (&node.min[axis], &node.max[axis])
+                    }
+                };
+                let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+                let (t0, mask) =
+                    R::slab4([nx, ny, nz], [fx, fy, fz], o[i], inv[i], t_best[i], widen);
+                for k in 0..4 {
+                    if mask & (1 << k) != 0 {
+                        child_rays[k] |= 1 << i;
+                        child_t[k] = child_t[k].min_fast(t0[k]);
+                    }
+                }
+            }
+            let mut hits = [(R::ZERO, 0usize); 4];
+            let mut n = 0usize;
+            for (k, &t) in child_t.iter().enumerate() {
+                if child_rays[k] != 0 {
+                    let mut j = n;
+                    while j > 0 && hits[j - 1].0 > t {
+                        hits[j] = hits[j - 1];
+                        j -= 1;
+                    }
+                    hits[j] = (t, k);
+                    n += 1;
+                }
+            }
+            let mut nearest: Option<usize> = None;
+            for &(_, k) in hits.iter().take(n) {
+                if node.count[k] > 0 {
+                    let first = node.child[k] as usize;
+                    for &p in order
+                        .get(first..first + node.count[k] as usize)
+                        .unwrap_or(&[])
+                    {
+                        test(p, child_rays[k], &mut t_best, &mut best);
+                    }
+                } else if nearest.is_none() {
+                    nearest = Some(k);
+                }
+            }
+            if let Some(k_first) = nearest {
+                for &(t, k) in hits.iter().take(n).rev() {
+                    if node.count[k] == 0 && k != k_first {
+                        if let Some(slot) = stack.get_mut(top) {
+                            *slot = (node.child[k], child_rays[k], t);
+                            top += 1;
+                        }
+                    }
+                }
+                current = node.child[k_first];
+                rays = child_rays[k_first];
+                continue;
+            }
+        }
+        // Pop the next pending node that some of its rays can still reach before their hit.
+        rays = 0;
+        while top > 0 {
+            top -= 1;
+            if let Some(&(n, r, t)) = stack.get(top) {
+                let reach = (0..N).any(|i| r & (1 << i) != 0 && t <= t_best[i]);
+                if reach {
+                    current = n;
+                    rays = r;
+                    break;
+                }
+            }
         }
     }
     best

@@ -91,33 +91,89 @@ fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
 /// Per-ray constants of the watertight test: the axis permutation and the shear.
 #[derive(Clone, Copy)]
 struct Shear<R> {
-    kx: usize,
-    ky: usize,
-    kz: usize,
+    perm: Perm,
     sx: R,
     sy: R,
     sz: R,
 }
 
+/// Which axes become the ray space's x, y and z: z is the direction's dominant axis, x and
+/// y follow it cyclically and swap when its component is negative (to keep the winding).
+/// A ray uses one permutation for every triangle, so the match in [`Perm::apply`] is a
+/// branch the predictor always gets right, cheaper than indexing a vector by axis.
+#[derive(Clone, Copy)]
+enum Perm {
+    Yzx,
+    Zyx,
+    Zxy,
+    Xzy,
+    Xyz,
+    Yxz,
+}
+
+impl Perm {
+    #[inline]
+    fn apply<R: Real>(self, v: Vec3<R>) -> (R, R, R) {
+        match self {
+            Perm::Yzx => (v.y, v.z, v.x),
+            Perm::Zyx => (v.z, v.y, v.x),
+            Perm::Zxy => (v.z, v.x, v.y),
+            Perm::Xzy => (v.x, v.z, v.y),
+            Perm::Xyz => (v.x, v.y, v.z),
+            Perm::Yxz => (v.y, v.x, v.z),
+        }
+    }
+}
+
 impl<R: Real> Shear<R> {
     fn new(d: Vec3<R>) -> Self {
         let kz = d.max_abs_axis();
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        // Swap to keep the winding when the dominant component is negative.
-        if d.axis(kz) < R::ZERO {
-            core::mem::swap(&mut kx, &mut ky);
-        }
-        let dz = d.axis(kz);
+        let negative = d.axis(kz) < R::ZERO;
+        let perm = match (kz, negative) {
+            (0, false) => Perm::Yzx,
+            (0, true) => Perm::Zyx,
+            (1, false) => Perm::Zxy,
+            (1, true) => Perm::Xzy,
+            (_, false) => Perm::Xyz,
+            (_, true) => Perm::Yxz,
+        };
+        let (dx, dy, dz) = perm.apply(d);
         Shear {
-            kx,
-            ky,
-            kz,
-            sx: d.axis(kx) / dz,
-            sy: d.axis(ky) / dz,
+            perm,
+            sx: dx / dz,
+            sy: dy / dz,
             sz: R::ONE / dz,
         }
     }
+}
+
+/// Four rays that share one [`Perm`], for [`intersect_triangle4`]: their shears and their
+/// origins already permuted, lane by lane.
+#[derive(Clone, Copy)]
+struct Shear4<R> {
+    perm: Perm,
+    sx: [R; 4],
+    sy: [R; 4],
+    sz: [R; 4],
+    ox: [R; 4],
+    oy: [R; 4],
+    oz: [R; 4],
+}
+
+/// [`intersect_triangle`] for four rays at once ([`Real::triangle4`]): each lane gives the
+/// bits the single test gives. Returns each lane's `t`, or `None` for a miss.
+#[inline]
+fn intersect_triangle4<R: Real>(s: &Shear4<R>, p: [Vec3<R>; 3], t_max: [R; 4]) -> [Option<R>; 4] {
+    let corner = |v: Vec3<R>| {
+        let (x, y, z) = s.perm.apply(v);
+        [x, y, z]
+    };
+    R::triangle4(
+        [corner(p[0]), corner(p[1]), corner(p[2])],
+        [s.sx, s.sy, s.sz],
+        [s.ox, s.oy, s.oz],
+        t_max,
+    )
 }
 
 /// The watertight test; returns `t` and the barycentric weights of the three corners.
@@ -128,15 +184,15 @@ fn intersect_triangle<R: Real>(
     p: [Vec3<R>; 3],
     t_max: R,
 ) -> Option<(R, [R; 3])> {
-    let a = p[0] - origin;
-    let b = p[1] - origin;
-    let c = p[2] - origin;
-    let ax = a.axis(s.kx) - s.sx * a.axis(s.kz);
-    let ay = a.axis(s.ky) - s.sy * a.axis(s.kz);
-    let bx = b.axis(s.kx) - s.sx * b.axis(s.kz);
-    let by = b.axis(s.ky) - s.sy * b.axis(s.kz);
-    let cx = c.axis(s.kx) - s.sx * c.axis(s.kz);
-    let cy = c.axis(s.ky) - s.sy * c.axis(s.kz);
+    let (ax0, ay0, az0) = s.perm.apply(p[0] - origin);
+    let (bx0, by0, bz0) = s.perm.apply(p[1] - origin);
+    let (cx0, cy0, cz0) = s.perm.apply(p[2] - origin);
+    let ax = ax0 - s.sx * az0;
+    let ay = ay0 - s.sy * az0;
+    let bx = bx0 - s.sx * bz0;
+    let by = by0 - s.sy * bz0;
+    let cx = cx0 - s.sx * cz0;
+    let cy = cy0 - s.sy * cz0;
     let (u, v, w) = R::edge_functions([ax, ay], [bx, by], [cx, cy]);
     let z = R::ZERO;
     if (u < z || v < z || w < z) && (u > z || v > z || w > z) {
@@ -146,9 +202,9 @@ fn intersect_triangle<R: Real>(
     if det == z {
         return None;
     }
-    let az = s.sz * a.axis(s.kz);
-    let bz = s.sz * b.axis(s.kz);
-    let cz = s.sz * c.axis(s.kz);
+    let az = s.sz * az0;
+    let bz = s.sz * bz0;
+    let cz = s.sz * cz0;
     // t = (U az + V bz + W cz) / det; fixed point keeps the products exact, or a tiny
     // triangle's depth would round away.
     let t = R::dot3_div([u, v, w], [az, bz, cz], det);
@@ -242,6 +298,75 @@ impl<'a, R: Real> Mesh<'a, R> {
     /// (what a throughput benchmark or a visibility query needs).
     pub fn closest_hit(&self, ray: &Ray<R>) -> Option<(R, u32)> {
         self.find(ray, false).map(|(t, prim, _)| (t, prim))
+    }
+
+    /// [`Mesh::closest_hit`] for `N` rays at once, through one packet walk of the BVH
+    /// ([`wide::traverse_packet`]): the coherent path for neighbouring primary rays. Each
+    /// result is the ray's own closest hit (two triangles at exactly the same distance, as on
+    /// a shared edge, may be reported either way).
+    pub fn closest_hits<const N: usize>(&self, rays: &[Ray<R>; N]) -> [Option<(R, u32)>; N] {
+        let shears: [Shear<R>; N] = core::array::from_fn(|i| Shear::new(rays[i].direction));
+        let origins: [Vec3<R>; N] = core::array::from_fn(|i| rays[i].origin);
+        let inv: [Vec3<R>; N] = core::array::from_fn(|i| inverse_direction(rays[i].direction));
+        let t_max: [R; N] = core::array::from_fn(|i| rays[i].t_max);
+        // Groups of four rays that share a permutation take the four-lane test.
+        let shared = N % 4 == 0 && shears.iter().all(|s| s.perm as u8 == shears[0].perm as u8);
+        let groups: [Shear4<R>; N] = core::array::from_fn(|g| {
+            let lane = |l: usize| (4 * g + l).min(N - 1);
+            let o = |l: usize| shears[0].perm.apply(origins[lane(l)]);
+            Shear4 {
+                perm: shears[0].perm,
+                sx: core::array::from_fn(|l| shears[lane(l)].sx),
+                sy: core::array::from_fn(|l| shears[lane(l)].sy),
+                sz: core::array::from_fn(|l| shears[lane(l)].sz),
+                ox: core::array::from_fn(|l| o(l).0),
+                oy: core::array::from_fn(|l| o(l).1),
+                oz: core::array::from_fn(|l| o(l).2),
+            }
+        });
+        wide::traverse_packet(
+            self.nodes,
+            self.order,
+            &origins,
+            &inv,
+            t_max,
+            u32::MAX,
+            |prim, mask, t_best, best| {
+                let Some(p) = self
+                    .triangles
+                    .get(prim as usize)
+                    .and_then(|t| self.corners(t))
+                else {
+                    return;
+                };
+                if shared {
+                    for (g, group) in groups.iter().enumerate().take(N / 4) {
+                        let lanes = (mask >> (4 * g)) & 0xF;
+                        if lanes == 0 {
+                            continue;
+                        }
+                        let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
+                        for (l, t) in intersect_triangle4(group, p, t_max).into_iter().enumerate() {
+                            if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
+                                t_best[4 * g + l] = t;
+                                best[4 * g + l] = Some((t, prim));
+                            }
+                        }
+                    }
+                    return;
+                }
+                for i in 0..N {
+                    if mask & (1 << i) != 0 {
+                        if let Some((t, _)) =
+                            intersect_triangle(&shears[i], origins[i], p, t_best[i])
+                        {
+                            t_best[i] = t;
+                            best[i] = Some((t, prim));
+                        }
+                    }
+                }
+            },
+        )
     }
 
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
@@ -400,6 +525,67 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                #[test]
+                fn packets_find_what_single_rays_find() {
+                    // A 12 x 12 height field (288 triangles, several BVH levels) seen by
+                    // packets of 16 neighbouring rays, and by packets whose rays point every
+                    // way (no shared permutation: the one-ray fallback inside the packet).
+                    const G: usize = 12;
+                    let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
+                        let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
+                        let h = 0.15 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
+                        Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
+                    });
+                    let t: [Triangle; 2 * G * G] = core::array::from_fn(|k| {
+                        let (q, second) = (k / 2, k % 2 == 1);
+                        let (i, j) = ((q % G) as u32, (q / G) as u32);
+                        let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
+                        let vertices = if second {
+                            [v(1, 0), v(1, 1), v(0, 1)]
+                        } else {
+                            [v(0, 0), v(1, 0), v(0, 1)]
+                        };
+                        Triangle {
+                            vertices,
+                            material: u16::MAX,
+                        }
+                    });
+                    let (nb, nw) = storage_needed(t.len());
+                    let mut binary = [BvhNode::default(); 2 * 2 * G * G];
+                    let mut nodes = [Bvh4Node::default(); 2 * 2 * G * G];
+                    let mut order = [0u32; 2 * G * G];
+                    let used = build_bvh(&p, &t, &mut binary[..nb], &mut nodes[..nw], &mut order)
+                        .expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
+                    let eye = Vec3::<R>::from_f64(0.1, 1.5, 2.2);
+                    let mut rng = crate::shape::test_support::Rng(0x5EED_0101);
+                    let (mut hits, mut rays_total) = (0, 0);
+                    for packet in 0..40 {
+                        let rays: [Ray<R>; 16] = core::array::from_fn(|k| {
+                            let d = if packet % 4 == 3 {
+                                rng.unit::<R>()
+                            } else {
+                                let (x, y) = ((packet % 8) as f64, (packet / 8) as f64);
+                                let (u, v) = (
+                                    x * 0.2 + (k % 4) as f64 * 0.01,
+                                    y * 0.15 + (k / 4) as f64 * 0.01,
+                                );
+                                (Vec3::from_f64(u - 0.8, -0.5 - v, -1.0))
+                                    .normalize()
+                                    .expect("dir")
+                            };
+                            Ray::new(eye, d)
+                        });
+                        for (ray, got) in rays.iter().zip(mesh.closest_hits(&rays)) {
+                            let want = mesh.closest_hit(ray);
+                            assert_eq!(got.map(|h| h.0), want.map(|h| h.0), "{ray:?}");
+                            hits += want.is_some() as usize;
+                            rays_total += 1;
+                        }
+                    }
+                    assert!(hits > rays_total / 2, "{hits} of {rays_total}");
+                }
 
                 #[test]
                 fn rays_at_vertices_and_edges_never_escape() {
