@@ -215,6 +215,41 @@ pub trait Real:
         slab4_generic(near, far, origin, inv, t_max, widen)
     }
 
+    /// [`Real::slab4`] for a bundle of rays from one origin whose reciprocal directions lie
+    /// in [`lo`, `hi`] per axis (one sign per axis): lower bounds of the entry distances and
+    /// the lanes that some ray of the bundle may enter (see `accel::wide`). `f32` runs it on
+    /// SIMD lanes through glam.
+    #[inline]
+    fn interval4(
+        near: [&[Self; 4]; 3],
+        far: [&[Self; 4]; 3],
+        origin: [Self; 3],
+        lo: [Self; 3],
+        hi: [Self; 3],
+        t_max: Self,
+        widen: Self,
+    ) -> ([Self; 4], u8) {
+        let mut enter = [Self::ZERO; 4];
+        let mut exit = [t_max; 4];
+        for a in 0..3 {
+            for k in 0..4 {
+                let dn = near[a][k] - origin[a];
+                let df = far[a][k] - origin[a];
+                let tn = (dn * lo[a]).min_fast(dn * hi[a]);
+                let tf = (df * lo[a]).max_fast(df * hi[a]);
+                enter[k] = enter[k].max_fast(tn);
+                exit[k] = exit[k].min_fast(tf + tf.abs() * widen);
+            }
+        }
+        let mut mask = 0u8;
+        for k in 0..4 {
+            if enter[k] <= exit[k] {
+                mask |= 1 << k;
+            }
+        }
+        (enter, mask)
+    }
+
     /// `self` clamped to [`lo`, `hi`].
     #[inline]
     fn clamp(self, lo: Self, hi: Self) -> Self {
@@ -231,7 +266,8 @@ macro_rules! impl_float {
         $pow:path,
         $slab:ident,
         $len3:path,
-        $tri4:path
+        $tri4:path,
+        $int4:path
     ) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
@@ -273,6 +309,18 @@ macro_rules! impl_float {
             #[inline]
             fn length3(x: Self, y: Self, z: Self) -> Self {
                 $len3(x, y, z)
+            }
+            #[inline]
+            fn interval4(
+                near: [&[Self; 4]; 3],
+                far: [&[Self; 4]; 3],
+                origin: [Self; 3],
+                lo: [Self; 3],
+                hi: [Self; 3],
+                t_max: Self,
+                widen: Self,
+            ) -> ([Self; 4], u8) {
+                $int4(near, far, origin, lo, hi, t_max, widen)
             }
             #[inline]
             fn triangle4(
@@ -353,7 +401,8 @@ impl_float!(
     math::powf,
     slab4_f32,
     length3_f32,
-    triangle4_f32
+    triangle4_f32,
+    interval4_f32
 );
 impl_float!(
     f64,
@@ -363,8 +412,71 @@ impl_float!(
     math::pow,
     slab4_generic,
     length3_f64,
-    triangle4_lanes
+    triangle4_lanes,
+    interval4_lanes
 );
+
+/// [`Real::interval4`]'s lane-by-lane body, for `f64`.
+#[inline]
+fn interval4_lanes(
+    near: [&[f64; 4]; 3],
+    far: [&[f64; 4]; 3],
+    origin: [f64; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+    t_max: f64,
+    widen: f64,
+) -> ([f64; 4], u8) {
+    let mut enter = [0.0; 4];
+    let mut exit = [t_max; 4];
+    for a in 0..3 {
+        for k in 0..4 {
+            let dn = near[a][k] - origin[a];
+            let df = far[a][k] - origin[a];
+            let tn = (dn * lo[a]).min_fast(dn * hi[a]);
+            let tf = (df * lo[a]).max_fast(df * hi[a]);
+            enter[k] = enter[k].max_fast(tn);
+            exit[k] = exit[k].min_fast(tf + tf.abs() * widen);
+        }
+    }
+    let mut mask = 0u8;
+    for k in 0..4 {
+        if enter[k] <= exit[k] {
+            mask |= 1 << k;
+        }
+    }
+    (enter, mask)
+}
+
+/// [`Real::interval4`] for `f32` on four SIMD lanes. `Vec4::min`/`max` are `minps`/`maxps`,
+/// which return the second operand for a NaN as `min_fast`/`max_fast` do; the operand order
+/// below matches the lane-by-lane body.
+#[inline]
+fn interval4_f32(
+    near: [&[f32; 4]; 3],
+    far: [&[f32; 4]; 3],
+    origin: [f32; 3],
+    lo: [f32; 3],
+    hi: [f32; 3],
+    t_max: f32,
+    widen: f32,
+) -> ([f32; 4], u8) {
+    use glam::Vec4;
+    let mut enter = Vec4::ZERO;
+    let mut exit = Vec4::splat(t_max);
+    let w = Vec4::splat(widen);
+    for a in 0..3 {
+        let o = Vec4::splat(origin[a]);
+        let (l, h) = (Vec4::splat(lo[a]), Vec4::splat(hi[a]));
+        let dn = Vec4::from_array(*near[a]) - o;
+        let df = Vec4::from_array(*far[a]) - o;
+        let tn = (dn * l).min(dn * h);
+        let tf = (df * l).max(df * h);
+        enter = enter.max(tn);
+        exit = exit.min(tf + tf.abs() * w);
+    }
+    (enter.to_array(), enter.cmple(exit).bitmask() as u8)
+}
 
 /// [`Real::triangle4`]'s lane-by-lane default, for `f64`.
 #[inline]

@@ -306,6 +306,16 @@ where
             inv[i][2] < R::ZERO,
         ];
     }
+    // Float rays from one origin in one octant (primary rays): the cheaper walk.
+    if !R::PRESCALE_LENGTHS && active != 0 {
+        let r0 = active.trailing_zeros() as usize;
+        let shared = (0..N)
+            .filter(|&i| active & (1 << i) != 0)
+            .all(|i| o[i] == o[r0] && neg[i] == neg[r0]);
+        if shared {
+            return traverse_shared(nodes, order, &o, &inv, &neg[r0], t_max, active, test);
+        }
+    }
     // Pending nodes with the rays that entered them and the nearest of their entries.
     let mut stack = [(0u32, 0u32, R::ZERO); STACK];
     let mut top = 0usize;
@@ -389,6 +399,150 @@ where
                     break;
                 }
             }
+        }
+    }
+    best
+}
+
+/// [`traverse_packet`] for float rays that share their origin and octant. A child is entered
+/// when the packet's first ray enters it; otherwise an interval test over the packet's
+/// reciprocal directions rules it out for all rays at once, or the other rays are tried one
+/// by one until one enters it. Entered nodes are walked by the whole packet, so most nodes
+/// cost one box test instead of one per ray; a ray that meets a leaf's triangles without
+/// entering its box misses them or finds a real hit, so every ray still ends with its own
+/// closest hit.
+///
+/// The interval bounds are conservative bit for bit: for a fixed numerator the rounded
+/// product `fl(d x)` is monotone in `x`, and so is the widened far distance, so the bounds
+/// at the interval's ends enclose every ray's own slab distances.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn traverse_shared<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    o: &[[R; 3]; N],
+    inv: &[[R; 3]; N],
+    neg: &[bool; 3],
+    t_max: [R; N],
+    active: u32,
+    mut test: F,
+) -> [Option<T>; N]
+where
+    F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
+{
+    let widen = R::EPSILON * R::from_i32(4);
+    let mut best: [Option<T>; N] = [None; N];
+    let mut t_best = t_max;
+    let r0 = active.trailing_zeros() as usize;
+    let origin = o[r0 % N];
+    // The packet's reciprocal directions per axis, as an interval (one sign per axis).
+    let mut lo = inv[r0 % N];
+    let mut hi = lo;
+    for (i, d) in inv.iter().enumerate() {
+        if active & (1 << i) != 0 {
+            for a in 0..3 {
+                lo[a] = lo[a].min_fast(d[a]);
+                hi[a] = hi[a].max_fast(d[a]);
+            }
+        }
+    }
+    let far_limit = |t_best: &[R; N]| {
+        let mut m = R::ZERO;
+        for (i, &t) in t_best.iter().enumerate() {
+            if active & (1 << i) != 0 {
+                m = m.max_fast(t);
+            }
+        }
+        m
+    };
+    let mut stack = [(0u32, R::ZERO); STACK];
+    let mut top = 0usize;
+    let mut current = 0u32;
+    loop {
+        if let Some(node) = nodes.get(current as usize) {
+            let pick = |axis: usize| {
+                if neg[axis] {
+                    (&node.max[axis], &node.min[axis])
+                } else {
+                    (&node.min[axis], &node.max[axis])
+                }
+            };
+            let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+            let near = [nx, ny, nz];
+            let far = [fx, fy, fz];
+            let limit = far_limit(&t_best);
+            // The interval test: lower bounds of entry, and the children some ray may enter.
+            let (enter, maybe) = R::interval4(near, far, origin, lo, hi, limit, widen);
+            let mut entered = 0u8;
+            if maybe != 0 {
+                let (_, m0) = R::slab4(near, far, o[r0 % N], inv[r0 % N], t_best[r0 % N], widen);
+                entered = m0 & maybe;
+                let mut pending = maybe & !entered;
+                let mut i = r0 + 1;
+                while pending != 0 && i < N {
+                    if active & (1 << i) != 0 {
+                        let (_, m) = R::slab4(near, far, o[i], inv[i], t_best[i], widen);
+                        entered |= m & pending;
+                        pending &= !m;
+                    }
+                    i += 1;
+                }
+            }
+            // Near to far by the interval's entry bound.
+            let mut hits = [(R::ZERO, 0usize); 4];
+            let mut n = 0usize;
+            for (k, &t) in enter.iter().enumerate() {
+                if entered & (1 << k) != 0 {
+                    let mut j = n;
+                    while j > 0 && hits[j - 1].0 > t {
+                        hits[j] = hits[j - 1];
+                        j -= 1;
+                    }
+                    hits[j] = (t, k);
+                    n += 1;
+                }
+            }
+            let mut nearest: Option<usize> = None;
+            for &(_, k) in hits.iter().take(n) {
+                if node.count[k] > 0 {
+                    let first = node.child[k] as usize;
+                    for &p in order
+                        .get(first..first + node.count[k] as usize)
+                        .unwrap_or(&[])
+                    {
+                        test(p, active, &mut t_best, &mut best);
+                    }
+                } else if nearest.is_none() {
+                    nearest = Some(k);
+                }
+            }
+            if let Some(k_first) = nearest {
+                for &(t, k) in hits.iter().take(n).rev() {
+                    if node.count[k] == 0 && k != k_first {
+                        if let Some(slot) = stack.get_mut(top) {
+                            *slot = (node.child[k], t);
+                            top += 1;
+                        }
+                    }
+                }
+                current = node.child[k_first];
+                continue;
+            }
+        }
+        let limit = far_limit(&t_best);
+        let mut next = None;
+        while top > 0 {
+            top -= 1;
+            if let Some(&(n, t)) = stack.get(top) {
+                if t <= limit {
+                    next = Some(n);
+                    break;
+                }
+            }
+        }
+        match next {
+            Some(n) => current = n,
+            None => break,
         }
     }
     best

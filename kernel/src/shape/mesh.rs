@@ -177,7 +177,9 @@ fn intersect_triangle4<R: Real>(s: &Shear4<R>, p: [Vec3<R>; 3], t_max: [R; 4]) -
 }
 
 /// The watertight test; returns `t` and the barycentric weights of the three corners.
-#[inline]
+// Always inlined: called from the single walk and the packet fallback, LLVM otherwise keeps
+// one out-of-line copy and the single walk pays a call per triangle (+13 % instructions).
+#[inline(always)]
 fn intersect_triangle<R: Real>(
     s: &Shear<R>,
     origin: Vec3<R>,
