@@ -551,7 +551,7 @@ impl<'a, R: Real> Scene<'a, R> {
             if let Some(h) = self
                 .objects
                 .get(i as usize)
-                .and_then(|o| o.intersect(self.meshes, &r))
+                .and_then(|o| o.intersect_with::<FULL>(self.meshes, &r))
             {
                 r.t_max = h.t;
                 best = Some((h, i as usize));
@@ -573,7 +573,7 @@ impl<'a, R: Real> Scene<'a, R> {
                 let h = self
                     .objects
                     .get(i as usize)?
-                    .intersect(self.meshes, &probe)?;
+                    .intersect_with::<FULL>(self.meshes, &probe)?;
                 Some((h.t, (h, i as usize)))
             },
         );

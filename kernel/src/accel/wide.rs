@@ -154,6 +154,12 @@ fn set_child<R: Real>(node: &mut Bvh4Node<R>, slot: usize, b: &BvhNode<R>, child
 ///
 /// `test(prim, t_max)` intersects one primitive and returns its hit parameter and payload;
 /// the search interval shrinks with every hit. With `any` set the walk stops at the first hit.
+///
+/// The walk first runs with a short stack, [`SHORT_STACK`] entries, which is all a tree of
+/// up to ten 4-wide levels can need, so that most rays clear far less memory before they
+/// start; if the short stack would overflow, the walk starts again with the full one
+/// ([`STACK`] entries), so the result never depends on it. `test` must therefore give the
+/// same answer for the same arguments (every caller's test is a pure intersection).
 #[inline]
 pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
@@ -164,6 +170,44 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     any: bool,
     mut test: F,
 ) -> Option<T> {
+    match walk::<R, T, F, SHORT_STACK>(nodes, order, origin, inv_dir, t_max, any, &mut test) {
+        Ok(found) => found,
+        Err(Overflow) => deep_walk(nodes, order, origin, inv_dir, t_max, any, &mut test),
+    }
+}
+
+/// [`traverse`]'s second walk with the full stack, kept out of the hot path.
+#[cold]
+#[inline(never)]
+fn deep_walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
+    t_max: R,
+    any: bool,
+    test: &mut F,
+) -> Option<T> {
+    walk::<R, T, F, STACK>(nodes, order, origin, inv_dir, t_max, any, test).unwrap_or(None)
+}
+
+/// Entries of the first, short traversal stack (see [`traverse`]).
+pub const SHORT_STACK: usize = 31;
+
+/// The short stack of [`traverse`]'s first walk would have overflowed.
+struct Overflow;
+
+/// [`traverse`]'s walk with a stack of `S` entries.
+#[inline(always)]
+fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>, const S: usize>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
+    t_max: R,
+    any: bool,
+    test: &mut F,
+) -> Result<Option<T>, Overflow> {
     let o = [origin.x, origin.y, origin.z];
     let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
     let neg = [
@@ -175,7 +219,7 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     let mut best: Option<T> = None;
     let mut t_best = t_max;
     // Interior nodes still to visit, with their entry distances; leaves are tested when met.
-    let mut stack = [(0u32, R::ZERO); STACK];
+    let mut stack = [(0u32, R::ZERO); S];
     let mut top = 0usize;
     let mut current = 0u32;
     loop {
@@ -222,7 +266,7 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
                                 t_best = t;
                                 best = Some(payload);
                                 if any {
-                                    return best;
+                                    return Ok(best);
                                 }
                             }
                         }
@@ -234,9 +278,13 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             if let Some((k_first, t_first)) = nearest {
                 for &(t, k) in hits.iter().take(n).rev() {
                     if node.count[k] == 0 && k != k_first {
-                        if let Some(slot) = stack.get_mut(top) {
-                            *slot = (node.child[k], t);
-                            top += 1;
+                        match stack.get_mut(top) {
+                            Some(slot) => {
+                                *slot = (node.child[k], t);
+                                top += 1;
+                            }
+                            None if S < STACK => return Err(Overflow),
+                            None => {}
                         }
                     }
                 }
@@ -262,7 +310,7 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             None => break,
         }
     }
-    best
+    Ok(best)
 }
 
 /// Visits the leaves that any of `N` rays may reach, as one walk: the coherent path for
@@ -546,4 +594,70 @@ where
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::bvh::{build_with_leaf_size, BvhNode};
+    use crate::shape::Aabb;
+
+    /// Closest entry into primitive `p`'s box (the boxes are the primitives here).
+    fn entry(b: &Aabb<f64>, o: Vec3<f64>, inv: Vec3<f64>, t_max: f64) -> Option<f64> {
+        let (mut t0, mut t1) = (0.0f64, t_max);
+        for a in 0..3 {
+            let (lo, hi) = (b.min.axis(a), b.max.axis(a));
+            let (n, f) = (
+                (lo - o.axis(a)) * inv.axis(a),
+                (hi - o.axis(a)) * inv.axis(a),
+            );
+            t0 = t0.max(n.min(f));
+            t1 = t1.min(n.max(f));
+        }
+        (t0 <= t1).then_some(t0)
+    }
+
+    #[test]
+    fn a_short_stack_that_overflows_falls_back_to_the_full_walk() {
+        // 200 unit boxes along a line, one per leaf: a ray along the line keeps many
+        // siblings pending, more than a one-entry stack holds.
+        let boxes: [Aabb<f64>; 200] = core::array::from_fn(|i| {
+            let x = i as f64 * 1.5;
+            Aabb {
+                min: Vec3::new(x, -0.5, -0.5),
+                max: Vec3::new(x + 1.0, 0.5, 0.5),
+            }
+        });
+        let mut order: [u32; 200] = core::array::from_fn(|i| i as u32);
+        let mut binary = [BvhNode::<f64>::default(); 399];
+        let used =
+            build_with_leaf_size(|p| boxes[p as usize], &mut order, &mut binary, 1).expect("build");
+        let mut wide = [Bvh4Node::<f64>::default(); 399];
+        let n = collapse(&binary[..used], &mut wide).expect("collapse");
+        let nodes = &wide[..n];
+        let mut overflowed = 0;
+        for k in 0..50 {
+            let o = Vec3::new(-5.0 + k as f64 * 7.0, 0.1, 0.05);
+            for d in [Vec3::new(1.0, 0.001, 0.0), Vec3::new(-1.0, 0.0, 0.002)] {
+                let inv = Vec3::new(1.0 / d.x, 1.0 / d.y.max(1e-300), 1.0 / d.z.max(1e-300));
+                let mut test =
+                    |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
+                let full = walk::<f64, u32, _, STACK>(nodes, &order, o, inv, 1e9, false, &mut test)
+                    .unwrap_or(None);
+                match walk::<f64, u32, _, 1>(nodes, &order, o, inv, 1e9, false, &mut test) {
+                    Ok(short) => assert_eq!(short, full),
+                    Err(Overflow) => overflowed += 1,
+                }
+                assert_eq!(traverse(nodes, &order, o, inv, 1e9, false, test), full);
+                // Brute force agrees too.
+                let brute = (0..200u32)
+                    .filter_map(|p| entry(&boxes[p as usize], o, inv, 1e9).map(|t| (t, p)))
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, p)| p);
+                let t = |p: Option<u32>| p.and_then(|p| entry(&boxes[p as usize], o, inv, 1e9));
+                assert_eq!(t(full), t(brute), "k {k} d {d:?}");
+            }
+        }
+        assert!(overflowed > 0, "the one-entry stack never overflowed");
+    }
 }

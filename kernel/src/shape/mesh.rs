@@ -374,7 +374,6 @@ impl<'a, R: Real> Mesh<'a, R> {
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
-        let mut t_found = ray.t_max;
         wide::traverse(
             self.nodes,
             self.order,
@@ -385,8 +384,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             |prim, t_max| {
                 let tri = self.triangles.get(prim as usize)?;
                 let p = self.corners(tri)?;
-                let (t, bary) = intersect_triangle(&shear, ray.origin, p, t_max.min(t_found))?;
-                t_found = t;
+                let (t, bary) = intersect_triangle(&shear, ray.origin, p, t_max)?;
                 Some((t, (t, prim, bary)))
             },
         )
