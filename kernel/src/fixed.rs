@@ -435,7 +435,7 @@ mod tests {
             values.push((x as i32) >> (k % 31));
         }
         for &a in &values {
-            for &b in values.iter().step_by(37) {
+            for &b in values.iter().step_by(if cfg!(miri) { 401 } else { 37 }) {
                 let [hh, m1, m2, ll] = partial_products(a, b);
                 let exact = a as i64 * b as i64;
                 let sum = ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as u32 as i64;
@@ -454,7 +454,9 @@ mod tests {
     #[test]
     fn isqrt_is_the_floor_of_the_root() {
         let mut x = 0x9E37_79B9_7F4A_7C15u64;
-        for k in 0..100_000u64 {
+        // Miri interprets every step: fewer cases there, all of them natively.
+        let cases = if cfg!(miri) { 2_000 } else { 100_000u64 };
+        for k in 0..cases {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;

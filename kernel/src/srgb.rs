@@ -254,7 +254,7 @@ mod tests {
         let one = crate::fixed::SCALE as i32;
         // Both sides of every threshold, and a sweep past 1.
         let edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t]);
-        for raw in edges.chain((0..=one + one / 8).step_by(61)) {
+        for raw in edges.chain((0..=one + one / 8).step_by(if cfg!(miri) { 4001 } else { 61 })) {
             assert_eq!(
                 encode_fixed(raw),
                 encode_f64(raw as f64 / crate::fixed::SCALE),
@@ -275,7 +275,9 @@ mod tests {
         });
         let starts =
             (0..START.len() as u64).map(|i| f64::from_bits(FIRST_BITS + (i << (52 - BUCKET_BITS))));
-        let sweep = (0..=100_000).map(|i| i as f64 / 90_000.0);
+        // Miri interprets every step: coarser sweeps there.
+        let dense = if cfg!(miri) { 2_000 } else { 100_000 };
+        let sweep = (0..=dense).map(move |i| i as f64 / (dense as f64 * 0.9));
         for x in edges
             .chain(starts)
             .chain(sweep)
@@ -286,7 +288,7 @@ mod tests {
         let one = crate::fixed::SCALE as i32;
         let fixed_edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t, t + 1]);
         let raws = (-300..=one + 5000)
-            .step_by(37)
+            .step_by(if cfg!(miri) { 1009 } else { 37 })
             .chain([i32::MIN, i32::MAX, one, one - 1]);
         for raw in fixed_edges.chain(raws) {
             assert_eq!(
