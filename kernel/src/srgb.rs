@@ -154,20 +154,45 @@ pub(crate) fn encode_f64(x: f64) -> u8 {
     byte as u8
 }
 
-/// Raw fixed-point values per bucket of [`FIXED_START`] (2^8: narrower than the closest two
-/// thresholds, about 318 raw steps apart near 0).
-const FIXED_BUCKET_BITS: u32 = 8;
+/// Below `FIXED_SPLIT` raw units (1/32), buckets of 2^8 raw values, narrower than the
+/// closest two thresholds (about 318 raw steps apart near 0); above it buckets of 2^11, where
+/// thresholds lie at least 1 200 raw steps apart: 641 bytes of table instead of 4 KB for
+/// uniform buckets (the web module's size budget), at most two steps after the lookup.
+const FIXED_SPLIT: i32 = 1 << 15;
+/// Bucket widths below and above [`FIXED_SPLIT`], as shifts.
+const FIXED_FINE: u32 = 8;
+const FIXED_COARSE: u32 = 11;
 /// Buckets up to the raw value of 1.
-const FIXED_BUCKETS: usize = (crate::fixed::SCALE as usize >> FIXED_BUCKET_BITS) + 1;
-/// `FIXED_START[i]`: how many fixed-point thresholds lie at or below `i << 8`.
+const FIXED_BUCKETS: usize =
+    (FIXED_SPLIT >> FIXED_FINE) as usize + (crate::fixed::SCALE as usize >> FIXED_COARSE) + 1;
+/// `FIXED_START[i]`: how many fixed-point thresholds lie at or below bucket `i`'s start.
 const FIXED_START: [u8; FIXED_BUCKETS] = build_fixed_start();
+
+/// The bucket of a raw value in `0..=ONE`, and the raw value where that bucket starts.
+const fn fixed_bucket(raw: i32) -> usize {
+    if raw < FIXED_SPLIT {
+        (raw >> FIXED_FINE) as usize
+    } else {
+        (FIXED_SPLIT >> FIXED_FINE) as usize + (raw >> FIXED_COARSE) as usize
+    }
+}
+
+const fn fixed_bucket_start(i: usize) -> i32 {
+    let fine = (FIXED_SPLIT >> FIXED_FINE) as usize;
+    if i < fine {
+        (i as i32) << FIXED_FINE
+    } else {
+        ((i - fine) as i32) << FIXED_COARSE
+    }
+}
 
 const fn build_fixed_start() -> [u8; FIXED_BUCKETS] {
     let mut t = [0u8; FIXED_BUCKETS];
     let mut i = 0;
-    let mut k = 0;
     while i < FIXED_BUCKETS {
-        while k < FIXED_THRESHOLDS.len() && FIXED_THRESHOLDS[k] <= (i << FIXED_BUCKET_BITS) as i32 {
+        let start = fixed_bucket_start(i);
+        let mut k = 0;
+        while k < FIXED_THRESHOLDS.len() && FIXED_THRESHOLDS[k] <= start {
             k += 1;
         }
         t[i] = k as u8;
@@ -183,8 +208,7 @@ pub(crate) fn encode_fixed(raw: i32) -> u8 {
     if raw <= 0 {
         return 0;
     }
-    let bucket = (raw >> FIXED_BUCKET_BITS) as usize;
-    let Some(&start) = FIXED_START.get(bucket) else {
+    let Some(&start) = FIXED_START.get(fixed_bucket(raw)) else {
         return 255;
     };
     let mut byte = start as usize;

@@ -170,9 +170,11 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     any: bool,
     mut test: F,
 ) -> Option<T> {
-    match walk::<R, T, F, SHORT_STACK>(nodes, order, origin, inv_dir, t_max, any, &mut test) {
+    let ray = (origin, inv_dir, t_max, any);
+    let mut short = [(0u32, R::ZERO); SHORT_STACK];
+    match walk(nodes, order, ray, &mut short, true, &mut test) {
         Ok(found) => found,
-        Err(Overflow) => deep_walk(nodes, order, origin, inv_dir, t_max, any, &mut test),
+        Err(Overflow) => deep_walk(nodes, order, ray, &mut test),
     }
 }
 
@@ -182,13 +184,11 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
 fn deep_walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
-    origin: Vec3<R>,
-    inv_dir: Vec3<R>,
-    t_max: R,
-    any: bool,
+    ray: (Vec3<R>, Vec3<R>, R, bool),
     test: &mut F,
 ) -> Option<T> {
-    walk::<R, T, F, STACK>(nodes, order, origin, inv_dir, t_max, any, test).unwrap_or(None)
+    let mut full = [(0u32, R::ZERO); STACK];
+    walk(nodes, order, ray, &mut full, false, test).unwrap_or(None)
 }
 
 /// Entries of the first, short traversal stack (see [`traverse`]).
@@ -197,17 +197,19 @@ pub const SHORT_STACK: usize = 31;
 /// The short stack of [`traverse`]'s first walk would have overflowed.
 struct Overflow;
 
-/// [`traverse`]'s walk with a stack of `S` entries.
-#[inline(always)]
-fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>, const S: usize>(
+/// [`traverse`]'s walk over `stack` (`origin, inv_dir, t_max, any` in `ray`): with
+/// `short` set a full stack ends the walk with [`Overflow`], otherwise (the full-size stack,
+/// which only a malformed tree can fill) the entry is dropped. One copy serves both stacks.
+#[inline]
+fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
-    origin: Vec3<R>,
-    inv_dir: Vec3<R>,
-    t_max: R,
-    any: bool,
+    ray: (Vec3<R>, Vec3<R>, R, bool),
+    stack: &mut [(u32, R)],
+    short: bool,
     test: &mut F,
 ) -> Result<Option<T>, Overflow> {
+    let (origin, inv_dir, t_max, any) = ray;
     let o = [origin.x, origin.y, origin.z];
     let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
     let neg = [
@@ -219,7 +221,6 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>, const S: usize>(
     let mut best: Option<T> = None;
     let mut t_best = t_max;
     // Interior nodes still to visit, with their entry distances; leaves are tested when met.
-    let mut stack = [(0u32, R::ZERO); S];
     let mut top = 0usize;
     let mut current = 0u32;
     loop {
@@ -283,7 +284,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>, const S: usize>(
                                 *slot = (node.child[k], t);
                                 top += 1;
                             }
-                            None if S < STACK => return Err(Overflow),
+                            None if short => return Err(Overflow),
                             None => {}
                         }
                     }
@@ -642,9 +643,11 @@ mod tests {
                 let inv = Vec3::new(1.0 / d.x, 1.0 / d.y.max(1e-300), 1.0 / d.z.max(1e-300));
                 let mut test =
                     |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
-                let full = walk::<f64, u32, _, STACK>(nodes, &order, o, inv, 1e9, false, &mut test)
-                    .unwrap_or(None);
-                match walk::<f64, u32, _, 1>(nodes, &order, o, inv, 1e9, false, &mut test) {
+                let ray = (o, inv, 1e9, false);
+                let mut big = [(0u32, 0.0); STACK];
+                let full = walk(nodes, &order, ray, &mut big, false, &mut test).unwrap_or(None);
+                let mut one = [(0u32, 0.0); 1];
+                match walk(nodes, &order, ray, &mut one, true, &mut test) {
                     Ok(short) => assert_eq!(short, full),
                     Err(Overflow) => overflowed += 1,
                 }
