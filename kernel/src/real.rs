@@ -229,25 +229,7 @@ pub trait Real:
         t_max: Self,
         widen: Self,
     ) -> ([Self; 4], u8) {
-        let mut enter = [Self::ZERO; 4];
-        let mut exit = [t_max; 4];
-        for a in 0..3 {
-            for k in 0..4 {
-                let dn = near[a][k] - origin[a];
-                let df = far[a][k] - origin[a];
-                let tn = (dn * lo[a]).min_fast(dn * hi[a]);
-                let tf = (df * lo[a]).max_fast(df * hi[a]);
-                enter[k] = enter[k].max_fast(tn);
-                exit[k] = exit[k].min_fast(tf + tf.abs() * widen);
-            }
-        }
-        let mut mask = 0u8;
-        for k in 0..4 {
-            if enter[k] <= exit[k] {
-                mask |= 1 << k;
-            }
-        }
-        (enter, mask)
+        interval4_lanes(near, far, origin, lo, hi, t_max, widen)
     }
 
     /// `self` clamped to [`lo`, `hi`].
@@ -416,18 +398,18 @@ impl_float!(
     interval4_lanes
 );
 
-/// [`Real::interval4`]'s lane-by-lane body, for `f64`.
+/// [`Real::interval4`]'s lane-by-lane body (fixed point and `f64`).
 #[inline]
-fn interval4_lanes(
-    near: [&[f64; 4]; 3],
-    far: [&[f64; 4]; 3],
-    origin: [f64; 3],
-    lo: [f64; 3],
-    hi: [f64; 3],
-    t_max: f64,
-    widen: f64,
-) -> ([f64; 4], u8) {
-    let mut enter = [0.0; 4];
+fn interval4_lanes<R: Real>(
+    near: [&[R; 4]; 3],
+    far: [&[R; 4]; 3],
+    origin: [R; 3],
+    lo: [R; 3],
+    hi: [R; 3],
+    t_max: R,
+    widen: R,
+) -> ([R; 4], u8) {
+    let mut enter = [R::ZERO; 4];
     let mut exit = [t_max; 4];
     for a in 0..3 {
         for k in 0..4 {

@@ -150,6 +150,26 @@ fn set_child<R: Real>(node: &mut Bvh4Node<R>, slot: usize, b: &BvhNode<R>, child
     node.count[s] = count;
 }
 
+/// The lanes set in `mask`, near to far by `t` (an insertion sort of at most four), and how
+/// many there are.
+#[inline(always)]
+fn sort_lanes<R: Real>(t: &[R; 4], mask: u8) -> ([(R, usize); 4], usize) {
+    let mut hits = [(R::ZERO, 0usize); 4];
+    let mut n = 0usize;
+    for (k, &t) in t.iter().enumerate() {
+        if mask & (1 << k) != 0 {
+            let mut j = n;
+            while j > 0 && hits[j - 1].0 > t {
+                hits[j] = hits[j - 1];
+                j -= 1;
+            }
+            hits[j] = (t, k);
+            n += 1;
+        }
+    }
+    (hits, n)
+}
+
 /// Visits the leaves a ray may reach, nearest boxes first, and returns the closest result.
 ///
 /// `test(prim, t_max)` intersects one primitive and returns its hit parameter and payload;
@@ -238,19 +258,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             // the set bits. An empty slot's box (min above max) is never hit, and a slot
             // marked EMPTY that a malformed tree gives a box leads to no primitive and no
             // node, so no separate EMPTY test is needed.
-            let mut hits = [(R::ZERO, 0usize); 4];
-            let mut n = 0usize;
-            for (k, &t) in t0.iter().enumerate() {
-                if mask & (1 << k) != 0 {
-                    let mut j = n;
-                    while j > 0 && hits[j - 1].0 > t {
-                        hits[j] = hits[j - 1];
-                        j -= 1;
-                    }
-                    hits[j] = (t, k);
-                    n += 1;
-                }
-            }
+            let (hits, n) = sort_lanes(&t0, mask);
             // Leaves now, near to far; then the nearest interior child is visited next and
             // the others wait on the stack, far to near (the order a push of all of them and
             // a pop would give).
@@ -395,19 +403,8 @@ where
                     }
                 }
             }
-            let mut hits = [(R::ZERO, 0usize); 4];
-            let mut n = 0usize;
-            for (k, &t) in child_t.iter().enumerate() {
-                if child_rays[k] != 0 {
-                    let mut j = n;
-                    while j > 0 && hits[j - 1].0 > t {
-                        hits[j] = hits[j - 1];
-                        j -= 1;
-                    }
-                    hits[j] = (t, k);
-                    n += 1;
-                }
-            }
+            let occupied = (0..4).fold(0u8, |m, k| m | (((child_rays[k] != 0) as u8) << k));
+            let (hits, n) = sort_lanes(&child_t, occupied);
             let mut nearest: Option<usize> = None;
             for &(_, k) in hits.iter().take(n) {
                 if node.count[k] > 0 {
@@ -538,19 +535,7 @@ where
                 }
             }
             // Near to far by the interval's entry bound.
-            let mut hits = [(R::ZERO, 0usize); 4];
-            let mut n = 0usize;
-            for (k, &t) in enter.iter().enumerate() {
-                if entered & (1 << k) != 0 {
-                    let mut j = n;
-                    while j > 0 && hits[j - 1].0 > t {
-                        hits[j] = hits[j - 1];
-                        j -= 1;
-                    }
-                    hits[j] = (t, k);
-                    n += 1;
-                }
-            }
+            let (hits, n) = sort_lanes(&enter, entered);
             let mut nearest: Option<usize> = None;
             for &(_, k) in hits.iter().take(n) {
                 if node.count[k] > 0 {
