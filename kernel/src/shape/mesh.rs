@@ -101,7 +101,7 @@ struct Shear<R> {
 /// y follow it cyclically and swap when its component is negative (to keep the winding).
 /// A ray uses one permutation for every triangle, so the match in [`Perm::apply`] is a
 /// branch the predictor always gets right, cheaper than indexing a vector by axis.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq, Eq)]
 enum Perm {
     Yzx,
     Zyx,
@@ -312,9 +312,22 @@ impl<'a, R: Real> Mesh<'a, R> {
         let inv: [Vec3<R>; N] = core::array::from_fn(|i| inverse_direction(rays[i].direction));
         let t_max: [R; N] = core::array::from_fn(|i| rays[i].t_max);
         // Groups of four rays that share a permutation take the four-lane test.
-        let shared = N % 4 == 0 && shears.iter().all(|s| s.perm as u8 == shears[0].perm as u8);
+        let shared = N % 4 == 0 && shears.iter().all(|s| s.perm == shears[0].perm);
+        // Only the first N / 4 groups are used, and only when the permutation is shared.
         let groups: [Shear4<R>; N] = core::array::from_fn(|g| {
-            let lane = |l: usize| (4 * g + l).min(N - 1);
+            if !shared || 4 * g >= N {
+                let z = [R::ZERO; 4];
+                return Shear4 {
+                    perm: shears[0].perm,
+                    sx: z,
+                    sy: z,
+                    sz: z,
+                    ox: z,
+                    oy: z,
+                    oz: z,
+                };
+            }
+            let lane = |l: usize| 4 * g + l;
             let o = |l: usize| shears[0].perm.apply(origins[lane(l)]);
             Shear4 {
                 perm: shears[0].perm,
