@@ -106,6 +106,19 @@ impl<R: Real> Object<R> {
         };
         let (local_ray, len) = Self::to_object(t, ray)?;
         let h = self.shape_intersect::<FULL>(meshes, &local_ray)?;
+        if t.is_translation() {
+            // A translation moves the point and nothing else: directions stay unit, `t` and
+            // the interval are the object ray's own, so the shape's checks already hold.
+            return Some(Hit {
+                point: t.point(h.point),
+                error: if FULL {
+                    t.point_error(h.point, h.error)
+                } else {
+                    h.error
+                },
+                ..h
+            });
+        }
         let point = t.point(h.point);
         let normal = t.normal(h.normal).normalize()?;
         // Quadrics shade with their geometric normal: reuse it instead of transforming and
