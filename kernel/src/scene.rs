@@ -9,7 +9,7 @@ use crate::map::{self, Map};
 use crate::material::Material;
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
-use crate::shape::{inverse_direction, Aabb, Intersect, Mesh, Shape};
+use crate::shape::{inverse_direction, Aabb, Candidate, Intersect, Mesh, Shape};
 use crate::transform::Transform;
 use crate::vec::{Color, Vec3};
 
@@ -42,21 +42,44 @@ impl<R: Real> Object<R> {
         self
     }
 
+    // Forced inline on the desktop targets, here, in `to_object`, `nearest` and the BVH walk:
+    // passed through memory, rays are written in pieces and read back whole, which defeats
+    // store-to-load forwarding (perf annotate: about a third of a plain render's search).
+    // Embedded and wasm builds keep one copy each, for size.
     #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
-    fn shape_intersect<const FULL: bool>(
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    fn shape_nearest(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Candidate<R>> {
+        match &self.shape {
+            Shape::Plane(s) => s.nearest(ray),
+            Shape::Sphere(s) => s.nearest(ray),
+            Shape::Cylinder(s) => s.nearest(ray),
+            Shape::Ellipsoid(s) => s.nearest(ray),
+            Shape::Box(s) => s.nearest(ray),
+            Shape::Disk(s) => s.nearest(ray),
+            #[cfg(feature = "meshes")]
+            Shape::Mesh(i) => meshes.get(*i as usize)?.nearest(ray),
+            #[cfg(not(feature = "meshes"))]
+            Shape::Mesh(_) => None,
+        }
+    }
+
+    #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
+    fn shape_surface<const FULL: bool>(
         &self,
         meshes: &[Mesh<'_, R>],
         ray: &Ray<R>,
+        c: &Candidate<R>,
     ) -> Option<Hit<R>> {
         match &self.shape {
-            Shape::Plane(s) => s.intersect_with::<FULL>(ray),
-            Shape::Sphere(s) => s.intersect_with::<FULL>(ray),
-            Shape::Cylinder(s) => s.intersect_with::<FULL>(ray),
-            Shape::Ellipsoid(s) => s.intersect_with::<FULL>(ray),
-            Shape::Box(s) => s.intersect_with::<FULL>(ray),
-            Shape::Disk(s) => s.intersect_with::<FULL>(ray),
+            Shape::Plane(s) => s.surface::<FULL>(ray, c),
+            Shape::Sphere(s) => s.surface::<FULL>(ray, c),
+            Shape::Cylinder(s) => s.surface::<FULL>(ray, c),
+            Shape::Ellipsoid(s) => s.surface::<FULL>(ray, c),
+            Shape::Box(s) => s.surface::<FULL>(ray, c),
+            Shape::Disk(s) => s.surface::<FULL>(ray, c),
             #[cfg(feature = "meshes")]
-            Shape::Mesh(i) => meshes.get(*i as usize)?.intersect_with::<FULL>(ray),
+            Shape::Mesh(i) => meshes.get(*i as usize)?.surface::<FULL>(ray, c),
             #[cfg(not(feature = "meshes"))]
             Shape::Mesh(_) => None,
         }
@@ -79,7 +102,8 @@ impl<R: Real> Object<R> {
     }
 
     /// The ray in object space with a unit direction, and the factor from world `t` to object `t`.
-    #[inline]
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     fn to_object(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
         let (len, dir) = t.object_direction(ray.direction)?;
         let t_max = if ray.t_max >= R::MAX {
@@ -101,14 +125,44 @@ impl<R: Real> Object<R> {
         meshes: &[Mesh<'_, R>],
         ray: &Ray<R>,
     ) -> Option<Hit<R>> {
+        let (t, c) = self.nearest(meshes, ray)?;
+        self.surface::<FULL>(meshes, ray, t, &c)
+    }
+
+    /// The closest crossing in world space: its world `t` and the shape's candidate (in object
+    /// space), without the hit record.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub fn nearest(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<(R, Candidate<R>)> {
         let Some(t) = &self.transform else {
-            return self.shape_intersect::<FULL>(meshes, ray);
+            return self.shape_nearest(meshes, ray).map(|c| (c.t, c));
         };
         let (local_ray, len) = Self::to_object(t, ray)?;
-        let h = self.shape_intersect::<FULL>(meshes, &local_ray)?;
+        let c = self.shape_nearest(meshes, &local_ray)?;
+        // x / 1 is exact in every type: a translation keeps the object ray's t and interval.
         if t.is_translation() {
-            // A translation moves the point and nothing else: directions stay unit, `t` and
-            // the interval are the object ray's own, so the shape's checks already hold.
+            return Some((c.t, c));
+        }
+        let hit_t = c.t / len;
+        (hit_t > R::ZERO && ray.reaches(hit_t)).then_some((hit_t, c))
+    }
+
+    /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
+    /// parameter `hit_t`; `FULL` as in [`Intersect::intersect_with`].
+    pub fn surface<const FULL: bool>(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        ray: &Ray<R>,
+        hit_t: R,
+        c: &Candidate<R>,
+    ) -> Option<Hit<R>> {
+        let Some(t) = &self.transform else {
+            return self.shape_surface::<FULL>(meshes, ray, c);
+        };
+        let (local_ray, _) = Self::to_object(t, ray)?;
+        let h = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
+        if t.is_translation() {
+            // A translation moves the point and nothing else: directions stay unit.
             return Some(Hit {
                 point: t.point(h.point),
                 error: if FULL {
@@ -128,11 +182,6 @@ impl<R: Real> Object<R> {
         } else {
             t.normal(h.shading_normal).normalize_or(normal)
         };
-        // x / 1 is exact in every type: a translation skips the division.
-        let hit_t = if t.is_translation() { h.t } else { h.t / len };
-        if !(hit_t > R::ZERO && ray.reaches(hit_t)) {
-            return None;
-        }
         // Without FULL nothing reads the tangent or the error bound (as in the shapes).
         let (tangent, error) = if FULL {
             (
@@ -547,47 +596,60 @@ impl<'a, R: Real> Scene<'a, R> {
         self.intersect_with::<true>(ray)
     }
 
-    /// [`Scene::intersect`]; `FULL` as in [`Intersect::intersect_with`].
+    /// [`Scene::intersect`]; `FULL` as in [`Intersect::intersect_with`]. The search carries
+    /// each object's [`Candidate`] and builds the hit record once, for the nearest.
     pub fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
-        let mut best: Option<(Hit<R>, usize)> = None;
-        let mut r = *ray;
+        let (t, c, i) = self.nearest(ray)?;
+        let h = self
+            .objects
+            .get(i)?
+            .surface::<FULL>(self.meshes, ray, t, &c)?;
+        Some((h, i))
+    }
+
+    /// The nearest crossing: world `t`, the object's candidate, and the object's index.
+    fn nearest(&self, ray: &Ray<R>) -> Option<(R, Candidate<R>, usize)> {
+        // The ray is read field by field and never copied whole: a copy reads it back in
+        // wider pieces than it was written in, which defeats store-to-load forwarding.
+        let (origin, direction) = (ray.origin, ray.direction);
+        let mut best: Option<(R, Candidate<R>, usize)> = None;
+        let mut t_max = ray.t_max;
         let Some(accel) = &self.accel else {
             for (i, o) in self.objects.iter().enumerate() {
-                if let Some(h) = o.intersect_with::<FULL>(self.meshes, &r) {
-                    r.t_max = h.t;
-                    best = Some((h, i));
+                if let Some((t, c)) =
+                    o.nearest(self.meshes, &Ray::segment(origin, direction, t_max))
+                {
+                    t_max = t;
+                    best = Some((t, c, i));
                 }
             }
             return best;
         };
         for &i in accel.unbounded {
-            if let Some(h) = self
+            if let Some((t, c)) = self
                 .objects
                 .get(i as usize)
-                .and_then(|o| o.intersect_with::<FULL>(self.meshes, &r))
+                .and_then(|o| o.nearest(self.meshes, &Ray::segment(origin, direction, t_max)))
             {
-                r.t_max = h.t;
-                best = Some((h, i as usize));
+                t_max = t;
+                best = Some((t, c, i as usize));
             }
         }
         if accel.nodes.is_empty() {
             return best;
         }
-        let inv = inverse_direction(r.direction);
+        let inv = inverse_direction(direction);
         let found = wide::traverse(
             accel.nodes,
             accel.bounded,
-            r.origin,
+            origin,
             inv,
-            r.t_max,
+            t_max,
             false,
             |i, t_max| {
-                let probe = Ray::segment(r.origin, r.direction, t_max);
-                let h = self
-                    .objects
-                    .get(i as usize)?
-                    .intersect_with::<FULL>(self.meshes, &probe)?;
-                Some((h.t, (h, i as usize)))
+                let probe = Ray::segment(origin, direction, t_max);
+                let (t, c) = self.objects.get(i as usize)?.nearest(self.meshes, &probe)?;
+                Some((t, (t, c, i as usize)))
             },
         );
         found.or(best)

@@ -238,7 +238,9 @@ struct Overflow;
 /// [`traverse`]'s walk over `stack` (`origin, inv_dir, t_max, any` in `ray`): with
 /// `short` set a full stack ends the walk with [`Overflow`], otherwise (the full-size stack,
 /// which only a malformed tree can fill) the entry is dropped. One copy serves both stacks.
-#[inline]
+// Forced inline on desktop targets for the reason given at `Object::shape_nearest`.
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
 fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],

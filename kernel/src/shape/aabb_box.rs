@@ -1,6 +1,6 @@
 //! An axis-aligned box by the slab method.
 
-use super::{inverse_direction, surface_hit, Aabb, Intersect};
+use super::{inverse_direction, surface_hit, Aabb, Candidate, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -61,8 +61,17 @@ impl<R: Real> AxisBox<R> {
 }
 
 impl<R: Real> Intersect<R> for AxisBox<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let (t, axis, positive) = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(|(t, axis, positive)| Candidate {
+            part: 2 * axis as u32 + positive as u32,
+            ..Candidate::at(t)
+        })
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let t = c.t;
+        let (axis, positive) = ((c.part / 2) as usize, c.part % 2 == 1);
         let point = ray.at(t);
         let s = if positive { R::ONE } else { -R::ONE };
         let (normal, tangent) = match axis {
@@ -97,9 +106,6 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
             };
             (uv, tangent)
         }))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         Some(Aabb {

@@ -1,6 +1,6 @@
 //! A finite cylinder around +y from y = 0 to y = height, capped or open.
 
-use super::{around_y_tangent, stable_roots, surface_hit, Aabb, Intersect};
+use super::{around_y_tangent, stable_roots, surface_hit, Aabb, Candidate, Intersect};
 use crate::math;
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -19,9 +19,9 @@ pub struct Cylinder<R> {
 
 #[derive(Clone, Copy)]
 enum Part {
-    Side,
-    Bottom,
-    Top,
+    Side = 0,
+    Bottom = 1,
+    Top = 2,
 }
 
 impl<R: Real> Cylinder<R> {
@@ -78,8 +78,21 @@ impl<R: Real> Cylinder<R> {
 }
 
 impl<R: Real> Intersect<R> for Cylinder<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let (t, part) = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(|(t, part)| Candidate {
+            part: part as u32,
+            ..Candidate::at(t)
+        })
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let t = c.t;
+        let part = match c.part {
+            0 => Part::Side,
+            1 => Part::Bottom,
+            _ => Part::Top,
+        };
         let point = ray.at(t);
         let normal = match part {
             Part::Side => Vec3::new(point.x, R::ZERO, point.z).normalize_or(Vec3::new(
@@ -114,9 +127,6 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
                 }
             },
         ))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         Some(Aabb {

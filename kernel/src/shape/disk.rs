@@ -1,6 +1,6 @@
 //! A flat disk: a plane cut to a radius around a centre.
 
-use super::{surface_hit, Aabb, Intersect};
+use super::{surface_hit, Aabb, Candidate, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -51,8 +51,16 @@ impl<R: Real> Disk<R> {
 }
 
 impl<R: Real> Intersect<R> for Disk<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let (t, u, v) = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(|(t, u, v)| Candidate {
+            coords: [u, v, R::ZERO],
+            ..Candidate::at(t)
+        })
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let (t, [u, v, _]) = (c.t, c.coords);
         let point = ray.at(t);
         Some(surface_hit::<R, FULL>(
             ray,
@@ -66,9 +74,6 @@ impl<R: Real> Intersect<R> for Disk<R> {
                 )
             },
         ))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         // Extent of a disk along each axis: r * sqrt(1 - n_i^2).

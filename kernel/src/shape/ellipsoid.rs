@@ -1,7 +1,8 @@
 //! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Candidate,
+    Intersect,
 };
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -44,8 +45,13 @@ impl<R: Real> Ellipsoid<R> {
 }
 
 impl<R: Real> Intersect<R> for Ellipsoid<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let t = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(Candidate::at)
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let t = c.t;
         let point = ray.at(t);
         let unit = point.hadamard(self.inv_radii);
         // The gradient of x^2/a^2 + ...: the point divided by the squared radii.
@@ -54,9 +60,6 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
         Some(surface_hit::<R, FULL>(ray, t, normal, point, || {
             (spherical_uv(sphere_dir), around_y_tangent(point))
         }))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         Some(Aabb {

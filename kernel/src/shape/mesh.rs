@@ -1,7 +1,7 @@
 //! Indexed triangle meshes with shared vertices, watertight intersection (Woop, Benthin and
 //! Wald, "Watertight Ray/Triangle Intersection", JCGT 2013) and a BVH in borrowed storage.
 
-use super::{inverse_direction, point_error, Aabb, Intersect};
+use super::{inverse_direction, point_error, Aabb, Candidate, Intersect};
 use crate::accel::bvh::{self, BvhNode};
 use crate::accel::wide::{self, Bvh4Node};
 use crate::error::Error;
@@ -487,9 +487,14 @@ impl<'a, R: Real> Mesh<'a, R> {
 }
 
 impl<R: Real> Intersect<R> for Mesh<'_, R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let (t, prim, bary) = self.find(ray, false)?;
-        self.hit_from::<FULL>(ray, t, prim, bary)
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.find(ray, false)
+            .map(|(t, part, coords)| Candidate { t, part, coords })
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        self.hit_from::<FULL>(ray, c.t, c.part, c.coords)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.find(ray, true).is_some()

@@ -81,19 +81,52 @@ pub fn inverse_direction<R: Real>(d: Vec3<R>) -> Vec3<R> {
     Vec3::new(inv(d.x), inv(d.y), inv(d.z))
 }
 
+/// Where a ray first meets a shape: the parameter, and what the shape needs to finish the hit
+/// record ([`Intersect::surface`]). A search carries this small record from candidate to
+/// candidate and builds the full [`Hit`] once, for the winner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate<R> {
+    /// The ray parameter of the hit.
+    pub t: R,
+    /// Which part was hit, where a shape has several (a face, a cap), or a mesh's triangle.
+    pub part: u32,
+    /// Coordinates the shape found on the way (a disk's (u, v), a triangle's barycentrics).
+    pub coords: [R; 3],
+}
+
+impl<R: Real> Candidate<R> {
+    /// A candidate at `t` with nothing else to remember.
+    #[inline]
+    pub fn at(t: R) -> Self {
+        Candidate {
+            t,
+            part: 0,
+            coords: [R::ZERO; 3],
+        }
+    }
+}
+
 /// The seam a shape fills: closest hit, any hit, and bounds, in the shape's own space.
 pub trait Intersect<R: Real> {
-    /// The closest hit with `t` in (0, `ray.t_max`), if any. With `FULL` false the surface
-    /// coordinates, tangent and error bound are left zero: a renderer that reads no maps and
-    /// spawns no rays skips computing them.
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>>;
+    /// The closest crossing with `t` in (0, `ray.t_max`), if any, without the hit record.
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>>;
+    /// The hit record of a candidate `nearest` returned for the same ray (`t_max` aside).
+    /// With `FULL` false the surface coordinates, tangent and error bound are left zero: a
+    /// renderer that reads no maps and spawns no rays skips computing them.
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>>;
+    /// The closest hit with `t` in (0, `ray.t_max`), if any; `FULL` as in [`Self::surface`].
+    #[inline]
+    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+        let c = self.nearest(ray)?;
+        self.surface::<FULL>(ray, &c)
+    }
     /// The closest hit with every field filled.
     fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         self.intersect_with::<true>(ray)
     }
     /// Whether anything is hit with `t` in (0, `ray.t_max`); may stop at the first hit found.
     fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.intersect(ray).is_some()
+        self.nearest(ray).is_some()
     }
     /// A box around the shape, or `None` when it is unbounded (the plane).
     fn bounds(&self) -> Option<Aabb<R>>;

@@ -1,6 +1,6 @@
 //! The infinite plane n . x + d = 0 (the study's eq. 2.2 and 2.3).
 
-use super::{surface_hit, Aabb, Intersect};
+use super::{surface_hit, Aabb, Candidate, Intersect};
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
@@ -44,8 +44,13 @@ impl<R: Real> Plane<R> {
 }
 
 impl<R: Real> Intersect<R> for Plane<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let t = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(Candidate::at)
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let t = c.t;
         let point = ray.at(t);
         Some(surface_hit::<R, FULL>(ray, t, self.normal, point, || {
             (
@@ -53,9 +58,6 @@ impl<R: Real> Intersect<R> for Plane<R> {
                 self.tangent,
             )
         }))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         None

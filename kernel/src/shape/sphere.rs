@@ -1,7 +1,8 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Candidate,
+    Intersect,
 };
 use crate::ray::{Hit, Ray};
 use crate::real::Real;
@@ -40,17 +41,19 @@ impl<R: Real> Sphere<R> {
 }
 
 impl<R: Real> Intersect<R> for Sphere<R> {
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        let t = self.root(ray)?;
+    #[inline]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        self.root(ray).map(Candidate::at)
+    }
+    #[inline]
+    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        let t = c.t;
         let point = ray.at(t);
         let local = point - self.centre;
         let normal = (local * (R::ONE / self.radius)).normalize_or(Vec3::Y);
         Some(surface_hit::<R, FULL>(ray, t, normal, local, || {
             (spherical_uv(normal), around_y_tangent(normal))
         }))
-    }
-    fn occluded(&self, ray: &Ray<R>) -> bool {
-        self.root(ray).is_some()
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         let r = Vec3::splat(self.radius.abs());
