@@ -131,20 +131,37 @@ impl<R: Real> Object<R> {
 
     /// The closest crossing in world space: its world `t` and the shape's candidate (in object
     /// space), without the hit record.
+    #[inline]
+    pub fn nearest(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<(R, Candidate<R>)> {
+        self.nearest_on(meshes, ray.origin, ray.direction, ray.t_max)
+    }
+
+    /// [`Object::nearest`] for a ray given by its parts, which the search keeps in registers.
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
-    pub fn nearest(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<(R, Candidate<R>)> {
+    fn nearest_on(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        t_max: R,
+    ) -> Option<(R, Candidate<R>)> {
         let Some(t) = &self.transform else {
-            return self.shape_nearest(meshes, ray).map(|c| (c.t, c));
+            return self
+                .shape_nearest(meshes, &Ray::segment(origin, direction, t_max))
+                .map(|c| (c.t, c));
         };
-        let (local_ray, len) = Self::to_object(t, ray)?;
+        let (len, dir) = t.object_direction(direction)?;
+        let local_max = if t_max >= R::MAX { R::MAX } else { t_max * len };
+        let local_ray = Ray::segment(t.inverse_point(origin), dir, local_max);
         let c = self.shape_nearest(meshes, &local_ray)?;
         // x / 1 is exact in every type: a translation keeps the object ray's t and interval.
         if t.is_translation() {
             return Some((c.t, c));
         }
         let hit_t = c.t / len;
-        (hit_t > R::ZERO && ray.reaches(hit_t)).then_some((hit_t, c))
+        let reaches = Ray::segment(origin, direction, t_max).reaches(hit_t);
+        (hit_t > R::ZERO && reaches).then_some((hit_t, c))
     }
 
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
@@ -208,12 +225,30 @@ impl<R: Real> Object<R> {
 
     /// Whether anything of the object lies on the ray's interval.
     pub fn occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
-        match &self.transform {
-            None => self.shape_occluded(meshes, ray),
-            Some(t) => {
-                Self::to_object(t, ray).is_some_and(|(r, _)| self.shape_occluded(meshes, &r))
-            }
-        }
+        self.occluded_on(meshes, ray.origin, ray.direction, ray.t_max)
+    }
+
+    /// [`Object::occluded`] for a ray given by its parts (as in [`Object::nearest`]).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    fn occluded_on(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        t_max: R,
+    ) -> bool {
+        let Some(t) = &self.transform else {
+            return self.shape_occluded(meshes, &Ray::segment(origin, direction, t_max));
+        };
+        let Some((len, dir)) = t.object_direction(direction) else {
+            return false;
+        };
+        let local_max = if t_max >= R::MAX { R::MAX } else { t_max * len };
+        self.shape_occluded(
+            meshes,
+            &Ray::segment(t.inverse_point(origin), dir, local_max),
+        )
     }
 
     /// World-space bounds (`None` for planes).
@@ -629,7 +664,7 @@ impl<'a, R: Real> Scene<'a, R> {
             if let Some((t, c)) = self
                 .objects
                 .get(i as usize)
-                .and_then(|o| o.nearest(self.meshes, &Ray::segment(origin, direction, t_max)))
+                .and_then(|o| o.nearest_on(self.meshes, origin, direction, t_max))
             {
                 t_max = t;
                 best = Some((t, c, i as usize));
@@ -647,8 +682,12 @@ impl<'a, R: Real> Scene<'a, R> {
             t_max,
             false,
             |i, t_max| {
-                let probe = Ray::segment(origin, direction, t_max);
-                let (t, c) = self.objects.get(i as usize)?.nearest(self.meshes, &probe)?;
+                let (t, c) = self.objects.get(i as usize)?.nearest_on(
+                    self.meshes,
+                    origin,
+                    direction,
+                    t_max,
+                )?;
                 Some((t, (t, c, i as usize)))
             },
         );
@@ -657,13 +696,17 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
     pub fn occluded(&self, ray: &Ray<R>) -> bool {
+        let (origin, direction, t_max) = (ray.origin, ray.direction, ray.t_max);
         let Some(accel) = &self.accel else {
-            return self.objects.iter().any(|o| o.occluded(self.meshes, ray));
+            return self
+                .objects
+                .iter()
+                .any(|o| o.occluded_on(self.meshes, origin, direction, t_max));
         };
         let hit = |i: u32| {
             self.objects
                 .get(i as usize)
-                .is_some_and(|o| o.occluded(self.meshes, ray))
+                .is_some_and(|o| o.occluded_on(self.meshes, origin, direction, t_max))
         };
         if accel.unbounded.iter().any(|&i| hit(i)) {
             return true;

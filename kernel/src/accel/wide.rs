@@ -208,12 +208,28 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     any: bool,
     mut test: F,
 ) -> Option<T> {
-    let ray = (origin, inv_dir, t_max, any);
+    // The ray goes on as scalars: a tuple of vectors would sit in memory, written piecewise
+    // and read back whole, and stall store-to-load forwarding once per ray (perf annotate).
+    let ray = Walker {
+        o: [origin.x, origin.y, origin.z],
+        inv: [inv_dir.x, inv_dir.y, inv_dir.z],
+        t_max,
+        any,
+    };
     let mut short = [(0u32, R::ZERO); SHORT_STACK];
     match walk(nodes, order, ray, &mut short, true, &mut test) {
         Ok(found) => found,
         Err(Overflow) => deep_walk(nodes, order, ray, &mut test),
     }
+}
+
+/// A single ray as [`walk`] reads it.
+#[derive(Clone, Copy)]
+struct Walker<R> {
+    o: [R; 3],
+    inv: [R; 3],
+    t_max: R,
+    any: bool,
 }
 
 /// [`traverse`]'s second walk with the full stack, kept out of the hot path.
@@ -222,7 +238,7 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
 fn deep_walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
-    ray: (Vec3<R>, Vec3<R>, R, bool),
+    ray: Walker<R>,
     test: &mut F,
 ) -> Option<T> {
     let mut full = [(0u32, R::ZERO); STACK];
@@ -244,19 +260,13 @@ struct Overflow;
 fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
-    ray: (Vec3<R>, Vec3<R>, R, bool),
+    ray: Walker<R>,
     stack: &mut [(u32, R)],
     short: bool,
     test: &mut F,
 ) -> Result<Option<T>, Overflow> {
-    let (origin, inv_dir, t_max, any) = ray;
-    let o = [origin.x, origin.y, origin.z];
-    let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
-    let neg = [
-        inv_dir.x < R::ZERO,
-        inv_dir.y < R::ZERO,
-        inv_dir.z < R::ZERO,
-    ];
+    let Walker { o, inv, t_max, any } = ray;
+    let neg = [inv[0] < R::ZERO, inv[1] < R::ZERO, inv[2] < R::ZERO];
     let widen = R::EPSILON * R::from_i32(4);
     let mut best: Option<T> = None;
     let mut t_best = t_max;
@@ -652,7 +662,12 @@ mod tests {
                 let inv = Vec3::new(1.0 / d.x, 1.0 / d.y.max(1e-300), 1.0 / d.z.max(1e-300));
                 let mut test =
                     |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
-                let ray = (o, inv, 1e9, false);
+                let ray = Walker {
+                    o: [o.x, o.y, o.z],
+                    inv: [inv.x, inv.y, inv.z],
+                    t_max: 1e9,
+                    any: false,
+                };
                 let mut big = [(0u32, 0.0); STACK];
                 let full = walk(nodes, &order, ray, &mut big, false, &mut test).unwrap_or(None);
                 let mut one = [(0u32, 0.0); 1];
