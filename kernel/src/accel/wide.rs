@@ -284,19 +284,15 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             };
             let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
             let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
-            // Sort the hit lanes near to far (insertion sort of at most four), visiting only
-            // the set bits. An empty slot's box (min above max) is never hit, and a slot
-            // marked EMPTY that a malformed tree gives a box leads to no primitive and no
-            // node, so no separate EMPTY test is needed.
-            let hits = sort_lanes(&t0, mask);
-            // Leaves now, near to far; then the nearest interior child is visited next and
-            // the others wait on the stack, far to near (the order a push of all of them and
-            // a pop would give).
-            let mut nearest: Option<(usize, R)> = None;
-            for k in hits.iter() {
-                let t = t0[k];
-                if node.count[k] > 0 {
-                    if t <= t_best {
+            // An empty slot's box (min above max) is never hit, and a slot marked EMPTY that a
+            // malformed tree gives a box leads to no primitive and no node, so no separate
+            // EMPTY test is needed.
+            let leaf = (0..4).fold(0u8, |m, k| m | (((node.count[k] > 0) as u8) << k));
+            // Leaves first, near to far (an insertion sort of the few set lanes).
+            let leaves = mask & leaf;
+            if leaves != 0 {
+                for k in sort_lanes(&t0, leaves).iter() {
+                    if t0[k] <= t_best {
                         let first = node.child[k] as usize;
                         for &p in order
                             .get(first..first + node.count[k] as usize)
@@ -311,25 +307,32 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
                             }
                         }
                     }
-                } else if nearest.is_none() {
-                    nearest = Some((k, t));
                 }
             }
-            if let Some((k_first, t_first)) = nearest {
-                for k in hits.iter().rev() {
-                    let t = t0[k];
-                    if node.count[k] == 0 && k != k_first {
+            // Then the nearest interior child is visited next and the others wait on the
+            // stack, far to near (the order a push of all of them and a pop would give). One
+            // interior child, the common case, needs no sort.
+            let inner = mask & !leaf;
+            if inner != 0 {
+                let k_first = if inner & (inner - 1) == 0 {
+                    inner.trailing_zeros() as usize & 3
+                } else {
+                    let hits = sort_lanes(&t0, inner);
+                    let mut far_first = hits.iter().rev();
+                    let nearest = far_first.next_back().unwrap_or(0);
+                    for k in far_first {
                         match stack.get_mut(top) {
                             Some(slot) => {
-                                *slot = (node.child[k], t);
+                                *slot = (node.child[k], t0[k]);
                                 top += 1;
                             }
                             None if short => return Err(Overflow),
                             None => {}
                         }
                     }
-                }
-                if t_first <= t_best {
+                    nearest
+                };
+                if t0[k_first] <= t_best {
                     current = node.child[k_first];
                     continue;
                 }
