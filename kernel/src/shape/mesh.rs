@@ -307,38 +307,57 @@ impl<'a, R: Real> Mesh<'a, R> {
     /// result is the ray's own closest hit (two triangles at exactly the same distance, as on
     /// a shared edge, may be reported either way).
     pub fn closest_hits<const N: usize>(&self, rays: &[Ray<R>; N]) -> [Option<(R, u32)>; N] {
-        let shears: [Shear<R>; N] = core::array::from_fn(|i| Shear::new(rays[i].direction));
-        let origins: [Vec3<R>; N] = core::array::from_fn(|i| rays[i].origin);
-        let inv: [Vec3<R>; N] = core::array::from_fn(|i| inverse_direction(rays[i].direction));
-        let t_max: [R; N] = core::array::from_fn(|i| rays[i].t_max);
+        // Filled by plain loops: `array::from_fn` over these structs left a call per element
+        // and a copy through memory that stalled store-to-load forwarding (perf annotate:
+        // a fifth of the packet walk).
+        let mut shears = [Shear {
+            perm: Perm::Xyz,
+            sx: R::ZERO,
+            sy: R::ZERO,
+            sz: R::ZERO,
+        }; N];
+        let mut origins = [Vec3::ZERO; N];
+        let mut inv = [Vec3::ZERO; N];
+        let mut t_max = [R::ZERO; N];
+        for (i, r) in rays.iter().enumerate() {
+            shears[i] = Shear::new(r.direction);
+            origins[i] = r.origin;
+            inv[i] = inverse_direction(r.direction);
+            t_max[i] = r.t_max;
+        }
         // Groups of four rays that share a permutation take the four-lane test.
-        let shared = N % 4 == 0 && shears.iter().all(|s| s.perm == shears[0].perm);
+        let perm = shears[0].perm;
+        // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
+        let shared = N % 4 == 0 && N <= 32 && shears.iter().all(|s| s.perm == perm);
         // Only the first N / 4 groups are used, and only when the permutation is shared.
-        let groups: [Shear4<R>; N] = core::array::from_fn(|g| {
-            if !shared || 4 * g >= N {
-                let z = [R::ZERO; 4];
-                return Shear4 {
-                    perm: shears[0].perm,
-                    sx: z,
-                    sy: z,
-                    sz: z,
-                    ox: z,
-                    oy: z,
-                    oz: z,
+        let z = [R::ZERO; 4];
+        let mut groups = [Shear4 {
+            perm,
+            sx: z,
+            sy: z,
+            sz: z,
+            ox: z,
+            oy: z,
+            oz: z,
+        }; 8];
+        if shared {
+            // Each lane array is assembled whole and stored once: lanes written one by one
+            // and read back as a vector by the four-lane test would stall forwarding.
+            for (g, group) in groups.iter_mut().enumerate().take(N / 4) {
+                let s = |l: usize| shears[4 * g + l];
+                let o = |l: usize| perm.apply(origins[4 * g + l]);
+                let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
+                *group = Shear4 {
+                    perm,
+                    sx: [s(0).sx, s(1).sx, s(2).sx, s(3).sx],
+                    sy: [s(0).sy, s(1).sy, s(2).sy, s(3).sy],
+                    sz: [s(0).sz, s(1).sz, s(2).sz, s(3).sz],
+                    ox: [o0.0, o1.0, o2.0, o3.0],
+                    oy: [o0.1, o1.1, o2.1, o3.1],
+                    oz: [o0.2, o1.2, o2.2, o3.2],
                 };
             }
-            let lane = |l: usize| 4 * g + l;
-            let o = |l: usize| shears[0].perm.apply(origins[lane(l)]);
-            Shear4 {
-                perm: shears[0].perm,
-                sx: core::array::from_fn(|l| shears[lane(l)].sx),
-                sy: core::array::from_fn(|l| shears[lane(l)].sy),
-                sz: core::array::from_fn(|l| shears[lane(l)].sz),
-                ox: core::array::from_fn(|l| o(l).0),
-                oy: core::array::from_fn(|l| o(l).1),
-                oz: core::array::from_fn(|l| o(l).2),
-            }
-        });
+        }
         wide::traverse_packet(
             self.nodes,
             self.order,
