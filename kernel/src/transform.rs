@@ -186,14 +186,23 @@ impl<R: Real> Transform<R> {
 
     /// A ray's direction in object space as a unit vector, and the factor from world `t` to
     /// object `t` (the length of the transformed direction).
-    #[inline]
+    // Always inlined for the translation's early return: out of line, every translated
+    // object's test paid a call and read its result back through memory (2 % of whitted).
+    #[inline(always)]
     pub fn object_direction(&self, d: Vec3<R>) -> Option<(R, Vec3<R>)> {
         match self.kind {
             Kind::Translation => Some((R::ONE, d)),
+            _ => self.scaled_direction(d),
+        }
+    }
+    /// [`Transform::object_direction`] for the kinds that change a direction's length.
+    #[inline]
+    fn scaled_direction(&self, d: Vec3<R>) -> Option<(R, Vec3<R>)> {
+        match self.kind {
             Kind::Similarity { inv_scale, scale } => {
                 Some((inv_scale, self.inverse_vector(d) * scale))
             }
-            Kind::General => self.inverse_vector(d).length_and_unit(),
+            _ => self.inverse_vector(d).length_and_unit(),
         }
     }
     fn apply(m: &[[R; 4]; 3], v: Vec3<R>, w: R) -> Vec3<R> {
