@@ -12,15 +12,37 @@ pub fn sqrtf(x: f32) -> f32 {
 pub fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
 }
-/// Floor of an `f32`.
+/// Floor of an `f32`, bit for bit `libm::floorf` (tested against it) in a handful of
+/// instructions: below 2^23 in magnitude a truncating conversion and one correction give it,
+/// and everything at or above 2^23 (or NaN, or infinite) is already its own floor. The
+/// checker map and texture lookups call it for every sample.
 #[inline]
 pub fn floorf(x: f32) -> f32 {
-    libm::floorf(x)
+    const LIMIT: f32 = 8_388_608.0; // 2^23: from here every f32 is an integer
+    // Zero keeps its sign; NaN fails both comparisons and is returned as it is.
+    if x == 0.0 || !(x > -LIMIT && x < LIMIT) {
+        return x;
+    }
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
 }
-/// Floor of an `f64`.
+/// Floor of an `f64`, bit for bit `libm::floor`, as [`floorf`] with 2^52.
 #[inline]
 pub fn floor(x: f64) -> f64 {
-    libm::floor(x)
+    const LIMIT: f64 = 4_503_599_627_370_496.0; // 2^52
+    if x == 0.0 || !(x > -LIMIT && x < LIMIT) {
+        return x;
+    }
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
 }
 /// `x^y` for `f32`.
 #[inline]
@@ -98,5 +120,72 @@ mod tests {
             assert!((got - want).abs() < 2e-4, "fixed {i}: {got} vs {want}");
         }
         assert_eq!(atan2(0.0f32, 0.0), 0.0);
+    }
+
+    /// Bit patterns spread over every exponent and sign (an xorshift stream), then the edges.
+    fn patterns(n: usize) -> impl Iterator<Item = u64> {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        (0..n).map(move |_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        })
+    }
+
+    #[test]
+    fn floorf_is_libm_bit_for_bit() {
+        let n = if cfg!(miri) { 2_000 } else { 1_000_000 };
+        let edges = [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.5,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            -8_388_608.0,
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let random = patterns(n).map(|b| f32::from_bits(b as u32));
+        // Small magnitudes, where the conversion does the work, get a stream of their own.
+        let small = patterns(n).map(|b| (b as i32) as f32 / 1024.0);
+        for x in edges.into_iter().chain(random).chain(small) {
+            assert_eq!(floorf(x).to_bits(), libm::floorf(x).to_bits(), "{x:e}");
+        }
+    }
+
+    #[test]
+    fn floor_is_libm_bit_for_bit() {
+        let n = if cfg!(miri) { 2_000 } else { 1_000_000 };
+        let edges = [
+            0.0f64,
+            -0.0,
+            -0.5,
+            -1.0,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            f64::MAX,
+            f64::MIN,
+            -f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let random = patterns(n).map(f64::from_bits);
+        let small = patterns(n).map(|b| (b as i64) as f64 / 1e6);
+        for x in edges.into_iter().chain(random).chain(small) {
+            assert_eq!(floor(x).to_bits(), libm::floor(x).to_bits(), "{x:e}");
+        }
     }
 }
