@@ -19,7 +19,7 @@ pub fn sqrt(x: f64) -> f64 {
 #[inline]
 pub fn floorf(x: f32) -> f32 {
     const LIMIT: f32 = 8_388_608.0; // 2^23: from here every f32 is an integer
-    // Zero keeps its sign; NaN fails both comparisons and is returned as it is.
+                                    // Zero keeps its sign; NaN fails both comparisons and is returned as it is.
     if x == 0.0 || !(x > -LIMIT && x < LIMIT) {
         return x;
     }

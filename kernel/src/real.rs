@@ -337,10 +337,25 @@ macro_rules! impl_float {
             #[inline]
             fn pow_unit(self, exponent: Self) -> Self {
                 if self <= 0.0 {
-                    0.0
-                } else {
-                    $pow(self, exponent)
+                    return 0.0;
                 }
+                // Whole exponents up to 4096 (every shininess in practice) by repeated
+                // squaring: at most 24 products and far cheaper than pow. The relative error
+                // grows to about n ulps (2^-24 n for f32: 1.2e-5 at shininess 200), far below
+                // what 8-bit output shows; tested against pow.
+                let n = exponent as u32;
+                if n as $t != exponent || n > 4096 {
+                    return $pow(self, exponent);
+                }
+                let (mut n, mut base, mut acc) = (n, self, 1.0);
+                while n > 0 {
+                    if n & 1 == 1 {
+                        acc *= base;
+                    }
+                    base *= base;
+                    n >>= 1;
+                }
+                acc
             }
             #[inline]
             fn is_finite(self) -> bool {
@@ -635,4 +650,36 @@ fn slab4_generic<R: Real>(
         }
     }
     (t0, mask)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_powers_by_squaring_stay_within_n_ulps_of_pow() {
+        for n in [0u32, 1, 2, 3, 7, 40, 60, 80, 200, 1000, 4096] {
+            for k in 1..=200 {
+                let x = k as f64 / 200.0;
+                let x32 = x as f32;
+                let want32 = libm::pow(x32 as f64, n as f64);
+                let got32 = x32.pow_unit(n as f32) as f64;
+                let tol32 =
+                    want32 * (n as f64 + 1.0) * f32::EPSILON as f64 + f32::MIN_POSITIVE as f64;
+                assert!(
+                    (got32 - want32).abs() <= tol32,
+                    "f32 {x}^{n}: {got32} vs {want32}"
+                );
+                let want = libm::pow(x, n as f64);
+                let got = x.pow_unit(n as f64);
+                let tol = want * (n as f64 + 1.0) * f64::EPSILON + f64::MIN_POSITIVE;
+                assert!((got - want).abs() <= tol, "f64 {x}^{n}: {got} vs {want}");
+            }
+        }
+        // Exponents that are not whole, or too large, still go to pow.
+        assert_eq!(0.5f32.pow_unit(2.5), libm::powf(0.5, 2.5));
+        assert_eq!(0.999f64.pow_unit(5000.0), libm::pow(0.999, 5000.0));
+        assert_eq!(0.0f32.pow_unit(3.0), 0.0);
+        assert_eq!(0.7f32.pow_unit(0.0), 1.0);
+    }
 }
