@@ -65,6 +65,8 @@ impl<R: Real> Object<R> {
     }
 
     #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     fn shape_surface<const FULL: bool>(
         &self,
         meshes: &[Mesh<'_, R>],
@@ -177,18 +179,15 @@ impl<R: Real> Object<R> {
             return self.shape_surface::<FULL>(meshes, ray, c);
         };
         let (local_ray, _) = Self::to_object(t, ray)?;
-        let h = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
+        let mut h = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
         if t.is_translation() {
-            // A translation moves the point and nothing else: directions stay unit.
-            return Some(Hit {
-                point: t.point(h.point),
-                error: if FULL {
-                    t.point_error(h.point, h.error)
-                } else {
-                    h.error
-                },
-                ..h
-            });
+            // A translation moves the point and nothing else: directions stay unit. The
+            // record is changed in place: rebuilt, it would be copied through memory.
+            if FULL {
+                h.error = t.point_error(h.point, h.error);
+            }
+            h.point = t.point(h.point);
+            return Some(h);
         }
         let point = t.point(h.point);
         let normal = t.normal(h.normal).normalize()?;
@@ -633,6 +632,8 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// [`Scene::intersect`]; `FULL` as in [`Intersect::intersect_with`]. The search carries
     /// each object's [`Candidate`] and builds the hit record once, for the nearest.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
         let (t, c, i) = self.nearest(ray)?;
         let h = self
