@@ -124,9 +124,18 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
         } else {
             (-hit.normal, -hit.shading_normal)
         };
-        let ctx = MapContext {
-            local: hit.local,
-            uv: hit.uv,
+        // Without FULL the scene has no maps, every slot is a constant and nothing reads the
+        // context: zeros spare copying the hit's coordinates.
+        let ctx = if FULL {
+            MapContext {
+                local: hit.local,
+                uv: hit.uv,
+            }
+        } else {
+            MapContext {
+                local: Vec3::ZERO,
+                uv: [R::ZERO; 2],
+            }
         };
         let maps = scene.maps;
         if let (true, Some(b)) = (FULL, m.bump) {
