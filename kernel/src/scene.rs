@@ -103,17 +103,19 @@ impl<R: Real> Object<R> {
         }
     }
 
-    /// The ray in object space with a unit direction, and the factor from world `t` to object `t`.
+    /// The ray (given by its parts) in object space with a unit direction, and the factor from
+    /// world `t` to object `t`.
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
-    fn to_object(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
-        let (len, dir) = t.object_direction(ray.direction)?;
-        let t_max = if ray.t_max >= R::MAX {
-            R::MAX
-        } else {
-            ray.t_max * len
-        };
-        Some((Ray::segment(t.inverse_point(ray.origin), dir, t_max), len))
+    fn to_object(
+        t: &Transform<R>,
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        t_max: R,
+    ) -> Option<(Ray<R>, R)> {
+        let (len, dir) = t.object_direction(direction)?;
+        let local_max = if t_max >= R::MAX { R::MAX } else { t_max * len };
+        Some((Ray::segment(t.inverse_point(origin), dir, local_max), len))
     }
 
     /// The closest hit in world space.
@@ -153,9 +155,7 @@ impl<R: Real> Object<R> {
                 .shape_nearest(meshes, &Ray::segment(origin, direction, t_max))
                 .map(|c| (c.t, c));
         };
-        let (len, dir) = t.object_direction(direction)?;
-        let local_max = if t_max >= R::MAX { R::MAX } else { t_max * len };
-        let local_ray = Ray::segment(t.inverse_point(origin), dir, local_max);
+        let (local_ray, len) = Self::to_object(t, origin, direction, t_max)?;
         let c = self.shape_nearest(meshes, &local_ray)?;
         // x / 1 is exact in every type: a translation keeps the object ray's t and interval.
         if t.is_translation() {
@@ -178,7 +178,7 @@ impl<R: Real> Object<R> {
         let Some(t) = &self.transform else {
             return self.shape_surface::<FULL>(meshes, ray, c);
         };
-        let (local_ray, _) = Self::to_object(t, ray)?;
+        let (local_ray, _) = Self::to_object(t, ray.origin, ray.direction, ray.t_max)?;
         let mut h = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
         if t.is_translation() {
             // A translation moves the point and nothing else: directions stay unit. The
@@ -240,14 +240,8 @@ impl<R: Real> Object<R> {
         let Some(t) = &self.transform else {
             return self.shape_occluded(meshes, &Ray::segment(origin, direction, t_max));
         };
-        let Some((len, dir)) = t.object_direction(direction) else {
-            return false;
-        };
-        let local_max = if t_max >= R::MAX { R::MAX } else { t_max * len };
-        self.shape_occluded(
-            meshes,
-            &Ray::segment(t.inverse_point(origin), dir, local_max),
-        )
+        Self::to_object(t, origin, direction, t_max)
+            .is_some_and(|(local_ray, _)| self.shape_occluded(meshes, &local_ray))
     }
 
     /// World-space bounds (`None` for planes).
@@ -652,9 +646,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let mut t_max = ray.t_max;
         let Some(accel) = &self.accel else {
             for (i, o) in self.objects.iter().enumerate() {
-                if let Some((t, c)) =
-                    o.nearest(self.meshes, &Ray::segment(origin, direction, t_max))
-                {
+                if let Some((t, c)) = o.nearest_on(self.meshes, origin, direction, t_max) {
                     t_max = t;
                     best = Some((t, c, i));
                 }
