@@ -720,3 +720,158 @@ impl<'a, R: Real> Scene<'a, R> {
         .is_some()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::test_support::Rng;
+    use crate::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Sphere};
+    use crate::transform::Affine;
+
+    macro_rules! scene_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                /// Forty objects of every kind, placed at random; some translated, some
+                /// rotated and scaled (so the search meets every object-space path).
+                fn objects(rng: &mut Rng) -> [Object<R>; 40] {
+                    let mut v = |lo: f64, hi: f64| rng.range(lo, hi);
+                    core::array::from_fn(|i| {
+                        let c = [v(-4.0, 4.0), v(-4.0, 4.0), v(-4.0, 4.0)];
+                        let s = v(0.2, 0.8);
+                        let at = Vec3::<R>::from_f64(c[0], c[1], c[2]);
+                        let placed = Affine::translate(c[0], c[1], c[2])
+                            .then_after(&Affine::rotate_x(v(-90.0, 90.0)))
+                            .then_after(&Affine::scale(s, v(0.5, 1.5) * s, s));
+                        let moved = Affine::translate(c[0], c[1], c[2]);
+                        let t = |a: &Affine| Transform::new(a).expect("invertible");
+                        match i % 7 {
+                            0 => Object::new(Shape::Sphere(Sphere::new(at, R::from_f64(s))), 0),
+                            1 => Object::new(
+                                Shape::Box(AxisBox::new(at, at + Vec3::splat(R::from_f64(s)))),
+                                0,
+                            ),
+                            2 => Object::new(
+                                Shape::Cylinder(Cylinder::new(R::ONE, R::TWO, i % 2 == 0)),
+                                0,
+                            )
+                            .with_transform(t(&placed)),
+                            3 => Object::new(
+                                Shape::Ellipsoid(Ellipsoid::new(Vec3::from_f64(s, 0.5 * s, s))),
+                                0,
+                            )
+                            .with_transform(t(&moved)),
+                            4 => Object::new(
+                                Shape::Disk(
+                                    Disk::new(at, Vec3::from_f64(0.3, 1.0, -0.2), R::from_f64(s))
+                                        .expect("disk"),
+                                ),
+                                0,
+                            ),
+                            5 => Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0)
+                                .with_transform(t(&placed)),
+                            _ if i == 6 => Object::new(
+                                Shape::Plane(
+                                    Plane::new(Vec3::from_f64(0.0, 1.0, 0.1), R::from_f64(2.0))
+                                        .expect("plane"),
+                                ),
+                                0,
+                            ),
+                            _ => Object::new(Shape::Sphere(Sphere::new(at, R::from_f64(s))), 0)
+                                .with_transform(t(&moved)),
+                        }
+                    })
+                }
+
+                fn settings() -> Settings<R> {
+                    Settings {
+                        camera: Camera::look_at(
+                            [0.0, 0.0, 9.0],
+                            [0.0; 3],
+                            [0.0, 1.0, 0.0],
+                            50.0,
+                            8,
+                            8,
+                        )
+                        .expect("camera"),
+                        background: Vec3::ZERO,
+                        background_alpha: R::ONE,
+                        ambient: Vec3::ZERO,
+                        samples_per_axis: 1,
+                        max_depth: 1,
+                    }
+                }
+
+                #[test]
+                fn the_bvh_search_finds_what_the_linear_search_finds() {
+                    let mut rng = Rng(0x5eed_0b1e);
+                    let objects = objects(&mut rng);
+                    let m = [Material::matte(Vec3::ONE)];
+                    let linear =
+                        Scene::new(&objects, &[], &m, &[], &[], settings()).expect("scene");
+                    let (nb, nw, no) = accel_storage_needed(objects.len());
+                    let mut binary = [BvhNode::<R>::default(); 128];
+                    let mut wide = [Bvh4Node::<R>::default(); 128];
+                    let mut order = [0u32; 40];
+                    assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
+                    let fast = Scene::new(&objects, &[], &m, &[], &[], settings())
+                        .expect("scene")
+                        .with_accel(&mut binary, &mut wide, &mut order, true)
+                        .expect("accel");
+                    assert!(fast.features().accelerated);
+                    let (mut hits, mut blocked, mut same) = (0, 0, 0);
+                    let n = if cfg!(miri) { 50 } else { 3000 };
+                    for k in 0..n {
+                        let o = Vec3::<R>::from_f64(
+                            rng.range(-6.0, 6.0),
+                            rng.range(-6.0, 6.0),
+                            rng.range(-6.0, 6.0),
+                        );
+                        let d = rng.unit::<R>();
+                        let ray = if k % 2 == 0 {
+                            Ray::new(o, d)
+                        } else {
+                            Ray::segment(o, d, R::from_f64(rng.range(0.5, 8.0)))
+                        };
+                        let a = linear.intersect(&ray);
+                        let b = fast.intersect(&ray);
+                        match (&a, &b) {
+                            (Some((ha, ia)), Some((hb, ib))) => {
+                                hits += 1;
+                                // The record agrees with its own parameter along the ray.
+                                let off = (hb.point - ray.at(hb.t)).length().to_f64();
+                                let scale = 1.0 + o.length().to_f64() + hb.t.to_f64();
+                                assert!(off <= 1e-3 * scale, "ray {k}: point {off} off");
+                                // Two objects at exactly one distance may be reported either way.
+                                if ia == ib {
+                                    assert_eq!(ha, hb, "ray {k}");
+                                    same += 1;
+                                } else {
+                                    assert_eq!(ha.t, hb.t, "ray {k}: objects {ia} and {ib}");
+                                }
+                            }
+                            (None, None) => {}
+                            _ => panic!("ray {k}: {a:?} against {b:?}"),
+                        }
+                        let occluded = linear.occluded(&ray);
+                        assert_eq!(occluded, fast.occluded(&ray), "ray {k}");
+                        assert_eq!(occluded, a.is_some(), "ray {k}");
+                        blocked += occluded as usize;
+                    }
+                    // The test means something only if many rays hit.
+                    assert!(
+                        hits > n / 5 && blocked > n / 5,
+                        "{hits} hits, {blocked} blocked"
+                    );
+                    assert!(same * 100 >= hits * 99, "{same} of {hits}");
+                }
+            }
+        };
+    }
+
+    scene_tests!(tests_f32, f32);
+    scene_tests!(tests_f64, f64);
+    scene_tests!(tests_fixed, crate::Fixed);
+}
