@@ -566,6 +566,11 @@ fn triangle4_f32(
     }
     let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
     let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+    // Most groups of a packet miss a given triangle on every lane: stop before the depth
+    // and its division.
+    if (negative & positive).all() {
+        return [None; 4];
+    }
     let det = u + v + w;
     let t = (u * (sz * a.2) + v * (sz * b.2) + w * (sz * c.2)) / det;
     let ok =

@@ -248,14 +248,16 @@ impl<'a, R: Real> Mesh<'a, R> {
         }
         check_indices(positions.len(), triangles)?;
         let in_range = |n: &Bvh4Node<R>| {
-            n.child.iter().zip(&n.count).all(|(&c, &k)| {
-                c == wide::EMPTY
-                    || if k == 0 {
-                        (c as usize) < nodes.len()
-                    } else {
-                        c as usize + k as usize <= order.len()
-                    }
-            })
+            let leaves = (0..4).fold(0u8, |m, k| m | (u8::from(n.count[k] > 0) << k));
+            n.leaf == leaves
+                && n.child.iter().zip(&n.count).all(|(&c, &k)| {
+                    c == wide::EMPTY
+                        || if k == 0 {
+                            (c as usize) < nodes.len()
+                        } else {
+                            c as usize + k as usize <= order.len()
+                        }
+                })
         };
         if order.iter().any(|&o| o as usize >= triangles.len()) || !nodes.iter().all(in_range) {
             return Err(Error::IndexOutOfRange);
@@ -683,6 +685,25 @@ mod tests {
                         build_bvh(&p, &t, &mut binary, &mut nodes, &mut order),
                         Err(Error::IndexOutOfRange)
                     );
+                }
+
+                #[test]
+                fn a_leaf_mask_that_disagrees_with_the_counts_is_rejected() {
+                    let (p, t) = octahedron::<R>();
+                    let mut binary = [BvhNode::default(); 15];
+                    let mut nodes = [Bvh4Node::default(); 15];
+                    let mut order = [0u32; 8];
+                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
+                    assert!(Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).is_ok());
+                    for k in 0..4 {
+                        let mut bad = nodes;
+                        bad[0].leaf ^= 1 << k;
+                        assert_eq!(
+                            Mesh::new(&p, &[], &[], &t, &bad[..used], &order).err(),
+                            Some(Error::IndexOutOfRange),
+                            "lane {k}"
+                        );
+                    }
                 }
 
                 #[test]
