@@ -218,10 +218,13 @@ pub fn run(
                             let (i, j) = at(k);
                             i < width && j < height
                         };
-                        let rays: [Ray<f32>; (PW * PH) as usize] = std::array::from_fn(|k| {
+                        // A plain loop: `array::from_fn` here was left as a call per ray
+                        // in some builds (perf: 9 % of the coherent pass spent in its shim).
+                        let mut rays = [cam.ray(pi, pj); (PW * PH) as usize];
+                        for (k, ray) in rays.iter_mut().enumerate() {
                             let (i, j) = if inside(k) { at(k) } else { (pi, pj) };
-                            cam.ray(i, j)
-                        });
+                            *ray = cam.ray(i, j);
+                        }
                         for (k, hit) in mesh.closest_hits(&rays).into_iter().enumerate() {
                             if let (true, Some((t, prim))) = (inside(k), hit) {
                                 s.hits += 1;

@@ -166,10 +166,11 @@ fn set_child<R: Real>(
     Ok(())
 }
 
-/// The lanes set in `mask`, near to far by `t` (an insertion sort of at most four), as a
-/// [`Lanes`] list. The list lives in one register: (t, lane) pairs or byte arrays written
-/// piecewise and read back whole defeat store-to-load forwarding, which cost about a third
-/// of a single-ray walk on the 1 M-triangle meshes (perf annotate).
+/// The lanes set in `mask`, near to far by `t` (ties in lane order), as a [`Lanes`] list, by
+/// an insertion sort of at most four: the single-ray walk's sort. The list lives in one
+/// register: (t, lane) pairs or byte arrays written piecewise and read back whole defeat
+/// store-to-load forwarding, which cost about a third of a single-ray walk on the 1 M-triangle
+/// meshes (perf annotate).
 #[inline(always)]
 fn sort_lanes<R: Real>(t: &[R; 4], mask: u8) -> Lanes {
     let mut packed = 0u32;
@@ -187,6 +188,38 @@ fn sort_lanes<R: Real>(t: &[R; 4], mask: u8) -> Lanes {
         }
     }
     Lanes { packed, n }
+}
+
+/// [`sort_lanes`] without a branch on the data, for the packet walks: each lane's place is
+/// its rank, the lanes set before it with a `t` no farther plus those after it with a nearer
+/// one. The packet walks' child sets vary from node to node far more than a single ray's
+/// (callgrind's branch simulation); in the single-ray walk the branchy sort, which the
+/// predictor learns, measured faster.
+#[inline(always)]
+fn rank_lanes<R: Real>(t: &[R; 4], mask: u8) -> Lanes {
+    if mask & mask.wrapping_sub(1) == 0 {
+        return Lanes {
+            packed: mask.trailing_zeros() & 3,
+            n: u32::from(mask != 0),
+        };
+    }
+    let set = |j: usize| u32::from(mask & (1 << j) != 0);
+    let mut packed = 0u32;
+    for k in 0..4 {
+        let mut rank = 0u32;
+        for j in 0..4 {
+            // Lane j goes before lane k: nearer, or as near and earlier.
+            let before = if j < k { t[j] <= t[k] } else { t[j] < t[k] };
+            rank += set(j) & u32::from(before & (j != k));
+        }
+        // Unset lanes take no byte.
+        let keep = if mask & (1 << k) != 0 { u32::MAX } else { 0 };
+        packed |= ((k as u32) << (8 * (rank & 3))) & keep;
+    }
+    Lanes {
+        packed,
+        n: u32::from(mask & 0xF).count_ones(),
+    }
 }
 
 /// Up to four lane numbers, one per byte from the lowest, and how many there are.
@@ -455,7 +488,7 @@ where
                 }
             }
             let occupied = (0..4).fold(0u8, |m, k| m | (((child_rays[k] != 0) as u8) << k));
-            let hits = sort_lanes(&child_t, occupied);
+            let hits = rank_lanes(&child_t, occupied);
             let mut nearest: Option<usize> = None;
             for k in hits.iter() {
                 if node.count[k] > 0 {
@@ -587,7 +620,7 @@ where
                 }
             }
             // Near to far by the interval's entry bound.
-            let hits = sort_lanes(&enter, entered);
+            let hits = rank_lanes(&enter, entered);
             let mut nearest: Option<usize> = None;
             for k in hits.iter() {
                 if node.count[k] > 0 {
@@ -654,6 +687,38 @@ mod tests {
             t1 = t1.min(n.max(f));
         }
         (t0 <= t1).then_some(t0)
+    }
+
+    #[test]
+    fn ranked_lanes_come_in_the_insertion_sort_order() {
+        // Distances with ties (0.5 twice, 2.0 three times in some draws) and every mask.
+        let values = [0.5f32, 2.0, -1.0, 0.5, 2.0, 7.0, 2.0, f32::MAX];
+        let mut checked = 0;
+        for a in 0..8 {
+            for b in 0..8 {
+                for c in 0..8 {
+                    for d in 0..8 {
+                        let t = [values[a], values[b], values[c], values[d]];
+                        for mask in 0..16u8 {
+                            let (s, r) = (sort_lanes(&t, mask), rank_lanes(&t, mask));
+                            assert_eq!(r.n, s.n, "{t:?} {mask:04b}");
+                            assert!(r.iter().eq(s.iter()), "{t:?} {mask:04b}");
+                            // Near to far, each set lane once.
+                            let mut last = f32::MIN;
+                            let mut seen = 0u8;
+                            for k in s.iter() {
+                                assert!(t[k] >= last && seen & (1 << k) == 0);
+                                last = t[k];
+                                seen |= 1 << k;
+                            }
+                            assert_eq!(seen, mask);
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 4096 * 16);
     }
 
     #[test]

@@ -197,7 +197,12 @@ fn intersect_triangle<R: Real>(
     let cy = cy0 - s.sy * cz0;
     let (u, v, w) = R::edge_functions([ax, ay], [bx, by], [cx, cy]);
     let z = R::ZERO;
-    if (u < z || v < z || w < z) && (u > z || v > z || w > z) {
+    // Non-short-circuit `|` and `&`: one branch on the outcome instead of up to six, each as
+    // unpredictable as whether the ray meets the triangle (callgrind's branch simulation:
+    // 3.4 mispredictions per ray on the bunny before).
+    let negative = (u < z) | (v < z) | (w < z);
+    let positive = (u > z) | (v > z) | (w > z);
+    if negative & positive {
         return None;
     }
     let det = u + v + w;
