@@ -52,6 +52,98 @@ fn area<R: Real>(b: &Aabb<R>) -> f64 {
     x * y + y * z + z * x
 }
 
+/// The cheapest binned SAH split of `slice` along any axis, its centroids binned over
+/// `range`; `bin == 0` when no split leaves primitives on both sides.
+struct Split {
+    cost: f64,
+    bin: usize,
+    axis: usize,
+    lo: f64,
+    scale: f64,
+}
+
+impl Split {
+    /// The bin of a primitive's centroid along the split's axis.
+    #[inline]
+    fn bin_of<R: Real>(&self, b: &Aabb<R>) -> usize {
+        let c = b.centre().axis(self.axis).to_f64();
+        (((c - self.lo) * self.scale) as usize).min(BINS - 1)
+    }
+}
+
+/// Bins along all three axes in one pass over the primitives (each box is fetched once) and
+/// prices every split of each; the cheapest wins.
+fn best_split<R: Real, F: Fn(u32) -> Aabb<R>>(
+    bounds_of: &F,
+    slice: &[u32],
+    range: &Aabb<R>,
+) -> Split {
+    let lo = [0, 1, 2].map(|a| range.min.axis(a).to_f64());
+    let extent = [0, 1, 2].map(|a| (range.max.axis(a).to_f64() - lo[a]).max(0.0));
+    let scale = extent.map(|e| if e > 0.0 { BINS as f64 / e } else { 0.0 });
+    let mut best = Split {
+        cost: f64::MAX,
+        bin: 0,
+        axis: 0,
+        lo: lo[0],
+        scale: scale[0],
+    };
+    if !extent.iter().any(|&e| e > 0.0) {
+        return best;
+    }
+    let mut bin_bounds = [[Aabb::<R>::EMPTY; BINS]; 3];
+    let mut bin_count = [[0usize; BINS]; 3];
+    for &p in slice {
+        let b = bounds_of(p);
+        let c = b.centre();
+        for axis in 0..3 {
+            let i = (((c.axis(axis).to_f64() - lo[axis]) * scale[axis]) as usize).min(BINS - 1);
+            if let (Some(bb), Some(bc)) = (bin_bounds[axis].get_mut(i), bin_count[axis].get_mut(i))
+            {
+                *bb = bb.union(b);
+                *bc += 1;
+            }
+        }
+    }
+    for axis in 0..3 {
+        if !(extent[axis] > 0.0) {
+            continue;
+        }
+        let (bins, counts) = (&bin_bounds[axis], &bin_count[axis]);
+        // Sweep from the right to know each suffix, then from the left to price each split.
+        let mut right_area = [0.0f64; BINS];
+        let mut right_count = [0usize; BINS];
+        let mut acc = Aabb::EMPTY;
+        let mut acc_n = 0;
+        for i in (1..BINS).rev() {
+            acc = acc.union(bins[i]);
+            acc_n += counts[i];
+            right_area[i] = area(&acc);
+            right_count[i] = acc_n;
+        }
+        let mut acc = Aabb::EMPTY;
+        let mut acc_n = 0;
+        for i in 0..BINS - 1 {
+            acc = acc.union(bins[i]);
+            acc_n += counts[i];
+            if acc_n == 0 || right_count[i + 1] == 0 {
+                continue;
+            }
+            let cost = area(&acc) * acc_n as f64 + right_area[i + 1] * right_count[i + 1] as f64;
+            if cost < best.cost {
+                best = Split {
+                    cost,
+                    bin: i + 1,
+                    axis,
+                    lo: lo[axis],
+                    scale: scale[axis],
+                };
+            }
+        }
+    }
+    best
+}
+
 /// Builds a tree over the primitives listed in `order` (their ids, as the caller filled them;
 /// `bounds_of(id)` gives each box) and permutes `order` into leaf order. Returns the number of
 /// nodes used.
@@ -79,6 +171,17 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
     if nodes.len() < nodes_needed(n) {
         return Err(Error::StorageTooSmall);
     }
+    // Each node's box is known before the node is split: the root's from one pass here, a
+    // child's from its parent's partition pass, stored in the child's slot. So each level
+    // fetches every primitive's box twice (binning, partition) instead of three times; the
+    // fetch, three vertex loads in no useful order, is most of a mesh build's time.
+    let mut root_bounds = Aabb::EMPTY;
+    for &p in order.iter() {
+        root_bounds = root_bounds.union(bounds_of(p));
+    }
+    if let Some(root) = nodes.get_mut(0) {
+        root.bounds = root_bounds;
+    }
     let mut used = 1usize;
     let mut stack = [(0u32, 0u32, 0u32, 0u32); MAX_DEPTH + 1];
     let mut top = 1usize;
@@ -94,13 +197,7 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
         let Some(slice) = order.get_mut(start..end) else {
             return Err(Error::StorageTooSmall);
         };
-        let mut bounds = Aabb::EMPTY;
-        let mut centroids = Aabb::EMPTY;
-        for &p in slice.iter() {
-            let b = bounds_of(p);
-            bounds = bounds.union(b);
-            centroids = centroids.grow(b.centre());
-        }
+        let bounds = nodes.get(node as usize).map_or(Aabb::EMPTY, |n| n.bounds);
         let count = end - start;
         let make_leaf = |nodes: &mut [BvhNode<R>]| {
             if let Some(slot) = nodes.get_mut(node as usize) {
@@ -115,78 +212,43 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
             make_leaf(nodes);
             continue;
         }
-        let ext = centroids.max - centroids.min;
-        let axis = if ext.x >= ext.y && ext.x >= ext.z {
-            0
-        } else if ext.y >= ext.z {
-            1
-        } else {
-            2
-        };
-        let lo = centroids.min.axis(axis).to_f64();
-        let extent = ext.axis(axis).to_f64();
-        if !(extent > 0.0) {
-            make_leaf(nodes);
-            continue;
-        }
-        let bin_of = |b: &Aabb<R>| -> usize {
-            let c = b.centre().axis(axis).to_f64();
-            let i = ((c - lo) / extent * BINS as f64) as usize;
-            i.min(BINS - 1)
-        };
-        let mut bin_bounds = [Aabb::<R>::EMPTY; BINS];
-        let mut bin_count = [0usize; BINS];
-        for &p in slice.iter() {
-            let b = bounds_of(p);
-            let i = bin_of(&b);
-            if let (Some(bb), Some(bc)) = (bin_bounds.get_mut(i), bin_count.get_mut(i)) {
-                *bb = bb.union(b);
-                *bc += 1;
+        // Bin the centroids over the node's box; where that finds no split (centroids
+        // bunched in one bin of a box stretched by a few large primitives) bin again over
+        // the centroids' own box.
+        let mut split = best_split(&bounds_of, slice, &bounds);
+        if split.bin == 0 {
+            let mut centroids = Aabb::EMPTY;
+            for &p in slice.iter() {
+                centroids = centroids.grow(bounds_of(p).centre());
             }
-        }
-        // Sweep from the right to know each suffix, then from the left to price each split.
-        let mut right_area = [0.0f64; BINS];
-        let mut right_count = [0usize; BINS];
-        let mut acc = Aabb::EMPTY;
-        let mut acc_n = 0;
-        for i in (1..BINS).rev() {
-            acc = acc.union(bin_bounds[i]);
-            acc_n += bin_count[i];
-            right_area[i] = area(&acc);
-            right_count[i] = acc_n;
-        }
-        let mut best = (f64::MAX, 0usize);
-        let mut acc = Aabb::EMPTY;
-        let mut acc_n = 0;
-        for i in 0..BINS - 1 {
-            acc = acc.union(bin_bounds[i]);
-            acc_n += bin_count[i];
-            if acc_n == 0 || right_count[i + 1] == 0 {
-                continue;
-            }
-            let cost = area(&acc) * acc_n as f64 + right_area[i + 1] * right_count[i + 1] as f64;
-            if cost < best.0 {
-                best = (cost, i + 1);
-            }
+            split = best_split(&bounds_of, slice, &centroids);
         }
         // Traversal costs about one box per node against one primitive test per leaf entry.
         let leaf_cost = area(&bounds) * count as f64;
-        let split_bin = best.1;
-        if split_bin == 0 || (best.0 + area(&bounds) >= leaf_cost && count <= 2 * max_leaf) {
+        if split.bin == 0 || (split.cost + area(&bounds) >= leaf_cost && count <= 2 * max_leaf) {
             make_leaf(nodes);
             continue;
         }
-        // Partition in place: primitives in bins below the split go left.
+        // Partition in place: primitives in bins below the split go left; the children's
+        // boxes are gathered on the way.
         let mut mid = 0usize;
+        let (mut left_box, mut right_box) = (Aabb::EMPTY, Aabb::EMPTY);
         for i in 0..slice.len() {
             let p = slice[i];
-            if bin_of(&bounds_of(p)) < split_bin {
+            let b = bounds_of(p);
+            if split.bin_of(&b) < split.bin {
                 slice.swap(i, mid);
                 mid += 1;
+                left_box = left_box.union(b);
+            } else {
+                right_box = right_box.union(b);
             }
         }
         if mid == 0 || mid == count {
             mid = count / 2;
+            let (l, r) = slice.split_at(mid);
+            left_box = l.iter().fold(Aabb::EMPTY, |a, &p| a.union(bounds_of(p)));
+            right_box = r.iter().fold(Aabb::EMPTY, |a, &p| a.union(bounds_of(p)));
         }
         let left = used as u32;
         used += 2;
@@ -196,6 +258,11 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
                 first: left,
                 count: 0,
             };
+        }
+        for (slot, b) in [(left, left_box), (left + 1, right_box)] {
+            if let Some(child) = nodes.get_mut(slot as usize) {
+                child.bounds = b;
+            }
         }
         let mid = (start + mid) as u32;
         if let Some(s) = stack.get_mut(top) {
@@ -207,4 +274,98 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
         top += 2;
     }
     Ok(used)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vec::Vec3;
+
+    macro_rules! bvh_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                fn unit_box(x: f64, y: f64, z: f64, half: f64) -> Aabb<R> {
+                    Aabb {
+                        min: Vec3::from_f64(x - half, y - half, z - half),
+                        max: Vec3::from_f64(x + half, y + half, z + half),
+                    }
+                }
+
+                /// Checks the tree below `node`: boxes enclose what they hold, and returns
+                /// (primitives seen, largest leaf).
+                fn walk(
+                    nodes: &[BvhNode<R>],
+                    order: &[u32],
+                    boxes: &[Aabb<R>],
+                    node: usize,
+                    seen: &mut [u32],
+                ) -> usize {
+                    let n = nodes[node];
+                    let inside = |b: &Aabb<R>| {
+                        (0..3).all(|a| {
+                            n.bounds.min.axis(a) <= b.min.axis(a)
+                                && b.max.axis(a) <= n.bounds.max.axis(a)
+                        })
+                    };
+                    if n.count > 0 {
+                        for &p in &order[n.first as usize..(n.first + n.count) as usize] {
+                            assert!(inside(&boxes[p as usize]), "primitive {p} sticks out");
+                            seen[p as usize] += 1;
+                        }
+                        return n.count as usize;
+                    }
+                    let mut largest = 0;
+                    for c in [n.first as usize, n.first as usize + 1] {
+                        assert!(inside(&nodes[c].bounds), "child {c} sticks out of {node}");
+                        largest = largest.max(walk(nodes, order, boxes, c, seen));
+                    }
+                    largest
+                }
+
+                fn build_and_check(boxes: &[Aabb<R>]) -> usize {
+                    let mut order: [u32; 65] = core::array::from_fn(|i| i as u32);
+                    let order = &mut order[..boxes.len()];
+                    let mut nodes = [BvhNode::<R>::default(); 129];
+                    let used = build(|p| boxes[p as usize], order, &mut nodes).expect("build");
+                    assert!(used <= nodes_needed(boxes.len()));
+                    let mut seen = [0u32; 65];
+                    let largest = walk(&nodes[..used], order, boxes, 0, &mut seen);
+                    assert!(seen[..boxes.len()].iter().all(|&k| k == 1), "{seen:?}");
+                    largest
+                }
+
+                #[test]
+                fn every_primitive_sits_in_one_leaf_inside_every_box_above_it() {
+                    // A 4 x 4 x 4 grid of small boxes: SAH splits it down to small leaves.
+                    let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
+                        let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
+                        unit_box(x * 3.0, y * 2.0, z, 0.4)
+                    });
+                    assert!(build_and_check(&boxes) <= MAX_LEAF);
+                }
+
+                #[test]
+                fn centroids_bunched_inside_a_huge_box_still_split() {
+                    // 64 small boxes near the origin and one that spans ±1000: binned over the
+                    // node's box, every centroid falls in one bin; the builder must bin again
+                    // over the centroids rather than make a leaf of 65.
+                    let boxes: [Aabb<R>; 65] = core::array::from_fn(|i| {
+                        if i == 64 {
+                            unit_box(0.0, 0.0, 0.0, 1000.0)
+                        } else {
+                            let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
+                            unit_box(x * 0.5, y * 0.5, z * 0.5, 0.1)
+                        }
+                    });
+                    assert!(build_and_check(&boxes) <= 2 * MAX_LEAF);
+                }
+            }
+        };
+    }
+    bvh_tests!(tests_f32, f32);
+    bvh_tests!(tests_f64, f64);
+    bvh_tests!(tests_fixed, crate::Fixed);
 }
