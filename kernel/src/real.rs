@@ -201,8 +201,9 @@ pub trait Real:
     /// Four slab tests at once (the children of a 4-wide BVH node): entry distances and a
     /// bit mask of the lanes whose box the ray meets within [0, `t_max`]. `near` and `far` are
     /// the per-axis planes already chosen by the ray's octant. Floats widen the far distance
-    /// by `widen` relative (pbrt-v4's 1 + 2γ₃) so rounding never culls a grazed box. `f32`
-    /// runs this on SIMD lanes through glam.
+    /// by `widen` relative (pbrt-v4's 1 + 2γ₃) so rounding never culls a grazed box; `f32`
+    /// does so by growing the reciprocal direction for the far planes instead, and runs this
+    /// on SIMD lanes through glam.
     #[inline]
     fn slab4(
         near: [&[Self; 4]; 3],
@@ -461,16 +462,22 @@ fn interval4_f32(
     use glam::Vec4;
     let mut enter = Vec4::ZERO;
     let mut exit = Vec4::splat(t_max);
-    let w = Vec4::splat(widen);
     for a in 0..3 {
         let o = Vec4::splat(origin[a]);
         let (l, h) = (Vec4::splat(lo[a]), Vec4::splat(hi[a]));
+        // The far planes take the interval's ends grown as `slab4_f32` grows each ray's
+        // reciprocal; growing is monotone, so the bounds still enclose every ray's own far
+        // distances bit for bit.
+        let (lf, hf) = (
+            Vec4::splat(far_reciprocal(lo[a], widen)),
+            Vec4::splat(far_reciprocal(hi[a], widen)),
+        );
         let dn = Vec4::from_array(*near[a]) - o;
         let df = Vec4::from_array(*far[a]) - o;
         let tn = (dn * l).min(dn * h);
-        let tf = (df * l).max(df * h);
+        let tf = (df * lf).max(df * hf);
         enter = enter.max(tn);
-        exit = exit.min(tf + tf.abs() * w);
+        exit = exit.min(tf);
     }
     (enter.to_array(), enter.cmple(exit).bitmask() as u8)
 }
@@ -591,6 +598,27 @@ fn length3_f64(x: f64, y: f64, z: f64) -> f64 {
     math::sqrt(x * x + y * y + z * z)
 }
 
+/// The reciprocal direction component `slab4_f32` takes for far planes: `inv` grown by
+/// 1 + `widen` (exact: `widen` is a power of two above the step at 1). Multiplying the
+/// reciprocal instead of adding |t| `widen` to each far distance enlarges every positive
+/// distance by at least as much (each of the four roundings on the way loses at most half a
+/// step, the growth is eight; Ize, "Robust BVH Ray Traversal", JCGT 2013, §3) and takes
+/// three operations per axis off the chain of every node visit (single rays 1.08-1.09x
+/// faster in raybench on bunny, terrain_100k and ico_noisy_1m). The walks work it out once
+/// per ray: it depends on nothing in the node. Where the product overflows (the stand-in
+/// reciprocal of a zero component is `f32::MAX`) it saturates to ±`f32::MAX`: an infinite
+/// one would turn a ray lying in a box's far plane into 0 × ∞ and miss a box the unwidened
+/// test enters, and saturating keeps the growth monotone, which `interval4_f32` relies on.
+#[inline(always)]
+fn far_reciprocal(inv: f32, widen: f32) -> f32 {
+    let g = inv * (1.0 + widen);
+    if g.is_finite() {
+        g
+    } else {
+        f32::MAX.copysign(inv)
+    }
+}
+
 /// [`Real::slab4`] for `f32` on four SIMD lanes.
 #[inline]
 fn slab4_f32(
@@ -604,16 +632,16 @@ fn slab4_f32(
     use glam::Vec4;
     let mut t0 = Vec4::ZERO;
     let mut t1 = Vec4::splat(t_max);
-    let w = Vec4::splat(widen);
     for axis in 0..3 {
         let o = Vec4::splat(origin[axis]);
         let i = Vec4::splat(inv[axis]);
+        let i_far = Vec4::splat(far_reciprocal(inv[axis], widen));
         let tn = (Vec4::from_array(*near[axis]) - o) * i;
-        let tf = (Vec4::from_array(*far[axis]) - o) * i;
+        let tf = (Vec4::from_array(*far[axis]) - o) * i_far;
         // Vec4::max/min are maxps/minps: a NaN lane (never formed here) would yield the
         // second operand, as max_fast does.
         t0 = t0.max(tn);
-        t1 = t1.min(tf + tf.abs() * w);
+        t1 = t1.min(tf);
     }
     (t0.to_array(), t0.cmple(t1).bitmask() as u8)
 }
@@ -660,6 +688,155 @@ fn slab4_generic<R: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shape::inverse_direction;
+    use crate::shape::test_support::Rng;
+    use crate::vec::Vec3;
+
+    /// A box with one corner on a random ray (rounded to `f32`) and random extents away from
+    /// it, some zero: the ray grazes it or passes by a rounding step.
+    fn grazed_box(rng: &mut Rng) -> ([f32; 3], Vec3<f32>, [f32; 3], [f32; 3]) {
+        let o = [0; 3].map(|_| rng.range(-10.0, 10.0) as f32);
+        let d: Vec3<f32> = rng.unit();
+        let t = rng.range(0.001, 50.0);
+        let (mut lo, mut hi) = ([0f32; 3], [0f32; 3]);
+        for a in 0..3 {
+            let corner = (o[a] as f64 + t * d.axis(a) as f64) as f32;
+            let size = if rng.next_f64() < 0.2 {
+                0.0
+            } else {
+                rng.range(0.0, 2.0) as f32
+            };
+            (lo[a], hi[a]) = if rng.next_f64() < 0.5 {
+                (corner - size, corner)
+            } else {
+                (corner, corner + size)
+            };
+        }
+        (o, d, lo, hi)
+    }
+
+    /// The slab test in `f64` on the same `f32` inputs: entry and exit distances.
+    fn slab_f64(o: [f32; 3], d: Vec3<f32>, lo: [f32; 3], hi: [f32; 3]) -> (f64, f64) {
+        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            let (oa, da) = (o[a] as f64, d.axis(a) as f64);
+            if da == 0.0 {
+                if oa < lo[a] as f64 || oa > hi[a] as f64 {
+                    return (1.0, 0.0);
+                }
+                continue;
+            }
+            let (n, f) = ((lo[a] as f64 - oa) / da, (hi[a] as f64 - oa) / da);
+            t0 = t0.max(n.min(f));
+            t1 = t1.min(n.max(f));
+        }
+        (t0, t1)
+    }
+
+    fn planes(inv: Vec3<f32>, lane: usize, lo: [f32; 3], hi: [f32; 3]) -> [[[f32; 4]; 3]; 2] {
+        // Other lanes hold empty boxes (min above max).
+        let mut p = [[[f32::MAX; 4]; 3], [[f32::LOWEST; 4]; 3]];
+        for a in 0..3 {
+            let (n, f) = if inv.axis(a) < 0.0 {
+                (hi[a], lo[a])
+            } else {
+                (lo[a], hi[a])
+            };
+            if inv.axis(a) < 0.0 {
+                // Seen from a negative direction, an empty box's planes swap too.
+                (p[0][a], p[1][a]) = ([f32::LOWEST; 4], [f32::MAX; 4]);
+            }
+            p[0][a][lane] = n;
+            p[1][a][lane] = f;
+        }
+        p
+    }
+
+    #[test]
+    fn the_f32_slab_test_never_culls_a_box_the_ray_meets() {
+        let mut rng = Rng(0x51ab_5eed_0123_4567);
+        let widen = f32::EPSILON * 4.0;
+        let (mut grazing, mut met) = (0, 0);
+        for case in 0..200_000 {
+            let (o, d, lo, hi) = grazed_box(&mut rng);
+            let (t0, t1) = slab_f64(o, d, lo, hi);
+            // Meets the box in f64 by more than f64's own rounding.
+            if t0 > t1 - 1e-12 * t1.abs().max(1.0) {
+                continue;
+            }
+            met += 1;
+            if t1 - t0 < 1e-6 * t1.abs().max(1.0) {
+                grazing += 1;
+            }
+            let inv = inverse_direction(d);
+            let lane = case % 4;
+            let p = planes(inv, lane, lo, hi);
+            let near = [&p[0][0], &p[0][1], &p[0][2]];
+            let far = [&p[1][0], &p[1][1], &p[1][2]];
+            let (_, mask) = f32::slab4(near, far, o, [inv.x, inv.y, inv.z], f32::MAX, widen);
+            assert_eq!(
+                mask,
+                1 << lane,
+                "case {case}: o {o:?} d {d:?} box {lo:?} {hi:?}"
+            );
+        }
+        assert!(
+            met > 40_000 && grazing > 10_000,
+            "{met} met, {grazing} grazing"
+        );
+    }
+
+    #[test]
+    fn the_f32_interval_test_encloses_every_ray_of_its_bundle() {
+        let mut rng = Rng(0x1e7e_4a11_9999_0001);
+        let widen = f32::EPSILON * 4.0;
+        let mut entered = 0;
+        for case in 0..20_000 {
+            let (o, d, lo, hi) = grazed_box(&mut rng);
+            // Eight rays from one origin around d, in d's octant: the same ray eight times
+            // (where the bounds must be exactly the ray's), a rounding step apart, or spread.
+            let spread = [0.0, 1e-6, 0.05][case % 3];
+            let mut invs = [[0f32; 3]; 8];
+            for inv in invs.iter_mut() {
+                let j = rng.unit::<f32>() * spread;
+                let dj = Vec3::new(
+                    (d.x + j.x).abs().copysign(d.x),
+                    (d.y + j.y).abs().copysign(d.y),
+                    (d.z + j.z).abs().copysign(d.z),
+                );
+                let i = inverse_direction(dj.normalize().unwrap_or(d));
+                *inv = [i.x, i.y, i.z];
+            }
+            let (mut l, mut h) = (invs[0], invs[0]);
+            for i in &invs {
+                for a in 0..3 {
+                    l[a] = l[a].min(i[a]);
+                    h[a] = h[a].max(i[a]);
+                }
+            }
+            let inv0 = inverse_direction(d);
+            let lane = (case / 3) % 4;
+            let p = planes(inv0, lane, lo, hi);
+            let near = [&p[0][0], &p[0][1], &p[0][2]];
+            let far = [&p[1][0], &p[1][1], &p[1][2]];
+            let (enter, maybe) = f32::interval4(near, far, o, l, h, f32::MAX, widen);
+            for i in &invs {
+                let (t0, mask) = f32::slab4(near, far, o, *i, f32::MAX, widen);
+                if mask & (1 << lane) != 0 {
+                    entered += 1;
+                    assert!(
+                        maybe & (1 << lane) != 0,
+                        "case {case}: a ray enters, the bundle not"
+                    );
+                    assert!(
+                        enter[lane] <= t0[lane],
+                        "case {case}: entry bound above a ray's"
+                    );
+                }
+            }
+        }
+        assert!(entered > 10_000, "{entered}");
+    }
 
     #[test]
     fn whole_powers_by_squaring_stay_within_n_ulps_of_pow() {
