@@ -175,6 +175,19 @@ pub trait Real:
         triangle4_lanes(p, s, o, t_max)
     }
 
+    /// [`Real::triangle4`] for four rays from one origin, the corners `rel` already taken
+    /// relative to it (and permuted): the packet's primary rays subtract the origin once per
+    /// triangle instead of once per group of four. The same bits as [`Real::triangle4`] with
+    /// the origin's lanes: `x - o` rounds the same whether taken once or in each lane.
+    #[inline]
+    fn triangle4_relative(
+        rel: [[Self; 3]; 3],
+        s: [[Self; 4]; 3],
+        t_max: [Self; 4],
+    ) -> [Option<Self>; 4] {
+        triangle4_lanes(rel, s, [[Self::ZERO; 4]; 3], t_max)
+    }
+
     /// `num / den` rounded once, for ratios of integers whose parts may lie outside fixed
     /// point's range (image coordinates in subsamples); `den` must not be 0 (0 is returned).
     #[inline]
@@ -250,6 +263,7 @@ macro_rules! impl_float {
         $slab:ident,
         $len3:path,
         $tri4:path,
+        $tri4rel:path,
         $int4:path
     ) => {
         impl Real for $t {
@@ -313,6 +327,14 @@ macro_rules! impl_float {
                 t_max: [Self; 4],
             ) -> [Option<Self>; 4] {
                 $tri4(p, s, o, t_max)
+            }
+            #[inline]
+            fn triangle4_relative(
+                rel: [[Self; 3]; 3],
+                s: [[Self; 4]; 3],
+                t_max: [Self; 4],
+            ) -> [Option<Self>; 4] {
+                $tri4rel(rel, s, t_max)
             }
             #[inline]
             fn abs(self) -> Self {
@@ -400,6 +422,7 @@ impl_float!(
     slab4_f32,
     length3_f32,
     triangle4_f32,
+    triangle4_f32_relative,
     interval4_f32
 );
 impl_float!(
@@ -411,6 +434,7 @@ impl_float!(
     slab4_generic,
     length3_f64,
     triangle4_lanes,
+    triangle4_lanes_relative,
     interval4_lanes
 );
 
@@ -482,6 +506,16 @@ fn interval4_f32(
     (enter.to_array(), enter.cmple(exit).bitmask() as u8)
 }
 
+/// [`Real::triangle4_relative`]'s lane-by-lane default, for `f64`.
+#[inline]
+fn triangle4_lanes_relative<R: Real>(
+    rel: [[R; 3]; 3],
+    s: [[R; 4]; 3],
+    t_max: [R; 4],
+) -> [Option<R>; 4] {
+    triangle4_lanes(rel, s, [[R::ZERO; 4]; 3], t_max)
+}
+
 /// [`Real::triangle4`]'s lane-by-lane default, for `f64`.
 #[inline]
 fn triangle4_lanes<R: Real>(
@@ -540,7 +574,34 @@ fn triangle4_f32(
             Vec4::splat(p[c][2]) - oz,
         )
     };
-    let (a, b, c) = (rel(0), rel(1), rel(2));
+    triangle4_f32_sheared([rel(0), rel(1), rel(2)], (sx, sy, sz), t_max)
+}
+
+/// [`Real::triangle4_relative`] for `f32`: [`triangle4_f32`] from corners already relative.
+#[inline]
+fn triangle4_f32_relative(
+    rel: [[f32; 3]; 3],
+    s: [[f32; 4]; 3],
+    t_max: [f32; 4],
+) -> [Option<f32>; 4] {
+    use glam::Vec4;
+    let s = (
+        Vec4::from_array(s[0]),
+        Vec4::from_array(s[1]),
+        Vec4::from_array(s[2]),
+    );
+    let splat = |c: [f32; 3]| (Vec4::splat(c[0]), Vec4::splat(c[1]), Vec4::splat(c[2]));
+    triangle4_f32_sheared([splat(rel[0]), splat(rel[1]), splat(rel[2])], s, t_max)
+}
+
+/// The body of [`triangle4_f32`] after the corners are taken relative to the origins.
+#[inline(always)]
+fn triangle4_f32_sheared(
+    [a, b, c]: [(glam::Vec4, glam::Vec4, glam::Vec4); 3],
+    (sx, sy, sz): (glam::Vec4, glam::Vec4, glam::Vec4),
+    t_max: [f32; 4],
+) -> [Option<f32>; 4] {
+    use glam::Vec4;
     let (ax, ay) = (a.0 - sx * a.2, a.1 - sy * a.2);
     let (bx, by) = (b.0 - sx * b.2, b.1 - sy * b.2);
     let (cx, cy) = (c.0 - sx * c.2, c.1 - sy * c.2);

@@ -332,8 +332,12 @@ impl<'a, R: Real> Mesh<'a, R> {
             inv[i] = inverse_direction(r.direction);
             t_max[i] = r.t_max;
         }
-        // Groups of four rays that share a permutation take the four-lane test.
+        // Groups of four rays that share a permutation take the four-lane test; when every
+        // ray also shares the origin (primary rays), each triangle's corners are taken
+        // relative to it once rather than once per group.
         let perm = shears[0].perm;
+        let origin = origins[0];
+        let same_origin = origins.iter().all(|o| *o == origin);
         // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
         let shared = N % 4 == 0 && N <= 32 && shears.iter().all(|s| s.perm == perm);
         // Only the first N / 4 groups are used, and only when the permutation is shared.
@@ -381,13 +385,22 @@ impl<'a, R: Real> Mesh<'a, R> {
                     return;
                 };
                 if shared {
+                    let rel = p.map(|c| {
+                        let (x, y, z) = perm.apply(c - origin);
+                        [x, y, z]
+                    });
                     for (g, group) in groups.iter().enumerate().take(N / 4) {
                         let lanes = (mask >> (4 * g)) & 0xF;
                         if lanes == 0 {
                             continue;
                         }
                         let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
-                        for (l, t) in intersect_triangle4(group, p, t_max).into_iter().enumerate() {
+                        let found = if same_origin {
+                            R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
+                        } else {
+                            intersect_triangle4(group, p, t_max)
+                        };
+                        for (l, t) in found.into_iter().enumerate() {
                             if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
                                 t_best[4 * g + l] = t;
                                 best[4 * g + l] = Some((t, prim));
@@ -573,8 +586,10 @@ mod tests {
                 #[test]
                 fn packets_find_what_single_rays_find() {
                     // A 12 x 12 height field (288 triangles, several BVH levels) seen by
-                    // packets of 16 neighbouring rays, and by packets whose rays point every
-                    // way (no shared permutation: the one-ray fallback inside the packet).
+                    // packets of 16 neighbouring rays from one eye (the relative four-lane
+                    // test) or from eyes spread along x (the four-lane test with origins), and
+                    // by packets whose rays point every way (no shared permutation: the
+                    // one-ray fallback inside the packet).
                     const G: usize = 12;
                     let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
                         let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
@@ -619,7 +634,12 @@ mod tests {
                                     .normalize()
                                     .expect("dir")
                             };
-                            Ray::new(eye, d)
+                            let shift = if packet % 4 == 2 {
+                                k as f64 * 0.01
+                            } else {
+                                0.0
+                            };
+                            Ray::new(eye + Vec3::from_f64(shift, 0.0, 0.0), d)
                         });
                         for (ray, got) in rays.iter().zip(mesh.closest_hits(&rays)) {
                             let want = mesh.closest_hit(ray);
