@@ -185,7 +185,7 @@ pub trait Real:
         s: [[Self; 4]; 3],
         t_max: [Self; 4],
     ) -> [Option<Self>; 4] {
-        triangle4_lanes(rel, s, [[Self::ZERO; 4]; 3], t_max)
+        triangle4_lanes_relative(rel, s, t_max)
     }
 
     /// `num / den` rounded once, for ratios of integers whose parts may lie outside fixed
