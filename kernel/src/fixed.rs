@@ -223,6 +223,20 @@ impl Real for Fixed {
     const SQUARE_SAFE_MAX: Self = Fixed::from_bits(0);
 
     #[inline]
+    fn times_widen(self, widen: Self) -> Self {
+        // a 2^j rounded to nearest is (a 2^j + 2^(FRAC-1)) >> FRAC = (a + 2^(k-1)) >> k with
+        // k = FRAC - j: the same bits as `mul_raw`, without its multiplication.
+        let w = widen.to_bits();
+        if w > 0 && w.count_ones() == 1 && w.trailing_zeros() < FRAC {
+            let k = FRAC - w.trailing_zeros();
+            let a = self.to_bits() as i64;
+            Fixed::from_bits(saturate((a + (1 << (k - 1))) >> k))
+        } else {
+            self * widen
+        }
+    }
+
+    #[inline]
     fn from_f64(value: f64) -> Self {
         if value.is_nan() {
             return Self::ZERO;
@@ -407,6 +421,33 @@ mod tests {
 
     fn f(x: f64) -> Fixed {
         Fixed::from_f64(x)
+    }
+
+    #[test]
+    fn times_widen_is_the_product_bit_for_bit() {
+        // Every power-of-two widening below one and a few others, against the product, over
+        // values of every magnitude and sign (and the saturating ends).
+        let mut widens: [i32; 24] = [0; 24];
+        for (j, w) in widens.iter_mut().enumerate().take(FRAC as usize) {
+            *w = 1 << j;
+        }
+        widens[20..].copy_from_slice(&[3, 12, 1 << 20, -4]);
+        let mut x = 0x2545_f491_u32;
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let a = match i {
+                0 => i32::MAX,
+                1 => i32::MIN + 1,
+                2 => 0,
+                _ => (x as i32) >> (i % 31),
+            };
+            for &w in &widens {
+                let (a, w) = (Fixed::from_bits(a), Fixed::from_bits(w));
+                assert_eq!(a.times_widen(w), a * w, "{a:?} {w:?}");
+            }
+        }
     }
 
     #[test]

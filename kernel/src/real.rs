@@ -101,6 +101,13 @@ pub trait Real:
             other
         }
     }
+    /// `self * widen`, for the slab tests' relative widening. Fixed point multiplies by a
+    /// power of two (its widening is four steps) with a rounding shift, bit for bit the
+    /// product, which soft 64-bit arithmetic makes dear on a Cortex-M0.
+    #[inline]
+    fn times_widen(self, widen: Self) -> Self {
+        self * widen
+    }
     /// `if self < other { self } else { other }`; see [`Real::max_fast`].
     #[inline]
     fn min_fast(self, other: Self) -> Self {
@@ -717,29 +724,39 @@ fn slab4_generic<R: Real>(
     t_max: R,
     widen: R,
 ) -> ([R; 4], u8) {
+    // Fixed point rounds by absolute steps: the triangle test's sheared ray can stand a few
+    // steps per unit of distance away from the ray the box test sees, which the reciprocal
+    // of a small direction component magnifies in t. Grow the box by that much (floats'
+    // errors are relative and covered by `widen`).
+    let magnify = [0, 1, 2].map(|a| inv[a].abs() * R::BOX_SLACK);
     let mut t0 = [R::ZERO; 4];
-    let mut t1 = [t_max; 4];
-    for axis in 0..3 {
-        // Fixed point rounds by absolute steps: the triangle test's sheared ray can stand a
-        // few steps per unit of distance away from the ray the box test sees, which the
-        // reciprocal of a small direction component magnifies in t. Grow the box by that
-        // much (floats' errors are relative and covered by `widen`).
-        let magnify = inv[axis].abs() * R::BOX_SLACK;
-        for k in 0..4 {
+    let mut mask = 0u8;
+    // Lane by lane, axis by axis, and a lane stops at the first axis that empties its
+    // interval (the interval only shrinks, so the mask is the same): empty slots and missed
+    // boxes cost one axis, not three, where each product is soft 64-bit arithmetic.
+    for k in 0..4 {
+        let (mut lo, mut hi) = (R::ZERO, t_max);
+        let mut met = true;
+        for axis in 0..3 {
             let tn = (near[axis][k] - origin[axis]) * inv[axis];
             let tf = (far[axis][k] - origin[axis]) * inv[axis];
             let slack = if R::PRESCALE_LENGTHS {
-                (R::from_i32(4) + tf.abs() * R::TWO) * magnify
+                // |tf| + |tf| is |tf| * 2 bit for bit (saturating either way) without a
+                // multiplication.
+                let a = tf.abs();
+                (R::from_i32(4) + (a + a)) * magnify[axis]
             } else {
                 R::ZERO
             };
-            t0[k] = t0[k].max_fast(tn - slack);
-            t1[k] = t1[k].min_fast(tf + tf.abs() * widen + slack);
+            lo = lo.max_fast(tn - slack);
+            hi = hi.min_fast(tf + tf.abs().times_widen(widen) + slack);
+            if !(lo <= hi) {
+                met = false;
+                break;
+            }
         }
-    }
-    let mut mask = 0u8;
-    for k in 0..4 {
-        if t0[k] <= t1[k] {
+        t0[k] = lo;
+        if met {
             mask |= 1 << k;
         }
     }
