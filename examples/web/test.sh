@@ -23,7 +23,13 @@ echo "== wasm modules (one per precision)"
 for p in f32 fixed; do
   (cd "$here/wasm" && cargo build --release -q --no-default-features --features "$p")
   cp "$here/wasm/target/wasm32-unknown-unknown/release/strahl_wasm.wasm" "$build/strahl-$p.wasm"
-  echo "strahl-$p.wasm: $(stat -c %s "$build/strahl-$p.wasm") bytes"
+  size=$(stat -c %s "$build/strahl-$p.wasm")
+  echo "strahl-$p.wasm: $size bytes"
+  # The embedding target: each module within 64 KiB.
+  if (( size > 65536 )); then
+    echo "strahl-$p.wasm is $size bytes, over 64 KiB (65536)" >&2
+    exit 1
+  fi
 done
 
 echo "== host: scene pack and reference renders"

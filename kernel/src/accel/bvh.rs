@@ -246,9 +246,15 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
         }
         if mid == 0 || mid == count {
             mid = count / 2;
-            let (l, r) = slice.split_at(mid);
-            left_box = l.iter().fold(Aabb::EMPTY, |a, &p| a.union(bounds_of(p)));
-            right_box = r.iter().fold(Aabb::EMPTY, |a, &p| a.union(bounds_of(p)));
+            (left_box, right_box) = (Aabb::EMPTY, Aabb::EMPTY);
+            for (i, &p) in slice.iter().enumerate() {
+                let side = if i < mid {
+                    &mut left_box
+                } else {
+                    &mut right_box
+                };
+                *side = side.union(bounds_of(p));
+            }
         }
         let left = used as u32;
         used += 2;
