@@ -12,6 +12,8 @@ pub const MAX_DEPTH: usize = 48;
 const BINS: usize = 12;
 /// Most primitives a leaf holds when the SAH does not ask for fewer (triangles).
 pub const MAX_LEAF: usize = 4;
+/// Above this many primitives a node that no SAH split separates is split at the median.
+const FORCED_SPLIT: usize = 64;
 
 /// One node: an interior node (`count == 0`, children at `first` and `first + 1`) or a leaf
 /// (`count` primitives from `first` in the order array).
@@ -225,7 +227,13 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
         }
         // Traversal costs about one box per node against one primitive test per leaf entry.
         let leaf_cost = area(&bounds) * count as f64;
-        if split.bin == 0 || (split.cost + area(&bounds) >= leaf_cost && count <= 2 * max_leaf) {
+        // Primitives that no bin separates (all centroids in one place) still split at the
+        // median above FORCED_SPLIT, so leaves stay small enough for wide nodes' counts.
+        let forced = split.bin == 0 && count > FORCED_SPLIT;
+        if !forced
+            && (split.bin == 0
+                || (split.cost + area(&bounds) >= leaf_cost && count <= 2 * max_leaf))
+        {
             make_leaf(nodes);
             continue;
         }
@@ -351,6 +359,21 @@ mod tests {
                         unit_box(x * 3.0, y * 2.0, z, 0.4)
                     });
                     assert!(build_and_check(&boxes) <= MAX_LEAF);
+                }
+
+                #[test]
+                fn primitives_in_one_place_still_make_small_leaves() {
+                    // 300 copies of one box: no bin separates them, so the builder splits at
+                    // the median until leaves hold at most FORCED_SPLIT (a leaf of 70 000
+                    // would not fit a wide node's count).
+                    let boxes = [unit_box(1.0, 2.0, 3.0, 0.5); 300];
+                    let mut order: [u32; 300] = core::array::from_fn(|i| i as u32);
+                    let mut nodes = [BvhNode::<R>::default(); 599];
+                    let used = build(|p| boxes[p as usize], &mut order, &mut nodes).expect("build");
+                    let mut seen = [0u32; 300];
+                    let largest = walk(&nodes[..used], &order, &boxes, 0, &mut seen);
+                    assert!(seen.iter().all(|&k| k == 1));
+                    assert!(largest <= FORCED_SPLIT, "{largest}");
                 }
 
                 #[test]
