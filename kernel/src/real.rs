@@ -740,16 +740,16 @@ fn slab4_generic<R: Real>(
         for axis in 0..3 {
             let tn = (near[axis][k] - origin[axis]) * inv[axis];
             let tf = (far[axis][k] - origin[axis]) * inv[axis];
+            let a = tf.abs();
             let slack = if R::PRESCALE_LENGTHS {
                 // |tf| + |tf| is |tf| * 2 bit for bit (saturating either way) without a
                 // multiplication.
-                let a = tf.abs();
                 (R::from_i32(4) + (a + a)) * magnify[axis]
             } else {
                 R::ZERO
             };
             lo = lo.max_fast(tn - slack);
-            hi = hi.min_fast(tf + tf.abs().times_widen(widen) + slack);
+            hi = hi.min_fast(tf + a.times_widen(widen) + slack);
             if !(lo <= hi) {
                 met = false;
                 break;

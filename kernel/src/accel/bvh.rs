@@ -68,9 +68,14 @@ impl Split {
     /// The bin of a primitive's centroid along the split's axis.
     #[inline]
     fn bin_of<R: Real>(&self, b: &Aabb<R>) -> usize {
-        let c = b.centre().axis(self.axis).to_f64();
-        (((c - self.lo) * self.scale) as usize).min(BINS - 1)
+        bin(b.centre().axis(self.axis).to_f64(), self.lo, self.scale)
     }
+}
+
+/// The bin of centroid coordinate `c` for bins from `lo`, `scale` bins per unit.
+#[inline]
+fn bin(c: f64, lo: f64, scale: f64) -> usize {
+    (((c - lo) * scale) as usize).min(BINS - 1)
 }
 
 /// Bins along all three axes in one pass over the primitives (each box is fetched once) and
@@ -99,7 +104,7 @@ fn best_split<R: Real, F: Fn(u32) -> Aabb<R>>(
         let b = bounds_of(p);
         let c = b.centre();
         for axis in 0..3 {
-            let i = (((c.axis(axis).to_f64() - lo[axis]) * scale[axis]) as usize).min(BINS - 1);
+            let i = bin(c.axis(axis).to_f64(), lo[axis], scale[axis]);
             if let (Some(bb), Some(bc)) = (bin_bounds[axis].get_mut(i), bin_count[axis].get_mut(i))
             {
                 *bb = bb.union(b);
