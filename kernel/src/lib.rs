@@ -46,6 +46,10 @@
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic,))]
 
+// Only for the hardware square root of the `std` feature (see math.rs).
+#[cfg(feature = "std")]
+extern crate std;
+
 pub mod accel;
 pub mod camera;
 pub mod error;

@@ -2,15 +2,32 @@
 //! are bit-identical on every target, with or without std (glam's `src/f32/math.rs` does the
 //! same).
 
-/// Square root of an `f32`.
+/// Square root of an `f32`. IEEE 754 makes the square root correctly rounded, so the
+/// instruction std calls (`sqrtss` on x86_64) and libm's software loop give the same bits;
+/// the `std` feature picks the instruction, which perf measured at 8.6 % of a whitted render
+/// in the software loop.
 #[inline]
 pub fn sqrtf(x: f32) -> f32 {
-    libm::sqrtf(x)
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrtf(x)
+    }
 }
-/// Square root of an `f64`.
+/// Square root of an `f64` (as [`sqrtf`]).
 #[inline]
 pub fn sqrt(x: f64) -> f64 {
-    libm::sqrt(x)
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrt(x)
+    }
 }
 /// Floor of an `f32`, bit for bit `libm::floorf` (tested against it) in a handful of
 /// instructions: below 2^23 in magnitude a truncating conversion and one correction give it,
@@ -186,6 +203,46 @@ mod tests {
         let small = patterns(n).map(|b| (b as i64) as f64 / 1e6);
         for x in edges.into_iter().chain(random).chain(small) {
             assert_eq!(floor(x).to_bits(), libm::floor(x).to_bits(), "{x:e}");
+        }
+    }
+
+    /// The square roots the kernel uses are libm's bit for bit, with or without `std` (the
+    /// positive inputs it takes them of, plus the edges; NaN only needs to stay NaN).
+    #[test]
+    fn square_roots_are_libm_bit_for_bit() {
+        let n = if cfg!(miri) { 2_000 } else { 1_000_000 };
+        let edges32 = [
+            0.0f32,
+            1.0,
+            2.0,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+            1e-45,
+            f32::INFINITY,
+        ];
+        let random32 = patterns(n).map(|b| f32::from_bits(b as u32 & 0x7fff_ffff));
+        for x in edges32.into_iter().chain(random32) {
+            let (got, want) = (sqrtf(x), libm::sqrtf(x));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{x:e}"
+            );
+        }
+        let edges64 = [
+            0.0f64,
+            2.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+        ];
+        let random64 = patterns(n).map(|b| f64::from_bits(b & 0x7fff_ffff_ffff_ffff));
+        for x in edges64.into_iter().chain(random64) {
+            let (got, want) = (sqrt(x), libm::sqrt(x));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{x:e}"
+            );
         }
     }
 }
