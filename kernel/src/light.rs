@@ -61,6 +61,9 @@ pub trait Illuminate<R: Real> {
 }
 
 impl<R: Real> Illuminate<R> for Light<R> {
+    // Forced inline on the desktop targets for the reason given at `Object::surface` (the
+    // loads of the returned sample stalled: 9 % of a plain render).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     fn illuminate(&self, point: Vec3<R>) -> Option<LightSample<R>> {
         let (position, cone) = match self.kind {
             LightKind::Directional { direction } => {

@@ -168,6 +168,10 @@ impl<R: Real> Object<R> {
 
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
     /// parameter `hit_t`; `FULL` as in [`Intersect::intersect_with`].
+    // Forced inline on the desktop targets: called, it returns the record through memory
+    // written in pieces and read back wider, and the stalled loads after the call were 13 % of
+    // a plain render (perf annotate).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     pub fn surface<const FULL: bool>(
         &self,
         meshes: &[Mesh<'_, R>],
