@@ -183,45 +183,66 @@ impl<R: Real> Object<R> {
             return self.shape_surface::<FULL>(meshes, ray, c);
         };
         let (local_ray, _) = Self::to_object(t, ray.origin, ray.direction, ray.t_max)?;
-        let mut h = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
+        // Taken apart field by field: moved whole, the record was copied through memory in
+        // wider pieces than the shape wrote it in, and the stalled loads were 12 % of a plain
+        // render (perf annotate).
+        let Hit {
+            t: local_t,
+            point: local_point,
+            normal: local_normal,
+            shading_normal: local_shading,
+            uv,
+            tangent: local_tangent,
+            local,
+            material,
+            error: local_error,
+        } = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
+        let point = t.point(local_point);
+        // Without FULL nothing reads the error bound (as in the shapes).
+        let error = if FULL {
+            t.point_error(local_point, local_error)
+        } else {
+            local_error
+        };
         if t.is_translation() {
-            // A translation moves the point and nothing else: directions stay unit. The
-            // record is changed in place: rebuilt, it would be copied through memory.
-            if FULL {
-                h.error = t.point_error(h.point, h.error);
-            }
-            h.point = t.point(h.point);
-            return Some(h);
+            // A translation moves the point and nothing else: directions stay unit.
+            return Some(Hit {
+                t: local_t,
+                point,
+                normal: local_normal,
+                shading_normal: local_shading,
+                uv,
+                tangent: local_tangent,
+                local,
+                material,
+                error,
+            });
         }
-        let point = t.point(h.point);
-        let normal = t.normal(h.normal).normalize()?;
+        let normal = t.normal(local_normal).normalize()?;
         // Quadrics shade with their geometric normal: reuse it instead of transforming and
         // normalising the same vector twice.
-        let shading_normal = if h.shading_normal == h.normal {
+        let shading_normal = if local_shading == local_normal {
             normal
         } else {
-            t.normal(h.shading_normal).normalize_or(normal)
+            t.normal(local_shading).normalize_or(normal)
         };
-        // Without FULL nothing reads the tangent or the error bound (as in the shapes).
-        let (tangent, error) = if FULL {
-            (
-                t.vector(h.tangent)
-                    .normalize()
-                    .unwrap_or_else(|| normal.orthonormal_basis().0),
-                t.point_error(h.point, h.error),
-            )
+        // Without FULL nothing reads the tangent.
+        let tangent = if FULL {
+            t.vector(local_tangent)
+                .normalize()
+                .unwrap_or_else(|| normal.orthonormal_basis().0)
         } else {
-            (h.tangent, h.error)
+            local_tangent
         };
         Some(Hit {
             t: hit_t,
             point,
             normal,
             shading_normal,
-            uv: h.uv,
+            uv,
             tangent,
-            local: h.local,
-            material: h.material,
+            local,
+            material,
             error,
         })
     }
