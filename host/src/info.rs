@@ -60,6 +60,7 @@ pub fn summary(s: &LoadedScene) -> Result<String, Error> {
         ("reflection", f.reflection),
         ("refraction", f.refraction),
         ("maps", f.maps),
+        ("surface-coords", f.surface_coords),
         ("specular", f.specular),
         ("spot-lights", f.spot_lights),
         ("meshes", f.meshes),

@@ -180,6 +180,34 @@ pub fn validate<R: Real>(maps: &[Map<'_, R>]) -> Result<(), Error> {
     Ok(())
 }
 
+/// Which maps read surface coordinates, directly (bitmaps, UV checkers) or through a map they
+/// are built of, as a bit set over map indices. One pass in index order suffices because a
+/// map only uses earlier maps ([`validate`]); indices past [`MAX_MAPS`] read as set.
+pub(crate) fn coords_readers<R: Real>(maps: &[Map<'_, R>]) -> [u32; MAX_MAPS / 32] {
+    let mut set = [0u32; MAX_MAPS / 32];
+    let has = reads_coords;
+    for (i, m) in maps.iter().enumerate().take(MAX_MAPS) {
+        let reads = match *m {
+            Map::Solid(_) => false,
+            Map::Bitmap { .. } => true,
+            Map::Checker {
+                even, odd, space, ..
+            } => space == CheckerSpace::Uv || has(&set, even) || has(&set, odd),
+            Map::Mix { a, b, amount } => has(&set, a) || has(&set, b) || has(&set, amount),
+        };
+        if let (true, Some(w)) = (reads, set.get_mut(i / 32)) {
+            *w |= 1 << (i % 32);
+        }
+    }
+    set
+}
+
+/// Whether map `index` reads surface coordinates, given [`coords_readers`]' set.
+pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
+    set.get(index as usize / 32)
+        .is_none_or(|w| w & (1 << (index % 32)) != 0)
+}
+
 /// The colour of map `index` at `ctx`; black for an index past the array.
 pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Color<R> {
     let Some(map) = maps.get(index as usize) else {

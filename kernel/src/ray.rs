@@ -49,6 +49,20 @@ impl<R: Real> Ray<R> {
     }
 }
 
+/// How much of a hit record a caller reads: the `DETAIL` of
+/// [`Intersect::surface`](crate::shape::Intersect::surface). Each level includes the ones
+/// below it, and the renderer picks the lowest its scene needs (DESIGN §5).
+pub mod detail {
+    /// Point, normals and the object-space point: enough to shade with constants and solid
+    /// maps.
+    pub const GEOMETRY: u8 = 0;
+    /// And the point's error bound, which spawned rays (shadows, reflection, refraction)
+    /// start from.
+    pub const SPAWN: u8 = 1;
+    /// And the surface coordinates and tangent, which UV maps and bump maps read.
+    pub const FULL: u8 = 2;
+}
+
 /// What a shape reports about the closest hit of a ray (in the space the ray was given in).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit<R> {

@@ -6,7 +6,7 @@ use crate::light::Illuminate;
 use crate::map::{self, MapContext};
 use crate::material::{Material, Model};
 use crate::optics::{reflect, refract, schlick};
-use crate::ray::{Hit, Ray};
+use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
 use crate::scene::Scene;
 use crate::vec::{Color, Vec3};
@@ -43,15 +43,17 @@ const MAX_SHADOW_LAYERS: usize = 16;
 
 /// The tracer, specialised at compile time for what a scene uses (DESIGN §5): without
 /// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
-/// runs, and without `FULL` hits skip surface coordinates, tangents and error bounds (needed
+/// runs, and `DETAIL` (a [`detail`] level) says which parts of a hit record are filled:
+/// surface coordinates and tangents only for UV and bump maps, error bounds only for spawned
+/// rays (needed
 /// only by maps and by spawned rays). All flags on is the general renderer.
-struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool> {
+struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,
 }
 
-impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool>
-    Tracer<'s, 'a, R, SHADOWS, SECONDARY, FULL>
+impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
+    Tracer<'s, 'a, R, SHADOWS, SECONDARY, DETAIL>
 {
     /// The fraction of the light that reaches through (1 where nothing blocks).
     fn shadow(&mut self, origin: Vec3<R>, direction: Vec3<R>, distance: R) -> Color<R> {
@@ -110,7 +112,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
     /// Traces a ray; returns linear colour and whether it hit anything.
     fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R) -> (Color<R>, bool) {
         let scene = self.scene;
-        let Some((hit, object)) = scene.intersect_with::<FULL>(ray) else {
+        let Some((hit, object)) = scene.intersect_with::<DETAIL>(ray) else {
             return (scene.settings.background, false);
         };
         let Some(m) = self.material_of(&hit, object) else {
@@ -124,9 +126,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
         } else {
             (-hit.normal, -hit.shading_normal)
         };
-        // Without FULL the scene has no maps, every slot is a constant and nothing reads the
+        // At GEOMETRY the scene has no maps, every slot is a constant and nothing reads the
         // context: zeros spare copying the hit's coordinates.
-        let ctx = if FULL {
+        let ctx = if DETAIL >= detail::SPAWN {
             MapContext {
                 local: hit.local,
                 uv: hit.uv,
@@ -138,7 +140,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bo
             }
         };
         let maps = scene.maps;
-        if let (true, Some(b)) = (FULL, m.bump) {
+        if let (true, Some(b)) = (DETAIL >= detail::FULL, m.bump) {
             n = bump(maps, b.map, b.strength, &hit, &ctx, n);
         }
         let v = -d;
@@ -310,13 +312,26 @@ pub fn render_tile<R: Real>(
         let f = scene.features;
         let shadows = f.shadows;
         let secondary = f.reflection || f.refraction;
-        let full = f.maps || shadows || secondary;
-        match (shadows, secondary, full) {
-            (false, false, false) => render_with::<R, false, false, false>(scene, tile, frame),
-            (false, false, true) => render_with::<R, false, false, true>(scene, tile, frame),
-            (true, false, _) => render_with::<R, true, false, true>(scene, tile, frame),
-            (false, true, _) => render_with::<R, false, true, true>(scene, tile, frame),
-            (true, true, _) => render_with::<R, true, true, true>(scene, tile, frame),
+        let level = if f.surface_coords {
+            detail::FULL
+        } else if f.maps || shadows || secondary {
+            detail::SPAWN
+        } else {
+            detail::GEOMETRY
+        };
+        const G: u8 = detail::GEOMETRY;
+        const S: u8 = detail::SPAWN;
+        const F: u8 = detail::FULL;
+        match (shadows, secondary, level) {
+            (false, false, G) => render_with::<R, false, false, G>(scene, tile, frame),
+            (false, false, S) => render_with::<R, false, false, S>(scene, tile, frame),
+            (false, false, _) => render_with::<R, false, false, F>(scene, tile, frame),
+            (true, false, F) => render_with::<R, true, false, F>(scene, tile, frame),
+            (true, false, _) => render_with::<R, true, false, S>(scene, tile, frame),
+            (false, true, F) => render_with::<R, false, true, F>(scene, tile, frame),
+            (false, true, _) => render_with::<R, false, true, S>(scene, tile, frame),
+            (true, true, F) => render_with::<R, true, true, F>(scene, tile, frame),
+            (true, true, _) => render_with::<R, true, true, S>(scene, tile, frame),
         }
     }
     #[cfg(not(feature = "specialize"))]
@@ -332,10 +347,10 @@ pub fn render_tile_general<R: Real>(
     tile: Tile,
     frame: &mut FrameMut<'_>,
 ) -> Result<RayCounts, Error> {
-    render_with::<R, true, true, true>(scene, tile, frame)
+    render_with::<R, true, true, { detail::FULL }>(scene, tile, frame)
 }
 
-fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: bool>(
+fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>(
     scene: &Scene<'_, R>,
     tile: Tile,
     frame: &mut FrameMut<'_>,
@@ -356,7 +371,7 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const FULL: 
     };
     let n = scene.settings.samples_per_axis as i32;
     let inv_count = R::ONE / R::from_i32(n * n);
-    let mut tracer = Tracer::<'_, '_, R, SHADOWS, SECONDARY, FULL> {
+    let mut tracer = Tracer::<'_, '_, R, SHADOWS, SECONDARY, DETAIL> {
         scene,
         counts: RayCounts::default(),
     };

@@ -7,7 +7,7 @@ use crate::error::Error;
 use crate::light::{Light, LightKind};
 use crate::map::{self, Map};
 use crate::material::Material;
-use crate::ray::{Hit, Ray};
+use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
 use crate::shape::{inverse_direction, Aabb, Candidate, Intersect, Mesh, Shape};
 use crate::transform::Transform;
@@ -67,21 +67,21 @@ impl<R: Real> Object<R> {
     #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
-    fn shape_surface<const FULL: bool>(
+    fn shape_surface<const DETAIL: u8>(
         &self,
         meshes: &[Mesh<'_, R>],
         ray: &Ray<R>,
         c: &Candidate<R>,
     ) -> Option<Hit<R>> {
         match &self.shape {
-            Shape::Plane(s) => s.surface::<FULL>(ray, c),
-            Shape::Sphere(s) => s.surface::<FULL>(ray, c),
-            Shape::Cylinder(s) => s.surface::<FULL>(ray, c),
-            Shape::Ellipsoid(s) => s.surface::<FULL>(ray, c),
-            Shape::Box(s) => s.surface::<FULL>(ray, c),
-            Shape::Disk(s) => s.surface::<FULL>(ray, c),
+            Shape::Plane(s) => s.surface::<DETAIL>(ray, c),
+            Shape::Sphere(s) => s.surface::<DETAIL>(ray, c),
+            Shape::Cylinder(s) => s.surface::<DETAIL>(ray, c),
+            Shape::Ellipsoid(s) => s.surface::<DETAIL>(ray, c),
+            Shape::Box(s) => s.surface::<DETAIL>(ray, c),
+            Shape::Disk(s) => s.surface::<DETAIL>(ray, c),
             #[cfg(feature = "meshes")]
-            Shape::Mesh(i) => meshes.get(*i as usize)?.surface::<FULL>(ray, c),
+            Shape::Mesh(i) => meshes.get(*i as usize)?.surface::<DETAIL>(ray, c),
             #[cfg(not(feature = "meshes"))]
             Shape::Mesh(_) => None,
         }
@@ -120,17 +120,17 @@ impl<R: Real> Object<R> {
 
     /// The closest hit in world space.
     pub fn intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
-        self.intersect_with::<true>(meshes, ray)
+        self.intersect_with::<{ detail::FULL }>(meshes, ray)
     }
 
-    /// The closest hit in world space; `FULL` as in [`Intersect::intersect_with`].
-    pub fn intersect_with<const FULL: bool>(
+    /// The closest hit in world space; `DETAIL` as in [`Intersect::intersect_with`].
+    pub fn intersect_with<const DETAIL: u8>(
         &self,
         meshes: &[Mesh<'_, R>],
         ray: &Ray<R>,
     ) -> Option<Hit<R>> {
         let (t, c) = self.nearest(meshes, ray)?;
-        self.surface::<FULL>(meshes, ray, t, &c)
+        self.surface::<DETAIL>(meshes, ray, t, &c)
     }
 
     /// The closest crossing in world space: its world `t` and the shape's candidate (in object
@@ -167,12 +167,12 @@ impl<R: Real> Object<R> {
     }
 
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
-    /// parameter `hit_t`; `FULL` as in [`Intersect::intersect_with`].
+    /// parameter `hit_t`; `DETAIL` as in [`Intersect::intersect_with`].
     // Forced inline on the desktop targets: called, it returns the record through memory
     // written in pieces and read back wider, and the stalled loads after the call were 13 % of
     // a plain render (perf annotate).
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
-    pub fn surface<const FULL: bool>(
+    pub fn surface<const DETAIL: u8>(
         &self,
         meshes: &[Mesh<'_, R>],
         ray: &Ray<R>,
@@ -180,7 +180,7 @@ impl<R: Real> Object<R> {
         c: &Candidate<R>,
     ) -> Option<Hit<R>> {
         let Some(t) = &self.transform else {
-            return self.shape_surface::<FULL>(meshes, ray, c);
+            return self.shape_surface::<DETAIL>(meshes, ray, c);
         };
         let (local_ray, _) = Self::to_object(t, ray.origin, ray.direction, ray.t_max)?;
         // Taken apart field by field: moved whole, the record was copied through memory in
@@ -196,10 +196,10 @@ impl<R: Real> Object<R> {
             local,
             material,
             error: local_error,
-        } = self.shape_surface::<FULL>(meshes, &local_ray, c)?;
+        } = self.shape_surface::<DETAIL>(meshes, &local_ray, c)?;
         let point = t.point(local_point);
-        // Without FULL nothing reads the error bound (as in the shapes).
-        let error = if FULL {
+        // Below SPAWN nothing reads the error bound (as in the shapes).
+        let error = if DETAIL >= detail::SPAWN {
             t.point_error(local_point, local_error)
         } else {
             local_error
@@ -226,8 +226,8 @@ impl<R: Real> Object<R> {
         } else {
             t.normal(local_shading).normalize_or(normal)
         };
-        // Without FULL nothing reads the tangent.
-        let tangent = if FULL {
+        // Below FULL nothing reads the tangent.
+        let tangent = if DETAIL >= detail::FULL {
             t.vector(local_tangent)
                 .normalize()
                 .unwrap_or_else(|| normal.orthonormal_basis().0)
@@ -389,6 +389,8 @@ pub struct Features {
     pub refraction: bool,
     /// Some material reads a map.
     pub maps: bool,
+    /// Some material reads surface coordinates or a tangent (a UV map, or a bump map).
+    pub surface_coords: bool,
     /// Some material has a specular term.
     pub specular: bool,
     /// There is a spot light.
@@ -519,6 +521,11 @@ impl<'a, R: Real> Scene<'a, R> {
             ..Features::default()
         };
         // Only materials something uses count: a scene file's unused library costs nothing.
+        let uv_maps = map::coords_readers(maps);
+        let reads_uv = |slot: &crate::material::Slot<R>| match slot {
+            crate::material::Slot::Map(i) => map::reads_coords(&uv_maps, *i),
+            crate::material::Slot::Color(_) => false,
+        };
         let mut mark = |index: u16| {
             if let Some(m) = materials.get(index as usize) {
                 f.reflection |= m.reflection != Color::ZERO;
@@ -527,6 +534,11 @@ impl<'a, R: Real> Scene<'a, R> {
                     || m.diffuse.is_map()
                     || m.specular.is_map()
                     || m.emissive.is_map()
+                    || m.bump.is_some();
+                f.surface_coords |= reads_uv(&m.ambient)
+                    || reads_uv(&m.diffuse)
+                    || reads_uv(&m.specular)
+                    || reads_uv(&m.emissive)
                     || m.bump.is_some();
                 f.specular |= m.model != crate::material::Model::Lambert && !m.specular.is_black();
             }
@@ -646,19 +658,19 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// The closest hit along `ray` and the index of the object hit.
     pub fn intersect(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
-        self.intersect_with::<true>(ray)
+        self.intersect_with::<{ detail::FULL }>(ray)
     }
 
-    /// [`Scene::intersect`]; `FULL` as in [`Intersect::intersect_with`]. The search carries
+    /// [`Scene::intersect`]; `DETAIL` as in [`Intersect::intersect_with`]. The search carries
     /// each object's [`Candidate`] and builds the hit record once, for the nearest.
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
-    pub fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
+    pub fn intersect_with<const DETAIL: u8>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
         let (t, c, i) = self.nearest(ray)?;
         let h = self
             .objects
             .get(i)?
-            .surface::<FULL>(self.meshes, ray, t, &c)?;
+            .surface::<DETAIL>(self.meshes, ray, t, &c)?;
         Some((h, i))
     }
 
@@ -827,6 +839,62 @@ mod tests {
                         samples_per_axis: 1,
                         max_depth: 1,
                     }
+                }
+
+                #[test]
+                fn only_uv_and_bump_maps_ask_for_surface_coordinates() {
+                    use crate::map::CheckerSpace;
+                    use crate::material::{Bump, Slot};
+                    let objects = [Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::<R>::ZERO, R::ONE)),
+                        0,
+                    )];
+                    let checker = |space| Map::Checker {
+                        even: 0,
+                        odd: 1,
+                        scale: R::ONE,
+                        space,
+                    };
+                    let maps = [
+                        Map::Solid(Vec3::<R>::ONE),
+                        Map::Solid(Vec3::ZERO),
+                        checker(CheckerSpace::Solid),
+                        checker(CheckerSpace::Uv),
+                        Map::Mix {
+                            a: 2,
+                            b: 0,
+                            amount: 1,
+                        },
+                        // A solid checker of a UV checker reads UV through its cells.
+                        Map::Checker {
+                            even: 3,
+                            odd: 0,
+                            scale: R::ONE,
+                            space: CheckerSpace::Solid,
+                        },
+                    ];
+                    let features = |slot: Option<u16>, bump: Option<u16>| {
+                        let mut m = Material::matte(Vec3::ONE);
+                        if let Some(i) = slot {
+                            m.specular = Slot::Map(i);
+                        }
+                        m.bump = bump.map(|map| Bump {
+                            map,
+                            strength: R::ONE,
+                        });
+                        let ms = [m];
+                        let f = Scene::new(&objects, &[], &ms, &maps, &[], settings())
+                            .expect("scene")
+                            .features();
+                        (f.maps, f.surface_coords)
+                    };
+                    assert_eq!(features(None, None), (false, false));
+                    assert_eq!(features(Some(0), None), (true, false));
+                    assert_eq!(features(Some(2), None), (true, false));
+                    assert_eq!(features(Some(3), None), (true, true));
+                    assert_eq!(features(Some(4), None), (true, false));
+                    assert_eq!(features(Some(5), None), (true, true));
+                    assert_eq!(features(None, Some(2)), (true, true));
                 }
 
                 #[test]

@@ -69,7 +69,7 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
         })
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
         let (axis, positive) = ((c.part / 2) as usize, c.part % 2 == 1);
         let point = ray.at(t);
@@ -88,7 +88,7 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
                 Vec3::new(s, R::ZERO, R::ZERO),
             ),
         };
-        Some(surface_hit::<R, FULL>(ray, t, normal, point, || {
+        Some(surface_hit::<R, DETAIL>(ray, t, normal, point, || {
             let size = self.max - self.min;
             let rel = point - self.min;
             let frac = |a: usize| {

@@ -86,7 +86,7 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
         })
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
         let part = match c.part {
             0 => Part::Side,
@@ -103,7 +103,7 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
             Part::Top => Vec3::Y,
             Part::Bottom => -Vec3::Y,
         };
-        Some(surface_hit::<R, FULL>(
+        Some(surface_hit::<R, DETAIL>(
             ray,
             t,
             normal,

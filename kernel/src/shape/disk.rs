@@ -59,10 +59,10 @@ impl<R: Real> Intersect<R> for Disk<R> {
         })
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let (t, [u, v, _]) = (c.t, c.coords);
         let point = ray.at(t);
-        Some(surface_hit::<R, FULL>(
+        Some(surface_hit::<R, DETAIL>(
             ray,
             t,
             self.normal,

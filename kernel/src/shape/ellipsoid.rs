@@ -50,14 +50,14 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
         self.root(ray).map(Candidate::at)
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
         let point = ray.at(t);
         let unit = point.hadamard(self.inv_radii);
         // The gradient of x^2/a^2 + ...: the point divided by the squared radii.
         let normal = unit.hadamard(self.inv_radii).normalize_or(Vec3::Y);
         let sphere_dir = unit.normalize_or(Vec3::Y);
-        Some(surface_hit::<R, FULL>(ray, t, normal, point, || {
+        Some(surface_hit::<R, DETAIL>(ray, t, normal, point, || {
             (spherical_uv(sphere_dir), around_y_tangent(point))
         }))
     }

@@ -5,7 +5,7 @@ use super::{inverse_direction, point_error, Aabb, Candidate, Intersect};
 use crate::accel::bvh::{self, BvhNode};
 use crate::accel::wide::{self, Bvh4Node};
 use crate::error::Error;
-use crate::ray::{Hit, Ray};
+use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
 
@@ -442,7 +442,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         )
     }
 
-    fn hit_from<const FULL: bool>(
+    fn hit_from<const DETAIL: u8>(
         &self,
         ray: &Ray<R>,
         t: R,
@@ -473,12 +473,9 @@ impl<'a, R: Real> Mesh<'a, R> {
             }
             _ => normal,
         };
-        let uvs = if FULL {
-            (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2))
-        } else {
-            (None, None, None)
-        };
+        let uvs = (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2));
         let (uv, tangent) = match uvs {
+            _ if DETAIL < detail::FULL => ([R::ZERO; 2], Vec3::ZERO),
             (Some(&t0), Some(&t1), Some(&t2)) => {
                 let uv = [
                     t0[0] * bary[0] + t1[0] * bary[1] + t2[0] * bary[2],
@@ -516,7 +513,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             tangent,
             local: point,
             material: tri.material,
-            error: if FULL {
+            error: if DETAIL >= detail::SPAWN {
                 point_error(point, ray.origin)
             } else {
                 Vec3::ZERO
@@ -532,8 +529,8 @@ impl<R: Real> Intersect<R> for Mesh<'_, R> {
             .map(|(t, part, coords)| Candidate { t, part, coords })
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
-        self.hit_from::<FULL>(ray, c.t, c.part, c.coords)
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        self.hit_from::<DETAIL>(ray, c.t, c.part, c.coords)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.find(ray, true).is_some()

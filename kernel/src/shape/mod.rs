@@ -20,7 +20,7 @@ pub use plane::Plane;
 pub use sphere::Sphere;
 
 use crate::math;
-use crate::ray::{Hit, Ray};
+use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
 use crate::vec::Vec3;
 
@@ -111,18 +111,20 @@ pub trait Intersect<R: Real> {
     /// The closest crossing with `t` in (0, `ray.t_max`), if any, without the hit record.
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>>;
     /// The hit record of a candidate `nearest` returned for the same ray (`t_max` aside).
-    /// With `FULL` false the surface coordinates, tangent and error bound are left zero: a
+    /// `DETAIL` (a [`detail`] level) says which fields the caller reads; below
+    /// [`detail::SPAWN`] the error bound, below [`detail::FULL`] the surface coordinates and
+    /// tangent are left zero: a
     /// renderer that reads no maps and spawns no rays skips computing them.
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>>;
-    /// The closest hit with `t` in (0, `ray.t_max`), if any; `FULL` as in [`Self::surface`].
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>>;
+    /// The closest hit with `t` in (0, `ray.t_max`), if any; `DETAIL` as in [`Self::surface`].
     #[inline]
-    fn intersect_with<const FULL: bool>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect_with<const DETAIL: u8>(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let c = self.nearest(ray)?;
-        self.surface::<FULL>(ray, &c)
+        self.surface::<DETAIL>(ray, &c)
     }
     /// The closest hit with every field filled.
     fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
-        self.intersect_with::<true>(ray)
+        self.intersect_with::<{ detail::FULL }>(ray)
     }
     /// Whether anything is hit with `t` in (0, `ray.t_max`); may stop at the first hit found.
     fn occluded(&self, ray: &Ray<R>) -> bool {
@@ -164,10 +166,10 @@ pub(crate) fn point_error<R: Real>(p: Vec3<R>, origin: Vec3<R>) -> Vec3<R> {
 }
 
 /// The hit record every quadric and flat shape returns: the shading normal is the geometric
-/// one, and with `FULL` the surface coordinates and tangent (`surface`, evaluated only then)
-/// and the error bound of the point are filled in.
+/// one; from [`detail::SPAWN`] on the error bound of the point, and at [`detail::FULL`] the
+/// surface coordinates and tangent (`surface`, evaluated only then) are filled in.
 #[inline]
-pub(crate) fn surface_hit<R: Real, const FULL: bool>(
+pub(crate) fn surface_hit<R: Real, const DETAIL: u8>(
     ray: &Ray<R>,
     t: R,
     normal: Vec3<R>,
@@ -175,11 +177,15 @@ pub(crate) fn surface_hit<R: Real, const FULL: bool>(
     surface: impl FnOnce() -> ([R; 2], Vec3<R>),
 ) -> Hit<R> {
     let point = ray.at(t);
-    let (uv, tangent, error) = if FULL {
-        let (uv, tangent) = surface();
-        (uv, tangent, point_error(point, ray.origin))
+    let (uv, tangent) = if DETAIL >= detail::FULL {
+        surface()
     } else {
-        ([R::ZERO; 2], Vec3::ZERO, Vec3::ZERO)
+        ([R::ZERO; 2], Vec3::ZERO)
+    };
+    let error = if DETAIL >= detail::SPAWN {
+        point_error(point, ray.origin)
+    } else {
+        Vec3::ZERO
     };
     Hit {
         t,

@@ -49,10 +49,10 @@ impl<R: Real> Intersect<R> for Plane<R> {
         self.root(ray).map(Candidate::at)
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
         let point = ray.at(t);
-        Some(surface_hit::<R, FULL>(ray, t, self.normal, point, || {
+        Some(surface_hit::<R, DETAIL>(ray, t, self.normal, point, || {
             (
                 [point.dot(self.tangent), point.dot(self.bitangent)],
                 self.tangent,

@@ -46,12 +46,12 @@ impl<R: Real> Intersect<R> for Sphere<R> {
         self.root(ray).map(Candidate::at)
     }
     #[inline]
-    fn surface<const FULL: bool>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
         let point = ray.at(t);
         let local = point - self.centre;
         let normal = (local * (R::ONE / self.radius)).normalize_or(Vec3::Y);
-        Some(surface_hit::<R, FULL>(ray, t, normal, local, || {
+        Some(surface_hit::<R, DETAIL>(ray, t, normal, local, || {
             (spherical_uv(normal), around_y_tangent(normal))
         }))
     }
