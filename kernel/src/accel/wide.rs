@@ -6,6 +6,7 @@
 use crate::accel::bvh::{BvhNode, MAX_DEPTH};
 use crate::error::Error;
 use crate::real::Real;
+use crate::shape::Aabb;
 use crate::vec::Vec3;
 
 /// Marks an empty child slot.
@@ -164,6 +165,100 @@ fn set_child<R: Real>(
         node.leaf &= !(1 << s);
     }
     Ok(())
+}
+
+/// Most bounded objects a scene searches as a flat list of box groups ([`flat`]) instead of
+/// a tree. On desktop targets a walk's stack, sorting and pops cost more than testing every
+/// group (whitted 1.06-1.14x faster flat than as a tree of two nodes). Where a box test is
+/// dozens of soft-float calls the tree's skipped groups win instead (the Cortex-M0 took 12 %
+/// more instructions per pixel flat in f32), so other targets keep the tree.
+pub const FLAT_LIMIT: usize = if cfg!(any(target_arch = "x86_64", target_arch = "aarch64")) {
+    16
+} else {
+    0
+};
+
+/// Lays `order.len()` primitives out as groups of four leaf lanes (one primitive each, in
+/// `order`'s order) in `out`, for [`search_flat`]; `bounds(order[slot])` is each one's box.
+/// Returns the number of nodes used, `order.len()` divided by four and rounded up.
+pub fn flat<R: Real>(
+    bounds: impl Fn(u32) -> Aabb<R>,
+    order: &[u32],
+    out: &mut [Bvh4Node<R>],
+) -> Result<usize, Error> {
+    let groups = order.len().div_ceil(4);
+    let nodes = out.get_mut(..groups).ok_or(Error::StorageTooSmall)?;
+    for (g, node) in nodes.iter_mut().enumerate() {
+        *node = Bvh4Node::default();
+        for lane in 0..4 {
+            let slot = g * 4 + lane;
+            let Some(&p) = order.get(slot) else {
+                break;
+            };
+            let b = bounds(p);
+            for axis in 0..3 {
+                node.min[axis][lane] = b.min.axis(axis);
+                node.max[axis][lane] = b.max.axis(axis);
+            }
+            node.child[lane] = slot as u32;
+            node.count[lane] = 1;
+            node.leaf |= 1 << lane;
+        }
+    }
+    Ok(groups)
+}
+
+/// [`traverse`] over a flat list of groups from [`flat`]: every group's four boxes are
+/// tested against the ray's current interval, and the primitives of the boxes it enters are
+/// tested in order. Same contract and result as [`traverse`] (up to which of two primitives
+/// at exactly the same distance is reported), without a stack, sorting or pops.
+#[inline]
+pub fn search_flat<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
+    t_max: R,
+    any: bool,
+    mut test: F,
+) -> Option<T> {
+    let o = [origin.x, origin.y, origin.z];
+    let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
+    let neg = [inv[0] < R::ZERO, inv[1] < R::ZERO, inv[2] < R::ZERO];
+    let widen = R::EPSILON * R::from_i32(4);
+    let mut best = None;
+    let mut t_best = t_max;
+    for node in nodes {
+        let pick = |axis: usize| {
+            if neg[axis] {
+                (&node.max[axis], &node.min[axis])
+            } else {
+                (&node.min[axis], &node.max[axis])
+            }
+        };
+        let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+        let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
+        let mut lanes = mask & node.leaf;
+        while lanes != 0 {
+            let k = lanes.trailing_zeros() as usize & 3;
+            lanes &= lanes - 1;
+            // A hit in an earlier lane may have moved the interval's end before this box.
+            if t0[k] > t_best {
+                continue;
+            }
+            let Some(&p) = order.get(node.child[k] as usize) else {
+                continue;
+            };
+            if let Some((t, payload)) = test(p, t_best) {
+                t_best = t;
+                best = Some(payload);
+                if any {
+                    return best;
+                }
+            }
+        }
+    }
+    best
 }
 
 /// The lanes set in `mask`, near to far by `t` (ties in lane order), as a [`Lanes`] list, by

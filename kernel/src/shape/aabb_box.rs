@@ -24,6 +24,9 @@ impl<R: Real> AxisBox<R> {
     }
 
     /// The parameter and the face (axis, +1/-1) of the nearest crossing in (0, t_max).
+    // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
+    // ray through memory, written in pieces and read back wider (stalled loads).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, usize, bool)> {
         let inv = inverse_direction(ray.direction);
         let mut t_near = -R::MAX;

@@ -34,6 +34,9 @@ impl<R: Real> Cylinder<R> {
         }
     }
 
+    // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
+    // ray through memory, written in pieces and read back wider (stalled loads).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, Part)> {
         let o = ray.origin;
         let d = ray.direction;

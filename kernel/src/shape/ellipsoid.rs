@@ -26,6 +26,9 @@ impl<R: Real> Ellipsoid<R> {
         }
     }
 
+    // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
+    // ray through memory, written in pieces and read back wider (stalled loads).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         // Scale space so the ellipsoid is the unit sphere; the direction stops being unit, so
         // normalise it and convert the parameter back by its length.

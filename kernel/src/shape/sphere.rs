@@ -23,6 +23,9 @@ impl<R: Real> Sphere<R> {
         Sphere { centre, radius }
     }
 
+    // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
+    // ray through memory, written in pieces and read back wider (stalled loads).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         let f = ray.origin - self.centre;
         // b: the distance along the ray to the point nearest the centre.
