@@ -95,9 +95,9 @@ def main():
               f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {s['coherent_mrays_per_second'] / e['intersect8']:.2f} | "
               f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} |", flush=True)
 
-    print('\n## POV-Ray 3.7 trace time against strahl render (f32, medians)')
-    print('| scene | size | threads | POV-Ray trace s | Strahl render s | Strahl speed-up |')
-    print('|---|---|---|---|---|---|')
+    print('\n## POV-Ray 3.7 trace time against strahl render (f32; runs alternate, medians)')
+    print('| scene | size | threads | POV-Ray trace s | Strahl render s | Strahl speed-up | median of per-pair speed-ups |')
+    print('|---|---|---|---|---|---|---|')
     terrain_scene = os.path.join(OUT, 'strahl_terrain_1m.toml')
     with open(terrain_scene, 'w') as f:
         f.write(TERRAIN.replace('MESH', f'{OUT}/terrain_1m.obj'))
@@ -109,9 +109,15 @@ def main():
              ('whitted', os.path.join(ROOT, 'scenes', 'whitted.toml'), (2560, 1920))]
     for name, scene, size in cases:
         for threads in (1, 2):
-            p = povray(name, threads, size, runs)
-            s = strahl_render(scene, threads, size, runs)
-            print(f"| {name} | {size[0]}x{size[1]} | {threads} | {p:.3f} | {s:.3f} | {p / s:.2f}x |", flush=True)
+            # One run of each in turn: the shared machine's drift then hits both alike, and
+            # the ratio within each pair is the figure least moved by it.
+            ps, ss = [], []
+            for _ in range(runs):
+                ps.append(povray(name, threads, size, 1))
+                ss.append(strahl_render(scene, threads, size, 1))
+            p, s = statistics.median(ps), statistics.median(ss)
+            pair = statistics.median(a / b for a, b in zip(ps, ss))
+            print(f"| {name} | {size[0]}x{size[1]} | {threads} | {p:.3f} | {s:.3f} | {p / s:.2f}x | {pair:.2f}x |", flush=True)
 
     print('\n## Scaling (terrain meshes, strahl raybench, 1 thread)')
     print('| triangles | build s | build / (n log2 n) ns | ns per ray (single) | ns per ray / log2 n |')
@@ -125,22 +131,26 @@ def main():
         ns_ray = 1e3 / s['mrays_per_second']
         print(f"| {tri} | {s['build_seconds']:.4f} | {s['build_seconds'] * 1e9 / (tri * math.log2(tri)):.1f} | {ns_ray:.1f} | {ns_ray / math.log2(tri):.2f} |", flush=True)
 
-    print('\n## Skipping what a scene does not need: specialised against --general (f32, 1 thread)')
-    print('| scene | features | specialised s | general s | speed-up | specialised instructions | general instructions | ratio |')
-    print('|---|---|---|---|---|---|---|---|')
+    print('\n## Skipping what a scene does not need: specialised against --general (f32, 1 thread; runs alternate, medians)')
+    print('| scene | features | specialised s | general s | speed-up | median of per-pair speed-ups | specialised instructions | general instructions | ratio |')
+    print('|---|---|---|---|---|---|---|---|---|')
     for name in ['plain', 'primitives', 'whitted', 'glass', 'textures', 'bunny']:
         scene = os.path.join(ROOT, 'scenes', f'{name}.toml')
         info = run([STRAHL, 'info', scene])
         feats = re.search(r'features\s+(.*)', info).group(1)
-        ts = strahl_render(scene, 1, None, runs)
-        tg = strahl_render(scene, 1, None, runs, ('--general',))
+        # The renders take a tenth of a second: more pairs than elsewhere.
+        pairs = [(strahl_render(scene, 1, None, 1), strahl_render(scene, 1, None, 1, ('--general',)))
+                 for _ in range(runs * 3)]
+        ts = statistics.median(p[0] for p in pairs)
+        tg = statistics.median(p[1] for p in pairs)
+        pair = statistics.median(g / s_ for s_, g in pairs)
         if a.skip_callgrind:
             ci = cg = float('nan')
         else:
             small = ['--width', '160', '--height', '120', '--threads', '1', '--quiet', '-o', '/tmp/peers-out/cg.png']
             ci = callgrind([STRAHL, 'render', scene, *small])
             cg = callgrind([STRAHL, 'render', scene, *small, '--general'])
-        print(f"| {name} | {feats} | {ts:.4f} | {tg:.4f} | {tg / ts:.2f}x | {ci:,} | {cg:,} | {cg / ci:.2f}x |", flush=True)
+        print(f"| {name} | {feats} | {ts:.4f} | {tg:.4f} | {tg / ts:.2f}x | {pair:.2f}x | {ci:,} | {cg:,} | {cg / ci:.2f}x |", flush=True)
 
 
 TERRAIN = '''# terrain_1m.pov rebuilt for Strahl (z negated; the OBJ is mirrored in z like the bunny).

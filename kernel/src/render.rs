@@ -73,7 +73,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let mut through = Color::ONE;
         let mut ray = Ray::segment(origin, direction, t_max);
         for _ in 0..MAX_SHADOW_LAYERS {
-            let Some((hit, obj)) = scene.intersect(&ray) else {
+            // The loop reads the material and spawns the next ray: no surface coordinates.
+            let Some((hit, obj)) = scene.intersect_with::<{ detail::SPAWN }>(&ray) else {
                 return through;
             };
             let Some(m) = self.material_of(&hit, obj).filter(|m| m.is_transparent()) else {
