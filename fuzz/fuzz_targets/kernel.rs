@@ -5,6 +5,7 @@
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
+use strahl::accel::{bvh::BvhNode, wide::Bvh4Node};
 use strahl::light::{Light, LightKind};
 use strahl::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Intersect, Plane, Shape, Sphere};
 use strahl::{render_tile, Affine, Camera, FrameMut, Material, Object, Ray, Real, Scene, Settings, Tile, Transform, Vec3};
@@ -50,7 +51,8 @@ fn shape<R: Real>(o: &Obj) -> Option<Shape<R>> {
 
 fn run<R: Real>(input: &Input) {
     let mut objects = Vec::new();
-    for o in input.objects.iter().take(8) {
+    // Up to 20: past 16 bounded objects the accelerated search is a tree, below a flat list.
+    for o in input.objects.iter().take(20) {
         let Some(s) = shape::<R>(o) else { continue };
         let mut obj = Object::new(s, (o.material % 2) as u16);
         let a = Affine::translate(o.translate[0], o.translate[1], o.translate[2])
@@ -97,6 +99,19 @@ fn run<R: Real>(input: &Input) {
     if render_tile(&scene, tile, &mut frame).is_ok() {
         assert!(px.iter().all(|p| p.is_finite()), "non-finite pixel in {}", R::NAME);
     }
+    // The same scene through its acceleration structure (built even for a few objects).
+    let (nb, nw, no) = strahl::accel_storage_needed(objects.len());
+    let (mut binary, mut wide, mut order) =
+        (vec![BvhNode::<R>::default(); nb], vec![Bvh4Node::<R>::default(); nw], vec![0u32; no]);
+    let Ok(fast) = scene.with_accel(&mut binary, &mut wide, &mut order, true) else { return };
+    let mut px = [0f32; 4 * 3 * 4];
+    let Ok(mut frame) = FrameMut::from_f32(&mut px, 4, 3) else { return };
+    if render_tile(&fast, tile, &mut frame).is_ok() {
+        assert!(px.iter().all(|p| p.is_finite()), "non-finite accelerated pixel in {}", R::NAME);
+    }
+    let ray = Ray::new(v::<R>(input.ray.0), v::<R>(input.ray.1));
+    let _ = fast.intersect(&ray);
+    let _ = fast.occluded(&ray);
 }
 
 fuzz_target!(|input: Input| {
