@@ -232,11 +232,12 @@ pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Co
                 CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
             };
             let pick = if sum & 1 == 0 { even } else { odd };
-            // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH.
-            if pick < index {
-                eval(maps, pick, ctx)
-            } else {
-                Color::ZERO
+            // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A
+            // solid child, the usual cell, is read here without the call.
+            match maps.get(pick as usize) {
+                _ if pick >= index => Color::ZERO,
+                Some(Map::Solid(c)) => *c,
+                _ => eval(maps, pick, ctx),
             }
         }
         Map::Bitmap { bitmap, scale } => {

@@ -245,4 +245,46 @@ mod tests {
             );
         }
     }
+
+    /// `Real::floor_i32` of both float types is `floor(x) as i32` bit for bit: random bit
+    /// patterns, small values with fractions, and the edges of i32 and of exact integers.
+    #[test]
+    fn floor_i32_is_floor_then_saturating_cast() {
+        use crate::Real;
+        let n = if cfg!(miri) { 2_000 } else { 1_000_000 };
+        let edges = [
+            0.0f64,
+            -0.0,
+            0.5,
+            -0.5,
+            -1.0,
+            -1.5,
+            2_147_483_647.0,
+            2_147_483_647.5,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            -2_147_483_648.5,
+            -2_147_483_649.0,
+            16_777_217.0,
+            -16_777_215.5,
+            8_388_607.5,
+            -8_388_607.5,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let random = patterns(n).map(|b| f64::from_bits(b));
+        let small = patterns(n).map(|b| (b as i64 as f64) / 1e9);
+        for x in edges.into_iter().chain(random).chain(small) {
+            assert_eq!(x.floor_i32(), libm::floor(x) as i32, "{x:e}");
+            let y = x as f32;
+            assert_eq!(y.floor_i32(), libm::floorf(y) as i32, "{y:e}");
+        }
+        let random32 = patterns(n).map(|b| f32::from_bits(b as u32));
+        for y in random32 {
+            assert_eq!(y.floor_i32(), libm::floorf(y) as i32, "{y:e}");
+        }
+    }
 }

@@ -353,8 +353,18 @@ macro_rules! impl_float {
             }
             #[inline]
             fn floor_i32(self) -> i32 {
-                // `as` saturates and maps NaN to 0.
-                $floor(self) as i32
+                // `as` truncates, saturates and maps NaN to 0; one step down where truncation
+                // rounded up is the floor. Below 2^24 in magnitude `t` converts back exactly,
+                // and above it every float is an integer (t == self), so the comparison is
+                // exact. At i32::MIN nothing lies below. Bit for bit `floor(self) as i32`
+                // (tested) in a handful of instructions: the checker map takes three per
+                // evaluation.
+                let t = self as i32;
+                if (t as $t) > self && t != i32::MIN {
+                    t - 1
+                } else {
+                    t
+                }
             }
             #[inline]
             fn min(self, other: Self) -> Self {
