@@ -275,7 +275,7 @@ mod tests {
             f64::NEG_INFINITY,
             f64::NAN,
         ];
-        let random = patterns(n).map(|b| f64::from_bits(b));
+        let random = patterns(n).map(f64::from_bits);
         let small = patterns(n).map(|b| (b as i64 as f64) / 1e9);
         for x in edges.into_iter().chain(random).chain(small) {
             assert_eq!(x.floor_i32(), libm::floor(x) as i32, "{x:e}");
