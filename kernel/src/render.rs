@@ -74,7 +74,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let mut ray = Ray::segment(origin, direction, t_max);
         for _ in 0..MAX_SHADOW_LAYERS {
             // The loop reads the material and spawns the next ray: no surface coordinates.
-            let Some((hit, obj)) = scene.intersect_with::<{ detail::SPAWN }>(&ray) else {
+            // Builds without `specialize` keep their one instantiation of the search (size).
+            #[cfg(feature = "specialize")]
+            let found = scene.intersect_with::<{ detail::SPAWN }>(&ray);
+            #[cfg(not(feature = "specialize"))]
+            let found = scene.intersect_with::<DETAIL>(&ray);
+            let Some((hit, obj)) = found else {
                 return through;
             };
             let Some(m) = self.material_of(&hit, obj).filter(|m| m.is_transparent()) else {

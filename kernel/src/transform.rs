@@ -267,7 +267,8 @@ impl<R: Real> Transform<R> {
     pub fn point_error(&self, p: Vec3<R>, err: Vec3<R>) -> Vec3<R> {
         let m = &self.m;
         let k = R::EPSILON * R::from_i32(8);
-        if let Kind::Translation = self.kind {
+        // The web module skips this path: its 64 KiB budget is tighter than its time.
+        if let (false, Kind::Translation) = (cfg!(target_arch = "wasm32"), self.kind) {
             // The linear part is exactly the identity, so each sum below keeps one term:
             // products by one and zero and sums with zero are exact, and this is the same
             // value in every type. Most objects are placed by a translation, and the general
