@@ -84,15 +84,25 @@ def main():
     print(f"machine: {open('/proc/cpuinfo').read().split('model name')[1].split(':')[1].splitlines()[0].strip()}, "
           f"{os.cpu_count()} cores")
 
-    print('\n## Embree 3 against strahl raybench (1024x1024 primary rays, 1 thread, medians)')
+    print(f'\n## Embree 3 against strahl raybench (1024x1024 primary rays, 1 thread; {runs} alternating runs of each, '
+          'medians; ratios are medians of the ratios within each pair)')
     print('| mesh | triangles | Embree build s | Strahl build s | build ratio | Embree i1 | Strahl single | ratio | Embree i8 | Strahl coherent | ratio | hits Embree | hits Strahl | hit diff % | bytes/tri |')
     print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    med = statistics.median
     for mesh in [os.path.join(PEERS, 'data', 'bunny.obj'), f'{OUT}/terrain_100k.obj', f'{OUT}/terrain_1m.obj', f'{OUT}/ico_noisy_1m.obj']:
-        e = embree(mesh, passes)
-        s = strahl_raybench(mesh, passes)
-        print(f"| {os.path.basename(mesh)[:-4]} | {s['triangles']} | {e['build']:.4f} | {s['build_seconds']:.4f} | {e['build'] / s['build_seconds']:.2f}x faster | "
-              f"{e['intersect1']:.2f} | {s['mrays_per_second']:.2f} | {s['mrays_per_second'] / e['intersect1']:.2f} | "
-              f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {s['coherent_mrays_per_second'] / e['intersect8']:.2f} | "
+        # One run of each in turn, as for POV-Ray below: a slow spell of the shared machine
+        # then moves one pair, not the figure.
+        pairs = [(embree(mesh, passes), strahl_raybench(mesh, passes)) for _ in range(runs)]
+        e = {k: med(p[0][k] for p in pairs) for k in ('build', 'intersect1', 'intersect8', 'hits')}
+        s = {k: med(p[1][k] for p in pairs) for k in ('triangles', 'build_seconds', 'mrays_per_second',
+                                                       'coherent_mrays_per_second', 'hits', 'bytes_per_triangle')}
+        ratio = lambda f: med(f(pe, ps) for pe, ps in pairs)
+        build = ratio(lambda pe, ps: pe['build'] / ps['build_seconds'])
+        single = ratio(lambda pe, ps: ps['mrays_per_second'] / pe['intersect1'])
+        coherent = ratio(lambda pe, ps: ps['coherent_mrays_per_second'] / pe['intersect8'])
+        print(f"| {os.path.basename(mesh)[:-4]} | {s['triangles']} | {e['build']:.4f} | {s['build_seconds']:.4f} | {build:.2f}x faster | "
+              f"{e['intersect1']:.2f} | {s['mrays_per_second']:.2f} | {single:.2f} | "
+              f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {coherent:.2f} | "
               f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} |", flush=True)
 
     print('\n## POV-Ray 3.7 trace time against strahl render (f32; runs alternate, medians)')
