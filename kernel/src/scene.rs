@@ -621,34 +621,24 @@ impl<'a, R: Real> Scene<'a, R> {
         };
         // Written so that targets without the flat layout (FLAT_LIMIT 0) fold it away.
         let flat = k > 0 && k <= wide::FLAT_LIMIT;
-        if flat {
-            let used = wide::flat(bounds, bounded, wide_nodes)?;
-            let nodes: &'a [Bvh4Node<R>] = wide_nodes;
-            let bounded: &'a [u32] = bounded;
-            let unbounded: &'a [u32] = unbounded;
-            self.accel = Some(Accel {
-                nodes: nodes.get(..used).unwrap_or(&[]),
-                flat,
-                bounded,
-                unbounded,
-            });
-            self.features.accelerated = true;
-            return Ok(self);
-        }
-        let used = bvh::build_with_leaf_size(bounds, bounded, binary, 1)?;
-        let wide_used = if k == 0 {
-            0
+        let used = if flat {
+            wide::flat(bounds, bounded, wide_nodes)?
         } else {
-            wide::collapse(
-                binary.get(..used).ok_or(Error::StorageTooSmall)?,
-                wide_nodes,
-            )?
+            let used = bvh::build_with_leaf_size(bounds, bounded, binary, 1)?;
+            if k == 0 {
+                0
+            } else {
+                wide::collapse(
+                    binary.get(..used).ok_or(Error::StorageTooSmall)?,
+                    wide_nodes,
+                )?
+            }
         };
         let nodes: &'a [Bvh4Node<R>] = wide_nodes;
         let bounded: &'a [u32] = bounded;
         let unbounded: &'a [u32] = unbounded;
         self.accel = Some(Accel {
-            nodes: nodes.get(..wide_used).unwrap_or(&[]),
+            nodes: nodes.get(..used).unwrap_or(&[]),
             flat,
             bounded,
             unbounded,

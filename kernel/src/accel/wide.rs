@@ -167,6 +167,28 @@ fn set_child<R: Real>(
     Ok(())
 }
 
+/// One ray's slab test of a node's four boxes: near and far planes picked by the signs of
+/// the ray's direction (`neg`), as [`Real::slab4`] takes them.
+#[inline(always)]
+fn node_slab<R: Real>(
+    node: &Bvh4Node<R>,
+    neg: [bool; 3],
+    o: [R; 3],
+    inv: [R; 3],
+    t_max: R,
+    widen: R,
+) -> ([R; 4], u8) {
+    let pick = |axis: usize| {
+        if neg[axis] {
+            (&node.max[axis], &node.min[axis])
+        } else {
+            (&node.min[axis], &node.max[axis])
+        }
+    };
+    let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+    R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_max, widen)
+}
+
 /// Most bounded objects a scene searches as a flat list of box groups ([`flat`]) instead of
 /// a tree. On desktop targets a walk's stack, sorting and pops cost more than testing every
 /// group (whitted 1.06-1.14x faster flat than as a tree of two nodes). Where a box test is
@@ -229,15 +251,7 @@ pub fn search_flat<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     let mut best = None;
     let mut t_best = t_max;
     for node in nodes {
-        let pick = |axis: usize| {
-            if neg[axis] {
-                (&node.max[axis], &node.min[axis])
-            } else {
-                (&node.min[axis], &node.max[axis])
-            }
-        };
-        let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-        let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
+        let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);
         let mut lanes = mask & node.leaf;
         while lanes != 0 {
             let k = lanes.trailing_zeros() as usize & 3;
@@ -419,15 +433,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     let mut current = 0u32;
     loop {
         if let Some(node) = nodes.get(current as usize) {
-            let pick = |axis: usize| {
-                if neg[axis] {
-                    (&node.max[axis], &node.min[axis])
-                } else {
-                    (&node.min[axis], &node.max[axis])
-                }
-            };
-            let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-            let (t0, mask) = R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_best, widen);
+            let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);
             // An empty slot's box (min above max) is never hit, and a slot marked EMPTY that a
             // malformed tree gives a box leads to no primitive and no node, so no separate
             // EMPTY test is needed.
