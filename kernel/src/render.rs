@@ -45,8 +45,7 @@ const MAX_SHADOW_LAYERS: usize = 16;
 /// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
 /// runs, and `DETAIL` (a [`detail`] level) says which parts of a hit record are filled:
 /// surface coordinates and tangents only for UV and bump maps, error bounds only for spawned
-/// rays (needed
-/// only by maps and by spawned rays). All flags on is the general renderer.
+/// rays. All flags on and full detail is the general renderer.
 struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,

@@ -390,6 +390,7 @@ pub struct Features {
     /// Some material reads a map.
     pub maps: bool,
     /// Some material reads surface coordinates or a tangent (a UV map, or a bump map).
+    /// Without the `specialize` feature, which alone reads it, any map counts.
     pub surface_coords: bool,
     /// Some material has a specular term.
     pub specular: bool,
@@ -578,8 +579,9 @@ impl<'a, R: Real> Scene<'a, R> {
     /// [`accel_storage_needed`]: `binary` is scratch, `wide` and `order` are kept. With
     /// [`ACCEL_THRESHOLD`] bounded objects or fewer the scene stays without one (a plain loop
     /// is faster there), and `force` builds it anyway. Up to [`wide::FLAT_LIMIT`] bounded
-    /// objects the "BVH" is one level: their boxes in groups of four, all tested by every ray
-    /// (whitted: 1.06-1.14x faster than the two-node tree it had).
+    /// objects (16 on desktop targets, none elsewhere) the "BVH" is one level: their boxes in
+    /// groups of four, all tested by every ray (whitted: 1.06-1.14x faster than the two-node
+    /// tree it had).
     pub fn with_accel(
         mut self,
         binary: &mut [BvhNode<R>],

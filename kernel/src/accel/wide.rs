@@ -354,7 +354,7 @@ impl Lanes {
 /// The walk first runs with a short stack, [`SHORT_STACK`] entries, which is all a tree of
 /// up to ten 4-wide levels can need, so that most rays clear far less memory before they
 /// start; if the short stack would overflow, the walk starts again with the full one
-/// ([`STACK`] entries), so the result never depends on it. `test` must therefore give the
+/// (`STACK` entries), so the result never depends on it. `test` must therefore give the
 /// same answer for the same arguments (every caller's test is a pure intersection).
 #[inline]
 pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
