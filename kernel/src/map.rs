@@ -185,15 +185,16 @@ pub fn validate<R: Real>(maps: &[Map<'_, R>]) -> Result<(), Error> {
 /// map only uses earlier maps ([`validate`]); indices past [`MAX_MAPS`] read as set.
 pub(crate) fn coords_readers<R: Real>(maps: &[Map<'_, R>]) -> [u32; MAX_MAPS / 32] {
     let mut set = [0u32; MAX_MAPS / 32];
-    let has = reads_coords;
     for (i, m) in maps.iter().enumerate().take(MAX_MAPS) {
         let reads = match *m {
             Map::Solid(_) => false,
             Map::Bitmap { .. } => true,
             Map::Checker {
                 even, odd, space, ..
-            } => space == CheckerSpace::Uv || has(&set, even) || has(&set, odd),
-            Map::Mix { a, b, amount } => has(&set, a) || has(&set, b) || has(&set, amount),
+            } => space == CheckerSpace::Uv || reads_coords(&set, even) || reads_coords(&set, odd),
+            Map::Mix { a, b, amount } => {
+                reads_coords(&set, a) || reads_coords(&set, b) || reads_coords(&set, amount)
+            }
         };
         if let (true, Some(w)) = (reads, set.get_mut(i / 32)) {
             *w |= 1 << (i % 32);

@@ -167,8 +167,22 @@ fn set_child<R: Real>(
     Ok(())
 }
 
-/// One ray's slab test of a node's four boxes: near and far planes picked by the signs of
-/// the ray's direction (`neg`), as [`Real::slab4`] takes them.
+/// A node's near and far planes per axis for rays whose direction has the signs `neg`, as
+/// [`Real::slab4`] and [`Real::interval4`] take them.
+#[inline(always)]
+fn planes<R: Real>(node: &Bvh4Node<R>, neg: [bool; 3]) -> ([&[R; 4]; 3], [&[R; 4]; 3]) {
+    let pick = |axis: usize| {
+        if neg[axis] {
+            (&node.max[axis], &node.min[axis])
+        } else {
+            (&node.min[axis], &node.max[axis])
+        }
+    };
+    let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+    ([nx, ny, nz], [fx, fy, fz])
+}
+
+/// One ray's slab test of a node's four boxes.
 #[inline(always)]
 fn node_slab<R: Real>(
     node: &Bvh4Node<R>,
@@ -178,15 +192,8 @@ fn node_slab<R: Real>(
     t_max: R,
     widen: R,
 ) -> ([R; 4], u8) {
-    let pick = |axis: usize| {
-        if neg[axis] {
-            (&node.max[axis], &node.min[axis])
-        } else {
-            (&node.min[axis], &node.max[axis])
-        }
-    };
-    let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-    R::slab4([nx, ny, nz], [fx, fy, fz], o, inv, t_max, widen)
+    let (near, far) = planes(node, neg);
+    R::slab4(near, far, o, inv, t_max, widen)
 }
 
 /// Most bounded objects a scene searches as a flat list of box groups ([`flat`]) instead of
@@ -571,16 +578,7 @@ where
                 if rays & (1 << i) == 0 {
                     continue;
                 }
-                let pick = |axis: usize| {
-                    if neg[i][axis] {
-                        (&node.max[axis], &node.min[axis])
-                    } else {
-                        (&node.min[axis], &node.max[axis])
-                    }
-                };
-                let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-                let (t0, mask) =
-                    R::slab4([nx, ny, nz], [fx, fy, fz], o[i], inv[i], t_best[i], widen);
+                let (t0, mask) = node_slab(node, neg[i], o[i], inv[i], t_best[i], widen);
                 for k in 0..4 {
                     if mask & (1 << k) != 0 {
                         child_rays[k] |= 1 << i;
@@ -692,16 +690,7 @@ where
     let mut current = 0u32;
     loop {
         if let Some(node) = nodes.get(current as usize) {
-            let pick = |axis: usize| {
-                if neg[axis] {
-                    (&node.max[axis], &node.min[axis])
-                } else {
-                    (&node.min[axis], &node.max[axis])
-                }
-            };
-            let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
-            let near = [nx, ny, nz];
-            let far = [fx, fy, fz];
+            let (near, far) = planes(node, *neg);
             let limit = far_limit(&t_best);
             // The interval test: lower bounds of entry, and the children some ray may enter.
             let (enter, maybe) = R::interval4(near, far, origin, lo, hi, limit, widen);
