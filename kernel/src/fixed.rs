@@ -217,6 +217,7 @@ impl Real for Fixed {
     const MIN_OFFSET: Self = Fixed::from_bits(24);
     const NAME: &'static str = "fixed";
     const PRESCALE_LENGTHS: bool = true;
+    const FLOAT: bool = false;
     const ROUNDED_EDGES: bool = false;
     const BOX_SLACK: Self = Fixed::from_bits(1);
     const SQUARE_SAFE_MIN: Self = Fixed::from_bits(0);

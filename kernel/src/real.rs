@@ -67,6 +67,9 @@ pub trait Real:
     /// Whether lengths must be computed after scaling by the largest component (fixed point,
     /// whose squares overflow past 45 and vanish below 0.001).
     const PRESCALE_LENGTHS: bool;
+    /// Whether the type is a float: its rounding errors are relative, a few [`Real::EPSILON`]
+    /// of the magnitudes involved (fixed point's are absolute).
+    const FLOAT: bool;
     /// Sums of squares from here up to [`Real::SQUARE_SAFE_MAX`] lose nothing to underflow or
     /// overflow, so the direct length formula is exact to rounding.
     const SQUARE_SAFE_MIN: Self;
@@ -284,6 +287,7 @@ macro_rules! impl_float {
             const MIN_OFFSET: Self = 0.0;
             const NAME: &'static str = $name;
             const PRESCALE_LENGTHS: bool = false;
+            const FLOAT: bool = true;
             const ROUNDED_EDGES: bool = true;
             const BOX_SLACK: Self = 0.0;
             // Squares of components near the normal range's ends lose bits: keep well inside.

@@ -1,5 +1,6 @@
 //! The Whitted tracer (the study's eq. 2.9) and the tile renderer.
 
+use crate::accel::wide;
 use crate::error::Error;
 use crate::frame::{FrameMut, Tile};
 use crate::light::Illuminate;
@@ -8,7 +9,7 @@ use crate::material::{Material, Model};
 use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
-use crate::scene::Scene;
+use crate::scene::{Scene, ALL_CANDIDATES};
 use crate::vec::{Color, Vec3};
 
 /// How many rays of each kind a render shot.
@@ -49,6 +50,9 @@ const MAX_SHADOW_LAYERS: usize = 16;
 struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,
+    /// The search lanes primary rays of the current block may need
+    /// ([`Scene::primary_candidates`]).
+    primary: u16,
 }
 
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
@@ -116,8 +120,20 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
 
     /// Traces a ray; returns linear colour and whether it hit anything.
     fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R) -> (Color<R>, bool) {
+        let found = self.scene.intersect_with::<DETAIL>(ray);
+        self.shade(found, ray, depth, weight)
+    }
+
+    /// [`Tracer::trace`]'s colour for what its search `found` on `ray`.
+    fn shade(
+        &mut self,
+        found: Option<(Hit<R>, usize)>,
+        ray: &Ray<R>,
+        depth: u8,
+        weight: R,
+    ) -> (Color<R>, bool) {
         let scene = self.scene;
-        let Some((hit, object)) = scene.intersect_with::<DETAIL>(ray) else {
+        let Some((hit, object)) = found else {
             return (scene.settings.background, false);
         };
         let Some(m) = self.material_of(&hit, object) else {
@@ -379,33 +395,70 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     let mut tracer = Tracer::<'_, '_, R, SHADOWS, SECONDARY, DETAIL> {
         scene,
         counts: RayCounts::default(),
+        primary: ALL_CANDIDATES,
     };
-    for y in tile.y..tile.y + tile.height {
-        for x in tile.x..tile.x + tile.width {
-            let mut sum = Color::ZERO;
-            let mut alpha = R::ZERO;
-            for sy in 0..n {
-                for sx in 0..n {
-                    // Sample centres of an n × n grid: (x + (sx + 1/2) / n) = (2 n x + 2 sx + 1) / 2n.
-                    let xn = 2 * n * x as i32 + 2 * sx + 1;
-                    let yn = 2 * n * y as i32 + 2 * sy + 1;
-                    let ray = cam.ray(xn, yn, 2 * n);
-                    tracer.counts.primary += 1;
-                    let (c, hit) = tracer.trace(&ray, 1, R::ONE);
-                    if hit {
-                        sum += c;
-                        alpha += R::ONE;
-                    } else {
-                        sum += c * scene.settings.background_alpha;
-                        alpha += scene.settings.background_alpha;
-                    }
+    let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
+    // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
+    for by in (tile.y..y_end).step_by(BLOCK as usize) {
+        for bx in (tile.x..x_end).step_by(BLOCK as usize) {
+            let (bx_end, by_end) = ((bx + BLOCK).min(x_end), (by + BLOCK).min(y_end));
+            tracer.primary = scene.primary_candidates(bx, by, bx_end, by_end);
+            for y in by..by_end {
+                for x in bx..bx_end {
+                    render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count);
                 }
             }
-            let c = sum * inv_count;
-            frame.put(x - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
         }
     }
     Ok(tracer.counts)
+}
+
+/// Edge of the square blocks of pixels that share one set of primary search candidates.
+const BLOCK: u32 = 8;
+
+/// Traces pixel (`x`, `y`)'s samples and writes it at (`x - ox`, `y - oy`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>(
+    tracer: &mut Tracer<'_, '_, R, SHADOWS, SECONDARY, DETAIL>,
+    frame: &mut FrameMut<'_>,
+    x: u32,
+    y: u32,
+    ox: u32,
+    oy: u32,
+    n: i32,
+    inv_count: R,
+) {
+    let scene = tracer.scene;
+    let cam = &scene.settings.camera;
+    let mut sum = Color::ZERO;
+    let mut alpha = R::ZERO;
+    for sy in 0..n {
+        for sx in 0..n {
+            // Sample centres of an n × n grid: (x + (sx + 1/2) / n) = (2 n x + 2 sx + 1) / 2n.
+            let xn = 2 * n * x as i32 + 2 * sx + 1;
+            let yn = 2 * n * y as i32 + 2 * sy + 1;
+            let ray = cam.ray(xn, yn, 2 * n);
+            tracer.counts.primary += 1;
+            // The block's candidates stand in for the whole search (same hit). Targets without
+            // the flat search have no candidates, and keep one copy of the search (size).
+            let (c, hit) = if wide::FLAT_LIMIT > 0 {
+                let found = scene.intersect_among::<DETAIL, true>(&ray, tracer.primary);
+                tracer.shade(found, &ray, 1, R::ONE)
+            } else {
+                tracer.trace(&ray, 1, R::ONE)
+            };
+            if hit {
+                sum += c;
+                alpha += R::ONE;
+            } else {
+                sum += c * scene.settings.background_alpha;
+                alpha += scene.settings.background_alpha;
+            }
+        }
+    }
+    let c = sum * inv_count;
+    frame.put(x - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
 }
 
 #[cfg(test)]

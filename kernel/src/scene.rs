@@ -414,6 +414,9 @@ pub const fn accel_storage_needed(objects: usize) -> (usize, usize, usize) {
     (binary, wide::nodes_needed(binary), objects)
 }
 
+/// Every lane of the flat search (see [`Scene::intersect_among`]).
+pub(crate) const ALL_CANDIDATES: u16 = u16::MAX;
+
 /// The scene's top-level acceleration: a wide BVH over the bounded objects and the list of
 /// the unbounded ones (planes), tested one by one.
 #[derive(Clone, Copy, Debug)]
@@ -682,7 +685,20 @@ impl<'a, R: Real> Scene<'a, R> {
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub fn intersect_with<const DETAIL: u8>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
-        let (t, c, i) = self.nearest(ray)?;
+        self.intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES)
+    }
+
+    /// [`Scene::intersect_with`] with the flat search's lanes limited to `candidates` (bit
+    /// `4 g + k` for group `g`, lane `k`) when `MASKED`, from [`Scene::primary_candidates`]:
+    /// the result is the same whenever the lanes left out hold nothing the ray can hit.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn intersect_among<const DETAIL: u8, const MASKED: bool>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+    ) -> Option<(Hit<R>, usize)> {
+        let (t, c, i) = self.nearest::<MASKED>(ray, candidates)?;
         let h = self
             .objects
             .get(i)?
@@ -691,7 +707,11 @@ impl<'a, R: Real> Scene<'a, R> {
     }
 
     /// The nearest crossing: world `t`, the object's candidate, and the object's index.
-    fn nearest(&self, ray: &Ray<R>) -> Option<(R, Candidate<R>, usize)> {
+    fn nearest<const MASKED: bool>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+    ) -> Option<(R, Candidate<R>, usize)> {
         // The ray is read field by field and never copied whole: a copy reads it back in
         // wider pieces than it was written in, which defeats store-to-load forwarding.
         let (origin, direction) = (ray.origin, ray.direction);
@@ -729,11 +749,67 @@ impl<'a, R: Real> Scene<'a, R> {
         };
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         let found = if wide::FLAT_LIMIT > 0 && accel.flat {
-            wide::search_flat(nodes, bounded, origin, inv, t_max, false, test)
+            wide::search_flat::<MASKED, _, _, _>(
+                nodes, bounded, origin, inv, t_max, false, candidates, test,
+            )
         } else {
             wide::traverse(nodes, bounded, origin, inv, t_max, false, test)
         };
         found.or(best)
+    }
+
+    /// The flat search's lanes (as in [`Scene::intersect_among`]) whose boxes a primary ray
+    /// through the pixels `x0..x1` × `y0..y1` may enter; every lane where that cannot be
+    /// decided cheaply (no flat search, or no pyramid from [`Camera::block_pyramid`]).
+    ///
+    /// A lane is left out when its box, grown by `64 ε (1 + |origin| + |box|)` (more than the
+    /// slab test's own slack: four roundings of a difference and a product, and its 4 ε
+    /// widening), lies wholly outside one of the pyramid's planes: then no ray of the block
+    /// passes the lane's slab test, and the search without the lane finds the same hit.
+    ///
+    /// [`Camera::block_pyramid`]: crate::camera::Camera::block_pyramid
+    pub(crate) fn primary_candidates(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u16 {
+        let Some(accel) = self
+            .accel
+            .as_ref()
+            .filter(|a| wide::FLAT_LIMIT > 0 && a.flat)
+        else {
+            return ALL_CANDIDATES;
+        };
+        let Some((o, planes)) = self.settings.camera.block_pyramid(x0, y0, x1, y1) else {
+            return ALL_CANDIDATES;
+        };
+        let eps = R::EPSILON.to_f64();
+        let o_size = o.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut mask = 0u16;
+        for (g, node) in accel.nodes.iter().enumerate().take(4) {
+            for k in 0..4 {
+                if node.leaf & (1 << k) == 0 {
+                    continue;
+                }
+                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
+                let size = lo.iter().chain(&hi).fold(o_size, |m, v| m.max(v.abs()));
+                let pad = 64.0 * eps * (1.0 + size);
+                // The box's corner farthest along each normal: outside there, outside
+                // everywhere. NaN or infinite bounds fail the comparison and keep the lane.
+                let outside = planes.iter().any(|n| {
+                    let reach = (0..3).fold(0.0, |s, a| {
+                        let c = if n[a] >= 0.0 {
+                            hi[a] + pad
+                        } else {
+                            lo[a] - pad
+                        };
+                        s + n[a] * (c - o[a])
+                    });
+                    reach < 0.0
+                });
+                if !outside {
+                    mask |= 1 << (4 * g + k);
+                }
+            }
+        }
+        mask
     }
 
     /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
@@ -760,7 +836,17 @@ impl<'a, R: Real> Scene<'a, R> {
         let test = |i, _| hit(i).then_some((R::ZERO, ()));
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         if wide::FLAT_LIMIT > 0 && accel.flat {
-            wide::search_flat(nodes, bounded, origin, inv, t_max, true, test).is_some()
+            wide::search_flat::<false, _, _, _>(
+                nodes,
+                bounded,
+                origin,
+                inv,
+                t_max,
+                true,
+                ALL_CANDIDATES,
+                test,
+            )
+            .is_some()
         } else {
             wide::traverse(nodes, bounded, origin, inv, t_max, true, test).is_some()
         }
@@ -913,6 +999,80 @@ mod tests {
                     // flat groups (one partly filled); five, one more than the plain loop takes.
                     for count in [40, 16, 11, 5] {
                         accelerated_search_agrees(count);
+                    }
+                }
+
+                #[test]
+                fn primary_candidates_leave_out_only_what_no_primary_ray_hits() {
+                    let mut rng = Rng(0xb10c_0c11);
+                    let all = objects(&mut rng);
+                    let m = [Material::matte(Vec3::ONE)];
+                    let (mut culled, mut lanes, mut hits, mut rays) = (0u32, 0u32, 0u32, 0u32);
+                    let trials = if cfg!(miri) { 2 } else { 40 };
+                    for trial in 0..trials {
+                        let count = [16, 11, 5][trial % 3];
+                        let objects = &all[..count];
+                        // Cameras outside and among the objects, fields of view from narrow
+                        // to 170 degrees, odd image sizes and blocks that do not tile them.
+                        let r = if trial % 4 == 0 { 3.0 } else { 12.0 };
+                        let mut p = || rng.range(-r, r);
+                        let (eye, at) = ([p(), p(), p()], [p() * 0.3, p() * 0.3, p() * 0.3]);
+                        let fov = [5.0, 40.0, 90.0, 170.0][trial % 4];
+                        let (w, h) = ([37, 64, 9][trial % 3], [23, 48, 61][trial % 3]);
+                        let Ok(camera) = Camera::look_at(eye, at, [0.0, 1.0, 0.0], fov, w, h)
+                        else {
+                            continue;
+                        };
+                        let spp = 1 + (trial % 3) as i32;
+                        let settings = Settings {
+                            camera,
+                            samples_per_axis: spp as u8,
+                            ..settings()
+                        };
+                        let mut binary = [BvhNode::<R>::default(); 128];
+                        let mut wide = [Bvh4Node::<R>::default(); 128];
+                        let mut order = [0u32; 40];
+                        let scene = Scene::new(objects, &[], &m, &[], &[], settings)
+                            .expect("scene")
+                            .with_accel(&mut binary, &mut wide, &mut order, true)
+                            .expect("accel");
+                        let block = [8, 5, 3][trial % 3];
+                        for by in (0..h).step_by(block as usize) {
+                            for bx in (0..w).step_by(block as usize) {
+                                let (x1, y1) = ((bx + block).min(w), (by + block).min(h));
+                                let mask = scene.primary_candidates(bx, by, x1, y1);
+                                if wide::FLAT_LIMIT == 0 || !R::FLOAT {
+                                    assert_eq!(mask, ALL_CANDIDATES);
+                                }
+                                lanes += count as u32;
+                                culled +=
+                                    (0..count).filter(|&k| mask & (1 << k) == 0).count() as u32;
+                                for y in by..y1 {
+                                    for x in bx..x1 {
+                                        for s in 0..spp * spp {
+                                            let (sx, sy) = (s % spp, s / spp);
+                                            let xn = 2 * spp * x as i32 + 2 * sx + 1;
+                                            let yn = 2 * spp * y as i32 + 2 * sy + 1;
+                                            let ray = camera.ray(xn, yn, 2 * spp);
+                                            let all =
+                                                scene.intersect_with::<{ detail::FULL }>(&ray);
+                                            let some = scene
+                                                .intersect_among::<{ detail::FULL }, true>(
+                                                    &ray, mask,
+                                                );
+                                            assert_eq!(all, some, "trial {trial} ({x}, {y})");
+                                            rays += 1;
+                                            hits += all.is_some() as u32;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    // Meaningful only where rays hit and lanes were left out.
+                    assert!(hits * 10 > rays, "{hits} hits of {rays}");
+                    if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
                     }
                 }
 

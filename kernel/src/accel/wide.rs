@@ -241,14 +241,21 @@ pub fn flat<R: Real>(
 /// tested against the ray's current interval, and the primitives of the boxes it enters are
 /// tested in order. Same contract and result as [`traverse`] (up to which of two primitives
 /// at exactly the same distance is reported), without a stack, sorting or pops.
+///
+/// With `MASKED`, only the lanes set in `lanes_in` are tested (bit `4 g + k` for group `g`,
+/// lane `k`; groups past the fourth are always tested): a caller that knows a lane's box out
+/// of the ray's reach spares the group's box test when none of its lanes is left. Without
+/// it `lanes_in` is not read, and the search pays nothing for the choice.
 #[inline]
-pub fn search_flat<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+#[allow(clippy::too_many_arguments)]
+pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
     origin: Vec3<R>,
     inv_dir: Vec3<R>,
     t_max: R,
     any: bool,
+    lanes_in: u16,
     mut test: F,
 ) -> Option<T> {
     let o = [origin.x, origin.y, origin.z];
@@ -257,9 +264,17 @@ pub fn search_flat<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     let widen = R::EPSILON * R::from_i32(4);
     let mut best = None;
     let mut t_best = t_max;
-    for node in nodes {
+    for (g, node) in nodes.iter().enumerate() {
+        let wanted = if MASKED {
+            node.leaf & lanes_in.checked_shr(4 * g as u32).map_or(0xf, |m| m as u8)
+        } else {
+            node.leaf
+        };
+        if MASKED && wanted == 0 {
+            continue;
+        }
         let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);
-        let mut lanes = mask & node.leaf;
+        let mut lanes = mask & wanted;
         while lanes != 0 {
             let k = lanes.trailing_zeros() as usize & 3;
             lanes &= lanes - 1;
