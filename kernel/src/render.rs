@@ -9,7 +9,7 @@ use crate::material::{Material, Model};
 use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
-use crate::scene::{Scene, ALL_CANDIDATES};
+use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT};
 use crate::vec::{Color, Vec3};
 
 /// How many rays of each kind a render shot.
@@ -58,8 +58,30 @@ struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAI
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
     Tracer<'s, 'a, R, SHADOWS, SECONDARY, DETAIL>
 {
-    /// The fraction of the light that reaches through (1 where nothing blocks).
-    fn shadow(&mut self, origin: Vec3<R>, direction: Vec3<R>, distance: R) -> Color<R> {
+    /// `object` where a ray spawned at its hit with geometric normal `normal` along `d` cannot
+    /// meet it again ([`Object::leaves_itself`](crate::scene::Object::leaves_itself)), so
+    /// that the ray's search leaves it out; otherwise [`NO_OBJECT`].
+    /// Builds without `specialize` (the web modules) test every object (size).
+    #[inline]
+    fn leaving(&self, object: usize, normal: Vec3<R>, d: Vec3<R>) -> usize {
+        if !cfg!(feature = "specialize") {
+            return NO_OBJECT;
+        }
+        match self.scene.objects.get(object) {
+            Some(o) if o.leaves_itself(normal, d) => object,
+            _ => NO_OBJECT,
+        }
+    }
+
+    /// The fraction of the light that reaches through (1 where nothing blocks), along a
+    /// ray that leaves object `from` (see [`Tracer::leaving`]).
+    fn shadow(
+        &mut self,
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        distance: R,
+        mut from: usize,
+    ) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
         // The segment ends just short of the light.
@@ -69,7 +91,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             distance * (R::ONE - R::EPSILON * R::from_i32(64))
         };
         if !scene.features.transparent_shadows {
-            let blocked = scene.occluded(&Ray::segment(origin, direction, t_max));
+            let blocked = scene.occluded_from(&Ray::segment(origin, direction, t_max), from);
             return if blocked { Color::ZERO } else { Color::ONE };
         }
         // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
@@ -79,9 +101,10 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             // The loop reads the material and spawns the next ray: no surface coordinates.
             // Builds without `specialize` keep their one instantiation of the search (size).
             #[cfg(feature = "specialize")]
-            let found = scene.intersect_with::<{ detail::SPAWN }>(&ray);
+            let found =
+                scene.intersect_among::<{ detail::SPAWN }, false>(&ray, ALL_CANDIDATES, from);
             #[cfg(not(feature = "specialize"))]
-            let found = scene.intersect_with::<DETAIL>(&ray);
+            let found = scene.intersect_among::<DETAIL, false>(&ray, ALL_CANDIDATES, from);
             let Some((hit, obj)) = found else {
                 return through;
             };
@@ -92,6 +115,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             if through.max_component() <= R::ZERO {
                 return Color::ZERO;
             }
+            from = self.leaving(obj, hit.normal, direction);
             let next = hit.spawn_origin(direction);
             let advanced = (next - ray.origin).dot(direction);
             ray = Ray::segment(
@@ -118,9 +142,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         s.materials.get(index as usize)
     }
 
-    /// Traces a ray; returns linear colour and whether it hit anything.
-    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R) -> (Color<R>, bool) {
-        let found = self.scene.intersect_with::<DETAIL>(ray);
+    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns linear
+    /// colour and whether it hit anything.
+    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> (Color<R>, bool) {
+        let found = self
+            .scene
+            .intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, from);
         self.shade(found, ray, depth, weight)
     }
 
@@ -192,7 +219,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 } else {
                     (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
                 };
-                let s = self.shadow(o, l, dist);
+                let s = self.shadow(o, l, dist, self.leaving(object, hit.normal, l));
                 if s == Color::ZERO {
                     continue;
                 }
@@ -213,7 +240,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             color += term.hadamard(sample.intensity).hadamard(s);
         }
         if SECONDARY && depth < scene.settings.max_depth {
-            color += self.secondary(m, &hit, ng, n, d, entering, depth, weight);
+            color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
         }
         (color, true)
     }
@@ -224,6 +251,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         &mut self,
         m: &Material<R>,
         hit: &Hit<R>,
+        object: usize,
         ng: Vec3<R>,
         n: Vec3<R>,
         d: Vec3<R>,
@@ -258,7 +286,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     if w > cutoff {
                         self.counts.refracted += 1;
                         let ray = Ray::new(placed.spawn_origin(t), t);
-                        color += kt.hadamard(self.trace(&ray, depth + 1, w).0);
+                        let from = self.leaving(object, hit.normal, t);
+                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from).0);
                     }
                 }
                 // Total internal reflection: the transmitted share is reflected.
@@ -277,7 +306,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 };
                 self.counts.reflected += 1;
                 let ray = Ray::new(placed.spawn_origin(r), r);
-                color += kr.hadamard(self.trace(&ray, depth + 1, w).0);
+                let from = self.leaving(object, hit.normal, r);
+                color += kr.hadamard(self.trace(&ray, depth + 1, w, from).0);
             }
         }
         color
@@ -443,10 +473,10 @@ fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
             // The block's candidates stand in for the whole search (same hit). Targets without
             // the flat search have no candidates, and keep one copy of the search (size).
             let (c, hit) = if wide::FLAT_LIMIT > 0 {
-                let found = scene.intersect_among::<DETAIL, true>(&ray, tracer.primary);
+                let found = scene.intersect_among::<DETAIL, true>(&ray, tracer.primary, NO_OBJECT);
                 tracer.shade(found, &ray, 1, R::ONE)
             } else {
-                tracer.trace(&ray, 1, R::ONE)
+                tracer.trace(&ray, 1, R::ONE, NO_OBJECT)
             };
             if hit {
                 sum += c;

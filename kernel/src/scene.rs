@@ -270,6 +270,24 @@ impl<R: Real> Object<R> {
             .is_some_and(|(local_ray, _)| self.shape_occluded(meshes, &local_ray))
     }
 
+    /// Whether a ray spawned at a hit on this object with geometric normal `normal` (as the
+    /// hit record gives it, outward) and heading along `direction` can never meet the object
+    /// again, so that its search may leave the object out. A line crosses a plane or a disk
+    /// at most once. A convex solid (sphere, ellipsoid, box, cylinder; an affine map keeps
+    /// them convex and the normal outward) lies within the supporting plane at the point,
+    /// `normal · (p - x) ≤ 0`, and a ray with `normal · direction > 0` leaves that half-space
+    /// for good; an open cylinder's tube is the side of a convex one. Meshes may be concave.
+    #[inline]
+    pub(crate) fn leaves_itself(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        match self.shape {
+            Shape::Plane(_) | Shape::Disk(_) => true,
+            Shape::Sphere(_) | Shape::Ellipsoid(_) | Shape::Box(_) | Shape::Cylinder(_) => {
+                normal.dot(direction) > R::ZERO
+            }
+            Shape::Mesh(_) => false,
+        }
+    }
+
     /// World-space bounds (`None` for planes).
     pub fn bounds(&self, meshes: &[Mesh<'_, R>]) -> Option<Aabb<R>> {
         let b = match &self.shape {
@@ -416,6 +434,9 @@ pub const fn accel_storage_needed(objects: usize) -> (usize, usize, usize) {
 
 /// Every lane of the flat search (see [`Scene::intersect_among`]).
 pub(crate) const ALL_CANDIDATES: u16 = u16::MAX;
+
+/// No object: a search with `from` this tests every object.
+pub(crate) const NO_OBJECT: usize = usize::MAX;
 
 /// The scene's top-level acceleration: a wide BVH over the bounded objects and the list of
 /// the unbounded ones (planes), tested one by one.
@@ -685,20 +706,23 @@ impl<'a, R: Real> Scene<'a, R> {
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub fn intersect_with<const DETAIL: u8>(&self, ray: &Ray<R>) -> Option<(Hit<R>, usize)> {
-        self.intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES)
+        self.intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, NO_OBJECT)
     }
 
     /// [`Scene::intersect_with`] with the flat search's lanes limited to `candidates` (bit
     /// `4 g + k` for group `g`, lane `k`) when `MASKED`, from [`Scene::primary_candidates`]:
     /// the result is the same whenever the lanes left out hold nothing the ray can hit.
+    /// Object `from` is not tested: the ray leaves it and cannot meet it again
+    /// ([`Object::leaves_itself`]).
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub(crate) fn intersect_among<const DETAIL: u8, const MASKED: bool>(
         &self,
         ray: &Ray<R>,
         candidates: u16,
+        from: usize,
     ) -> Option<(Hit<R>, usize)> {
-        let (t, c, i) = self.nearest::<MASKED>(ray, candidates)?;
+        let (t, c, i) = self.nearest::<MASKED>(ray, candidates, from)?;
         let h = self
             .objects
             .get(i)?
@@ -711,6 +735,7 @@ impl<'a, R: Real> Scene<'a, R> {
         &self,
         ray: &Ray<R>,
         candidates: u16,
+        from: usize,
     ) -> Option<(R, Candidate<R>, usize)> {
         // The ray is read field by field and never copied whole: a copy reads it back in
         // wider pieces than it was written in, which defeats store-to-load forwarding.
@@ -719,6 +744,9 @@ impl<'a, R: Real> Scene<'a, R> {
         let mut t_max = ray.t_max;
         let Some(accel) = &self.accel else {
             for (i, o) in self.objects.iter().enumerate() {
+                if i == from {
+                    continue;
+                }
                 if let Some((t, c)) = o.nearest_on(self.meshes, origin, direction, t_max) {
                     t_max = t;
                     best = Some((t, c, i));
@@ -727,6 +755,9 @@ impl<'a, R: Real> Scene<'a, R> {
             return best;
         };
         for &i in accel.unbounded {
+            if i as usize == from {
+                continue;
+            }
             if let Some((t, c)) = self
                 .objects
                 .get(i as usize)
@@ -741,6 +772,9 @@ impl<'a, R: Real> Scene<'a, R> {
         }
         let inv = inverse_direction(direction);
         let test = |i: u32, t_max| {
+            if i as usize == from {
+                return None;
+            }
             let (t, c) =
                 self.objects
                     .get(i as usize)?
@@ -814,17 +848,26 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
     pub fn occluded(&self, ray: &Ray<R>) -> bool {
+        self.occluded_from(ray, NO_OBJECT)
+    }
+
+    /// [`Scene::occluded`] for a ray that leaves object `from` ([`Object::leaves_itself`]),
+    /// which is not tested.
+    pub(crate) fn occluded_from(&self, ray: &Ray<R>, from: usize) -> bool {
         let (origin, direction, t_max) = (ray.origin, ray.direction, ray.t_max);
         let Some(accel) = &self.accel else {
             return self
                 .objects
                 .iter()
-                .any(|o| o.occluded_on(self.meshes, origin, direction, t_max));
+                .enumerate()
+                .any(|(i, o)| i != from && o.occluded_on(self.meshes, origin, direction, t_max));
         };
         let hit = |i: u32| {
-            self.objects
-                .get(i as usize)
-                .is_some_and(|o| o.occluded_on(self.meshes, origin, direction, t_max))
+            i as usize != from
+                && self
+                    .objects
+                    .get(i as usize)
+                    .is_some_and(|o| o.occluded_on(self.meshes, origin, direction, t_max))
         };
         if accel.unbounded.iter().any(|&i| hit(i)) {
             return true;
@@ -1003,6 +1046,48 @@ mod tests {
                 }
 
                 #[test]
+                fn a_ray_that_leaves_a_plane_or_a_convex_solid_never_meets_it_again() {
+                    // The law behind leaving the object a ray is spawned from out of its search:
+                    // every kind of shape, placed, rotated and scaled, hit from random points.
+                    let mut rng = Rng(0x1eaf_0001);
+                    let all = objects(&mut rng);
+                    let (mut left, mut kept, mut back) = (0u32, 0u32, 0u32);
+                    let n = if cfg!(miri) { 20 } else { 4000 };
+                    for k in 0..n {
+                        let o = &all[k % all.len()];
+                        let from = Vec3::<R>::from_f64(
+                            rng.range(-7.0, 7.0),
+                            rng.range(-7.0, 7.0),
+                            rng.range(-7.0, 7.0),
+                        );
+                        let aim = o.bounds(&[]).map_or(Vec3::ZERO, |b| {
+                            let jitter = Vec3::splat(R::from_f64(rng.range(-0.4, 0.4)));
+                            (b.min + b.max) * R::HALF + jitter
+                        });
+                        let Some(d) = (aim - from).normalize() else {
+                            continue;
+                        };
+                        let Some(hit) = o.intersect(&[], &Ray::new(from, d)) else {
+                            continue;
+                        };
+                        for _ in 0..4 {
+                            let out = rng.unit::<R>();
+                            let again = o.nearest(&[], &Ray::new(hit.spawn_origin(out), out));
+                            if o.leaves_itself(hit.normal, out) {
+                                assert!(again.is_none(), "object {}: {hit:?} {out:?}", k % 40);
+                                left += 1;
+                            } else {
+                                kept += 1;
+                                back += again.is_some() as u32;
+                            }
+                        }
+                    }
+                    // Meaningful only if many rays left, and rays into a solid met it again.
+                    assert!(left > 2000 && kept > 1000, "{left} left, {kept} kept");
+                    assert!(back * 2 > kept, "{back} of {kept} met their solid again");
+                }
+
+                #[test]
                 fn primary_candidates_leave_out_only_what_no_primary_ray_hits() {
                     let mut rng = Rng(0xb10c_0c11);
                     let all = objects(&mut rng);
@@ -1058,7 +1143,7 @@ mod tests {
                                                 scene.intersect_with::<{ detail::FULL }>(&ray);
                                             let some = scene
                                                 .intersect_among::<{ detail::FULL }, true>(
-                                                    &ray, mask,
+                                                    &ray, mask, NO_OBJECT,
                                                 );
                                             assert_eq!(all, some, "trial {trial} ({x}, {y})");
                                             rays += 1;
