@@ -180,7 +180,30 @@ impl<R: Real> Object<R> {
         c: &Candidate<R>,
     ) -> Option<Hit<R>> {
         let Some(t) = &self.transform else {
-            return self.shape_surface::<DETAIL>(meshes, ray, c);
+            // Field by field, as below: moved whole, the record is read back in wider pieces
+            // than the shape wrote it in.
+            let Hit {
+                t,
+                point,
+                normal,
+                shading_normal,
+                uv,
+                tangent,
+                local,
+                material,
+                error,
+            } = self.shape_surface::<DETAIL>(meshes, ray, c)?;
+            return Some(Hit {
+                t,
+                point,
+                normal,
+                shading_normal,
+                uv,
+                tangent,
+                local,
+                material,
+                error,
+            });
         };
         let (local_ray, _) = Self::to_object(t, ray.origin, ray.direction, ray.t_max)?;
         // Taken apart field by field: moved whole, the record was copied through memory in
