@@ -790,7 +790,8 @@ impl<'a, R: Real> Scene<'a, R> {
                 best = Some((t, c, i as usize));
             }
         }
-        if accel.nodes.is_empty() {
+        // A block of primary rays may have no bounded candidates at all: no box setup then.
+        if accel.nodes.is_empty() || (MASKED && candidates == 0) {
             return best;
         }
         let inv = inverse_direction(direction);
