@@ -209,6 +209,64 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
         .is_none_or(|w| w & (1 << (index % 32)) != 0)
 }
 
+/// The child a checker with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+fn checker_cell<R: Real>(
+    even: u16,
+    odd: u16,
+    scale: R,
+    space: CheckerSpace,
+    ctx: &MapContext<R>,
+) -> u16 {
+    // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
+    // checker) on one side instead of flickering with rounding.
+    let nudge = R::from_f64(1.0 / 1024.0);
+    let cell = |v: R| (v * scale + nudge).floor_i32();
+    let sum = match space {
+        CheckerSpace::Solid => cell(ctx.local.x)
+            .wrapping_add(cell(ctx.local.y))
+            .wrapping_add(cell(ctx.local.z)),
+        CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
+    };
+    if sum & 1 == 0 {
+        even
+    } else {
+        odd
+    }
+}
+
+/// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
+/// (a call's entry and exit were a fifth of a checker's instructions, and its colour came back
+/// through memory); anything else goes to [`eval`]. Same colours.
+#[cfg_attr(
+    not(any(target_arch = "x86_64", target_arch = "aarch64")),
+    allow(dead_code)
+)]
+#[inline(always)]
+pub(crate) fn eval_inline<R: Real>(
+    maps: &[Map<'_, R>],
+    index: u16,
+    ctx: &MapContext<R>,
+) -> Color<R> {
+    match maps.get(index as usize) {
+        Some(Map::Solid(c)) => *c,
+        Some(&Map::Checker {
+            even,
+            odd,
+            scale,
+            space,
+        }) => {
+            let pick = checker_cell(even, odd, scale, space, ctx);
+            match maps.get(pick as usize) {
+                _ if pick >= index => Color::ZERO,
+                Some(Map::Solid(c)) => *c,
+                _ => eval(maps, pick, ctx),
+            }
+        }
+        _ => eval(maps, index, ctx),
+    }
+}
+
 /// The colour of map `index` at `ctx`; black for an index past the array.
 pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Color<R> {
     let Some(map) = maps.get(index as usize) else {
@@ -222,17 +280,7 @@ pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Co
             scale,
             space,
         } => {
-            // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
-            // checker) on one side instead of flickering with rounding.
-            let nudge = R::from_f64(1.0 / 1024.0);
-            let cell = |v: R| (v * scale + nudge).floor_i32();
-            let sum = match space {
-                CheckerSpace::Solid => cell(ctx.local.x)
-                    .wrapping_add(cell(ctx.local.y))
-                    .wrapping_add(cell(ctx.local.z)),
-                CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
-            };
-            let pick = if sum & 1 == 0 { even } else { odd };
+            let pick = checker_cell(even, odd, scale, space, ctx);
             // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A
             // solid child, the usual cell, is read here without the call.
             match maps.get(pick as usize) {

@@ -23,6 +23,10 @@ impl<R: Real> Slot<R> {
     pub fn eval(&self, maps: &[Map<'_, R>], ctx: &MapContext<R>) -> Color<R> {
         match *self {
             Slot::Color(c) => c,
+            // Desktop targets take the usual maps inline; others keep one call (size).
+            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+            Slot::Map(i) => map::eval_inline(maps, i, ctx),
+            #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
             Slot::Map(i) => map::eval(maps, i, ctx),
         }
     }
