@@ -125,22 +125,15 @@ impl<R: Real> Camera<R> {
     }
 
     /// A pyramid from the camera's origin that holds every primary ray [`Camera::ray`] gives
-    /// for image points inside the pixels `x0..x1` × `y0..y1`, as the origin and four inward
-    /// plane normals (in `f64`): a point `p` with `n · (p - origin) < 0` for one of them lies
-    /// on no such ray. `None` where that cannot be promised cheaply: fixed point, whose
-    /// rounding is absolute and coarse, and near-180° fields of view.
+    /// for image points inside the pixels `x0..x1` × `y0..y1`. `None` where that cannot be
+    /// promised cheaply: fixed point, whose rounding is absolute and coarse, and near-180°
+    /// fields of view.
     ///
     /// The pyramid is the block grown by two pixels and by `100 ε (1 + w + h)²` in view-plane
     /// units (`w`, `h` the half-sizes): a computed direction strays from its exact one by a few
     /// ε (1 + w + h) per component, the `R`-valued frame from orthonormal by a few ε, and a
     /// normal `r - u f` scales that by at most 1 + w, which the margin covers with room.
-    pub(crate) fn block_pyramid(
-        &self,
-        x0: u32,
-        y0: u32,
-        x1: u32,
-        y1: u32,
-    ) -> Option<([f64; 3], [[f64; 3]; 4])> {
+    pub(crate) fn block_pyramid(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> Option<Pyramid> {
         let eps = R::EPSILON.to_f64();
         let (hw, hh) = (self.half_width.to_f64(), self.half_height.to_f64());
         if !(R::FLOAT && hw > 0.0 && hh > 0.0 && hw <= 1e3 && hh <= 1e3) {
@@ -156,21 +149,41 @@ impl<R: Real> Camera<R> {
         let f = self.forward.to_f64();
         let r = self.right.to_f64();
         let up = self.up.to_f64();
-        // A direction f + r u + up v has u ≥ u_lo exactly when (r - u_lo f) · d ≥ 0 (the frame
-        // orthonormal); likewise for the other three sides.
-        let plane =
+        let along =
             |a: [f64; 3], s: f64, b: [f64; 3]| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]];
         let neg = |a: [f64; 3]| [-a[0], -a[1], -a[2]];
-        Some((
-            self.origin.to_f64(),
-            [
-                plane(r, -u_lo, f),
-                plane(neg(r), u_hi, f),
-                plane(up, -v_lo, f),
-                plane(neg(up), v_hi, f),
+        let corner = |u: f64, v: f64| along(along(f, u, r), v, up);
+        // A direction f + r u + up v has u ≥ u_lo exactly when (r - u_lo f) · d ≥ 0 (the frame
+        // orthonormal); likewise for the other three sides.
+        Some(Pyramid {
+            origin: self.origin.to_f64(),
+            planes: [
+                along(r, -u_lo, f),
+                along(neg(r), u_hi, f),
+                along(up, -v_lo, f),
+                along(neg(up), v_hi, f),
             ],
-        ))
+            edges: [
+                corner(u_lo, v_lo),
+                corner(u_hi, v_lo),
+                corner(u_hi, v_hi),
+                corner(u_lo, v_hi),
+            ],
+        })
     }
+}
+
+/// A pyramid of rays from [`Camera::block_pyramid`], in `f64`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pyramid {
+    /// The apex, the camera's origin.
+    pub origin: [f64; 3],
+    /// Inward normals of the four sides: a point `p` with `n · (p - origin) < 0` for one of
+    /// them lies on none of the rays.
+    pub planes: [[f64; 3]; 4],
+    /// Directions of the four edges, in order around the pyramid: every ray is a positive
+    /// combination of them.
+    pub edges: [[f64; 3]; 4],
 }
 
 #[cfg(test)]

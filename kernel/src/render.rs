@@ -9,7 +9,7 @@ use crate::material::{Material, Model};
 use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
-use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT};
+use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT, SHADOW_CANDIDATE_LIGHTS};
 use crate::vec::{Color, Vec3};
 
 /// How many rays of each kind a render shot.
@@ -50,9 +50,10 @@ const MAX_SHADOW_LAYERS: usize = 16;
 struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,
-    /// The search lanes primary rays of the current block may need
-    /// ([`Scene::primary_candidates`]).
+    /// The search lanes primary rays of the current block may need, and their shadow rays
+    /// towards each of the first lights ([`Scene::block_candidates`]).
     primary: u16,
+    shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
 }
 
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
@@ -75,12 +76,15 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
 
     /// The fraction of the light that reaches through (1 where nothing blocks), along a
     /// ray that leaves object `from` (see [`Tracer::leaving`]).
+    /// The first segment's search is limited to `candidates` (as in
+    /// [`Scene::intersect_among`]).
     fn shadow(
         &mut self,
         origin: Vec3<R>,
         direction: Vec3<R>,
         distance: R,
         mut from: usize,
+        candidates: u16,
     ) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
@@ -90,21 +94,34 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             distance * (R::ONE - R::EPSILON * R::from_i32(64))
         };
+        // Targets without the flat search have no candidates, and keep one copy of the search.
+        let masked = wide::FLAT_LIMIT > 0 && candidates != ALL_CANDIDATES;
         if !scene.features.transparent_shadows {
-            let blocked = scene.occluded_from(&Ray::segment(origin, direction, t_max), from);
+            let ray = Ray::segment(origin, direction, t_max);
+            let blocked = if masked {
+                scene.occluded_among::<true>(&ray, candidates, from)
+            } else {
+                scene.occluded_from(&ray, from)
+            };
             return if blocked { Color::ZERO } else { Color::ONE };
         }
         // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
         let mut through = Color::ONE;
         let mut ray = Ray::segment(origin, direction, t_max);
-        for _ in 0..MAX_SHADOW_LAYERS {
+        for layer in 0..MAX_SHADOW_LAYERS {
             // The loop reads the material and spawns the next ray: no surface coordinates.
             // Builds without `specialize` keep their one instantiation of the search (size).
             #[cfg(feature = "specialize")]
-            let found =
-                scene.intersect_among::<{ detail::SPAWN }, false>(&ray, ALL_CANDIDATES, from);
+            let found = if masked && layer == 0 {
+                scene.intersect_among::<{ detail::SPAWN }, true>(&ray, candidates, from)
+            } else {
+                scene.intersect_among::<{ detail::SPAWN }, false>(&ray, ALL_CANDIDATES, from)
+            };
             #[cfg(not(feature = "specialize"))]
-            let found = scene.intersect_among::<DETAIL, false>(&ray, ALL_CANDIDATES, from);
+            let found = {
+                let _ = layer;
+                scene.intersect_among::<DETAIL, false>(&ray, ALL_CANDIDATES, from)
+            };
             let Some((hit, obj)) = found else {
                 return through;
             };
@@ -202,7 +219,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             Some(m.specular.eval(maps, &ctx))
         };
         let lit_point = Hit { normal: ng, ..hit };
-        for light in scene.lights {
+        for (k, light) in scene.lights.iter().enumerate() {
             let Some(sample) = light.illuminate(hit.point) else {
                 continue;
             };
@@ -219,7 +236,13 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 } else {
                     (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
                 };
-                let s = self.shadow(o, l, dist, self.leaving(object, hit.normal, l));
+                // Primary hits share their block's shadow candidates.
+                let candidates = match self.shadow.get(k) {
+                    Some(&c) if depth <= 1 => c,
+                    _ => ALL_CANDIDATES,
+                };
+                let from = self.leaving(object, hit.normal, l);
+                let s = self.shadow(o, l, dist, from, candidates);
                 if s == Color::ZERO {
                     continue;
                 }
@@ -353,6 +376,11 @@ fn bump<R: Real>(
 /// the scene's [`Features`](crate::Features): shadow, reflection and refraction code and
 /// surface details the scene cannot use are absent from its loop. The image is the same as
 /// [`render_tile_general`]'s.
+///
+/// Both skip searches that cannot change a pixel: on desktop targets the primary rays of each
+/// 8 × 8 block of pixels test only the objects whose boxes the block's pyramid of rays reaches
+/// (floats, flat search), and a ray spawned from a plane, a disk or the outside of a convex
+/// solid does not test that object again (with `specialize`).
 pub fn render_tile<R: Real>(
     scene: &Scene<'_, R>,
     tile: Tile,
@@ -426,13 +454,16 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
         scene,
         counts: RayCounts::default(),
         primary: ALL_CANDIDATES,
+        shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
     };
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
     // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
     for by in (tile.y..y_end).step_by(BLOCK as usize) {
         for bx in (tile.x..x_end).step_by(BLOCK as usize) {
             let (bx_end, by_end) = ((bx + BLOCK).min(x_end), (by + BLOCK).min(y_end));
-            tracer.primary = scene.primary_candidates(bx, by, bx_end, by_end);
+            let candidates = scene.block_candidates(bx, by, bx_end, by_end);
+            tracer.primary = candidates.primary;
+            tracer.shadow = candidates.shadow;
             for y in by..by_end {
                 for x in bx..bx_end {
                     render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count);

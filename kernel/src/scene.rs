@@ -2,7 +2,7 @@
 
 use crate::accel::bvh::{self, BvhNode};
 use crate::accel::wide::{self, Bvh4Node};
-use crate::camera::Camera;
+use crate::camera::{Camera, Pyramid};
 use crate::error::Error;
 use crate::light::{Light, LightKind};
 use crate::map::{self, Map};
@@ -465,6 +465,74 @@ pub(crate) const ALL_CANDIDATES: u16 = u16::MAX;
 /// No object: a search with `from` this tests every object.
 pub(crate) const NO_OBJECT: usize = usize::MAX;
 
+/// Lights (the scene's first) whose shadow rays from a block get candidates of their own.
+pub(crate) const SHADOW_CANDIDATE_LIGHTS: usize = 4;
+
+/// The flat search's lanes that the rays of one block of pixels may need
+/// ([`Scene::block_candidates`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BlockCandidates {
+    /// For the primary rays.
+    pub primary: u16,
+    /// For the shadow rays from the primary hits towards light `k`.
+    pub shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn norm_inf(a: [f64; 3]) -> f64 {
+    a.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// The faces of the hull of a convex quad (corners in order) and a point `l` off its plane,
+/// as outward normals with a point on each: four sides through `l` and the quad itself.
+/// `None` when the hull is too flat to trust (`l` near the quad's plane, or a side
+/// degenerate).
+fn hull_faces(quad: &[[f64; 3]; 4], l: [f64; 3]) -> Option<[([f64; 3], [f64; 3]); 5]> {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let len = |a: [f64; 3]| dot(a, a).sqrt();
+    let centre = [0, 1, 2].map(|a| (quad.iter().map(|q| q[a]).sum::<f64>() + l[a]) / 5.0);
+    let scale = quad
+        .iter()
+        .fold(len(sub(l, centre)), |m, q| m.max(len(sub(*q, centre))));
+    let mut faces = [([0.0; 3], [0.0; 3]); 5];
+    for i in 0..4 {
+        let (a, b) = (quad[i], quad[(i + 1) % 4]);
+        let n = cross(sub(a, l), sub(b, l));
+        // Outward: away from the centre, which lies inside the hull.
+        let n = if dot(n, sub(centre, l)) > 0.0 {
+            n.map(|v| -v)
+        } else {
+            n
+        };
+        if !(len(n) > 1e-9 * scale * scale && dot(n, sub(centre, l)) < -1e-9 * len(n) * scale) {
+            return None;
+        }
+        faces[i] = (n, l);
+    }
+    let base = cross(sub(quad[1], quad[0]), sub(quad[3], quad[0]));
+    let base = if dot(base, sub(l, quad[0])) > 0.0 {
+        base.map(|v| -v)
+    } else {
+        base
+    };
+    if !(len(base) > 1e-9 * scale * scale && dot(base, sub(l, quad[0])) < -1e-9 * len(base) * scale)
+    {
+        return None;
+    }
+    faces[4] = (base, quad[0]);
+    Some(faces)
+}
+
 /// The scene's top-level acceleration: a wide BVH over the bounded objects and the list of
 /// the unbounded ones (planes), tested one by one.
 #[derive(Clone, Copy, Debug)]
@@ -820,29 +888,99 @@ impl<'a, R: Real> Scene<'a, R> {
         found.or(best)
     }
 
-    /// The flat search's lanes (as in [`Scene::intersect_among`]) whose boxes a primary ray
-    /// through the pixels `x0..x1` × `y0..y1` may enter; every lane where that cannot be
-    /// decided cheaply (no flat search, or no pyramid from [`Camera::block_pyramid`]).
+    /// The flat search's lanes (as in [`Scene::intersect_among`]) that rays from the block of
+    /// pixels `x0..x1` × `y0..y1` may need: [`BlockCandidates`]. Every lane where that cannot
+    /// be decided cheaply (no flat search, or no pyramid from [`Camera::block_pyramid`]).
     ///
-    /// A lane is left out when its box, grown by `64 ε (1 + |origin| + |box|)` (more than the
-    /// slab test's own slack: four roundings of a difference and a product, and its 4 ε
-    /// widening), lies wholly outside one of the pyramid's planes: then no ray of the block
-    /// passes the lane's slab test, and the search without the lane finds the same hit.
+    /// A lane is left out when its box, grown by `64 ε (1 + s)` with `s` the largest magnitude
+    /// involved (more than the slab test's own slack: four roundings of a difference and a
+    /// product, and its 4 ε widening), lies wholly outside one face of a convex region that
+    /// holds every such ray: then no ray of the block passes the lane's slab test, and the
+    /// search without the lane finds the same hit. For primary rays the region is the block's
+    /// pyramid of rays. Where the block's primary rays can meet nothing but the scene's one
+    /// plane, their hits lie where the pyramid's edges cross the plane, and the shadow rays
+    /// towards a point or spot light lie in the hull of those four points and the light.
     ///
     /// [`Camera::block_pyramid`]: crate::camera::Camera::block_pyramid
-    pub(crate) fn primary_candidates(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u16 {
+    pub(crate) fn block_candidates(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> BlockCandidates {
+        let all = BlockCandidates {
+            primary: ALL_CANDIDATES,
+            shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
+        };
         let Some(accel) = self
             .accel
             .as_ref()
             .filter(|a| wide::FLAT_LIMIT > 0 && a.flat)
         else {
-            return ALL_CANDIDATES;
+            return all;
         };
-        let Some((o, planes)) = self.settings.camera.block_pyramid(x0, y0, x1, y1) else {
-            return ALL_CANDIDATES;
+        let Some(pyramid) = self.settings.camera.block_pyramid(x0, y0, x1, y1) else {
+            return all;
         };
+        let o = pyramid.origin;
+        let sides = pyramid.planes.map(|n| (n.map(|v| -v), o));
+        let primary = self.lanes_inside(accel, &sides, norm_inf(o));
+        let mut out = BlockCandidates { primary, ..all };
+        if primary != 0 || !self.features.shadows {
+            return out;
+        }
+        let Some((quad, quad_size)) = self.plane_quad(accel, &pyramid) else {
+            return out;
+        };
+        for (mask, light) in out.shadow.iter_mut().zip(self.lights) {
+            if !light.shadows {
+                continue;
+            }
+            let position = match light.kind {
+                LightKind::Point { position } | LightKind::Spot { position, .. } => position,
+                LightKind::Directional { .. } => continue,
+            };
+            let l = position.to_f64();
+            if let Some(faces) = hull_faces(&quad, l) {
+                *mask = self.lanes_inside(accel, &faces, quad_size.max(norm_inf(l)));
+            }
+        }
+        out
+    }
+
+    /// The four points where a pyramid's edges cross the scene's only unbounded object, when
+    /// that is a plane (untransformed or translated) and every edge crosses it ahead of the
+    /// apex, with the largest magnitude among them and the apex.
+    fn plane_quad(&self, accel: &Accel<'_, R>, pyramid: &Pyramid) -> Option<([[f64; 3]; 4], f64)> {
+        let [only] = accel.unbounded else {
+            return None;
+        };
+        let object = self.objects.get(*only as usize)?;
+        let Shape::Plane(plane) = &object.shape else {
+            return None;
+        };
+        let n = plane.normal.to_f64();
+        // n · (x - t) + d = 0 for a plane translated by t.
+        let shift = match &object.transform {
+            None => [0.0; 3],
+            Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
+            Some(_) => return None,
+        };
+        let d = plane.offset.to_f64() - dot(n, shift);
+        let o = pyramid.origin;
+        let mut quad = [[0.0; 3]; 4];
+        let mut size = norm_inf(o);
+        for (q, e) in quad.iter_mut().zip(&pyramid.edges) {
+            let t = -(dot(n, o) + d) / dot(n, *e);
+            if !(t > 0.0 && t < f64::MAX) {
+                return None;
+            }
+            *q = [0, 1, 2].map(|a| o[a] + t * e[a]);
+            size = size.max(norm_inf(*q));
+        }
+        size.is_finite().then_some((quad, size))
+    }
+
+    /// The lanes whose boxes, grown by the margin of [`Scene::block_candidates`] for
+    /// magnitudes up to `size`, are not wholly outside one of `faces`, each an outward normal
+    /// and a point on the face.
+    fn lanes_inside(&self, accel: &Accel<'_, R>, faces: &[([f64; 3], [f64; 3])], size: f64) -> u16 {
         let eps = R::EPSILON.to_f64();
-        let o_size = o.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut mask = 0u16;
         for (g, node) in accel.nodes.iter().enumerate().take(4) {
             for k in 0..4 {
@@ -851,20 +989,20 @@ impl<'a, R: Real> Scene<'a, R> {
                 }
                 let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
                 let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
-                let size = lo.iter().chain(&hi).fold(o_size, |m, v| m.max(v.abs()));
+                let size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
                 let pad = 64.0 * eps * (1.0 + size);
-                // The box's corner farthest along each normal: outside there, outside
+                // The box's corner least far along each normal: outside there, outside
                 // everywhere. NaN or infinite bounds fail the comparison and keep the lane.
-                let outside = planes.iter().any(|n| {
-                    let reach = (0..3).fold(0.0, |s, a| {
+                let outside = faces.iter().any(|(n, p)| {
+                    let least = (0..3).fold(0.0, |s, a| {
                         let c = if n[a] >= 0.0 {
-                            hi[a] + pad
-                        } else {
                             lo[a] - pad
+                        } else {
+                            hi[a] + pad
                         };
-                        s + n[a] * (c - o[a])
+                        s + n[a] * (c - p[a])
                     });
-                    reach < 0.0
+                    least > 0.0
                 });
                 if !outside {
                     mask |= 1 << (4 * g + k);
@@ -882,6 +1020,19 @@ impl<'a, R: Real> Scene<'a, R> {
     /// [`Scene::occluded`] for a ray that leaves object `from` ([`Object::leaves_itself`]),
     /// which is not tested.
     pub(crate) fn occluded_from(&self, ray: &Ray<R>, from: usize) -> bool {
+        self.occluded_among::<false>(ray, ALL_CANDIDATES, from)
+    }
+
+    /// [`Scene::occluded_from`] with the flat search's lanes limited to `candidates` when
+    /// `MASKED`, as in [`Scene::intersect_among`].
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn occluded_among<const MASKED: bool>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+        from: usize,
+    ) -> bool {
         let (origin, direction, t_max) = (ray.origin, ray.direction, ray.t_max);
         let Some(accel) = &self.accel else {
             return self
@@ -900,22 +1051,15 @@ impl<'a, R: Real> Scene<'a, R> {
         if accel.unbounded.iter().any(|&i| hit(i)) {
             return true;
         }
-        if accel.nodes.is_empty() {
+        if accel.nodes.is_empty() || (MASKED && candidates == 0) {
             return false;
         }
         let inv = inverse_direction(ray.direction);
         let test = |i, _| hit(i).then_some((R::ZERO, ()));
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         if wide::FLAT_LIMIT > 0 && accel.flat {
-            wide::search_flat::<false, _, _, _>(
-                nodes,
-                bounded,
-                origin,
-                inv,
-                t_max,
-                true,
-                ALL_CANDIDATES,
-                test,
+            wide::search_flat::<MASKED, _, _, _>(
+                nodes, bounded, origin, inv, t_max, true, candidates, test,
             )
             .is_some()
         } else {
@@ -1116,6 +1260,153 @@ mod tests {
                 }
 
                 #[test]
+                fn shadow_candidates_leave_out_only_what_no_shadow_ray_from_the_block_meets() {
+                    use crate::light::Illuminate;
+                    let mut rng = Rng(0x5ad0_0001);
+                    let all = objects(&mut rng);
+                    let m = [Material::matte(Vec3::ONE)];
+                    let (mut culled, mut lanes) = (0u32, 0u32);
+                    let (mut checked, mut blocked, mut planar) = (0u32, 0u32, 0u32);
+                    let trials = if cfg!(miri) { 2 } else { 40 };
+                    for trial in 0..trials {
+                        // Sixteen and eleven objects hold the one plane (object 6).
+                        let count = [16, 11][trial % 2];
+                        let objects = &all[..count];
+                        let mut p = |lo: f64, hi: f64| rng.range(lo, hi);
+                        let at = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
+                        let point = |position| Light {
+                            kind: LightKind::Point { position },
+                            intensity: Vec3::ONE,
+                            inverse_square: false,
+                            shadows: true,
+                        };
+                        // Lights above the plane (y + z / 10 = -2), one below, a spot and a
+                        // directional one (which keeps every lane).
+                        let lights = [
+                            point(at(p(-8.0, 8.0), p(0.0, 9.0), p(-8.0, 8.0))),
+                            point(at(p(-3.0, 3.0), p(-1.5, 2.0), p(-3.0, 3.0))),
+                            point(at(p(-8.0, 8.0), -6.0, p(-8.0, 8.0))),
+                            Light {
+                                kind: LightKind::Spot {
+                                    position: at(p(-5.0, 5.0), 6.0, p(-5.0, 5.0)),
+                                    direction: Vec3::new(R::ZERO, -R::ONE, R::ZERO),
+                                    cos_inner: R::from_f64(0.5),
+                                    cos_outer: R::from_f64(0.2),
+                                },
+                                ..point(Vec3::ZERO)
+                            },
+                            Light {
+                                kind: LightKind::Directional {
+                                    direction: Vec3::from_f64(0.3, -1.0, 0.2)
+                                        .normalize()
+                                        .expect("unit"),
+                                },
+                                ..point(Vec3::ZERO)
+                            },
+                        ];
+                        let eye = [p(-12.0, 12.0), p(-1.0, 12.0), p(-12.0, 12.0)];
+                        let look = [p(-3.0, 3.0), p(-4.0, 0.0), p(-3.0, 3.0)];
+                        let fov = [20.0, 60.0, 120.0][trial % 3];
+                        let (w, h) = ([40, 64][trial % 2], [30, 37][trial % 2]);
+                        let Ok(camera) = Camera::look_at(eye, look, [0.0, 1.0, 0.0], fov, w, h)
+                        else {
+                            continue;
+                        };
+                        let settings = Settings {
+                            camera,
+                            ..settings()
+                        };
+                        let mut binary = [BvhNode::<R>::default(); 128];
+                        let mut wide = [Bvh4Node::<R>::default(); 128];
+                        let mut order = [0u32; 40];
+                        let scene = Scene::new(objects, &[], &m, &[], &lights, settings)
+                            .expect("scene")
+                            .with_accel(&mut binary, &mut wide, &mut order, true)
+                            .expect("accel");
+                        let block = [8, 5][trial % 2];
+                        for by in (0..h).step_by(block as usize) {
+                            for bx in (0..w).step_by(block as usize) {
+                                let (x1, y1) = ((bx + block).min(w), (by + block).min(h));
+                                let c = scene.block_candidates(bx, by, x1, y1);
+                                if c.primary != 0 || wide::FLAT_LIMIT == 0 || !R::FLOAT {
+                                    assert_eq!(c.shadow, [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]);
+                                    continue;
+                                }
+                                for mask in &c.shadow[..3] {
+                                    lanes += count as u32;
+                                    culled +=
+                                        (0..count).filter(|&k| mask & (1 << k) == 0).count() as u32;
+                                }
+                                for y in by..y1 {
+                                    for x in bx..x1 {
+                                        let ray = camera.ray(2 * x as i32 + 1, 2 * y as i32 + 1, 2);
+                                        let Some((hit, obj)) =
+                                            scene.intersect_with::<{ detail::SPAWN }>(&ray)
+                                        else {
+                                            continue;
+                                        };
+                                        planar += 1;
+                                        for (k, light) in lights.iter().enumerate() {
+                                            let Some(sample) = light.illuminate(hit.point) else {
+                                                continue;
+                                            };
+                                            let l = sample.direction;
+                                            // The shadow ray as the tracer spawns it.
+                                            let o = hit.spawn_origin(l);
+                                            let t_max = if sample.distance >= R::MAX {
+                                                R::MAX
+                                            } else {
+                                                Real::max(
+                                                    sample.distance - (o - hit.point).dot(l),
+                                                    R::ZERO,
+                                                ) * (R::ONE - R::EPSILON * R::from_i32(64))
+                                            };
+                                            let shadow = Ray::segment(o, l, t_max);
+                                            let from = if objects[obj].leaves_itself(hit.normal, l)
+                                            {
+                                                obj
+                                            } else {
+                                                NO_OBJECT
+                                            };
+                                            let mask =
+                                                c.shadow.get(k).copied().unwrap_or(ALL_CANDIDATES);
+                                            let all = scene
+                                                .intersect_among::<{ detail::FULL }, false>(
+                                                    &shadow,
+                                                    ALL_CANDIDATES,
+                                                    from,
+                                                );
+                                            let some = scene
+                                                .intersect_among::<{ detail::FULL }, true>(
+                                                    &shadow, mask, from,
+                                                );
+                                            assert_eq!(all, some, "trial {trial} ({x}, {y}) {k}");
+                                            let occluded = scene.occluded_from(&shadow, from);
+                                            assert_eq!(
+                                                occluded,
+                                                scene.occluded_among::<true>(&shadow, mask, from),
+                                                "trial {trial} ({x}, {y}) light {k}"
+                                            );
+                                            checked += 1;
+                                            blocked += occluded as u32;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        // Meaningful only if the plane was seen, shadow rays were blocked and
+                        // lanes were left out.
+                        assert!(
+                            planar > 1000 && blocked > 1000,
+                            "{planar} {blocked} {checked}"
+                        );
+                        assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
+                    }
+                }
+
+                #[test]
                 fn primary_candidates_leave_out_only_what_no_primary_ray_hits() {
                     let mut rng = Rng(0xb10c_0c11);
                     let all = objects(&mut rng);
@@ -1153,7 +1444,7 @@ mod tests {
                         for by in (0..h).step_by(block as usize) {
                             for bx in (0..w).step_by(block as usize) {
                                 let (x1, y1) = ((bx + block).min(w), (by + block).min(h));
-                                let mask = scene.primary_candidates(bx, by, x1, y1);
+                                let mask = scene.block_candidates(bx, by, x1, y1).primary;
                                 if wide::FLAT_LIMIT == 0 || !R::FLOAT {
                                     assert_eq!(mask, ALL_CANDIDATES);
                                 }
