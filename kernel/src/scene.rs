@@ -1132,6 +1132,38 @@ mod tests {
                     })
                 }
 
+                /// `f` on a scene of `objects` and `lights` with its acceleration forced.
+                fn with_flat_scene(
+                    objects: &[Object<R>],
+                    lights: &[Light<R>],
+                    settings: Settings<R>,
+                    f: impl FnOnce(&Scene<'_, R>),
+                ) {
+                    let m = [Material::matte(Vec3::ONE)];
+                    let mut binary = [BvhNode::<R>::default(); 128];
+                    let mut wide = [Bvh4Node::<R>::default(); 128];
+                    let mut order = [0u32; 40];
+                    let scene = Scene::new(objects, &[], &m, &[], lights, settings)
+                        .expect("scene")
+                        .with_accel(&mut binary, &mut wide, &mut order, true)
+                        .expect("accel");
+                    f(&scene);
+                }
+
+                /// The `block` × `block` squares (cut at the edges) that tile a `w` × `h`
+                /// image, as `(x0, y0, x1, y1)`.
+                fn blocks(
+                    w: u32,
+                    h: u32,
+                    block: u32,
+                ) -> impl Iterator<Item = (u32, u32, u32, u32)> {
+                    (0..h).step_by(block as usize).flat_map(move |y| {
+                        (0..w)
+                            .step_by(block as usize)
+                            .map(move |x| (x, y, (x + block).min(w), (y + block).min(h)))
+                    })
+                }
+
                 fn settings() -> Settings<R> {
                     Settings {
                         camera: Camera::look_at(
@@ -1264,7 +1296,6 @@ mod tests {
                     use crate::light::Illuminate;
                     let mut rng = Rng(0x5ad0_0001);
                     let all = objects(&mut rng);
-                    let m = [Material::matte(Vec3::ONE)];
                     let (mut culled, mut lanes) = (0u32, 0u32);
                     let (mut checked, mut blocked, mut planar) = (0u32, 0u32, 0u32);
                     let trials = if cfg!(miri) { 2 } else { 40 };
@@ -1316,17 +1347,9 @@ mod tests {
                             camera,
                             ..settings()
                         };
-                        let mut binary = [BvhNode::<R>::default(); 128];
-                        let mut wide = [Bvh4Node::<R>::default(); 128];
-                        let mut order = [0u32; 40];
-                        let scene = Scene::new(objects, &[], &m, &[], &lights, settings)
-                            .expect("scene")
-                            .with_accel(&mut binary, &mut wide, &mut order, true)
-                            .expect("accel");
                         let block = [8, 5][trial % 2];
-                        for by in (0..h).step_by(block as usize) {
-                            for bx in (0..w).step_by(block as usize) {
-                                let (x1, y1) = ((bx + block).min(w), (by + block).min(h));
+                        with_flat_scene(objects, &lights, settings, |scene| {
+                            for (bx, by, x1, y1) in blocks(w, h, block) {
                                 let c = scene.block_candidates(bx, by, x1, y1);
                                 if c.primary != 0 || wide::FLAT_LIMIT == 0 || !R::FLOAT {
                                     assert_eq!(c.shadow, [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]);
@@ -1393,7 +1416,7 @@ mod tests {
                                     }
                                 }
                             }
-                        }
+                        });
                     }
                     if wide::FLAT_LIMIT > 0 && R::FLOAT {
                         // Meaningful only if the plane was seen, shadow rays were blocked and
@@ -1410,7 +1433,6 @@ mod tests {
                 fn primary_candidates_leave_out_only_what_no_primary_ray_hits() {
                     let mut rng = Rng(0xb10c_0c11);
                     let all = objects(&mut rng);
-                    let m = [Material::matte(Vec3::ONE)];
                     let (mut culled, mut lanes, mut hits, mut rays) = (0u32, 0u32, 0u32, 0u32);
                     let trials = if cfg!(miri) { 2 } else { 40 };
                     for trial in 0..trials {
@@ -1433,17 +1455,9 @@ mod tests {
                             samples_per_axis: spp as u8,
                             ..settings()
                         };
-                        let mut binary = [BvhNode::<R>::default(); 128];
-                        let mut wide = [Bvh4Node::<R>::default(); 128];
-                        let mut order = [0u32; 40];
-                        let scene = Scene::new(objects, &[], &m, &[], &[], settings)
-                            .expect("scene")
-                            .with_accel(&mut binary, &mut wide, &mut order, true)
-                            .expect("accel");
                         let block = [8, 5, 3][trial % 3];
-                        for by in (0..h).step_by(block as usize) {
-                            for bx in (0..w).step_by(block as usize) {
-                                let (x1, y1) = ((bx + block).min(w), (by + block).min(h));
+                        with_flat_scene(objects, &[], settings, |scene| {
+                            for (bx, by, x1, y1) in blocks(w, h, block) {
                                 let mask = scene.block_candidates(bx, by, x1, y1).primary;
                                 if wide::FLAT_LIMIT == 0 || !R::FLOAT {
                                     assert_eq!(mask, ALL_CANDIDATES);
@@ -1471,7 +1485,7 @@ mod tests {
                                     }
                                 }
                             }
-                        }
+                        });
                     }
                     // Meaningful only where rays hit and lanes were left out.
                     assert!(hits * 10 > rays, "{hits} hits of {rays}");
