@@ -805,7 +805,7 @@ impl<'a, R: Real> Scene<'a, R> {
     }
 
     /// [`Scene::intersect_with`] with the flat search's lanes limited to `candidates` (bit
-    /// `4 g + k` for group `g`, lane `k`) when `MASKED`, from [`Scene::primary_candidates`]:
+    /// `4 g + k` for group `g`, lane `k`) when `MASKED`, from [`Scene::block_candidates`]:
     /// the result is the same whenever the lanes left out hold nothing the ray can hit.
     /// Object `from` is not tested: the ray leaves it and cannot meet it again
     /// ([`Object::leaves_itself`]).
