@@ -61,8 +61,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
 {
     /// `object` where a ray spawned at its hit with geometric normal `normal` along `d` cannot
     /// meet it again ([`Object::leaves_itself`](crate::scene::Object::leaves_itself)), so
-    /// that the ray's search leaves it out; otherwise [`NO_OBJECT`].
-    /// Builds without `specialize` (the web modules) test every object (size).
+    /// that the ray's search leaves it out; otherwise [`NO_OBJECT`]. Builds without
+    /// `specialize` (the web modules, the firmware) test every object, for size.
     #[inline]
     fn leaving(&self, object: usize, normal: Vec3<R>, d: Vec3<R>) -> usize {
         if !cfg!(feature = "specialize") {
@@ -75,9 +75,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     }
 
     /// The fraction of the light that reaches through (1 where nothing blocks), along a
-    /// ray that leaves object `from` (see [`Tracer::leaving`]).
-    /// The first segment's search is limited to `candidates` (as in
-    /// [`Scene::intersect_among`]).
+    /// ray that leaves object `from` (see [`Tracer::leaving`]); the first segment's search is
+    /// limited to `candidates` (as in [`Scene::intersect_among`]).
     fn shadow(
         &mut self,
         origin: Vec3<R>,
@@ -377,10 +376,12 @@ fn bump<R: Real>(
 /// surface details the scene cannot use are absent from its loop. The image is the same as
 /// [`render_tile_general`]'s.
 ///
-/// Both skip searches that cannot change a pixel: on desktop targets the primary rays of each
-/// 8 × 8 block of pixels test only the objects whose boxes the block's pyramid of rays reaches
-/// (floats, flat search), and a ray spawned from a plane, a disk or the outside of a convex
-/// solid does not test that object again (with `specialize`).
+/// Both skip searches that cannot change a pixel. On desktop targets (floats, flat search) the
+/// primary rays of each 8 × 8 block of pixels test only the objects whose boxes the block's
+/// pyramid of rays reaches, and where a block can see only the scene's one plane, its shadow
+/// rays test only the objects that can stand between that patch of plane and each light.
+/// With `specialize`, a ray spawned from a plane, a disk or the outside of a convex solid does
+/// not test that object again.
 pub fn render_tile<R: Real>(
     scene: &Scene<'_, R>,
     tile: Tile,
