@@ -209,15 +209,14 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
         .is_none_or(|w| w & (1 << (index % 32)) != 0)
 }
 
-/// The child a checker with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
+/// The colour checker `index` with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
 #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
-fn checker_cell<R: Real>(
-    even: u16,
-    odd: u16,
-    scale: R,
-    space: CheckerSpace,
+fn checker<R: Real>(
+    maps: &[Map<'_, R>],
+    index: u16,
+    (even, odd, scale, space): (u16, u16, R, CheckerSpace),
     ctx: &MapContext<R>,
-) -> u16 {
+) -> Color<R> {
     // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
     // checker) on one side instead of flickering with rounding.
     let nudge = R::from_f64(1.0 / 1024.0);
@@ -228,10 +227,13 @@ fn checker_cell<R: Real>(
             .wrapping_add(cell(ctx.local.z)),
         CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
     };
-    if sum & 1 == 0 {
-        even
-    } else {
-        odd
+    let pick = if sum & 1 == 0 { even } else { odd };
+    // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A solid
+    // child, the usual cell, is read here without the call.
+    match maps.get(pick as usize) {
+        _ if pick >= index => Color::ZERO,
+        Some(Map::Solid(c)) => *c,
+        _ => eval(maps, pick, ctx),
     }
 }
 
@@ -255,14 +257,7 @@ pub(crate) fn eval_inline<R: Real>(
             odd,
             scale,
             space,
-        }) => {
-            let pick = checker_cell(even, odd, scale, space, ctx);
-            match maps.get(pick as usize) {
-                _ if pick >= index => Color::ZERO,
-                Some(Map::Solid(c)) => *c,
-                _ => eval(maps, pick, ctx),
-            }
-        }
+        }) => checker(maps, index, (even, odd, scale, space), ctx),
         _ => eval(maps, index, ctx),
     }
 }
@@ -279,16 +274,7 @@ pub fn eval<R: Real>(maps: &[Map<'_, R>], index: u16, ctx: &MapContext<R>) -> Co
             odd,
             scale,
             space,
-        } => {
-            let pick = checker_cell(even, odd, scale, space, ctx);
-            // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A
-            // solid child, the usual cell, is read here without the call.
-            match maps.get(pick as usize) {
-                _ if pick >= index => Color::ZERO,
-                Some(Map::Solid(c)) => *c,
-                _ => eval(maps, pick, ctx),
-            }
-        }
+        } => checker(maps, index, (even, odd, scale, space), ctx),
         Map::Bitmap { bitmap, scale } => {
             sample(&bitmap, ctx.uv[0] * scale[0], ctx.uv[1] * scale[1])
         }

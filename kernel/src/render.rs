@@ -93,34 +93,27 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             distance * (R::ONE - R::EPSILON * R::from_i32(64))
         };
-        // Targets without the flat search have no candidates, and keep one copy of the search.
-        let masked = wide::FLAT_LIMIT > 0 && candidates != ALL_CANDIDATES;
         if !scene.features.transparent_shadows {
             let ray = Ray::segment(origin, direction, t_max);
-            let blocked = if masked {
-                scene.occluded_among::<true>(&ray, candidates, from)
-            } else {
-                scene.occluded_from(&ray, from)
-            };
+            let blocked = scene.occluded_within(&ray, candidates, from);
             return if blocked { Color::ZERO } else { Color::ONE };
         }
         // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
         let mut through = Color::ONE;
         let mut ray = Ray::segment(origin, direction, t_max);
         for layer in 0..MAX_SHADOW_LAYERS {
+            // Only the first segment starts where the block's candidates were found for.
+            let lanes = if layer == 0 {
+                candidates
+            } else {
+                ALL_CANDIDATES
+            };
             // The loop reads the material and spawns the next ray: no surface coordinates.
             // Builds without `specialize` keep their one instantiation of the search (size).
             #[cfg(feature = "specialize")]
-            let found = if masked && layer == 0 {
-                scene.intersect_among::<{ detail::SPAWN }, true>(&ray, candidates, from)
-            } else {
-                scene.intersect_among::<{ detail::SPAWN }, false>(&ray, ALL_CANDIDATES, from)
-            };
+            let found = scene.intersect_within::<{ detail::SPAWN }>(&ray, lanes, from);
             #[cfg(not(feature = "specialize"))]
-            let found = {
-                let _ = layer;
-                scene.intersect_among::<DETAIL, false>(&ray, ALL_CANDIDATES, from)
-            };
+            let found = scene.intersect_within::<DETAIL>(&ray, lanes, from);
             let Some((hit, obj)) = found else {
                 return through;
             };

@@ -804,6 +804,35 @@ impl<'a, R: Real> Scene<'a, R> {
         self.intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, NO_OBJECT)
     }
 
+    /// [`Scene::intersect_among`], masked only where `candidates` leaves a lane out (and the
+    /// target has the flat search): an unmasked search pays nothing for the choice.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn intersect_within<const DETAIL: u8>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+        from: usize,
+    ) -> Option<(Hit<R>, usize)> {
+        if wide::FLAT_LIMIT > 0 && candidates != ALL_CANDIDATES {
+            self.intersect_among::<DETAIL, true>(ray, candidates, from)
+        } else {
+            self.intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, from)
+        }
+    }
+
+    /// [`Scene::occluded_among`], masked only where `candidates` leaves a lane out, as in
+    /// [`Scene::intersect_within`].
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn occluded_within(&self, ray: &Ray<R>, candidates: u16, from: usize) -> bool {
+        if wide::FLAT_LIMIT > 0 && candidates != ALL_CANDIDATES {
+            self.occluded_among::<true>(ray, candidates, from)
+        } else {
+            self.occluded_from(ray, from)
+        }
+    }
+
     /// [`Scene::intersect_with`] with the flat search's lanes limited to `candidates` (bit
     /// `4 g + k` for group `g`, lane `k`) when `MASKED`, from [`Scene::block_candidates`]:
     /// the result is the same whenever the lanes left out hold nothing the ray can hit.
