@@ -8,11 +8,28 @@ fn strahl() -> Command {
     Command::new(env!("CARGO_BIN_EXE_strahl"))
 }
 
-fn scratch(name: &str) -> PathBuf {
+/// A test's own directory under the system's temp dir, removed when the test ends (pass or
+/// fail), so that runs do not pile up scratch directories.
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scratch(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("strahl-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+    Scratch(dir)
 }
 
 const GOOD: &str = r#"
@@ -52,7 +69,7 @@ fn render_text(name: &str, text: &str, extra: &[&str]) -> (bool, String, bool) {
         .args(extra)
         .output()
         .expect("runs");
-    let leftovers = std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0);
+    let leftovers = std::fs::read_dir(&*dir).map(|d| d.count()).unwrap_or(0);
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     // Nothing half-written either: only the scene (and on success the PNG) is in the folder.
     assert!(leftovers <= 2, "{name}: stray files in {}", dir.display());
