@@ -112,16 +112,33 @@ impl<R: Real> Camera<R> {
     /// x = `x_num / den`, y = `y_num / den`.
     #[inline]
     pub fn ray(&self, x_num: i32, y_num: i32, den: i32) -> Ray<R> {
+        self.ray_through(self.column(x_num, den), self.row(y_num, den))
+    }
+
+    /// The part of [`Camera::ray`]'s direction that depends only on the image column,
+    /// `forward + right u`: the renderer works it out once per column of a block of pixels.
+    #[inline]
+    pub(crate) fn column(&self, x_num: i32, den: i32) -> Vec3<R> {
         // ndc = 2 x / W - 1 = (2 x_num - W den) / (W den), one rounding per coordinate.
         let w = self.width as i64 * den as i64;
+        let u = R::ratio(clamp_i32(2 * x_num as i64 - w), clamp_i32(w)) * self.half_width;
+        self.forward + self.right * u
+    }
+
+    /// The part of [`Camera::ray`]'s direction that depends only on the image row, `up v`.
+    #[inline]
+    pub(crate) fn row(&self, y_num: i32, den: i32) -> Vec3<R> {
         let h = self.height as i64 * den as i64;
-        // The parts reach W den (5120 at 640 px and 16 spp), past fixed point's range: divide
-        // as integers.
-        let clamp = |x: i64| x.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
-        let u = R::ratio(clamp(2 * x_num as i64 - w), clamp(w)) * self.half_width;
-        let v = R::ratio(clamp(h - 2 * y_num as i64), clamp(h)) * self.half_height;
-        let d = self.forward + self.right * u + self.up * v;
-        Ray::new(self.origin, d.normalize_or(self.forward))
+        let v = R::ratio(clamp_i32(h - 2 * y_num as i64), clamp_i32(h)) * self.half_height;
+        self.up * v
+    }
+
+    /// The primary ray through the image point whose [`Camera::column`] and [`Camera::row`]
+    /// parts are given: `(forward + right u) + up v`, normalised, the sum [`Camera::ray`]
+    /// always formed (so the two give the same bits).
+    #[inline]
+    pub(crate) fn ray_through(&self, column: Vec3<R>, row: Vec3<R>) -> Ray<R> {
+        Ray::new(self.origin, (column + row).normalize_or(self.forward))
     }
 
     /// A pyramid from the camera's origin that holds every primary ray [`Camera::ray`] gives
@@ -184,6 +201,14 @@ pub(crate) struct Pyramid {
     /// Directions of the four edges, in order around the pyramid: every ray is a positive
     /// combination of them.
     pub edges: [[f64; 3]; 4],
+}
+
+/// The parts of a view-plane coordinate reach W den (5120 at 640 px and 16 spp), past fixed
+/// point's range, so [`Camera::column`] and [`Camera::row`] divide them as integers, clamped
+/// to `i32`.
+#[inline]
+fn clamp_i32(x: i64) -> i32 {
+    x.clamp(i32::MIN as i64, i32::MAX as i64) as i32
 }
 
 #[cfg(test)]

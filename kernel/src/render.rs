@@ -451,6 +451,11 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
         shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
     };
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
+    // With one sample per pixel, a primary direction's column and row parts are worked out
+    // once per column and row of a block (Camera::column, Camera::row). Desktop targets only:
+    // elsewhere the block's columns would cost stack.
+    let split = wide::FLAT_LIMIT > 0 && n == 1;
+    let cam = &scene.settings.camera;
     // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
     for by in (tile.y..y_end).step_by(BLOCK as usize) {
         for bx in (tile.x..x_end).step_by(BLOCK as usize) {
@@ -458,9 +463,20 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
             let candidates = scene.block_candidates(bx, by, bx_end, by_end);
             tracer.primary = candidates.primary;
             tracer.shadow = candidates.shadow;
+            let columns: [Vec3<R>; BLOCK as usize] = if split {
+                core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2))
+            } else {
+                [Vec3::ZERO; BLOCK as usize]
+            };
             for y in by..by_end {
-                for x in bx..bx_end {
-                    render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count);
+                let row = if split {
+                    cam.row(2 * y as i32 + 1, 2)
+                } else {
+                    Vec3::ZERO
+                };
+                for (x, &column) in (bx..bx_end).zip(columns.iter()) {
+                    let parts = split.then_some((column, row));
+                    render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count, parts);
                 }
             }
         }
@@ -471,7 +487,10 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
 /// Edge of the square blocks of pixels that share one set of primary search candidates.
 const BLOCK: u32 = 8;
 
-/// Traces pixel (`x`, `y`)'s samples and writes it at (`x - ox`, `y - oy`).
+/// Traces pixel (`x`, `y`)'s samples and writes it at (`x - ox`, `y - oy`). With one sample
+/// per pixel, `parts` may hold its direction's column and row parts ([`Camera::ray_through`]).
+///
+/// [`Camera::ray_through`]: crate::camera::Camera::ray_through
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>(
@@ -483,6 +502,7 @@ fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
     oy: u32,
     n: i32,
     inv_count: R,
+    parts: Option<(Vec3<R>, Vec3<R>)>,
 ) {
     let scene = tracer.scene;
     let cam = &scene.settings.camera;
@@ -493,7 +513,10 @@ fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
             // Sample centres of an n × n grid: (x + (sx + 1/2) / n) = (2 n x + 2 sx + 1) / 2n.
             let xn = 2 * n * x as i32 + 2 * sx + 1;
             let yn = 2 * n * y as i32 + 2 * sy + 1;
-            let ray = cam.ray(xn, yn, 2 * n);
+            let ray = match parts {
+                Some((column, row)) => cam.ray_through(column, row),
+                None => cam.ray(xn, yn, 2 * n),
+            };
             tracer.counts.primary += 1;
             // The block's candidates stand in for the whole search (same hit). Targets without
             // the flat search have no candidates, and keep one copy of the search (size).
