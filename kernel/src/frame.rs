@@ -98,10 +98,17 @@ impl<'a> FrameMut<'a> {
                         *c = v.to_srgb8();
                     }
                     if let Some(a) = px.get_mut(3) {
-                        // Alpha is linear coverage: round 255 * a.
-                        let v = (rgba[3].clamp(R::ZERO, R::ONE) * R::from_i32(255) + R::HALF)
-                            .floor_i32();
-                        *a = v.clamp(0, 255) as u8;
+                        // Alpha is linear coverage: round 255 * a. Full and no coverage (NaN
+                        // counts as none), the usual values, need no arithmetic.
+                        let c = rgba[3];
+                        *a = if !(c > R::ZERO) {
+                            0
+                        } else if c >= R::ONE {
+                            255
+                        } else {
+                            let v = (c * R::from_i32(255) + R::HALF).floor_i32();
+                            v.clamp(0, 255) as u8
+                        };
                     }
                 }
             }
@@ -126,4 +133,57 @@ fn finite_f32(x: f64) -> f32 {
     } else {
         x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Real;
+
+    macro_rules! frame_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                /// The alpha byte is round(255 a) of a clamped to [0, 1], NaN counting as 0,
+                /// on both sides of the shortcuts for full and no coverage.
+                #[test]
+                fn alpha_is_rounded_coverage() {
+                    let mut bytes = [0u8; 4];
+                    let values = [
+                        -1.0,
+                        -1e-9,
+                        0.0,
+                        1e-6,
+                        0.5 / 255.0,
+                        0.25,
+                        0.5,
+                        0.75,
+                        0.998,
+                        1.0,
+                        1.5,
+                        9e9,
+                    ];
+                    for v in values {
+                        let a = R::from_f64(v);
+                        let mut f = FrameMut::from_bytes(&mut bytes, 1, 1).expect("frame");
+                        f.put(0, 0, [R::ZERO, R::ZERO, R::ZERO, a]);
+                        let c = a.to_f64().clamp(0.0, 1.0);
+                        let want = (c * 255.0 + 0.5).floor() as u8;
+                        assert_eq!(bytes[3], want, "{} alpha {v}", R::NAME);
+                    }
+                    if R::FLOAT {
+                        let mut f = FrameMut::from_bytes(&mut bytes, 1, 1).expect("frame");
+                        f.put(0, 0, [R::ZERO, R::ZERO, R::ZERO, R::from_f64(f64::NAN)]);
+                        assert_eq!(bytes[3], 0, "{} NaN alpha", R::NAME);
+                    }
+                }
+            }
+        };
+    }
+
+    frame_tests!(tests_f32, f32);
+    frame_tests!(tests_f64, f64);
+    frame_tests!(tests_fixed, crate::Fixed);
 }
