@@ -151,29 +151,39 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         s.materials.get(index as usize)
     }
 
-    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns linear
-    /// colour and whether it hit anything.
-    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> (Color<R>, bool) {
+    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns its linear
+    /// colour.
+    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> Color<R> {
+        self.trace_hit(ray, depth, weight, from).0
+    }
+
+    /// [`Tracer::trace`], and whether the ray hit anything.
+    #[inline(always)]
+    fn trace_hit(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> (Color<R>, bool) {
         let found = self
             .scene
             .intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, from);
-        self.shade(found, ray, depth, weight)
+        let hit = found.is_some();
+        (self.shade(found, ray, depth, weight), hit)
     }
 
-    /// [`Tracer::trace`]'s colour for what its search `found` on `ray`.
+    /// [`Tracer::trace`]'s colour for what its search `found` on `ray` (the background where
+    /// it found nothing). Only the colour comes back: a pair with the hit flag came back
+    /// through memory written in pieces and read back whole, and that stalled load was a fifth
+    /// of the primary loop's samples (perf annotate); the caller knows whether it found a hit.
     fn shade(
         &mut self,
         found: Option<(Hit<R>, usize)>,
         ray: &Ray<R>,
         depth: u8,
         weight: R,
-    ) -> (Color<R>, bool) {
+    ) -> Color<R> {
         let scene = self.scene;
         let Some((hit, object)) = found else {
-            return (scene.settings.background, false);
+            return scene.settings.background;
         };
         let Some(m) = self.material_of(&hit, object) else {
-            return (Color::ZERO, true);
+            return Color::ZERO;
         };
         let d = ray.direction;
         let entering = hit.normal.dot(d) < R::ZERO;
@@ -257,7 +267,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         if SECONDARY && depth < scene.settings.max_depth {
             color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
         }
-        (color, true)
+        color
     }
 
     /// k_r I_r + k_t I_t, with Fresnel weighting and total internal reflection.
@@ -302,7 +312,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                         self.counts.refracted += 1;
                         let ray = Ray::new(placed.spawn_origin(t), t);
                         let from = self.leaving(object, hit.normal, t);
-                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from).0);
+                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
                     }
                 }
                 // Total internal reflection: the transmitted share is reflected.
@@ -322,7 +332,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 self.counts.reflected += 1;
                 let ray = Ray::new(placed.spawn_origin(r), r);
                 let from = self.leaving(object, hit.normal, r);
-                color += kr.hadamard(self.trace(&ray, depth + 1, w, from).0);
+                color += kr.hadamard(self.trace(&ray, depth + 1, w, from));
             }
         }
         color
@@ -522,9 +532,10 @@ fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
             // the flat search have no candidates, and keep one copy of the search (size).
             let (c, hit) = if wide::FLAT_LIMIT > 0 {
                 let found = scene.intersect_among::<DETAIL, true>(&ray, tracer.primary, NO_OBJECT);
-                tracer.shade(found, &ray, 1, R::ONE)
+                let hit = found.is_some();
+                (tracer.shade(found, &ray, 1, R::ONE), hit)
             } else {
-                tracer.trace(&ray, 1, R::ONE, NO_OBJECT)
+                tracer.trace_hit(&ray, 1, R::ONE, NO_OBJECT)
             };
             if hit {
                 sum += c;
