@@ -9,7 +9,7 @@ use crate::map::{self, Map};
 use crate::material::Material;
 use crate::ray::{detail, Hit, Ray};
 use crate::real::Real;
-use crate::shape::{inverse_direction, Aabb, Candidate, Intersect, Mesh, Shape};
+use crate::shape::{inverse_direction, Aabb, Candidate, Intersect, Mesh, Plane, Shape};
 use crate::transform::Transform;
 use crate::vec::{Color, Vec3};
 
@@ -87,6 +87,21 @@ impl<R: Real> Object<R> {
         }
     }
 
+    /// [`Object::shape_nearest`], or `plane`'s test (see [`Object::nearest_with`]).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    fn shape_or_plane(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        plane: Option<&Plane<R>>,
+        ray: &Ray<R>,
+    ) -> Option<Candidate<R>> {
+        match plane {
+            Some(p) => p.nearest(ray),
+            None => self.shape_nearest(meshes, ray),
+        }
+    }
+
     #[cfg_attr(not(feature = "meshes"), allow(unused_variables))]
     fn shape_occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
         match &self.shape {
@@ -150,13 +165,28 @@ impl<R: Real> Object<R> {
         direction: Vec3<R>,
         t_max: R,
     ) -> Option<(R, Candidate<R>)> {
+        self.nearest_with(meshes, origin, direction, t_max, None)
+    }
+
+    /// [`Object::nearest_on`], testing `plane` where the caller knows that the shape is that
+    /// plane: a constant at each call site, so the other shapes' tests fold away there.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    fn nearest_with(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        t_max: R,
+        plane: Option<&Plane<R>>,
+    ) -> Option<(R, Candidate<R>)> {
         let Some(t) = &self.transform else {
             return self
-                .shape_nearest(meshes, &Ray::segment(origin, direction, t_max))
+                .shape_or_plane(meshes, plane, &Ray::segment(origin, direction, t_max))
                 .map(|c| (c.t, c));
         };
         let (local_ray, len) = Self::to_object(t, origin, direction, t_max)?;
-        let c = self.shape_nearest(meshes, &local_ray)?;
+        let c = self.shape_or_plane(meshes, plane, &local_ray)?;
         // x / 1 is exact in every type: a translation keeps the object ray's t and interval.
         if t.is_translation() {
             return Some((c.t, c));
@@ -846,12 +876,44 @@ impl<'a, R: Real> Scene<'a, R> {
         candidates: u16,
         from: usize,
     ) -> Option<(Hit<R>, usize)> {
-        let (t, c, i) = self.nearest::<MASKED>(ray, candidates, from)?;
+        let (t, c, i) = match self.only_plane::<MASKED>(ray, candidates, from) {
+            Some(found) => found?,
+            None => self.nearest::<MASKED>(ray, candidates, from)?,
+        };
         let h = self
             .objects
             .get(i)?
             .surface::<DETAIL>(self.meshes, ray, t, &c)?;
         Some((h, i))
+    }
+
+    /// [`Scene::nearest`] where `MASKED` leaves no bounded lane and the scene's one unbounded
+    /// object is a plane (the floor a block of primary rays sees alone): that plane's test,
+    /// without the search's set-up. `None` where this does not apply.
+    #[inline(always)]
+    fn only_plane<const MASKED: bool>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+        from: usize,
+    ) -> Option<Option<(R, Candidate<R>, usize)>> {
+        if !(MASKED && candidates == 0) {
+            return None;
+        }
+        let &[i] = self.accel.as_ref()?.unbounded else {
+            return None;
+        };
+        let o = self.objects.get(i as usize)?;
+        let Shape::Plane(p) = &o.shape else {
+            return None;
+        };
+        if i as usize == from {
+            return Some(None);
+        }
+        Some(
+            o.nearest_with(self.meshes, ray.origin, ray.direction, ray.t_max, Some(p))
+                .map(|(t, c)| (t, c, i as usize)),
+        )
     }
 
     /// The nearest crossing: world `t`, the object's candidate, and the object's index.
