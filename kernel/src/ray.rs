@@ -93,13 +93,26 @@ impl<R: Real> Hit<R> {
     /// from there cannot hit the surface it leaves through rounding.
     #[inline]
     pub fn spawn_origin(&self, direction: Vec3<R>) -> Vec3<R> {
-        let n = self.normal;
-        let d = n.abs().dot(self.error) * R::TWO + R::MIN_OFFSET;
-        let offset = if direction.dot(n) < R::ZERO {
-            -(n * d)
-        } else {
-            n * d
-        };
-        self.point + offset
+        spawn_origin(self.point, self.normal, self.error, direction)
     }
+}
+
+/// [`Hit::spawn_origin`] of a hit at `point` with error bound `error`, moved along the
+/// geometric normal `n`: the tracer faces the normal towards the viewer and passes the parts,
+/// rather than a copy of the record with the normal replaced (which went through memory, and
+/// the call was left outlined).
+#[inline(always)]
+pub(crate) fn spawn_origin<R: Real>(
+    point: Vec3<R>,
+    n: Vec3<R>,
+    error: Vec3<R>,
+    direction: Vec3<R>,
+) -> Vec3<R> {
+    let d = n.abs().dot(error) * R::TWO + R::MIN_OFFSET;
+    let offset = if direction.dot(n) < R::ZERO {
+        -(n * d)
+    } else {
+        n * d
+    };
+    point + offset
 }

@@ -7,7 +7,7 @@ use crate::light::Illuminate;
 use crate::map::{self, MapContext};
 use crate::material::{Material, Model};
 use crate::optics::{reflect, refract, schlick};
-use crate::ray::{detail, Hit, Ray};
+use crate::ray::{detail, spawn_origin, Hit, Ray};
 use crate::real::Real;
 use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT, SHADOW_CANDIDATE_LIGHTS};
 use crate::vec::{Color, Vec3};
@@ -220,7 +220,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             Some(m.specular.eval(maps, &ctx))
         };
-        let lit_point = Hit { normal: ng, ..hit };
         for (k, light) in scene.lights.iter().enumerate() {
             let Some(sample) = light.illuminate(hit.point) else {
                 continue;
@@ -232,7 +231,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 continue;
             }
             let s = if SHADOWS && light.shadows {
-                let o = lit_point.spawn_origin(l);
+                let o = spawn_origin(hit.point, ng, hit.error, l);
                 let dist = if sample.distance >= R::MAX {
                     R::MAX
                 } else {
@@ -303,14 +302,13 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let mut color = Color::ZERO;
         // A contribution below half a step of 8-bit output cannot change a pixel.
         let cutoff = R::from_f64(0.5 / 255.0);
-        let placed = Hit { normal: ng, ..*hit };
         if kt != Color::ZERO {
             match refract(d, n, n1 / n2) {
                 Some(t) => {
                     let w = weight * kt.max_component();
                     if w > cutoff {
                         self.counts.refracted += 1;
-                        let ray = Ray::new(placed.spawn_origin(t), t);
+                        let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, t), t);
                         let from = self.leaving(object, hit.normal, t);
                         color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
                     }
@@ -330,7 +328,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     reflect(d, ng)
                 };
                 self.counts.reflected += 1;
-                let ray = Ray::new(placed.spawn_origin(r), r);
+                let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, r), r);
                 let from = self.leaving(object, hit.normal, r);
                 color += kr.hadamard(self.trace(&ray, depth + 1, w, from));
             }
