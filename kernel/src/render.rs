@@ -171,7 +171,24 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     /// it found nothing). Only the colour comes back: a pair with the hit flag came back
     /// through memory written in pieces and read back whole, and that stalled load was a fifth
     /// of the primary loop's samples (perf annotate); the caller knows whether it found a hit.
+    #[inline(never)]
     fn shade(
+        &mut self,
+        found: Option<(Hit<R>, usize)>,
+        ray: &Ray<R>,
+        depth: u8,
+        weight: R,
+    ) -> Color<R> {
+        self.shade_inline(found, ray, depth, weight)
+    }
+
+    /// [`Tracer::shade`]'s body, for the primary loop of a tracer without shadow or secondary
+    /// rays to take in place: there shading is short and a call's cost shows (plain rendered
+    /// 13 % more instructions when a larger loop made LLVM stop inlining it). Tracers with
+    /// shadows or recursion call [`Tracer::shade`]; inlined there, whitted rendered 0.86x as
+    /// fast.
+    #[inline(always)]
+    fn shade_inline(
         &mut self,
         found: Option<(Hit<R>, usize)>,
         ray: &Ray<R>,
@@ -531,7 +548,12 @@ fn render_pixel<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
             let (c, hit) = if wide::FLAT_LIMIT > 0 {
                 let found = scene.intersect_among::<DETAIL, true>(&ray, tracer.primary, NO_OBJECT);
                 let hit = found.is_some();
-                (tracer.shade(found, &ray, 1, R::ONE), hit)
+                let c = if SHADOWS || SECONDARY {
+                    tracer.shade(found, &ray, 1, R::ONE)
+                } else {
+                    tracer.shade_inline(found, &ray, 1, R::ONE)
+                };
+                (c, hit)
             } else {
                 tracer.trace_hit(&ray, 1, R::ONE, NO_OBJECT)
             };
