@@ -100,8 +100,10 @@ impl<R: Real> Hit<R> {
 /// [`Hit::spawn_origin`] of a hit at `point` with error bound `error`, moved along the
 /// geometric normal `n`: the tracer faces the normal towards the viewer and passes the parts,
 /// rather than a copy of the record with the normal replaced (which went through memory, and
-/// the call was left outlined).
-#[inline(always)]
+/// the call was left outlined). Forced inline on desktop targets only: the web module's
+/// size budget takes one copy.
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
 pub(crate) fn spawn_origin<R: Real>(
     point: Vec3<R>,
     n: Vec3<R>,
