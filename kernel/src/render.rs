@@ -396,8 +396,9 @@ fn bump<R: Real>(
 ///
 /// Both skip searches that cannot change a pixel. On desktop targets (floats, flat search) the
 /// primary rays of each 8 × 8 block of pixels test only the objects whose boxes the block's
-/// pyramid of rays reaches, and where a block can see only the scene's one plane, its shadow
-/// rays test only the objects that can stand between that patch of plane and each light.
+/// pyramid of rays reaches, and where a block can see only the scene's one plane, its primary
+/// rays test that plane without the search and its shadow rays test only the objects that can
+/// stand between that patch of plane and each light.
 /// With `specialize`, a ray spawned from a plane, a disk or the outside of a convex solid does
 /// not test that object again.
 pub fn render_tile<R: Real>(
