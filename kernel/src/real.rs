@@ -274,7 +274,8 @@ macro_rules! impl_float {
         $len3:path,
         $tri4:path,
         $tri4rel:path,
-        $int4:path
+        $int4:path,
+        $srgb:path
     ) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
@@ -407,7 +408,7 @@ macro_rules! impl_float {
             }
             #[inline]
             fn to_srgb8(self) -> u8 {
-                srgb::encode_f64(self as f64)
+                $srgb(self)
             }
             #[inline]
             fn from_srgb8(byte: u8) -> Self {
@@ -444,7 +445,8 @@ impl_float!(
     length3_f32,
     triangle4_f32,
     triangle4_f32_relative,
-    interval4_f32
+    interval4_f32,
+    srgb::encode_f32
 );
 impl_float!(
     f64,
@@ -456,7 +458,8 @@ impl_float!(
     length3_f64,
     triangle4_lanes,
     triangle4_lanes_relative,
-    interval4_lanes
+    interval4_lanes,
+    srgb::encode_f64
 );
 
 /// [`Real::interval4`]'s lane-by-lane body (fixed point and `f64`).

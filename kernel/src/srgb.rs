@@ -154,6 +154,49 @@ pub(crate) fn encode_f64(x: f64) -> u8 {
     byte as u8
 }
 
+/// [`THRESHOLDS`] each rounded up to the nearest `f32`: for an `f32` value `x`, a threshold
+/// lies at or below `x` exactly when its rounded-up form does, so [`encode_f32`] counts the
+/// same bytes without widening.
+const THRESHOLDS_F32: [f32; 255] = build_thresholds_f32();
+
+const fn build_thresholds_f32() -> [f32; 255] {
+    let mut t = [0.0f32; 255];
+    let mut i = 0;
+    while i < 255 {
+        let f = THRESHOLDS[i] as f32;
+        // Thresholds are positive, so the next f32 up is one more in the bits.
+        t[i] = if (f as f64) < THRESHOLDS[i] {
+            f32::from_bits(f.to_bits() + 1)
+        } else {
+            f
+        };
+        i += 1;
+    }
+    t
+}
+
+/// The bits of 2^-OCTAVES as an `f32`, where [`START`]'s buckets begin.
+const FIRST_BITS_F32: u32 = (127 - OCTAVES as u32) << 23;
+
+/// [`encode_f64`] for an `f32`, without widening it: the same bucket (an `f32` has the same
+/// exponent and top mantissa bits as its `f64`) and the same count, against
+/// [`THRESHOLDS_F32`]. Same byte for every `f32` (tested).
+#[inline]
+pub(crate) fn encode_f32(x: f32) -> u8 {
+    if !(x >= f32::from_bits(FIRST_BITS_F32)) {
+        return 0;
+    }
+    if x >= 1.0 {
+        return 255;
+    }
+    let bucket = ((x.to_bits() - FIRST_BITS_F32) >> (23 - BUCKET_BITS)) as usize;
+    let mut byte = START.get(bucket).copied().unwrap_or(0) as usize;
+    while THRESHOLDS_F32.get(byte).is_some_and(|&t| t <= x) {
+        byte += 1;
+    }
+    byte as u8
+}
+
 /// Below `FIXED_SPLIT` raw units (1/32), buckets of 2^8 raw values, narrower than the
 /// closest two thresholds (about 318 raw steps apart near 0); above it buckets of 2^11, where
 /// thresholds lie at least 1 200 raw steps apart: 641 bytes of table instead of 4 KB for
@@ -271,6 +314,39 @@ mod tests {
         assert_eq!(encode_f64(2.0), 255);
         assert_eq!(encode_f64(f64::NAN), 0);
         assert_eq!(encode_f64(f64::INFINITY), 255);
+    }
+
+    #[test]
+    fn f32_encode_agrees_with_f64_encode() {
+        // Both sides of every threshold, every bucket start, the edges, and a sweep of the bit
+        // patterns from the first bucket up to 1 (every 97th under miri's pace: every 7th).
+        let near = |t: f32| {
+            [
+                f32::from_bits(t.to_bits() - 1),
+                t,
+                f32::from_bits(t.to_bits() + 1),
+            ]
+        };
+        let edges = THRESHOLDS_F32.iter().flat_map(|&t| near(t));
+        let starts = (0..START.len() as u32)
+            .map(|i| f32::from_bits(FIRST_BITS_F32 + (i << (23 - BUCKET_BITS))));
+        let specials = [
+            0.0,
+            -0.0,
+            -1.0,
+            1.0,
+            2.0,
+            f32::NAN,
+            f32::INFINITY,
+            f32::MIN_POSITIVE,
+        ];
+        let step = if cfg!(miri) { 1_000_003 } else { 97 };
+        let sweep = (FIRST_BITS_F32 - 64..=1.0f32.to_bits() + 64)
+            .step_by(step)
+            .map(f32::from_bits);
+        for x in edges.chain(starts).chain(specials).chain(sweep) {
+            assert_eq!(encode_f32(x), encode_f64(x as f64), "x {x:e}");
+        }
     }
 
     #[test]
