@@ -147,8 +147,15 @@ pub(crate) fn encode_f64(x: f64) -> u8 {
         return 255;
     }
     let bucket = ((x.to_bits() - FIRST_BITS) >> (52 - BUCKET_BITS)) as usize;
+    count_from(bucket, &THRESHOLDS, x)
+}
+
+/// The thresholds of `table` at or below `x`, counted from bucket `bucket`'s lower bound in
+/// [`START`]: the last step of [`encode_f64`] and [`encode_f32`].
+#[inline(always)]
+fn count_from<T: PartialOrd + Copy>(bucket: usize, table: &[T; 255], x: T) -> u8 {
     let mut byte = START.get(bucket).copied().unwrap_or(0) as usize;
-    while THRESHOLDS.get(byte).is_some_and(|&t| t <= x) {
+    while table.get(byte).is_some_and(|&t| t <= x) {
         byte += 1;
     }
     byte as u8
@@ -190,11 +197,7 @@ pub(crate) fn encode_f32(x: f32) -> u8 {
         return 255;
     }
     let bucket = ((x.to_bits() - FIRST_BITS_F32) >> (23 - BUCKET_BITS)) as usize;
-    let mut byte = START.get(bucket).copied().unwrap_or(0) as usize;
-    while THRESHOLDS_F32.get(byte).is_some_and(|&t| t <= x) {
-        byte += 1;
-    }
-    byte as u8
+    count_from(bucket, &THRESHOLDS_F32, x)
 }
 
 /// Below `FIXED_SPLIT` raw units (1/32), buckets of 2^8 raw values, narrower than the
