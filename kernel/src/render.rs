@@ -247,6 +247,22 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
                 continue;
             }
+            let mut term = kd * n_dot_l;
+            if let Some(ks) = ks {
+                let lobe = match m.model {
+                    Model::Phong => reflect(-l, n).dot(v),
+                    _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
+                };
+                if lobe > R::ZERO {
+                    term += ks * lobe.pow_unit(m.shininess);
+                }
+            }
+            // A term that is exactly zero (no diffuse colour, the specular lobe facing away or
+            // underflowing, as on glass) adds nothing however much light arrives: its shadow ray
+            // is not needed.
+            if term == Color::ZERO {
+                continue;
+            }
             let s = if SHADOWS && light.shadows {
                 let o = spawn_origin(hit.point, ng, hit.error, l);
                 let dist = if sample.distance >= R::MAX {
@@ -268,16 +284,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             } else {
                 Color::ONE
             };
-            let mut term = kd * n_dot_l;
-            if let Some(ks) = ks {
-                let lobe = match m.model {
-                    Model::Phong => reflect(-l, n).dot(v),
-                    _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
-                };
-                if lobe > R::ZERO {
-                    term += ks * lobe.pow_unit(m.shininess);
-                }
-            }
             color += term.hadamard(sample.intensity).hadamard(s);
         }
         if SECONDARY && depth < scene.settings.max_depth {
@@ -576,6 +582,7 @@ mod tests {
     use super::*;
     use crate::camera::Camera;
     use crate::light::{Light, LightKind};
+    use crate::material::Slot;
     use crate::scene::{Object, Settings};
     use crate::shape::{Cylinder, Plane, Shape, Sphere};
 
@@ -704,6 +711,38 @@ mod tests {
                         Scene::new(&[], &[], &m, &[], &[], s0).err(),
                         Some(Error::TooLarge)
                     );
+                }
+
+                #[test]
+                fn a_light_term_of_exactly_zero_shoots_no_shadow_ray() {
+                    let sphere = [Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)),
+                        0,
+                    )];
+                    let shadowless = [Light {
+                        shadows: false,
+                        ..light()
+                    }];
+                    let counts = |m: Material<R>, lights: &[Light<R>]| {
+                        let m = [m];
+                        let s = Scene::new(&sphere, &[], &m, &[], lights, settings()).unwrap();
+                        let mut px = [0f32; 12 * 9 * 4];
+                        let mut f = FrameMut::from_f32(&mut px, 12, 9).unwrap();
+                        let tile = Tile::from_xywh(0, 0, 12, 9).unwrap();
+                        (render_tile(&s, tile, &mut f).unwrap(), px)
+                    };
+                    let lit = [light()];
+                    // A grey sphere needs its shadow rays: the test sees them.
+                    let (grey, _) = counts(Material::matte(Vec3::splat(R::HALF)), &lit);
+                    assert!(grey.shadow > 0, "{grey:?}");
+                    // Without diffuse or specular colour every term is zero.
+                    let mut black = Material::matte(Vec3::ZERO);
+                    black.ambient = Slot::Color(Vec3::splat(R::HALF));
+                    let (with, px) = counts(black, &lit);
+                    assert_eq!(with.shadow, 0, "{with:?}");
+                    assert!(with.primary > 0);
+                    let (_, without) = counts(black, &shadowless);
+                    assert_eq!(px, without, "the skipped shadow rays changed the image");
                 }
 
                 #[test]
