@@ -87,6 +87,48 @@ impl<'a> FrameMut<'a> {
     pub fn height(&self) -> u32 {
         self.height
     }
+    /// Writes the pixels `x0..x1` × `y0..y1` (clipped to the frame) all with one value, as
+    /// [`FrameMut::put`] would write each: the encoding is done once.
+    pub(crate) fn fill<R: crate::Real>(
+        &mut self,
+        (x0, x1): (u32, u32),
+        (y0, y1): (u32, u32),
+        rgba: [R; 4],
+    ) {
+        let (x1, y1) = (x1.min(self.width), y1.min(self.height));
+        if x0 >= x1 || y0 >= y1 {
+            return;
+        }
+        let width = self.width as usize;
+        let row =
+            |y: u32| (y as usize * width + x0 as usize) * 4..(y as usize * width + x1 as usize) * 4;
+        match &mut self.pixels {
+            Pixels::Rgba8(d) => {
+                let mut one = [0u8; 4];
+                FrameMut::from_bytes(&mut one, 1, 1)
+                    .map(|mut f| f.put(0, 0, rgba))
+                    .ok();
+                for y in y0..y1 {
+                    if let Some(px) = d.get_mut(row(y)) {
+                        for p in px.chunks_exact_mut(4) {
+                            p.copy_from_slice(&one);
+                        }
+                    }
+                }
+            }
+            Pixels::RgbaF32(d) => {
+                let one = rgba.map(|v| finite_f32(v.to_f64()));
+                for y in y0..y1 {
+                    if let Some(px) = d.get_mut(row(y)) {
+                        for p in px.chunks_exact_mut(4) {
+                            p.copy_from_slice(&one);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Writes one pixel: `rgb` linear, `alpha` coverage, each written in the frame's encoding.
     #[inline]
     pub(crate) fn put<R: crate::Real>(&mut self, x: u32, y: u32, rgba: [R; 4]) {
@@ -178,6 +220,47 @@ mod tests {
                         f.put(0, 0, [R::ZERO, R::ZERO, R::ZERO, R::from_f64(f64::NAN)]);
                         assert_eq!(bytes[3], 0, "{} NaN alpha", R::NAME);
                     }
+                }
+
+                /// `fill` writes what `put` writes, pixel by pixel, in both encodings, inside
+                /// the rectangle and clipped to the frame, and nothing elsewhere.
+                #[test]
+                fn fill_writes_what_put_writes() {
+                    let value = [0.3, 0.0031, 0.9, 0.5].map(R::from_f64);
+                    let (w, h) = (5u32, 4u32);
+                    let inside = |x: u32, y: u32| (1..4).contains(&x) && (2..9).contains(&y);
+                    let mut filled = [7u8; 5 * 4 * 4];
+                    let mut put = [7u8; 5 * 4 * 4];
+                    FrameMut::from_bytes(&mut filled, w, h)
+                        .expect("frame")
+                        .fill((1, 4), (2, 9), value);
+                    let mut f = FrameMut::from_bytes(&mut put, w, h).expect("frame");
+                    for y in 0..h {
+                        for x in (0..w).filter(|&x| inside(x, y)) {
+                            f.put(x, y, value);
+                        }
+                    }
+                    assert_eq!(filled, put, "{}", R::NAME);
+                    assert_ne!(filled[(2 * 5 + 1) * 4..][..4], [7; 4], "written");
+                    let mut filled = [-1f32; 5 * 4 * 4];
+                    let mut put = [-1f32; 5 * 4 * 4];
+                    FrameMut::from_f32(&mut filled, w, h).expect("frame").fill(
+                        (1, 4),
+                        (2, 9),
+                        value,
+                    );
+                    let mut f = FrameMut::from_f32(&mut put, w, h).expect("frame");
+                    for y in 0..h {
+                        for x in (0..w).filter(|&x| inside(x, y)) {
+                            f.put(x, y, value);
+                        }
+                    }
+                    assert_eq!(filled, put, "{}", R::NAME);
+                    // An empty or outside rectangle writes nothing.
+                    let mut f = FrameMut::from_f32(&mut filled, w, h).expect("frame");
+                    f.fill((3, 3), (0, 4), value);
+                    f.fill((0, 5), (4, 9), value);
+                    assert_eq!(filled, put);
                 }
             }
         };

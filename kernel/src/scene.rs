@@ -506,6 +506,9 @@ pub(crate) struct BlockCandidates {
     pub primary: u16,
     /// For the shadow rays from the primary hits towards light `k`.
     pub shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
+    /// No primary ray of the block can hit anything: no lane is left and every unbounded
+    /// object is a plane that faces away from all of them ([`Scene::sees_no_plane`]).
+    pub empty: bool,
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -997,6 +1000,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let all = BlockCandidates {
             primary: ALL_CANDIDATES,
             shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
+            empty: false,
         };
         let Some(accel) = self
             .accel
@@ -1012,6 +1016,10 @@ impl<'a, R: Real> Scene<'a, R> {
         let sides = pyramid.planes.map(|n| (n.map(|v| -v), o));
         let primary = self.lanes_inside(accel, &sides, norm_inf(o));
         let mut out = BlockCandidates { primary, ..all };
+        if primary == 0 && self.sees_no_plane(accel, &pyramid) {
+            out.empty = true;
+            return out;
+        }
         if primary != 0 || !self.features.shadows {
             return out;
         }
@@ -1032,6 +1040,39 @@ impl<'a, R: Real> Scene<'a, R> {
             }
         }
         out
+    }
+
+    /// Whether no ray of `pyramid` can hit any unbounded object: each is a plane
+    /// (untransformed or translated) that every edge of the pyramid, and so every ray, runs
+    /// away from. With the apex at a signed distance `s` from the plane and every unit edge
+    /// direction's rate `n · e` of the same sign, `t = -s / (n · d)` is negative for every
+    /// direction `d` between the edges. Both must clear 1e-5 (relative to the magnitudes
+    /// involved), far above the few ε by which the plane test's own dot products can stray in
+    /// `f32`, so that its computed `t` is negative too.
+    fn sees_no_plane(&self, accel: &Accel<'_, R>, pyramid: &Pyramid) -> bool {
+        accel.unbounded.iter().all(|&i| {
+            let Some(object) = self.objects.get(i as usize) else {
+                return false;
+            };
+            let Shape::Plane(plane) = &object.shape else {
+                return false;
+            };
+            let shift = match &object.transform {
+                None => [0.0; 3],
+                Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
+                Some(_) => return false,
+            };
+            let n = plane.normal.to_f64();
+            let d = plane.offset.to_f64() - dot(n, shift);
+            let o = pyramid.origin;
+            let s = dot(n, o) + d;
+            let scale = 1.0 + norm_inf(o) + norm_inf(shift) + plane.offset.to_f64().abs();
+            s.abs() > 1e-5 * scale
+                && pyramid.edges.iter().all(|e| {
+                    let rate = dot(n, *e) / dot(*e, *e).sqrt();
+                    rate * s.signum() > 1e-5
+                })
+        })
     }
 
     /// The four points where a pyramid's edges cross the scene's only unbounded object, when
@@ -1525,6 +1566,7 @@ mod tests {
                     let mut rng = Rng(0xb10c_0c11);
                     let all = objects(&mut rng);
                     let (mut culled, mut lanes, mut hits, mut rays) = (0u32, 0u32, 0u32, 0u32);
+                    let (mut empty, mut empty_with_plane) = (0u32, 0u32);
                     let trials = if cfg!(miri) { 2 } else { 40 };
                     for trial in 0..trials {
                         let count = [16, 11, 5][trial % 3];
@@ -1549,10 +1591,15 @@ mod tests {
                         let block = [8, 5, 3][trial % 3];
                         with_flat_scene(objects, &[], settings, |scene| {
                             for (bx, by, x1, y1) in blocks(w, h, block) {
-                                let mask = scene.block_candidates(bx, by, x1, y1).primary;
+                                let c = scene.block_candidates(bx, by, x1, y1);
+                                let mask = c.primary;
                                 if wide::FLAT_LIMIT == 0 || !R::FLOAT {
                                     assert_eq!(mask, ALL_CANDIDATES);
+                                    assert!(!c.empty);
                                 }
+                                // Objects 0..6 hold no plane; the sixth (index 6) is one.
+                                empty += c.empty as u32;
+                                empty_with_plane += (c.empty && count > 6) as u32;
                                 lanes += count as u32;
                                 culled +=
                                     (0..count).filter(|&k| mask & (1 << k) == 0).count() as u32;
@@ -1570,6 +1617,10 @@ mod tests {
                                                     &ray, mask, NO_OBJECT,
                                                 );
                                             assert_eq!(all, some, "trial {trial} ({x}, {y})");
+                                            assert!(
+                                                !(c.empty && all.is_some()),
+                                                "an empty block's ray hit: trial {trial} ({x}, {y})"
+                                            );
                                             rays += 1;
                                             hits += all.is_some() as u32;
                                         }
@@ -1582,6 +1633,8 @@ mod tests {
                     assert!(hits * 10 > rays, "{hits} hits of {rays}");
                     if wide::FLAT_LIMIT > 0 && R::FLOAT {
                         assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
+                        // Meaningful only if blocks were found empty, some beside the plane.
+                        assert!(empty > 50 && empty_with_plane > 20, "{empty} {empty_with_plane}");
                     }
                 }
 
