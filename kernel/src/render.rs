@@ -493,9 +493,9 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
         for bx in (tile.x..x_end).step_by(BLOCK as usize) {
             let (bx_end, by_end) = ((bx + BLOCK).min(x_end), (by + BLOCK).min(y_end));
             let candidates = scene.block_candidates(bx, by, bx_end, by_end);
-            if candidates.empty && n == 1 {
+            if candidates.empty {
                 let (x, y) = ((bx - ox, bx_end - ox), (by - oy, by_end - oy));
-                tracer.counts.primary += fill_missed(scene, frame, x, y, inv_count);
+                tracer.counts.primary += fill_missed(scene, frame, x, y, n, inv_count);
                 continue;
             }
             tracer.primary = candidates.primary;
@@ -521,25 +521,29 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     Ok(tracer.counts)
 }
 
-/// Writes the pixels `x0..x1` × `y0..y1` of a block whose one-sample primary rays all miss
-/// ([`BlockCandidates::empty`](crate::scene::BlockCandidates)) as [`render_pixel`] writes a
-/// miss, encoded once; returns the number of primary rays they stand for. Kept out of the
-/// pixel loop: inlined there, it cost plain's specialised loop 3 % more instructions.
+/// Writes the pixels `x0..x1` × `y0..y1` of a block whose primary rays all miss
+/// ([`BlockCandidates::empty`](crate::scene::BlockCandidates)) as [`render_pixel`] writes
+/// `n` × `n` misses, the same sums in the same order, encoded once; returns the number of
+/// primary rays they stand for. Kept out of the pixel loop: inlined there, it cost plain's
+/// specialised loop 3 % more instructions.
 #[inline(never)]
 fn fill_missed<R: Real>(
     scene: &Scene<'_, R>,
     frame: &mut FrameMut<'_>,
     x: (u32, u32),
     y: (u32, u32),
+    n: i32,
     inv_count: R,
 ) -> u64 {
     let a = scene.settings.background_alpha;
     let (mut sum, mut alpha) = (Color::ZERO, R::ZERO);
-    sum += scene.settings.background * a;
-    alpha += a;
+    for _ in 0..n * n {
+        sum += scene.settings.background * a;
+        alpha += a;
+    }
     let c = sum * inv_count;
     frame.fill(x, y, [c.x, c.y, c.z, alpha * inv_count]);
-    u64::from(x.1 - x.0) * u64::from(y.1 - y.0)
+    u64::from(x.1 - x.0) * u64::from(y.1 - y.0) * (n * n) as u64
 }
 
 /// Edge of the square blocks of pixels that share one set of primary search candidates.
