@@ -264,23 +264,30 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 continue;
             }
             let s = if SHADOWS && light.shadows {
-                let o = spawn_origin(hit.point, ng, hit.error, l);
-                let dist = if sample.distance >= R::MAX {
-                    R::MAX
-                } else {
-                    (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
-                };
                 // Primary hits share their block's shadow candidates.
                 let candidates = match self.shadow.get(k) {
                     Some(&c) if depth <= 1 => c,
                     _ => ALL_CANDIDATES,
                 };
                 let from = self.leaving(object, hit.normal, l);
-                let s = self.shadow(o, l, dist, from, candidates);
-                if s == Color::ZERO {
-                    continue;
+                if scene.tests_nothing(candidates, from) {
+                    // The shadow ray's search would test nothing (the floor of a block whose
+                    // patch no object shades): it arrives whole.
+                    self.counts.shadow += 1;
+                    Color::ONE
+                } else {
+                    let o = spawn_origin(hit.point, ng, hit.error, l);
+                    let dist = if sample.distance >= R::MAX {
+                        R::MAX
+                    } else {
+                        (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
+                    };
+                    let s = self.shadow(o, l, dist, from, candidates);
+                    if s == Color::ZERO {
+                        continue;
+                    }
+                    s
                 }
-                s
             } else {
                 Color::ONE
             };

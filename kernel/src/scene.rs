@@ -890,6 +890,18 @@ impl<'a, R: Real> Scene<'a, R> {
         Some((h, i))
     }
 
+    /// Whether a search limited to `candidates` (as in [`Scene::intersect_among`]) that leaves
+    /// out object `from` would test nothing: no lane is left, and every unbounded object is
+    /// `from`. Such a search finds nothing, nearest or any hit.
+    #[inline]
+    pub(crate) fn tests_nothing(&self, candidates: u16, from: usize) -> bool {
+        candidates == 0
+            && self
+                .accel
+                .as_ref()
+                .is_some_and(|a| a.unbounded.iter().all(|&i| i as usize == from))
+    }
+
     /// [`Scene::nearest`] where `MASKED` leaves no bounded lane and the scene's one unbounded
     /// object is a plane (the floor a block of primary rays sees alone): that plane's test,
     /// without the search's set-up. `None` where this does not apply.
@@ -1424,12 +1436,31 @@ mod tests {
                 }
 
                 #[test]
+                fn a_search_tests_nothing_only_without_lanes_and_with_its_one_plane_left_out() {
+                    let mut rng = Rng(0x7e57_0000);
+                    let all = objects(&mut rng);
+                    // Object 6 is the one plane.
+                    with_flat_scene(&all[..11], &[], settings(), |scene| {
+                        assert!(scene.tests_nothing(0, 6));
+                        assert!(!scene.tests_nothing(0, NO_OBJECT));
+                        assert!(!scene.tests_nothing(0, 2));
+                        assert!(!scene.tests_nothing(1, 6));
+                        assert!(!scene.tests_nothing(ALL_CANDIDATES, 6));
+                    });
+                    // Without acceleration every object is tested.
+                    let m = [Material::matte(Vec3::ONE)];
+                    let plain = Scene::new(&all[6..7], &[], &m, &[], &[], settings()).unwrap();
+                    assert!(!plain.tests_nothing(0, 0));
+                }
+
+                #[test]
                 fn shadow_candidates_leave_out_only_what_no_shadow_ray_from_the_block_meets() {
                     use crate::light::Illuminate;
                     let mut rng = Rng(0x5ad0_0001);
                     let all = objects(&mut rng);
                     let (mut culled, mut lanes) = (0u32, 0u32);
                     let (mut checked, mut blocked, mut planar) = (0u32, 0u32, 0u32);
+                    let mut nothing = 0u32;
                     let trials = if cfg!(miri) { 2 } else { 40 };
                     for trial in 0..trials {
                         // Sixteen and eleven objects hold the one plane (object 6).
@@ -1542,6 +1573,12 @@ mod tests {
                                                 scene.occluded_among::<true>(&shadow, mask, from),
                                                 "trial {trial} ({x}, {y}) light {k}"
                                             );
+                                            // The tracer's shortcut: nothing to test means
+                                            // nothing found.
+                                            if scene.tests_nothing(mask, from) {
+                                                assert!(all.is_none() && !occluded);
+                                                nothing += 1;
+                                            }
                                             checked += 1;
                                             blocked += occluded as u32;
                                         }
@@ -1554,8 +1591,8 @@ mod tests {
                         // Meaningful only if the plane was seen, shadow rays were blocked and
                         // lanes were left out.
                         assert!(
-                            planar > 1000 && blocked > 1000,
-                            "{planar} {blocked} {checked}"
+                            planar > 1000 && blocked > 1000 && nothing > 1000,
+                            "{planar} {blocked} {checked} {nothing}"
                         );
                         assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
                     }
