@@ -50,10 +50,12 @@ const MAX_SHADOW_LAYERS: usize = 16;
 struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     counts: RayCounts,
-    /// The search lanes primary rays of the current block may need, and their shadow rays
-    /// towards each of the first lights ([`Scene::block_candidates`]).
+    /// The search lanes primary rays of the current block may need, and the shadow rays of
+    /// their hits on the scene's one plane (object `plane`) towards each of the first lights
+    /// ([`Scene::block_candidates`]).
     primary: u16,
     shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
+    plane: usize,
 }
 
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
@@ -264,9 +266,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 continue;
             }
             let s = if SHADOWS && light.shadows {
-                // Primary hits share their block's shadow candidates.
+                // Primary hits on the plane share their block's shadow candidates.
                 let candidates = match self.shadow.get(k) {
-                    Some(&c) if depth <= 1 => c,
+                    Some(&c) if depth <= 1 && object == self.plane => c,
                     _ => ALL_CANDIDATES,
                 };
                 let from = self.leaving(object, hit.normal, l);
@@ -488,6 +490,7 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
         counts: RayCounts::default(),
         primary: ALL_CANDIDATES,
         shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
+        plane: scene.sole_plane(),
     };
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
     // With one sample per pixel, a primary direction's column and row parts are worked out
@@ -780,6 +783,73 @@ mod tests {
                     assert!(with.primary > 0);
                     let (_, without) = counts(black, &shadowless);
                     assert_eq!(px, without, "the skipped shadow rays changed the image");
+                }
+
+                /// The floor's block shadow candidates serve only the floor's hits: a sphere
+                /// seen in the same blocks keeps its shadow from a small sphere above it, which
+                /// no shadow ray from the floor patch behind it can meet.
+                #[test]
+                fn block_shadow_candidates_serve_only_the_plane() {
+                    use crate::accel::bvh::BvhNode;
+                    use crate::accel::wide::Bvh4Node;
+                    let ball = |c: Vec3<R>, r: f64| {
+                        Object::new(Shape::Sphere(Sphere::new(c, R::from_f64(r))), 0)
+                    };
+                    let floor = Object::new(Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap()), 0);
+                    let spheres = [
+                        ball(Vec3::from_f64(0.0, 1.0, 0.0), 0.5),
+                        ball(Vec3::from_f64(0.0, 3.0, 0.0), 0.3),
+                    ];
+                    let with_floor = [floor, spheres[0], spheres[1]];
+                    let lights = [Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(0.0, 10.0, 0.0),
+                        },
+                        ..light()
+                    }];
+                    let camera = Camera::look_at(
+                        [0.0, 4.0, 3.0],
+                        [0.0, 1.0, 0.0],
+                        [0.0, 1.0, 0.0],
+                        40.0,
+                        48,
+                        36,
+                    )
+                    .unwrap();
+                    let settings = Settings {
+                        camera,
+                        samples_per_axis: 1,
+                        ..settings()
+                    };
+                    let m = [Material::matte(Vec3::splat(R::HALF))];
+                    let render = |objects: &[Object<R>]| {
+                        let mut binary = [BvhNode::<R>::default(); 16];
+                        let mut wide = [Bvh4Node::<R>::default(); 16];
+                        let mut order = [0u32; 4];
+                        let s = Scene::new(objects, &[], &m, &[], &lights, settings)
+                            .unwrap()
+                            .with_accel(&mut binary, &mut wide, &mut order, true)
+                            .unwrap();
+                        let mut px = [0u8; 48 * 36 * 4];
+                        let mut f = FrameMut::from_bytes(&mut px, 48, 36).unwrap();
+                        render_tile(&s, Tile::from_xywh(0, 0, 48, 36).unwrap(), &mut f).unwrap();
+                        px
+                    };
+                    let (floored, alone) = (render(&with_floor), render(&spheres));
+                    let background = render(&[]);
+                    let mut seen = 0;
+                    for ((a, b), bg) in floored
+                        .chunks_exact(4)
+                        .zip(alone.chunks_exact(4))
+                        .zip(background.chunks_exact(4))
+                    {
+                        // Where a sphere is seen, the floor behind it changes nothing.
+                        if b != bg {
+                            assert_eq!(a, b, "{}", R::NAME);
+                            seen += 1;
+                        }
+                    }
+                    assert!(seen > 100, "{seen}");
                 }
 
                 #[test]

@@ -504,7 +504,8 @@ pub(crate) const SHADOW_CANDIDATE_LIGHTS: usize = 4;
 pub(crate) struct BlockCandidates {
     /// For the primary rays.
     pub primary: u16,
-    /// For the shadow rays from the primary hits towards light `k`.
+    /// For the shadow rays from the primary hits on the scene's one plane
+    /// ([`Scene::sole_plane`]) towards light `k`.
     pub shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
     /// No primary ray of the block can hit anything: no lane is left and every unbounded
     /// object is a plane that faces away from all of them ([`Scene::sees_no_plane`]).
@@ -890,6 +891,22 @@ impl<'a, R: Real> Scene<'a, R> {
         Some((h, i))
     }
 
+    /// The index of the scene's one unbounded object when it is a plane, which
+    /// [`BlockCandidates::shadow`] is for; [`NO_OBJECT`] otherwise.
+    pub(crate) fn sole_plane(&self) -> usize {
+        match self.accel.as_ref().map(|a| a.unbounded) {
+            Some(&[i])
+                if matches!(
+                    self.objects.get(i as usize).map(|o| &o.shape),
+                    Some(Shape::Plane(_))
+                ) =>
+            {
+                i as usize
+            }
+            _ => NO_OBJECT,
+        }
+    }
+
     /// Whether a search limited to `candidates` (as in [`Scene::intersect_among`]) that leaves
     /// out object `from` would test nothing: no lane is left, and every unbounded object is
     /// `from`. Such a search finds nothing, nearest or any hit.
@@ -1032,7 +1049,7 @@ impl<'a, R: Real> Scene<'a, R> {
             out.empty = true;
             return out;
         }
-        if primary != 0 || !self.features.shadows {
+        if !self.features.shadows {
             return out;
         }
         let Some((quad, quad_size)) = self.plane_quad(accel, &pyramid) else {
@@ -1460,7 +1477,7 @@ mod tests {
                     let all = objects(&mut rng);
                     let (mut culled, mut lanes) = (0u32, 0u32);
                     let (mut checked, mut blocked, mut planar) = (0u32, 0u32, 0u32);
-                    let mut nothing = 0u32;
+                    let (mut nothing, mut mixed) = (0u32, 0u32);
                     let trials = if cfg!(miri) { 2 } else { 40 };
                     for trial in 0..trials {
                         // Sixteen and eleven objects hold the one plane (object 6).
@@ -1514,10 +1531,15 @@ mod tests {
                         with_flat_scene(objects, &lights, settings, |scene| {
                             for (bx, by, x1, y1) in blocks(w, h, block) {
                                 let c = scene.block_candidates(bx, by, x1, y1);
-                                if c.primary != 0 || wide::FLAT_LIMIT == 0 || !R::FLOAT {
+                                if wide::FLAT_LIMIT == 0 || !R::FLOAT {
                                     assert_eq!(c.shadow, [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]);
                                     continue;
                                 }
+                                // Blocks that also see bounded objects keep masks for the
+                                // plane's hits alone.
+                                mixed += (c.primary != 0
+                                    && c.shadow[..3].iter().any(|&m| m != ALL_CANDIDATES))
+                                    as u32;
                                 for mask in &c.shadow[..3] {
                                     lanes += count as u32;
                                     culled +=
@@ -1531,6 +1553,9 @@ mod tests {
                                         else {
                                             continue;
                                         };
+                                        if obj != scene.sole_plane() {
+                                            continue;
+                                        }
                                         planar += 1;
                                         for (k, light) in lights.iter().enumerate() {
                                             let Some(sample) = light.illuminate(hit.point) else {
@@ -1591,8 +1616,8 @@ mod tests {
                         // Meaningful only if the plane was seen, shadow rays were blocked and
                         // lanes were left out.
                         assert!(
-                            planar > 1000 && blocked > 1000 && nothing > 1000,
-                            "{planar} {blocked} {checked} {nothing}"
+                            planar > 1000 && blocked > 1000 && nothing > 1000 && mixed > 20,
+                            "{planar} {blocked} {checked} {nothing} {mixed}"
                         );
                         assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
                     }
