@@ -1659,7 +1659,7 @@ mod tests {
                                     assert_eq!(mask, ALL_CANDIDATES);
                                     assert!(!c.empty);
                                 }
-                                // Objects 0..6 hold no plane; the sixth (index 6) is one.
+                                // Objects 0 to 5 hold no plane; object 6 is the plane.
                                 empty += c.empty as u32;
                                 empty_with_plane += (c.empty && count > 6) as u32;
                                 lanes += count as u32;
