@@ -1080,28 +1080,35 @@ impl<'a, R: Real> Scene<'a, R> {
     /// `f32`, so that its computed `t` is negative too.
     fn sees_no_plane(&self, accel: &Accel<'_, R>, pyramid: &Pyramid) -> bool {
         accel.unbounded.iter().all(|&i| {
-            let Some(object) = self.objects.get(i as usize) else {
+            let Some((n, d, size)) = self.world_plane(i) else {
                 return false;
             };
-            let Shape::Plane(plane) = &object.shape else {
-                return false;
-            };
-            let shift = match &object.transform {
-                None => [0.0; 3],
-                Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
-                Some(_) => return false,
-            };
-            let n = plane.normal.to_f64();
-            let d = plane.offset.to_f64() - dot(n, shift);
             let o = pyramid.origin;
             let s = dot(n, o) + d;
-            let scale = 1.0 + norm_inf(o) + norm_inf(shift) + plane.offset.to_f64().abs();
-            s.abs() > 1e-5 * scale
+            s.abs() > 1e-5 * (1.0 + norm_inf(o) + size)
                 && pyramid.edges.iter().all(|e| {
                     let rate = dot(n, *e) / dot(*e, *e).sqrt();
                     rate * s.signum() > 1e-5
                 })
         })
+    }
+
+    /// Object `i` as the world plane `n · x + d = 0`, when it is a plane untransformed or
+    /// translated, with the magnitude of its translation and offset; `None` otherwise.
+    fn world_plane(&self, i: u32) -> Option<([f64; 3], f64, f64)> {
+        let object = self.objects.get(i as usize)?;
+        let Shape::Plane(plane) = &object.shape else {
+            return None;
+        };
+        let n = plane.normal.to_f64();
+        // n · (x - t) + offset = 0 for a plane translated by t.
+        let shift = match &object.transform {
+            None => [0.0; 3],
+            Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
+            Some(_) => return None,
+        };
+        let offset = plane.offset.to_f64();
+        Some((n, offset - dot(n, shift), norm_inf(shift) + offset.abs()))
     }
 
     /// The four points where a pyramid's edges cross the scene's only unbounded object, when
@@ -1111,18 +1118,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let [only] = accel.unbounded else {
             return None;
         };
-        let object = self.objects.get(*only as usize)?;
-        let Shape::Plane(plane) = &object.shape else {
-            return None;
-        };
-        let n = plane.normal.to_f64();
-        // n · (x - t) + d = 0 for a plane translated by t.
-        let shift = match &object.transform {
-            None => [0.0; 3],
-            Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
-            Some(_) => return None,
-        };
-        let d = plane.offset.to_f64() - dot(n, shift);
+        let (n, d, _) = self.world_plane(*only)?;
         let o = pyramid.origin;
         let mut quad = [[0.0; 3]; 4];
         let mut size = norm_inf(o);
