@@ -107,6 +107,12 @@ impl<R: Real> Camera<R> {
         self.height
     }
 
+    /// Where every primary ray starts.
+    #[inline]
+    pub(crate) fn origin(&self) -> Vec3<R> {
+        self.origin
+    }
+
     /// The primary ray through the image point (`x`, `y`) in pixels (y down, (0,0) the top
     /// left corner), given as numerator/denominator pairs so fixed point keeps its precision:
     /// x = `x_num / den`, y = `y_num / den`.

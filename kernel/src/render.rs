@@ -10,6 +10,8 @@ use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, spawn_origin, Hit, Ray};
 use crate::real::Real;
 use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT, SHADOW_CANDIDATE_LIGHTS};
+use crate::shape::{point_error, Shape};
+use crate::transform::Transform;
 use crate::vec::{Color, Vec3};
 
 /// How many rays of each kind a render shot.
@@ -239,6 +241,31 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             Some(m.specular.eval(maps, &ctx))
         };
+        color = self.add_lights(color, m, &hit, object, (ng, n, v), (kd, ks), depth);
+        if SECONDARY && depth < scene.settings.max_depth {
+            color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
+        }
+        color
+    }
+
+    /// Adds eq. 2.9's sum over the lights to `color`, light by light, for a hit on `object`
+    /// (geometric normal `ng` and shading normal `n` facing the viewer along `v`) with diffuse
+    /// and specular colours `kd` and `ks`. Shared by [`Tracer::shade_inline`] and the lanes of
+    /// plane-only blocks ([`Tracer::floor_lanes`]), so that both add the same terms in the
+    /// same order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add_lights(
+        &mut self,
+        mut color: Color<R>,
+        m: &Material<R>,
+        hit: &Hit<R>,
+        object: usize,
+        (ng, n, v): (Vec3<R>, Vec3<R>, Vec3<R>),
+        (kd, ks): (Color<R>, Option<Color<R>>),
+        depth: u8,
+    ) -> Color<R> {
+        let scene = self.scene;
         for (k, light) in scene.lights.iter().enumerate() {
             let Some(sample) = light.illuminate(hit.point) else {
                 continue;
@@ -295,10 +322,126 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             };
             color += term.hadamard(sample.intensity).hadamard(s);
         }
-        if SECONDARY && depth < scene.settings.max_depth {
-            color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
-        }
         color
+    }
+
+    /// Pixels `x .. x + LANES` of row `y` in a block whose primary rays can see only the
+    /// scene's plane (`plan`), written at (`x - ox`, `y - oy`) onwards; `columns` and `row` are
+    /// their directions' parts. Each pixel takes [`render_pixel`]'s steps for one sample, with
+    /// the search reduced to that plane's test and [`Tracer::shade_inline`] to what `plan`
+    /// leaves of it: the same operations on the same values in the same order, so the same
+    /// bits. Looping over the lanes rather than calling per pixel keeps the hit in registers,
+    /// reads the material once and lets the compiler run the directions and the plane's test
+    /// side by side. A ray that misses the plane, meets its back or needs the prescaled
+    /// normalisation is left to [`render_pixel`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn floor_lanes(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        frame: &mut FrameMut<'_>,
+        (x, y): (u32, u32),
+        (ox, oy): (u32, u32),
+        columns: &[Vec3<R>],
+        row: Vec3<R>,
+        inv_count: R,
+    ) {
+        let scene = self.scene;
+        let mut dirs = [Vec3::ZERO; LANES];
+        let mut ts = [R::ZERO; LANES];
+        let mut fast = [false; LANES];
+        for (k, &column) in columns.iter().enumerate().take(LANES) {
+            // Camera::ray_through's normalize_or where Vec3::length_and_unit takes its
+            // unscaled branch.
+            let s = column + row;
+            let l2 = s.dot(s);
+            let unit = !R::PRESCALE_LENGTHS && l2 >= R::SQUARE_SAFE_MIN && l2 <= R::SQUARE_SAFE_MAX;
+            let d = s * (R::ONE / R::length3(s.x, s.y, s.z));
+            // Plane::root on an unbounded ray (reaches: t <= MAX), and shade's `entering`,
+            // which is the same n . d below zero.
+            let denom = plan.normal.dot(d);
+            let t = plan.numerator / denom;
+            dirs[k] = d;
+            ts[k] = t;
+            fast[k] = unit && denom < R::ZERO && t > R::ZERO && t <= R::MAX;
+        }
+        let m = plan.material;
+        let normal = plan.normal;
+        for (k, &column) in columns.iter().enumerate().take(LANES) {
+            let px = x + k as u32;
+            if !fast[k] {
+                render_pixel(
+                    self,
+                    frame,
+                    px,
+                    y,
+                    ox,
+                    oy,
+                    1,
+                    inv_count,
+                    Some((column, row)),
+                );
+                continue;
+            }
+            self.counts.primary += 1;
+            let (d, t) = (dirs[k], ts[k]);
+            // Plane::surface through surface_hit on the ray in the plane's space (the point is
+            // Ray::at, and the local point), then Object::surface's translation back.
+            let local = plan.origin + d * t;
+            let local_error = if DETAIL >= detail::SPAWN {
+                point_error(local, plan.origin)
+            } else {
+                Vec3::ZERO
+            };
+            let (point, error) = match plan.translation {
+                None => (local, local_error),
+                Some(tr) if DETAIL >= detail::SPAWN => {
+                    (tr.point(local), tr.point_error(local, local_error))
+                }
+                Some(tr) => (tr.point(local), local_error),
+            };
+            let hit = Hit {
+                t,
+                point,
+                normal,
+                shading_normal: normal,
+                uv: [R::ZERO; 2],
+                tangent: Vec3::ZERO,
+                local,
+                material: u16::MAX,
+                error,
+            };
+            let ctx = MapContext {
+                local: if DETAIL >= detail::SPAWN {
+                    local
+                } else {
+                    Vec3::ZERO
+                },
+                uv: [R::ZERO; 2],
+            };
+            let maps = scene.maps;
+            let mut color = m.emissive.eval(maps, &ctx);
+            let ka = m.ambient.eval(maps, &ctx);
+            color += ka.hadamard(scene.settings.ambient);
+            let kd = m.diffuse.eval(maps, &ctx);
+            color = self.add_lights(
+                color,
+                m,
+                &hit,
+                plan.object,
+                (normal, normal, -d),
+                (kd, None),
+                1,
+            );
+            if SECONDARY && 1 < scene.settings.max_depth {
+                // Tracer::secondary of a material without reflection or transmission.
+                color += Color::ZERO;
+            }
+            let sum = Color::ZERO + color;
+            let alpha = R::ZERO + R::ONE;
+            let c = sum * inv_count;
+            frame.put(px - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
+        }
     }
 
     /// k_r I_r + k_t I_t, with Fresnel weighting and total internal reflection.
@@ -395,6 +538,57 @@ fn bump<R: Real>(
     let du = (at(t * h, h, z) - at(-(t * h), -h, z)) / (h * R::TWO);
     let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
     (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
+}
+
+/// Pixels that [`Tracer::floor_lanes`] takes at a time.
+const LANES: usize = 4;
+
+/// What [`Tracer::floor_lanes`] needs of the scene's one plane (object `object`): its unit
+/// normal, the translation that places it (if any), the camera's origin in the plane's own
+/// space, eq. 2.3's numerator -(n . o + d) for that origin o (the same for every primary ray)
+/// and its material.
+struct FloorPlan<'a, R> {
+    object: usize,
+    normal: Vec3<R>,
+    translation: Option<&'a Transform<R>>,
+    origin: Vec3<R>,
+    numerator: R,
+    material: &'a Material<R>,
+}
+
+impl<'a, R: Real> FloorPlan<'a, R> {
+    /// The plan for `scene`'s plane `object` ([`Scene::sole_plane`]), where its primary hits
+    /// shade as the lanes do: placed by a translation or not at all, a material without a specular term, and without
+    /// reflection or transmission where the tracer has `secondary` rays. `None` otherwise.
+    fn new(scene: &Scene<'a, R>, object: usize, secondary: bool) -> Option<Self> {
+        let o = scene.objects.get(object)?;
+        let Shape::Plane(p) = &o.shape else {
+            return None;
+        };
+        let material = scene.materials.get(o.material as usize)?;
+        let no_specular = material.model == Model::Lambert || material.specular.is_black();
+        let no_secondary = !secondary
+            || (material.reflection == Color::ZERO && material.transmission == Color::ZERO);
+        let translation = match &o.transform {
+            None => None,
+            Some(t) if t.is_translation() => Some(t),
+            Some(_) => return None,
+        };
+        if !no_specular || !no_secondary {
+            return None;
+        }
+        // Object::to_object's ray origin for a translation (its direction stays the same).
+        let camera = scene.settings.camera.origin();
+        let origin = translation.map_or(camera, |t| t.inverse_point(camera));
+        Some(FloorPlan {
+            object,
+            normal: p.normal,
+            translation,
+            origin,
+            numerator: -(p.normal.dot(origin) + p.offset),
+            material,
+        })
+    }
 }
 
 /// Renders `tile` of the scene's image into `frame`, which is either the whole image (the tile
@@ -498,6 +692,13 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     // elsewhere the block's columns would cost stack.
     let split = wide::FLAT_LIMIT > 0 && n == 1;
     let cam = &scene.settings.camera;
+    // Blocks that see only the plane run in lanes. Not at FULL detail, whose hits carry surface
+    // coordinates and bumps the lanes do not fill; so not in the general renderer either.
+    let floor = if split && DETAIL < detail::FULL {
+        FloorPlan::new(scene, tracer.plane, SECONDARY)
+    } else {
+        None
+    };
     // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
     for by in (tile.y..y_end).step_by(BLOCK as usize) {
         for bx in (tile.x..x_end).step_by(BLOCK as usize) {
@@ -510,6 +711,18 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
             }
             tracer.primary = candidates.primary;
             tracer.shadow = candidates.shadow;
+            if let (Some(plan), 0, true) = (&floor, candidates.primary, bx_end - bx == BLOCK) {
+                let columns: [Vec3<R>; BLOCK as usize] =
+                    core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2));
+                for y in by..by_end {
+                    let row = cam.row(2 * y as i32 + 1, 2);
+                    for (g, lanes) in columns.chunks_exact(LANES).enumerate() {
+                        let x = bx + (g * LANES) as u32;
+                        tracer.floor_lanes(plan, frame, (x, y), (ox, oy), lanes, row, inv_count);
+                    }
+                }
+                continue;
+            }
             let columns: [Vec3<R>; BLOCK as usize] = if split {
                 core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2))
             } else {
@@ -850,6 +1063,111 @@ mod tests {
                         }
                     }
                     assert!(seen > 100, "{seen}");
+                }
+
+                /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]);
+                /// the general renderer never takes them, so equal images mean equal bits. The
+                /// view holds the horizon (rays of such blocks that miss go back to
+                /// render_pixel), the floor is checkered through maps, translated or not, and
+                /// lit by a shadowing point light over a sphere and a spot light without
+                /// shadows.
+                #[test]
+                fn plane_only_blocks_in_lanes_match_the_general_renderer() {
+                    use crate::accel::bvh::BvhNode;
+                    use crate::accel::wide::Bvh4Node;
+                    use crate::map::{CheckerSpace, Map};
+                    use crate::transform::{Affine, Transform};
+                    let maps = [
+                        Map::Solid(Vec3::from_f64(0.1, 0.1, 0.1)),
+                        Map::Solid(Vec3::from_f64(0.7, 0.6, 0.5)),
+                        Map::Checker {
+                            even: 0,
+                            odd: 1,
+                            scale: R::from_f64(2.0),
+                            space: CheckerSpace::Solid,
+                        },
+                    ];
+                    let mut floor_material = Material::matte(Vec3::ZERO);
+                    floor_material.diffuse = Slot::Map(2);
+                    floor_material.ambient = Slot::Map(2);
+                    let mut ball_material = Material::matte(Vec3::splat(R::HALF));
+                    ball_material.reflection = Vec3::splat(R::from_f64(0.5));
+                    let materials = [floor_material, ball_material];
+                    let lights = [
+                        Light {
+                            kind: LightKind::Point {
+                                position: Vec3::from_f64(1.0, 6.0, 2.0),
+                            },
+                            ..light()
+                        },
+                        Light {
+                            kind: LightKind::Spot {
+                                position: Vec3::from_f64(-2.0, 3.0, 1.0),
+                                direction: Vec3::from_f64(0.5, -1.0, -0.2).normalize().unwrap(),
+                                cos_inner: R::from_f64(0.9),
+                                cos_outer: R::from_f64(0.7),
+                            },
+                            shadows: false,
+                            ..light()
+                        },
+                    ];
+                    let camera = Camera::look_at(
+                        [0.0, 1.5, 5.0],
+                        [0.0, 0.6, 0.0],
+                        [0.0, 1.0, 0.0],
+                        70.0,
+                        64,
+                        48,
+                    )
+                    .unwrap();
+                    let settings = Settings {
+                        camera,
+                        samples_per_axis: 1,
+                        max_depth: 3,
+                        ..settings()
+                    };
+                    let plane = Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap());
+                    let placed = Transform::new(&Affine::translate(0.3, -0.25, 0.7)).unwrap();
+                    let ball = Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::from_f64(0.0, 0.6, 0.0), R::HALF)),
+                        1,
+                    );
+                    for floor in [
+                        Object::new(plane, 0),
+                        Object::new(plane, 0).with_transform(placed),
+                    ] {
+                        let objects = [floor, ball];
+                        let mut binary = [BvhNode::<R>::default(); 16];
+                        let mut wide = [Bvh4Node::<R>::default(); 16];
+                        let mut order = [0u32; 4];
+                        let s = Scene::new(&objects, &[], &materials, &maps, &lights, settings)
+                            .unwrap()
+                            .with_accel(&mut binary, &mut wide, &mut order, true)
+                            .unwrap();
+                        assert!(FloorPlan::new(&s, s.sole_plane(), true).is_some());
+                        let plane_only = (0..48)
+                            .step_by(8)
+                            .flat_map(|y| (0..64).step_by(8).map(move |x| (x, y)))
+                            .filter(|&(x, y)| {
+                                let c = s.block_candidates(x, y, x + 8, y + 8);
+                                c.primary == 0 && !c.empty
+                            })
+                            .count();
+                        if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                            assert!(plane_only >= 10, "{plane_only}");
+                        }
+                        let tile = Tile::from_xywh(0, 0, 64, 48).unwrap();
+                        let mut a = [0.0f32; 64 * 48 * 4];
+                        let mut b = [0.0f32; 64 * 48 * 4];
+                        let mut fa = FrameMut::from_f32(&mut a, 64, 48).unwrap();
+                        let ca = render_tile(&s, tile, &mut fa).unwrap();
+                        let mut fb = FrameMut::from_f32(&mut b, 64, 48).unwrap();
+                        let cb = render_tile_general(&s, tile, &mut fb).unwrap();
+                        assert_eq!(ca, cb, "{}", R::NAME);
+                        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                            assert_eq!(x.to_bits(), y.to_bits(), "{} value {k}", R::NAME);
+                        }
+                    }
                 }
 
                 #[test]
