@@ -217,17 +217,11 @@ fn checker<R: Real>(
     (even, odd, scale, space): (u16, u16, R, CheckerSpace),
     ctx: &MapContext<R>,
 ) -> Color<R> {
-    // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
-    // checker) on one side instead of flickering with rounding.
-    let nudge = R::from_f64(1.0 / 1024.0);
-    let cell = |v: R| (v * scale + nudge).floor_i32();
-    let sum = match space {
-        CheckerSpace::Solid => cell(ctx.local.x)
-            .wrapping_add(cell(ctx.local.y))
-            .wrapping_add(cell(ctx.local.z)),
-        CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
+    let pick = if checker_cells(scale, space, ctx) & 1 == 0 {
+        even
+    } else {
+        odd
     };
-    let pick = if sum & 1 == 0 { even } else { odd };
     // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A solid
     // child, the usual cell, is read here without the call.
     match maps.get(pick as usize) {
@@ -235,6 +229,46 @@ fn checker<R: Real>(
         Some(Map::Solid(c)) => *c,
         _ => eval(maps, pick, ctx),
     }
+}
+
+/// The sum of the cell indices a checker with cells of size 1 / `scale` in `space` finds at
+/// `ctx`: its even cells have an even sum.
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> i32 {
+    // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
+    // checker) on one side instead of flickering with rounding.
+    let nudge = R::from_f64(1.0 / 1024.0);
+    let cell = |v: R| (v * scale + nudge).floor_i32();
+    match space {
+        CheckerSpace::Solid => cell(ctx.local.x)
+            .wrapping_add(cell(ctx.local.y))
+            .wrapping_add(cell(ctx.local.z)),
+        CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
+    }
+}
+
+/// Map `index` as a checker whose two cells [`eval`] reads without evaluating another map
+/// (solid colours, or black for a pick that is not a lower index): its scale, space and the
+/// even and odd cells' colours. `None` for anything else.
+pub(crate) fn solid_checker<R: Real>(
+    maps: &[Map<'_, R>],
+    index: u16,
+) -> Option<(R, CheckerSpace, [Color<R>; 2])> {
+    let &Map::Checker {
+        even,
+        odd,
+        scale,
+        space,
+    } = maps.get(index as usize)?
+    else {
+        return None;
+    };
+    let cell = |pick: u16| match maps.get(pick as usize) {
+        _ if pick >= index => Some(Color::ZERO),
+        Some(Map::Solid(c)) => Some(*c),
+        _ => None,
+    };
+    Some((scale, space, [cell(even)?, cell(odd)?]))
 }
 
 /// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call

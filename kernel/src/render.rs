@@ -4,8 +4,8 @@ use crate::accel::wide;
 use crate::error::Error;
 use crate::frame::{FrameMut, Tile};
 use crate::light::Illuminate;
-use crate::map::{self, MapContext};
-use crate::material::{Material, Model};
+use crate::map::{self, CheckerSpace, MapContext};
+use crate::material::{Material, Model, Slot};
 use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, spawn_origin, Hit, Ray};
 use crate::real::Real;
@@ -420,10 +420,15 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 uv: [R::ZERO; 2],
             };
             let maps = scene.maps;
+            let (ka, kd) = match &plan.cells {
+                Some(c) => {
+                    let odd = (map::checker_cells(c.scale, c.space, &ctx) & 1) as usize;
+                    (c.ambient[odd], c.diffuse[odd])
+                }
+                None => (m.ambient.eval(maps, &ctx), m.diffuse.eval(maps, &ctx)),
+            };
             let mut color = m.emissive.eval(maps, &ctx);
-            let ka = m.ambient.eval(maps, &ctx);
             color += ka.hadamard(scene.settings.ambient);
-            let kd = m.diffuse.eval(maps, &ctx);
             color = self.add_lights(
                 color,
                 m,
@@ -554,6 +559,19 @@ struct FloorPlan<'a, R> {
     origin: Vec3<R>,
     numerator: R,
     material: &'a Material<R>,
+    /// The material's ambient and diffuse slots, where both are checkers of solid colours
+    /// over the same cells ([`map::solid_checker`]). The lanes then find the cell once for
+    /// both.
+    cells: Option<SharedCells<R>>,
+}
+
+/// Two checkers of solid colours over the same cells: the cells' scale and space, and each
+/// slot's even and odd colours.
+struct SharedCells<R> {
+    scale: R,
+    space: CheckerSpace,
+    ambient: [Color<R>; 2],
+    diffuse: [Color<R>; 2],
 }
 
 impl<'a, R: Real> FloorPlan<'a, R> {
@@ -580,6 +598,23 @@ impl<'a, R: Real> FloorPlan<'a, R> {
         // Object::to_object's ray origin for a translation (its direction stays the same).
         let camera = scene.settings.camera.origin();
         let origin = translation.map_or(camera, |t| t.inverse_point(camera));
+        let checker = |slot: &Slot<R>| match *slot {
+            Slot::Map(i) => map::solid_checker(scene.maps, i),
+            Slot::Color(_) => None,
+        };
+        let cells = match (checker(&material.ambient), checker(&material.diffuse)) {
+            (Some((scale, space, ambient)), Some((s, sp, diffuse)))
+                if s == scale && sp == space =>
+            {
+                Some(SharedCells {
+                    scale,
+                    space,
+                    ambient,
+                    diffuse,
+                })
+            }
+            _ => None,
+        };
         Some(FloorPlan {
             object,
             normal: p.normal,
@@ -587,6 +622,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
             origin,
             numerator: -(p.normal.dot(origin) + p.offset),
             material,
+            cells,
         })
     }
 }
@@ -1068,7 +1104,8 @@ mod tests {
                 /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]);
                 /// the general renderer never takes them, so equal images mean equal bits. The
                 /// view holds the horizon (rays of such blocks that miss go back to
-                /// render_pixel), the floor is checkered through maps, translated or not, and
+                /// render_pixel), the floor is checkered through two maps over the same cells,
+                /// translated or not, and
                 /// lit by a shadowing point light over a sphere and a spot light without
                 /// shadows.
                 #[test]
@@ -1086,10 +1123,18 @@ mod tests {
                             scale: R::from_f64(2.0),
                             space: CheckerSpace::Solid,
                         },
+                        Map::Solid(Vec3::from_f64(0.05, 0.02, 0.01)),
+                        Map::Checker {
+                            even: 3,
+                            odd: 1,
+                            scale: R::from_f64(2.0),
+                            space: CheckerSpace::Solid,
+                        },
                     ];
+                    // One pigment's ambient and diffuse, as the Whitted scene writes them.
                     let mut floor_material = Material::matte(Vec3::ZERO);
                     floor_material.diffuse = Slot::Map(2);
-                    floor_material.ambient = Slot::Map(2);
+                    floor_material.ambient = Slot::Map(4);
                     let mut ball_material = Material::matte(Vec3::splat(R::HALF));
                     ball_material.reflection = Vec3::splat(R::from_f64(0.5));
                     let materials = [floor_material, ball_material];
@@ -1144,7 +1189,8 @@ mod tests {
                             .unwrap()
                             .with_accel(&mut binary, &mut wide, &mut order, true)
                             .unwrap();
-                        assert!(FloorPlan::new(&s, s.sole_plane(), true).is_some());
+                        let plan = FloorPlan::new(&s, s.sole_plane(), true).unwrap();
+                        assert!(plan.cells.is_some());
                         let plane_only = (0..48)
                             .step_by(8)
                             .flat_map(|y| (0..64).step_by(8).map(move |x| (x, y)))
