@@ -241,7 +241,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             Some(m.specular.eval(maps, &ctx))
         };
-        color = self.add_lights(color, m, &hit, object, (ng, n, v), (kd, ks), depth);
+        color = self.add_lights::<false>(color, m, &hit, object, (ng, n, v), (kd, ks), depth);
         if SECONDARY && depth < scene.settings.max_depth {
             color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
         }
@@ -253,9 +253,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     /// and specular colours `kd` and `ks`. Shared by [`Tracer::shade_inline`] and the lanes of
     /// plane-only blocks ([`Tracer::floor_lanes`]), so that both add the same terms in the
     /// same order.
+    ///
+    /// With `LIT` the caller promises that every shadow ray's search would test nothing
+    /// ([`Tracer::lit_plane`]), so none is prepared.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn add_lights(
+    fn add_lights<const LIT: bool>(
         &mut self,
         mut color: Color<R>,
         m: &Material<R>,
@@ -299,7 +302,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     _ => ALL_CANDIDATES,
                 };
                 let from = self.leaving(object, hit.normal, l);
-                if scene.tests_nothing(candidates, from) {
+                if LIT || scene.tests_nothing(candidates, from) {
                     // The shadow ray's search would test nothing (the floor of a block whose
                     // patch no object shades): it arrives whole.
                     self.counts.shadow += 1;
@@ -367,6 +370,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         }
         let m = plan.material;
         let normal = plan.normal;
+        let lit = self.lit_plane(plan);
         for (k, &column) in columns.iter().enumerate().take(LANES) {
             let px = x + k as u32;
             if !fast[k] {
@@ -429,15 +433,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             };
             let mut color = m.emissive.eval(maps, &ctx);
             color += ka.hadamard(scene.settings.ambient);
-            color = self.add_lights(
-                color,
-                m,
-                &hit,
-                plan.object,
-                (normal, normal, -d),
-                (kd, None),
-                1,
-            );
+            let parts = (normal, normal, -d);
+            color = if lit {
+                self.add_lights::<true>(color, m, &hit, plan.object, parts, (kd, None), 1)
+            } else {
+                self.add_lights::<false>(color, m, &hit, plan.object, parts, (kd, None), 1)
+            };
             if SECONDARY && 1 < scene.settings.max_depth {
                 // Tracer::secondary of a material without reflection or transmission.
                 color += Color::ZERO;
@@ -447,6 +448,23 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             let c = sum * inv_count;
             frame.put(px - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
         }
+    }
+
+    /// Whether every shadow ray from a primary hit on `plan`'s plane in the current block
+    /// would test nothing ([`Scene::tests_nothing`] for each shadowing light, as
+    /// [`Tracer::add_lights`] asks it): the block's patch of floor is lit by all its lights.
+    fn lit_plane(&self, plan: &FloorPlan<'a, R>) -> bool {
+        let scene = self.scene;
+        // A plane leaves itself towards any direction (Object::leaves_itself), so the object a
+        // shadow ray leaves out does not depend on the light.
+        let from = self.leaving(plan.object, plan.normal, plan.normal);
+        scene.lights.iter().enumerate().all(|(k, light)| {
+            !(SHADOWS && light.shadows)
+                || self
+                    .shadow
+                    .get(k)
+                    .is_some_and(|&c| plan.object == self.plane && scene.tests_nothing(c, from))
+        })
     }
 
     /// k_r I_r + k_t I_t, with Fresnel weighting and total internal reflection.
@@ -1105,9 +1123,8 @@ mod tests {
                 /// the general renderer never takes them, so equal images mean equal bits. The
                 /// view holds the horizon (rays of such blocks that miss go back to
                 /// render_pixel), the floor is checkered through two maps over the same cells,
-                /// translated or not, and
-                /// lit by a shadowing point light over a sphere and a spot light without
-                /// shadows.
+                /// translated or not, and lit by a spot light without shadows and a point light
+                /// behind a sphere, whose shadow reaches blocks of floor alone.
                 #[test]
                 fn plane_only_blocks_in_lanes_match_the_general_renderer() {
                     use crate::accel::bvh::BvhNode;
@@ -1141,7 +1158,7 @@ mod tests {
                     let lights = [
                         Light {
                             kind: LightKind::Point {
-                                position: Vec3::from_f64(1.0, 6.0, 2.0),
+                                position: Vec3::from_f64(0.5, 2.0, -3.0),
                             },
                             ..light()
                         },
@@ -1191,16 +1208,20 @@ mod tests {
                             .unwrap();
                         let plan = FloorPlan::new(&s, s.sole_plane(), true).unwrap();
                         assert!(plan.cells.is_some());
-                        let plane_only = (0..48)
-                            .step_by(8)
-                            .flat_map(|y| (0..64).step_by(8).map(move |x| (x, y)))
-                            .filter(|&(x, y)| {
+                        // Blocks of floor alone, and those of them whose shadow rays test the
+                        // sphere (the shadow falls towards the camera).
+                        let (mut plane_only, mut shaded) = (0, 0);
+                        for y in (0..48).step_by(8) {
+                            for x in (0..64).step_by(8) {
                                 let c = s.block_candidates(x, y, x + 8, y + 8);
-                                c.primary == 0 && !c.empty
-                            })
-                            .count();
+                                if c.primary == 0 && !c.empty {
+                                    plane_only += 1;
+                                    shaded += usize::from(c.shadow[0] != 0);
+                                }
+                            }
+                        }
                         if wide::FLAT_LIMIT > 0 && R::FLOAT {
-                            assert!(plane_only >= 10, "{plane_only}");
+                            assert!(plane_only >= 10 && shaded >= 2, "{plane_only} {shaded}");
                         }
                         let tile = Tile::from_xywh(0, 0, 64, 48).unwrap();
                         let mut a = [0.0f32; 64 * 48 * 4];
