@@ -392,19 +392,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             // Plane::surface through surface_hit on the ray in the plane's space (the point is
             // Ray::at, and the local point), then Object::surface's translation back.
             let local = plan.origin + d * t;
-            let local_error = if DETAIL >= detail::SPAWN {
-                point_error(local, plan.origin)
-            } else {
-                Vec3::ZERO
-            };
-            let (point, error) = match plan.translation {
-                None => (local, local_error),
-                Some(tr) if DETAIL >= detail::SPAWN => {
-                    (tr.point(local), tr.point_error(local, local_error))
-                }
-                Some(tr) => (tr.point(local), local_error),
-            };
-            let hit = Hit {
+            let point = plan.translation.map_or(local, |tr| tr.point(local));
+            let mut hit = Hit {
                 t,
                 point,
                 normal,
@@ -413,8 +402,15 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 tangent: Vec3::ZERO,
                 local,
                 material: u16::MAX,
-                error,
+                error: Vec3::ZERO,
             };
+            // Only shadow rays read the error bound: a lit block's lanes skip it.
+            if DETAIL >= detail::SPAWN && !lit {
+                let local_error = point_error(local, plan.origin);
+                hit.error = plan
+                    .translation
+                    .map_or(local_error, |tr| tr.point_error(local, local_error));
+            }
             let ctx = MapContext {
                 local: if DETAIL >= detail::SPAWN {
                     local
