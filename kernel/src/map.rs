@@ -234,6 +234,7 @@ fn checker<R: Real>(
 /// The sum of the cell indices a checker with cells of size 1 / `scale` in `space` finds at
 /// `ctx`: its even cells have an even sum.
 #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
 pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> i32 {
     // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
     // checker) on one side instead of flickering with rounding.

@@ -349,7 +349,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         row: Vec3<R>,
         inv_count: R,
     ) {
-        let scene = self.scene;
         let mut dirs = [Vec3::ZERO; LANES];
         let mut ts = [R::ZERO; LANES];
         let mut fast = [false; LANES];
@@ -368,7 +367,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             ts[k] = t;
             fast[k] = unit && denom < R::ZERO && t > R::ZERO && t <= R::MAX;
         }
-        let m = plan.material;
         let normal = plan.normal;
         let lit = self.lit_plane(plan);
         for (k, &column) in columns.iter().enumerate().take(LANES) {
@@ -411,39 +409,97 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     .translation
                     .map_or(local_error, |tr| tr.point_error(local, local_error));
             }
-            let ctx = MapContext {
-                local: if DETAIL >= detail::SPAWN {
-                    local
-                } else {
-                    Vec3::ZERO
-                },
-                uv: [R::ZERO; 2],
-            };
-            let maps = scene.maps;
-            let (ka, kd) = match &plan.cells {
-                Some(c) => {
-                    let odd = (map::checker_cells(c.scale, c.space, &ctx) & 1) as usize;
-                    (c.ambient[odd], c.diffuse[odd])
-                }
-                None => (m.ambient.eval(maps, &ctx), m.diffuse.eval(maps, &ctx)),
-            };
-            let mut color = m.emissive.eval(maps, &ctx);
-            color += ka.hadamard(scene.settings.ambient);
-            let parts = (normal, normal, -d);
-            color = if lit {
-                self.add_lights::<true>(color, m, &hit, plan.object, parts, (kd, None), 1)
-            } else {
-                self.add_lights::<false>(color, m, &hit, plan.object, parts, (kd, None), 1)
-            };
-            if SECONDARY && 1 < scene.settings.max_depth {
-                // Tracer::secondary of a material without reflection or transmission.
-                color += Color::ZERO;
-            }
-            let sum = Color::ZERO + color;
-            let alpha = R::ZERO + R::ONE;
-            let c = sum * inv_count;
-            frame.put(px - ox, y - oy, [c.x, c.y, c.z, alpha * inv_count]);
+            let color = self.shade_floor(plan, &hit, d, lit);
+            put_sample(frame, (px - ox, y - oy), color, true, R::ONE, inv_count);
         }
+    }
+
+    /// [`Tracer::shade_inline`] of a primary hit on `plan`'s plane seen from above along
+    /// `d`, reduced to what `plan` leaves of it (the same operations in the same order); with
+    /// `lit` as [`Tracer::lit_plane`] says.
+    #[inline(always)]
+    fn shade_floor(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        hit: &Hit<R>,
+        d: Vec3<R>,
+        lit: bool,
+    ) -> Color<R> {
+        let scene = self.scene;
+        let (m, normal) = (plan.material, plan.normal);
+        let ctx = MapContext {
+            local: if DETAIL >= detail::SPAWN {
+                hit.local
+            } else {
+                Vec3::ZERO
+            },
+            uv: [R::ZERO; 2],
+        };
+        let maps = scene.maps;
+        let (ka, kd) = match &plan.cells {
+            Some(c) => {
+                let odd = (map::checker_cells(c.scale, c.space, &ctx) & 1) as usize;
+                (c.ambient[odd], c.diffuse[odd])
+            }
+            None => (m.ambient.eval(maps, &ctx), m.diffuse.eval(maps, &ctx)),
+        };
+        let mut color = m.emissive.eval(maps, &ctx);
+        color += ka.hadamard(scene.settings.ambient);
+        let parts = (normal, normal, -d);
+        color = if lit {
+            self.add_lights::<true>(color, m, hit, plan.object, parts, (kd, None), 1)
+        } else {
+            self.add_lights::<false>(color, m, hit, plan.object, parts, (kd, None), 1)
+        };
+        if SECONDARY && 1 < scene.settings.max_depth {
+            // Tracer::secondary of a material without reflection or transmission.
+            color += Color::ZERO;
+        }
+        color
+    }
+
+    /// Pixel (`x`, `y`) of a block whose primary rays may see objects as well as the plane
+    /// of `plan` (`column` and `row` its direction's parts), written at (`x - ox`, `y - oy`):
+    /// [`render_pixel`]'s one sample, with a hit on the plane from above shaded by
+    /// [`Tracer::shade_floor`] (`lit` as [`Tracer::lit_plane`] says).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn mixed_pixel(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        frame: &mut FrameMut<'_>,
+        (x, y): (u32, u32),
+        (column, row): (Vec3<R>, Vec3<R>),
+        inv_count: R,
+        lit: bool,
+    ) {
+        let scene = self.scene;
+        let ray = scene.settings.camera.ray_through(column, row);
+        self.counts.primary += 1;
+        let found = scene.intersect_among::<DETAIL, true>(&ray, self.primary, NO_OBJECT);
+        let d = ray.direction;
+        let (c, hit) = match found {
+            Some((h, object)) if object == plan.object && h.normal.dot(d) < R::ZERO => {
+                (self.shade_floor(plan, &h, d, lit), true)
+            }
+            found => {
+                let hit = found.is_some();
+                let c = if SHADOWS || SECONDARY {
+                    self.shade(found, &ray, 1, R::ONE)
+                } else {
+                    self.shade_inline(found, &ray, 1, R::ONE)
+                };
+                (c, hit)
+            }
+        };
+        put_sample(
+            frame,
+            (x, y),
+            c,
+            hit,
+            scene.settings.background_alpha,
+            inv_count,
+        );
     }
 
     /// Whether every shadow ray from a primary hit on `plan`'s plane in the current block
@@ -773,6 +829,21 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                 }
                 continue;
             }
+            if let Some(plan) = &floor {
+                // A block that may see objects: each pixel searches, and its hits on the plane
+                // take the floor's shading.
+                let lit = tracer.lit_plane(plan);
+                let columns: [Vec3<R>; BLOCK as usize] =
+                    core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2));
+                for y in by..by_end {
+                    let row = cam.row(2 * y as i32 + 1, 2);
+                    for (x, &column) in (bx..bx_end).zip(columns.iter()) {
+                        let at = (x - ox, y - oy);
+                        tracer.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
+                    }
+                }
+                continue;
+            }
             let columns: [Vec3<R>; BLOCK as usize] = if split {
                 core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2))
             } else {
@@ -817,6 +888,30 @@ fn fill_missed<R: Real>(
     let c = sum * inv_count;
     frame.fill(x, y, [c.x, c.y, c.z, alpha * inv_count]);
     u64::from(x.1 - x.0) * u64::from(y.1 - y.0) * (n * n) as u64
+}
+
+/// Writes one sample's colour `c` at (`x`, `y`) as [`render_pixel`] sums and writes a pixel
+/// of one sample: a hit counts whole, a miss (whose `c` is the background) by the background
+/// alpha `background_alpha`.
+#[inline(always)]
+fn put_sample<R: Real>(
+    frame: &mut FrameMut<'_>,
+    (x, y): (u32, u32),
+    c: Color<R>,
+    hit: bool,
+    background_alpha: R,
+    inv_count: R,
+) {
+    let (sum, alpha) = if hit {
+        (Color::ZERO + c, R::ZERO + R::ONE)
+    } else {
+        (
+            Color::ZERO + c * background_alpha,
+            R::ZERO + background_alpha,
+        )
+    };
+    let c = sum * inv_count;
+    frame.put(x, y, [c.x, c.y, c.z, alpha * inv_count]);
 }
 
 /// Edge of the square blocks of pixels that share one set of primary search candidates.
@@ -1115,8 +1210,9 @@ mod tests {
                     assert!(seen > 100, "{seen}");
                 }
 
-                /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]);
-                /// the general renderer never takes them, so equal images mean equal bits. The
+                /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]),
+                /// and plane hits in the others by [`Tracer::shade_floor`] too; the general
+                /// renderer takes neither, so equal images mean equal bits. The
                 /// view holds the horizon (rays of such blocks that miss go back to
                 /// render_pixel), the floor is checkered through two maps over the same cells,
                 /// translated or not, and lit by a spot light without shadows and a point light
