@@ -58,6 +58,11 @@ struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAI
     primary: u16,
     shadow: [u16; SHADOW_CANDIDATE_LIGHTS],
     plane: usize,
+    /// The plan for shading hits on that plane ([`Tracer::shade_floor`]), where it has one.
+    /// Desktop targets only, as the flat search: in the web module the field alone (never
+    /// set there) made LLVM lay the tracer out 5 KB larger.
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    floor: Option<FloorPlan<'a, R>>,
 }
 
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
@@ -168,6 +173,18 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             .scene
             .intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, from);
         let hit = found.is_some();
+        // Spawned rays that meet the floor from above take its shading too (desktop targets,
+        // where the plan exists).
+        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+        if let (Some(plan), Some((h, object))) = (&self.floor, &found) {
+            if *object == plan.object && depth > 1 && h.normal.dot(ray.direction) < R::ZERO {
+                let plan = *plan;
+                return (
+                    self.shade_floor(&plan, depth, h, ray.direction, false),
+                    true,
+                );
+            }
+        }
         (self.shade(found, ray, depth, weight), hit)
     }
 
@@ -409,7 +426,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     .translation
                     .map_or(local_error, |tr| tr.point_error(local, local_error));
             }
-            let color = self.shade_floor(plan, &hit, d, lit);
+            let color = self.shade_floor(plan, 1, &hit, d, lit);
             put_sample(frame, (px - ox, y - oy), color, true, R::ONE, inv_count);
         }
     }
@@ -421,6 +438,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     fn shade_floor(
         &mut self,
         plan: &FloorPlan<'a, R>,
+        depth: u8,
         hit: &Hit<R>,
         d: Vec3<R>,
         lit: bool,
@@ -447,11 +465,11 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         color += ka.hadamard(scene.settings.ambient);
         let parts = (normal, normal, -d);
         color = if lit {
-            self.add_lights::<true>(color, m, hit, plan.object, parts, (kd, None), 1)
+            self.add_lights::<true>(color, m, hit, plan.object, parts, (kd, None), depth)
         } else {
-            self.add_lights::<false>(color, m, hit, plan.object, parts, (kd, None), 1)
+            self.add_lights::<false>(color, m, hit, plan.object, parts, (kd, None), depth)
         };
-        if SECONDARY && 1 < scene.settings.max_depth {
+        if SECONDARY && depth < scene.settings.max_depth {
             // Tracer::secondary of a material without reflection or transmission.
             color += Color::ZERO;
         }
@@ -480,7 +498,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let d = ray.direction;
         let (c, hit) = match found {
             Some((h, object)) if object == plan.object && h.normal.dot(d) < R::ZERO => {
-                (self.shade_floor(plan, &h, d, lit), true)
+                (self.shade_floor(plan, 1, &h, d, lit), true)
             }
             found => {
                 let hit = found.is_some();
@@ -622,6 +640,7 @@ const LANES: usize = 4;
 /// normal, the translation that places it (if any), the camera's origin in the plane's own
 /// space, eq. 2.3's numerator -(n . o + d) for that origin o (the same for every primary ray)
 /// and its material.
+#[derive(Clone, Copy)]
 struct FloorPlan<'a, R> {
     object: usize,
     normal: Vec3<R>,
@@ -637,6 +656,7 @@ struct FloorPlan<'a, R> {
 
 /// Two checkers of solid colours over the same cells: the cells' scale and space, and each
 /// slot's even and odd colours.
+#[derive(Clone, Copy)]
 struct SharedCells<R> {
     scale: R,
     space: CheckerSpace,
@@ -791,6 +811,8 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
         primary: ALL_CANDIDATES,
         shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
         plane: scene.sole_plane(),
+        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+        floor: None,
     };
     let (x_end, y_end) = (tile.x + tile.width, tile.y + tile.height);
     // With one sample per pixel, a primary direction's column and row parts are worked out
@@ -805,6 +827,10 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     } else {
         None
     };
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    {
+        tracer.floor = floor;
+    }
     // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
     for by in (tile.y..y_end).step_by(BLOCK as usize) {
         for bx in (tile.x..x_end).step_by(BLOCK as usize) {
