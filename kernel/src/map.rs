@@ -465,6 +465,47 @@ mod tests {
                     assert!((sample::<R>(&f, R::HALF, R::HALF).y.to_f64() - 0.25).abs() < 1e-4);
                 }
 
+                /// `solid_checker` takes only checkers whose cells are solid colours, and
+                /// its colours with `checker_cells`' parity are what `eval` gives.
+                #[test]
+                fn solid_checkers_give_evals_colours() {
+                    let maps = [
+                        Map::Solid(Vec3::from_f64(0.1, 0.2, 0.3)),
+                        Map::Solid(Vec3::from_f64(0.9, 0.8, 0.7)),
+                        Map::Checker {
+                            even: 0,
+                            odd: 1,
+                            scale: R::from_f64(3.0),
+                            space: CheckerSpace::Solid,
+                        },
+                        Map::Checker {
+                            even: 2,
+                            odd: 1,
+                            scale: R::ONE,
+                            space: CheckerSpace::Solid,
+                        },
+                    ];
+                    assert!(solid_checker(&maps, 0).is_none());
+                    assert!(
+                        solid_checker(&maps, 3).is_none(),
+                        "a checker cell is no solid"
+                    );
+                    let (scale, space, colours) = solid_checker(&maps, 2).unwrap();
+                    let mut rng = crate::shape::test_support::Rng(0x9e37_79b9_7f4a_7c15);
+                    let mut seen = [false; 2];
+                    for _ in 0..200 {
+                        let [x, y, z] = [0; 3].map(|_| R::from_f64(rng.range(-4.0, 4.0)));
+                        let ctx = MapContext {
+                            local: Vec3::new(x, y, z),
+                            uv: [R::ZERO; 2],
+                        };
+                        let odd = (checker_cells(scale, space, &ctx) & 1) as usize;
+                        seen[odd] = true;
+                        assert_eq!(colours[odd], eval(&maps, 2, &ctx), "{}", R::NAME);
+                    }
+                    assert_eq!(seen, [true, true]);
+                }
+
                 #[test]
                 fn wide_bitmaps_and_repeated_uv_find_their_texel() {
                     // 4096 x 1, texel k holding k mod 256: u * width passes fixed point's

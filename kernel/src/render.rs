@@ -267,9 +267,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
 
     /// Adds eq. 2.9's sum over the lights to `color`, light by light, for a hit on `object`
     /// (geometric normal `ng` and shading normal `n` facing the viewer along `v`) with diffuse
-    /// and specular colours `kd` and `ks`. Shared by [`Tracer::shade_inline`] and the lanes of
-    /// plane-only blocks ([`Tracer::floor_lanes`]), so that both add the same terms in the
-    /// same order.
+    /// and specular colours `kd` and `ks`. Shared by [`Tracer::shade_inline`] and the floor's
+    /// shading ([`Tracer::shade_floor`]), so that both add the same terms in the same order.
     ///
     /// With `LIT` the caller promises that every shadow ray's search would test nothing
     /// ([`Tracer::lit_plane`]), so none is prepared.
@@ -431,9 +430,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         }
     }
 
-    /// [`Tracer::shade_inline`] of a primary hit on `plan`'s plane seen from above along
-    /// `d`, reduced to what `plan` leaves of it (the same operations in the same order); with
-    /// `lit` as [`Tracer::lit_plane`] says.
+    /// [`Tracer::shade_inline`] of a hit on `plan`'s plane seen from above along `d` by a ray
+    /// of recursion `depth` (1 for primary rays), reduced to what `plan` leaves of it (the
+    /// same operations in the same order); with `lit` as [`Tracer::lit_plane`] says.
     #[inline(always)]
     fn shade_floor(
         &mut self,
@@ -476,8 +475,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         color
     }
 
-    /// Pixel (`x`, `y`) of a block whose primary rays may see objects as well as the plane
-    /// of `plan` (`column` and `row` its direction's parts), written at (`x - ox`, `y - oy`):
+    /// A pixel of a block whose primary rays may see objects as well as the plane of `plan`,
+    /// its direction's parts `column` and `row`, written at (`x`, `y`) in `frame`:
     /// [`render_pixel`]'s one sample, with a hit on the plane from above shaded by
     /// [`Tracer::shade_floor`] (`lit` as [`Tracer::lit_plane`] says).
     #[allow(clippy::too_many_arguments)]
@@ -636,10 +635,10 @@ fn bump<R: Real>(
 /// Pixels that [`Tracer::floor_lanes`] takes at a time.
 const LANES: usize = 4;
 
-/// What [`Tracer::floor_lanes`] needs of the scene's one plane (object `object`): its unit
-/// normal, the translation that places it (if any), the camera's origin in the plane's own
-/// space, eq. 2.3's numerator -(n . o + d) for that origin o (the same for every primary ray)
-/// and its material.
+/// What the floor's shading ([`Tracer::floor_lanes`], [`Tracer::shade_floor`]) needs of the
+/// scene's one plane (object `object`): its unit normal, the translation that places it (if
+/// any), the camera's origin in the plane's own space, eq. 2.3's numerator -(n . o + d) for
+/// that origin o (the same for every primary ray) and its material.
 #[derive(Clone, Copy)]
 struct FloorPlan<'a, R> {
     object: usize,
@@ -665,9 +664,10 @@ struct SharedCells<R> {
 }
 
 impl<'a, R: Real> FloorPlan<'a, R> {
-    /// The plan for `scene`'s plane `object` ([`Scene::sole_plane`]), where its primary hits
-    /// shade as the lanes do: placed by a translation or not at all, a material without a specular term, and without
-    /// reflection or transmission where the tracer has `secondary` rays. `None` otherwise.
+    /// The plan for `scene`'s plane `object` ([`Scene::sole_plane`]), where its hits shade as
+    /// [`Tracer::shade_floor`] does: placed by a translation or not at all, a material without
+    /// a specular term, and without reflection or transmission where the tracer has
+    /// `secondary` rays. `None` otherwise.
     fn new(scene: &Scene<'a, R>, object: usize, secondary: bool) -> Option<Self> {
         let o = scene.objects.get(object)?;
         let Shape::Plane(p) = &o.shape else {
@@ -1035,6 +1035,21 @@ mod tests {
                     }
                 }
 
+                /// One sample per pixel, seen from `eye` towards `target` (y up) with a
+                /// horizontal field of `hfov` degrees on a `w` × `h` image.
+                fn view(
+                    eye: [f64; 3],
+                    target: [f64; 3],
+                    hfov: f64,
+                    (w, h): (u32, u32),
+                ) -> Settings<R> {
+                    Settings {
+                        camera: Camera::look_at(eye, target, [0.0, 1.0, 0.0], hfov, w, h).unwrap(),
+                        samples_per_axis: 1,
+                        ..settings()
+                    }
+                }
+
                 fn light() -> Light<R> {
                     Light {
                         kind: LightKind::Point {
@@ -1191,20 +1206,7 @@ mod tests {
                         },
                         ..light()
                     }];
-                    let camera = Camera::look_at(
-                        [0.0, 4.0, 3.0],
-                        [0.0, 1.0, 0.0],
-                        [0.0, 1.0, 0.0],
-                        40.0,
-                        48,
-                        36,
-                    )
-                    .unwrap();
-                    let settings = Settings {
-                        camera,
-                        samples_per_axis: 1,
-                        ..settings()
-                    };
+                    let settings = view([0.0, 4.0, 3.0], [0.0, 1.0, 0.0], 40.0, (48, 36));
                     let m = [Material::matte(Vec3::splat(R::HALF))];
                     let render = |objects: &[Object<R>]| {
                         let mut binary = [BvhNode::<R>::default(); 16];
@@ -1291,20 +1293,9 @@ mod tests {
                             ..light()
                         },
                     ];
-                    let camera = Camera::look_at(
-                        [0.0, 1.5, 5.0],
-                        [0.0, 0.6, 0.0],
-                        [0.0, 1.0, 0.0],
-                        70.0,
-                        64,
-                        48,
-                    )
-                    .unwrap();
                     let settings = Settings {
-                        camera,
-                        samples_per_axis: 1,
                         max_depth: 3,
-                        ..settings()
+                        ..view([0.0, 1.5, 5.0], [0.0, 0.6, 0.0], 70.0, (64, 48))
                     };
                     let plane = Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap());
                     let placed = Transform::new(&Affine::translate(0.3, -0.25, 0.7)).unwrap();
