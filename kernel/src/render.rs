@@ -352,18 +352,18 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     /// bits. Looping over the lanes rather than calling per pixel keeps the hit in registers,
     /// reads the material once and lets the compiler run the directions and the plane's test
     /// side by side. A ray that misses the plane, meets its back or needs the prescaled
-    /// normalisation is left to [`render_pixel`].
+    /// normalisation is left to [`render_pixel`]. `lit` is the block's [`Tracer::lit_plane`].
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn floor_lanes(
         &mut self,
         plan: &FloorPlan<'a, R>,
         frame: &mut FrameMut<'_>,
-        (x, y): (u32, u32),
-        (ox, oy): (u32, u32),
+        ((x, y), (ox, oy)): ((u32, u32), (u32, u32)),
         columns: &[Vec3<R>],
         row: Vec3<R>,
         inv_count: R,
+        lit: bool,
     ) {
         let mut dirs = [Vec3::ZERO; LANES];
         let mut ts = [R::ZERO; LANES];
@@ -384,7 +384,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             fast[k] = unit && denom < R::ZERO && t > R::ZERO && t <= R::MAX;
         }
         let normal = plan.normal;
-        let lit = self.lit_plane(plan);
         for (k, &column) in columns.iter().enumerate().take(LANES) {
             let px = x + k as u32;
             if !fast[k] {
@@ -819,7 +818,6 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     // once per column and row of a block (Camera::column, Camera::row). Desktop targets only:
     // elsewhere the block's columns would cost stack.
     let split = wide::FLAT_LIMIT > 0 && n == 1;
-    let cam = &scene.settings.camera;
     // Blocks that see only the plane run in lanes. Not at FULL detail, whose hits carry surface
     // coordinates and bumps the lanes do not fill; so not in the general renderer either.
     let floor = if split && DETAIL < detail::FULL {
@@ -843,33 +841,11 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
             }
             tracer.primary = candidates.primary;
             tracer.shadow = candidates.shadow;
-            if let (Some(plan), 0, true) = (&floor, candidates.primary, bx_end - bx == BLOCK) {
-                let columns: [Vec3<R>; BLOCK as usize] =
-                    core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2));
-                for y in by..by_end {
-                    let row = cam.row(2 * y as i32 + 1, 2);
-                    for (g, lanes) in columns.chunks_exact(LANES).enumerate() {
-                        let x = bx + (g * LANES) as u32;
-                        tracer.floor_lanes(plan, frame, (x, y), (ox, oy), lanes, row, inv_count);
-                    }
-                }
-                continue;
-            }
-            if let Some(plan) = &floor {
-                // A block that may see objects: each pixel searches, and its hits on the plane
-                // take the floor's shading.
-                let lit = tracer.lit_plane(plan);
-                let columns: [Vec3<R>; BLOCK as usize] =
-                    core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2));
-                for y in by..by_end {
-                    let row = cam.row(2 * y as i32 + 1, 2);
-                    for (x, &column) in (bx..bx_end).zip(columns.iter()) {
-                        let at = (x - ox, y - oy);
-                        tracer.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
-                    }
-                }
-                continue;
-            }
+            // A full block that sees only the plane runs in lanes; in a block that may see
+            // objects too, each pixel searches and its hits on the plane take the floor's
+            // shading; without a floor plan, render_pixel.
+            let lanes = candidates.primary == 0 && bx_end - bx == BLOCK;
+            let lit = floor.as_ref().is_some_and(|plan| tracer.lit_plane(plan));
             let columns: [Vec3<R>; BLOCK as usize] = if split {
                 core::array::from_fn(|k| cam.column(2 * (bx as i32 + k as i32) + 1, 2))
             } else {
@@ -881,9 +857,26 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                 } else {
                     Vec3::ZERO
                 };
-                for (x, &column) in (bx..bx_end).zip(columns.iter()) {
-                    let parts = split.then_some((column, row));
-                    render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count, parts);
+                match &floor {
+                    Some(plan) if lanes => {
+                        for (g, group) in columns.chunks_exact(LANES).enumerate() {
+                            let x = bx + (g * LANES) as u32;
+                            let at = ((x, y), (ox, oy));
+                            tracer.floor_lanes(plan, frame, at, group, row, inv_count, lit);
+                        }
+                    }
+                    Some(plan) => {
+                        for (x, &column) in (bx..bx_end).zip(columns.iter()) {
+                            let at = (x - ox, y - oy);
+                            tracer.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
+                        }
+                    }
+                    None => {
+                        for (x, &column) in (bx..bx_end).zip(columns.iter()) {
+                            let parts = split.then_some((column, row));
+                            render_pixel(&mut tracer, frame, x, y, ox, oy, n, inv_count, parts);
+                        }
+                    }
                 }
             }
         }
