@@ -258,9 +258,15 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             Some(m.specular.eval(maps, &ctx))
         };
-        color = self.add_lights::<false>(color, m, &hit, object, (ng, n, v), (kd, ks), depth);
-        if SECONDARY && depth < scene.settings.max_depth {
-            color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
+        // The spawned rays first: the light loop needs their sum to know which terms it
+        // absorbs (see `absorbed`). The sum itself keeps its order: lights, then this.
+        let spawned = (SECONDARY && depth < scene.settings.max_depth)
+            .then(|| self.secondary(m, &hit, object, ng, n, d, entering, depth, weight));
+        let after = spawned.unwrap_or(Color::ZERO);
+        color =
+            self.add_lights::<false>(color, m, &hit, object, (ng, n, v), (kd, ks), depth, after);
+        if let Some(c) = spawned {
+            color += c;
         }
         color
     }
@@ -283,8 +289,10 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         (ng, n, v): (Vec3<R>, Vec3<R>, Vec3<R>),
         (kd, ks): (Color<R>, Option<Color<R>>),
         depth: u8,
+        after: Color<R>,
     ) -> Color<R> {
         let scene = self.scene;
+        let last = scene.lights.len().saturating_sub(1);
         for (k, light) in scene.lights.iter().enumerate() {
             let Some(sample) = light.illuminate(hit.point) else {
                 continue;
@@ -309,6 +317,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             // underflowing, as on glass) adds nothing however much light arrives: its shadow ray
             // is not needed.
             if term == Color::ZERO {
+                continue;
+            }
+            // A specular lobe far from its peak (glass's, away from the highlight) may leave a
+            // term so small that adding it cannot change the sum, however much light arrives:
+            // then it needs no shadow ray either.
+            if ks.is_some() && absorbed(color, term.hadamard(sample.intensity), after, k == last) {
                 continue;
             }
             let s = if SHADOWS && light.shadows {
@@ -463,9 +477,27 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         color += ka.hadamard(scene.settings.ambient);
         let parts = (normal, normal, -d);
         color = if lit {
-            self.add_lights::<true>(color, m, hit, plan.object, parts, (kd, None), depth)
+            self.add_lights::<true>(
+                color,
+                m,
+                hit,
+                plan.object,
+                parts,
+                (kd, None),
+                depth,
+                Color::ZERO,
+            )
         } else {
-            self.add_lights::<false>(color, m, hit, plan.object, parts, (kd, None), depth)
+            self.add_lights::<false>(
+                color,
+                m,
+                hit,
+                plan.object,
+                parts,
+                (kd, None),
+                depth,
+                Color::ZERO,
+            )
         };
         if SECONDARY && depth < scene.settings.max_depth {
             // Tracer::secondary of a material without reflection or transmission.
@@ -629,6 +661,25 @@ fn bump<R: Real>(
     let du = (at(t * h, h, z) - at(-(t * h), -h, z)) / (h * R::TWO);
     let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
     (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
+}
+
+/// Whether adding `x` times any factor in [0, 1] to `sum`, and then (where `last`: no light
+/// adds anything after) `after`, gives the same bits as adding nothing, component by
+/// component. In binary floating point with rounding to nearest, `y + v` is `y` whenever
+/// `|v|` is under half a unit in the last place of `y`, and `|y| ε / 8` is (ε the step at 1).
+/// A component of `sum` that is exactly zero takes `x` whole, and then `after` must absorb
+/// it: `0 + v` is `v`, and `v + a` is `a` by the same rule. Strict comparisons leave NaN and
+/// infinite parts to the ordinary path. Fixed point absorbs nothing (every raw step counts).
+#[inline(always)]
+fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) -> bool {
+    if !R::FLOAT {
+        return false;
+    }
+    let tiny = R::EPSILON / R::from_i32(8);
+    let one = |y: R, x: R, a: R| {
+        x.abs() < y.abs() * tiny || (last && y == R::ZERO && x.abs() < a.abs() * tiny)
+    };
+    one(sum.x, x.x, after.x) && one(sum.y, x.y, after.y) && one(sum.z, x.z, after.z)
 }
 
 /// Pixels that [`Tracer::floor_lanes`] takes at a time.
@@ -1238,6 +1289,51 @@ mod tests {
                 /// render_pixel), the floor is checkered through two maps over the same cells,
                 /// translated or not, and lit by a spot light without shadows and a point light
                 /// behind a sphere, whose shadow reaches blocks of floor alone.
+                /// A glass ball lit from the eye: every hit but those near the highlight has
+                /// a lobe term its spawned rays' sum absorbs (`absorbed`), so floats cast
+                /// shadow rays only near the highlight (fixed point absorbs nothing, but its
+                /// lobes underflow to zero sooner). The image is the general renderer's.
+                #[test]
+                fn absorbed_lobes_cast_no_shadow_rays() {
+                    let mut glass = Material::matte(Vec3::ZERO);
+                    glass.model = crate::material::Model::Phong;
+                    glass.specular = Slot::Color(Vec3::splat(R::from_f64(0.9)));
+                    glass.shininess = R::from_f64(200.0);
+                    glass.reflection = Vec3::splat(R::from_f64(0.1));
+                    glass.transmission = Vec3::splat(R::from_f64(0.9));
+                    glass.ior = R::from_f64(1.5);
+                    let m = [glass];
+                    let o = [Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)),
+                        0,
+                    )];
+                    let eye = [0.0, 0.0, 3.0];
+                    let lights = [Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(eye[0], eye[1], eye[2]),
+                        },
+                        ..light()
+                    }];
+                    let settings = view(eye, [0.0; 3], 50.0, (12, 9));
+                    let s = Scene::new(&o, &[], &m, &[], &lights, settings).unwrap();
+                    let mut px = [0f32; 12 * 9 * 4];
+                    let mut f = FrameMut::from_f32(&mut px, 12, 9).unwrap();
+                    let tile = Tile::from_xywh(0, 0, 12, 9).unwrap();
+                    let counts = render_tile(&s, tile, &mut f).unwrap();
+                    let mut general = [0f32; 12 * 9 * 4];
+                    let mut g = FrameMut::from_f32(&mut general, 12, 9).unwrap();
+                    let all = render_tile_general(&s, tile, &mut g).unwrap();
+                    assert_eq!(px.map(f32::to_bits), general.map(f32::to_bits));
+                    assert_eq!(counts.shadow, all.shadow);
+                    // The corner sees past the ball.
+                    let hits = px.chunks_exact(4).filter(|p| p[0] != px[0]).count();
+                    // Without the skip, f32 cast 56 and f64 88 shadow rays here (38 hits,
+                    // their spawned rays' hits inside the ball included).
+                    if R::FLOAT {
+                        assert!(counts.shadow < hits as u64, "{} of {hits}", counts.shadow);
+                    }
+                }
+
                 #[test]
                 fn plane_only_blocks_in_lanes_match_the_general_renderer() {
                     use crate::accel::bvh::BvhNode;
@@ -1417,6 +1513,65 @@ mod tests {
             "the overflow is clamped, not hidden"
         );
     }
+
+    /// `absorbed`'s promise, for one float type: wherever it holds, adding the term times
+    /// any shadow factor in [0, 1] and then `after` gives the bits of adding `after` alone.
+    /// Sums and terms are drawn over many binades with random mantissas, and half the terms
+    /// sit just under the bound, where a looser bound (ε / 2) fails.
+    macro_rules! absorbed_law {
+        ($name:ident, $t:ty) => {
+            #[test]
+            fn $name() {
+                type R = $t;
+                let mut rng = crate::shape::test_support::Rng(0x5eed_ab50_12be_d000);
+                let value = |rng: &mut crate::shape::test_support::Rng| {
+                    let e = (rng.next_f64() * 40.0) as i32 - 30;
+                    (1.0 + rng.next_f64()) * libm::pow(2.0, e as f64)
+                };
+                let (mut held, mut near) = (0, 0);
+                for case in 0..200_000 {
+                    let y = if case % 5 == 0 { 0.0 } else { value(&mut rng) };
+                    let a = value(&mut rng);
+                    let bound = (if y == 0.0 { a } else { y }) * <R>::EPSILON as f64 / 8.0;
+                    let x = if case % 2 == 0 {
+                        bound * (1.0 - 1e-3 * rng.next_f64())
+                    } else {
+                        value(&mut rng) * 1e-7
+                    };
+                    let (y, x, a) = (y as R, x as R, a as R);
+                    let c = |v: R| Vec3::new(v, v, v);
+                    if !absorbed(c(y), c(x), c(a), true) {
+                        continue;
+                    }
+                    held += 1;
+                    near += usize::from(case % 2 == 0);
+                    for s in [0.0, 0.25, 0.5, 1.0, rng.next_f64() as R] {
+                        let with = (y + x * s) + a;
+                        assert_eq!(with.to_bits(), (y + a).to_bits(), "y {y} x {x} a {a} s {s}");
+                        if y != 0.0 {
+                            assert_eq!((y + x * s).to_bits(), y.to_bits(), "y {y} x {x}");
+                        }
+                    }
+                }
+                assert!(held > 50_000 && near > 40_000, "{held} {near}");
+                // Without `after` a zero sum absorbs nothing, and neither does fixed point.
+                assert!(!absorbed(
+                    Vec3::<R>::ZERO,
+                    Vec3::splat(1e-30),
+                    Vec3::ONE,
+                    false
+                ));
+                assert!(!absorbed(
+                    Vec3::<crate::Fixed>::ONE,
+                    Vec3::ZERO,
+                    Vec3::ONE,
+                    true
+                ));
+            }
+        };
+    }
+    absorbed_law!(absorbed_terms_change_no_bit_f32, f32);
+    absorbed_law!(absorbed_terms_change_no_bit_f64, f64);
 
     render_tests!(tests_f32, f32);
     render_tests!(tests_f64, f64);
