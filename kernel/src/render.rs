@@ -258,15 +258,41 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         } else {
             Some(m.specular.eval(maps, &ctx))
         };
-        // The spawned rays first: the light loop needs their sum to know which terms it
-        // absorbs (see `absorbed`). The sum itself keeps its order: lights, then this.
-        let spawned = (SECONDARY && depth < scene.settings.max_depth)
-            .then(|| self.secondary(m, &hit, object, ng, n, d, entering, depth, weight));
-        let after = spawned.unwrap_or(Color::ZERO);
-        color =
-            self.add_lights::<false>(color, m, &hit, object, (ng, n, v), (kd, ks), depth, after);
-        if let Some(c) = spawned {
-            color += c;
+        let spawns = SECONDARY && depth < scene.settings.max_depth;
+        // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
+        // spawned rays first: the light loop needs their sum. The sum itself keeps its
+        // order: lights, then that. Elsewhere (the web modules' size budget) the plain order.
+        if ABSORBS && R::FLOAT {
+            let spawned =
+                spawns.then(|| self.secondary(m, &hit, object, ng, n, d, entering, depth, weight));
+            let after = spawned.unwrap_or(Color::ZERO);
+            color = self.add_lights::<false>(
+                color,
+                m,
+                &hit,
+                object,
+                (ng, n, v),
+                (kd, ks),
+                depth,
+                after,
+            );
+            if let Some(c) = spawned {
+                color += c;
+            }
+        } else {
+            color = self.add_lights::<false>(
+                color,
+                m,
+                &hit,
+                object,
+                (ng, n, v),
+                (kd, ks),
+                depth,
+                Color::ZERO,
+            );
+            if spawns {
+                color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
+            }
         }
         color
     }
@@ -322,7 +348,10 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             // A specular lobe far from its peak (glass's, away from the highlight) may leave a
             // term so small that adding it cannot change the sum, however much light arrives:
             // then it needs no shadow ray either.
-            if ks.is_some() && absorbed(color, term.hadamard(sample.intensity), after, k == last) {
+            if ABSORBS
+                && ks.is_some()
+                && absorbed(color, term.hadamard(sample.intensity), after, k == last)
+            {
                 continue;
             }
             let s = if SHADOWS && light.shadows {
@@ -662,6 +691,10 @@ fn bump<R: Real>(
     let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
     (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
 }
+
+/// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): builds with
+/// `specialize`; the web modules' size budget leaves it out.
+const ABSORBS: bool = cfg!(feature = "specialize");
 
 /// Whether adding `x` times any factor in [0, 1] to `sum`, and then (where `last`: no light
 /// adds anything after) `after`, gives the same bits as adding nothing, component by
@@ -1329,7 +1362,7 @@ mod tests {
                     let hits = px.chunks_exact(4).filter(|p| p[0] != px[0]).count();
                     // Without the skip, f32 cast 56 and f64 88 shadow rays here (38 hits,
                     // their spawned rays' hits inside the ball included).
-                    if R::FLOAT {
+                    if R::FLOAT && ABSORBS {
                         assert!(counts.shadow < hits as u64, "{} of {hits}", counts.shadow);
                     }
                 }
