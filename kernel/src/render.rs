@@ -263,9 +263,11 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
         // order: lights, then that. Elsewhere (the web modules' size budget) the plain order.
         if ABSORBS && R::FLOAT {
-            let spawned =
-                spawns.then(|| self.secondary(m, &hit, object, ng, n, d, entering, depth, weight));
-            let after = spawned.unwrap_or(Color::ZERO);
+            let after = if spawns {
+                self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)
+            } else {
+                Color::ZERO
+            };
             color = self.add_lights::<false>(
                 color,
                 m,
@@ -276,8 +278,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 depth,
                 after,
             );
-            if let Some(c) = spawned {
-                color += c;
+            if spawns {
+                color += after;
             }
         } else {
             color = self.add_lights::<false>(
@@ -345,15 +347,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             if term == Color::ZERO {
                 continue;
             }
-            // A specular lobe far from its peak (glass's, away from the highlight) may leave a
-            // term so small that adding it cannot change the sum, however much light arrives:
-            // then it needs no shadow ray either.
-            if ABSORBS
-                && ks.is_some()
-                && absorbed(color, term.hadamard(sample.intensity), after, k == last)
-            {
-                continue;
-            }
             let s = if SHADOWS && light.shadows {
                 // Primary hits on the plane share their block's shadow candidates.
                 let candidates = match self.shadow.get(k) {
@@ -366,6 +359,14 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     // patch no object shades): it arrives whole.
                     self.counts.shadow += 1;
                     Color::ONE
+                } else if ABSORBS
+                    && ks.is_some()
+                    && absorbed(color, term.hadamard(sample.intensity), after, k == last)
+                {
+                    // A specular lobe far from its peak (glass's, away from the highlight) may
+                    // leave a term so small that adding it cannot change the sum, however much
+                    // light arrives: then it needs no shadow ray either, and is left out.
+                    continue;
                 } else {
                     let o = spawn_origin(hit.point, ng, hit.error, l);
                     let dist = if sample.distance >= R::MAX {
