@@ -1316,13 +1316,6 @@ mod tests {
                     assert!(seen > 100, "{seen}");
                 }
 
-                /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]),
-                /// and plane hits in the others by [`Tracer::shade_floor`] too; the general
-                /// renderer takes neither, so equal images mean equal bits. The
-                /// view holds the horizon (rays of such blocks that miss go back to
-                /// render_pixel), the floor is checkered through two maps over the same cells,
-                /// translated or not, and lit by a spot light without shadows and a point light
-                /// behind a sphere, whose shadow reaches blocks of floor alone.
                 /// A glass ball lit from the eye: every hit but those near the highlight has
                 /// a lobe term its spawned rays' sum absorbs (`absorbed`), so floats cast
                 /// shadow rays only near the highlight (fixed point absorbs nothing, but its
@@ -1368,6 +1361,13 @@ mod tests {
                     }
                 }
 
+                /// Blocks that see only the plane are shaded in lanes ([`Tracer::floor_lanes`]),
+                /// and plane hits in the others by [`Tracer::shade_floor`] too; the general
+                /// renderer takes neither, so equal images mean equal bits. The
+                /// view holds the horizon (rays of such blocks that miss go back to
+                /// render_pixel), the floor is checkered through two maps over the same cells,
+                /// translated or not, and lit by a spot light without shadows and a point light
+                /// behind a sphere, whose shadow reaches blocks of floor alone.
                 #[test]
                 fn plane_only_blocks_in_lanes_match_the_general_renderer() {
                     use crate::accel::bvh::BvhNode;
