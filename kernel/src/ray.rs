@@ -61,6 +61,10 @@ pub mod detail {
     pub const SPAWN: u8 = 1;
     /// And the surface coordinates and tangent, which UV maps and bump maps read.
     pub const FULL: u8 = 2;
+    /// [`FULL`] for the unspecialised tracer (`render_tile_general`), which also leaves out
+    /// the skips that reorder the shading (the absorbed-term check): a type of its own, so
+    /// that a specialised tracer at `FULL` can differ from it.
+    pub const GENERAL: u8 = 3;
 }
 
 /// What a shape reports about the closest hit of a ray (in the space the ray was given in).

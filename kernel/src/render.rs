@@ -262,7 +262,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
         // order: lights, then that. Elsewhere (the web modules' size budget) the plain order.
-        if ABSORBS && R::FLOAT {
+        if absorbs(DETAIL) && R::FLOAT {
             let after = if spawns {
                 self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)
             } else {
@@ -359,7 +359,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     // patch no object shades): it arrives whole.
                     self.counts.shadow += 1;
                     Color::ONE
-                } else if ABSORBS
+                } else if absorbs(DETAIL)
                     && ks.is_some()
                     && absorbed(color, term.hadamard(sample.intensity), after, k == last)
                 {
@@ -693,9 +693,13 @@ fn bump<R: Real>(
     (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
 }
 
-/// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): builds with
-/// `specialize`; the web modules' size budget leaves it out.
-const ABSORBS: bool = cfg!(feature = "specialize");
+/// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): the specialised
+/// tracers of builds with `specialize`; the web modules' size budget leaves it out, and the
+/// unspecialised tracer ([`detail::GENERAL`]) keeps the plain order (with the spawned rays
+/// traced first it took 6 % more instructions on plain).
+const fn absorbs(detail: u8) -> bool {
+    cfg!(feature = "specialize") && detail != detail::GENERAL
+}
 
 /// Whether adding `x` times any factor in [0, 1] to `sum`, and then (where `last`: no light
 /// adds anything after) `after`, gives the same bits as adding nothing, component by
@@ -865,7 +869,7 @@ pub fn render_tile_general<R: Real>(
     tile: Tile,
     frame: &mut FrameMut<'_>,
 ) -> Result<RayCounts, Error> {
-    render_with::<R, true, true, { detail::FULL }>(scene, tile, frame)
+    render_with::<R, true, true, { detail::GENERAL }>(scene, tile, frame)
 }
 
 fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>(
@@ -1351,13 +1355,15 @@ mod tests {
                     let mut g = FrameMut::from_f32(&mut general, 12, 9).unwrap();
                     let all = render_tile_general(&s, tile, &mut g).unwrap();
                     assert_eq!(px.map(f32::to_bits), general.map(f32::to_bits));
-                    assert_eq!(counts.shadow, all.shadow);
                     // The corner sees past the ball.
                     let hits = px.chunks_exact(4).filter(|p| p[0] != px[0]).count();
-                    // Without the skip, f32 cast 56 and f64 88 shadow rays here (38 hits,
-                    // their spawned rays' hits inside the ball included).
-                    if R::FLOAT && ABSORBS {
+                    // Without the skip (the general tracer), f32 casts 56 and f64 88 shadow
+                    // rays here (38 hits, their spawned rays' hits inside the ball included).
+                    if R::FLOAT && absorbs(detail::SPAWN) {
                         assert!(counts.shadow < hits as u64, "{} of {hits}", counts.shadow);
+                        assert!(all.shadow > hits as u64, "{} of {hits}", all.shadow);
+                    } else {
+                        assert_eq!(counts.shadow, all.shadow);
                     }
                 }
 
