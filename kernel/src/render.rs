@@ -261,7 +261,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let spawns = SECONDARY && depth < scene.settings.max_depth;
         // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
-        // order: lights, then that. Elsewhere (the web modules' size budget) the plain order.
+        // order: lights, then that. Elsewhere (the web modules' size budget, the unspecialised
+        // tracer) the plain order.
         if absorbs(DETAIL) && R::FLOAT {
             let after = if spawns {
                 self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)

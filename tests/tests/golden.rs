@@ -92,7 +92,15 @@ fn specialised_and_general_renderers_give_identical_bytes() {
                 "{name} {}: specialised and general differ",
                 p.name()
             );
-            assert_eq!(s.rays, g.rays, "{name}: ray counts differ");
+            // The same rays, except the shadow rays of terms the sum absorbs, which only
+            // the specialised tracers leave out (and only in floating point).
+            let (mut sr, mut gr) = (s.rays, g.rays);
+            assert!(sr.shadow <= gr.shadow, "{name}: {sr:?} against {gr:?}");
+            if p == Precision::Fixed {
+                assert_eq!(sr.shadow, gr.shadow, "{name}: fixed point absorbs nothing");
+            }
+            (sr.shadow, gr.shadow) = (0, 0);
+            assert_eq!(sr, gr, "{name}: ray counts differ");
         }
     }
 }
