@@ -263,39 +263,20 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
         // order: lights, then that. Elsewhere (the web modules' size budget, the unspecialised
         // tracer) the plain order.
-        if absorbs(DETAIL) && R::FLOAT {
-            let after = if spawns {
-                self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)
-            } else {
-                Color::ZERO
-            };
-            color = self.add_lights::<false>(
-                color,
-                m,
-                &hit,
-                object,
-                (ng, n, v),
-                (kd, ks),
-                depth,
-                after,
-            );
-            if spawns {
-                color += after;
-            }
+        let first = absorbs(DETAIL) && R::FLOAT;
+        let after = if first && spawns {
+            self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)
         } else {
-            color = self.add_lights::<false>(
-                color,
-                m,
-                &hit,
-                object,
-                (ng, n, v),
-                (kd, ks),
-                depth,
-                Color::ZERO,
-            );
-            if spawns {
-                color += self.secondary(m, &hit, object, ng, n, d, entering, depth, weight);
-            }
+            Color::ZERO
+        };
+        color =
+            self.add_lights::<false>(color, m, &hit, object, (ng, n, v), (kd, ks), depth, after);
+        if spawns {
+            color += if first {
+                after
+            } else {
+                self.secondary(m, &hit, object, ng, n, d, entering, depth, weight)
+            };
         }
         color
     }
