@@ -207,6 +207,7 @@ fn saturate(v: i64) -> i32 {
 }
 
 impl Real for Fixed {
+    type Lanes = crate::real::Each<Fixed>;
     const ZERO: Self = Fixed::from_bits(0);
     const ONE: Self = Fixed::from_bits(ONE_RAW);
     const TWO: Self = Fixed::from_bits(2 * ONE_RAW);

@@ -55,6 +55,7 @@ pub mod camera;
 pub mod error;
 pub mod fixed;
 pub mod frame;
+mod lanes;
 pub mod light;
 pub mod map;
 pub mod material;

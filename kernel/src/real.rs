@@ -8,6 +8,7 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
+pub use crate::lanes::{Each, EachMask, Lanes4};
 use crate::math;
 use crate::srgb;
 
@@ -217,6 +218,10 @@ pub trait Real:
         (x.floor_i32(), x - x.floor())
     }
 
+    /// Four lanes of the type for the four-pixel paths ([`Lanes4`]): glam's `Vec4` for
+    /// `f32`, four scalars for the others.
+    type Lanes: Lanes4<Self>;
+
     /// Positional slack per unit of distance that box tests grow boxes by (0 for floats, whose
     /// rounding is relative; one step for fixed point, whose rounding is absolute).
     const BOX_SLACK: Self;
@@ -275,9 +280,11 @@ macro_rules! impl_float {
         $tri4:path,
         $tri4rel:path,
         $int4:path,
-        $srgb:path
+        $srgb:path,
+        $lanes:ty
     ) => {
         impl Real for $t {
+            type Lanes = $lanes;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const TWO: Self = 2.0;
@@ -446,7 +453,8 @@ impl_float!(
     triangle4_f32,
     triangle4_f32_relative,
     interval4_f32,
-    srgb::encode_f32
+    srgb::encode_f32,
+    glam::Vec4
 );
 impl_float!(
     f64,
@@ -459,7 +467,8 @@ impl_float!(
     triangle4_lanes,
     triangle4_lanes_relative,
     interval4_lanes,
-    srgb::encode_f64
+    srgb::encode_f64,
+    Each<f64>
 );
 
 /// [`Real::interval4`]'s lane-by-lane body (fixed point and `f64`).

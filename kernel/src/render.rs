@@ -3,12 +3,12 @@
 use crate::accel::wide;
 use crate::error::Error;
 use crate::frame::{FrameMut, Tile};
-use crate::light::Illuminate;
+use crate::light::{Illuminate, LightKind};
 use crate::map::{self, CheckerSpace, MapContext};
 use crate::material::{Material, Model, Slot};
 use crate::optics::{reflect, refract, schlick};
 use crate::ray::{detail, spawn_origin, Hit, Ray};
-use crate::real::Real;
+use crate::real::{Lanes4, Real};
 use crate::scene::{Scene, ALL_CANDIDATES, NO_OBJECT, SHADOW_CANDIDATE_LIGHTS};
 use crate::shape::{point_error, Shape};
 use crate::transform::Transform;
@@ -391,28 +391,43 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         inv_count: R,
         lit: bool,
     ) {
-        let mut dirs = [Vec3::ZERO; LANES];
-        let mut ts = [R::ZERO; LANES];
-        let mut fast = [false; LANES];
-        for (k, &column) in columns.iter().enumerate().take(LANES) {
-            // Camera::ray_through's normalize_or where Vec3::length_and_unit takes its
-            // unscaled branch.
-            let s = column + row;
-            let l2 = s.dot(s);
-            let unit = !R::PRESCALE_LENGTHS && l2 >= R::SQUARE_SAFE_MIN && l2 <= R::SQUARE_SAFE_MAX;
-            let d = s * (R::ONE / R::length3(s.x, s.y, s.z));
-            // Plane::root on an unbounded ray (reaches: t <= MAX), and shade's `entering`,
-            // which is the same n . d below zero.
-            let denom = plan.normal.dot(d);
-            let t = plan.numerator / denom;
-            dirs[k] = d;
-            ts[k] = t;
-            fast[k] = unit && denom < R::ZERO && t > R::ZERO && t <= R::MAX;
+        if R::PRESCALE_LENGTHS || columns.len() < LANES {
+            // No lane takes the plain normalisation (fixed point): every pixel is the search's.
+            for (k, &column) in columns.iter().enumerate() {
+                let parts = Some((column, row));
+                render_pixel(self, frame, x + k as u32, y, ox, oy, 1, inv_count, parts);
+            }
+            return;
         }
+        // Camera::ray_through's normalize_or where Vec3::length_and_unit takes its unscaled
+        // branch, four pixels at a time ([`Lanes4`]: lane by lane the same operations).
+        let one = L::<R>::splat(R::ONE);
+        let s = V3::<R>::from_columns(columns) + V3::splat(row);
+        let l2 = s.dot(s);
+        let unit =
+            L::<R>::splat(R::SQUARE_SAFE_MIN).le(l2) & l2.le(L::<R>::splat(R::SQUARE_SAFE_MAX));
+        let d = s * (one / L::<R>::length3(s.x, s.y, s.z));
+        // Plane::root on an unbounded ray (reaches: t <= MAX), and shade's `entering`, which
+        // is the same n . d below zero.
+        let denom = V3::splat(plan.normal).dot(d);
+        let t = L::<R>::splat(plan.numerator) / denom;
+        let zero = L::<R>::splat(R::ZERO);
+        let fast = unit & denom.lt(zero) & zero.lt(t) & t.le(L::<R>::splat(R::MAX));
+        let fast_bits = L::<R>::bits(fast);
+        let done = match &plan.quad {
+            Some(quad) if lit => {
+                self.floor_quad(plan, quad, frame, (x - ox, y - oy), d, t, fast, inv_count)
+            }
+            _ => 0,
+        };
+        let (dx, dy, dz, ts) = (d.x.to_array(), d.y.to_array(), d.z.to_array(), t.to_array());
         let normal = plan.normal;
         for (k, &column) in columns.iter().enumerate().take(LANES) {
             let px = x + k as u32;
-            if !fast[k] {
+            if done & (1 << k) != 0 {
+                continue;
+            }
+            if fast_bits & (1 << k) == 0 {
                 render_pixel(
                     self,
                     frame,
@@ -427,7 +442,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 continue;
             }
             self.counts.primary += 1;
-            let (d, t) = (dirs[k], ts[k]);
+            let (d, t) = (Vec3::new(dx[k], dy[k], dz[k]), ts[k]);
             // Plane::surface through surface_hit on the ray in the plane's space (the point is
             // Ray::at, and the local point), then Object::surface's translation back.
             let local = plan.origin + d * t;
@@ -453,6 +468,118 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             let color = self.shade_floor(plan, 1, &hit, d, lit);
             put_sample(frame, (px - ox, y - oy), color, true, R::ONE, inv_count);
         }
+    }
+
+    /// [`Tracer::floor_lanes`]'s primary hits, four at a time, in a block that `lit` says no
+    /// object shades: the lanes `fast` (which meet `plan`'s plane from above along `d` at
+    /// `t`) take [`Tracer::shade_floor`]'s operations in its order, each on four lanes
+    /// ([`Lanes4`]), and are written at (`x + k`, `y`) as [`put_sample`] writes them. Returns
+    /// the lanes written; a lane whose light falls outside the plain normalisation is left to
+    /// the caller, as is every lane where the scene's slots need more than `quad` holds.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn floor_quad(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        quad: &QuadPlan<R>,
+        frame: &mut FrameMut<'_>,
+        (x, y): (u32, u32),
+        d: V3<R>,
+        t: L<R>,
+        fast: Mask<R>,
+        inv_count: R,
+    ) -> u8 {
+        let scene = self.scene;
+        let (zero, one) = (L::<R>::splat(R::ZERO), L::<R>::splat(R::ONE));
+        // Plane::surface's point (Ray::at in the plane's space), then the translation back.
+        let local = V3::splat(plan.origin) + d * t;
+        let point = match plan.translation.and_then(|tr| tr.translation_offset()) {
+            Some(offset) => local + V3::splat(offset),
+            None if plan.translation.is_some() => return 0,
+            None => local,
+        };
+        // map::checker_cells in solid space, lane by lane.
+        let odd = match quad.scale {
+            Some(_) if DETAIL < detail::SPAWN => return 0,
+            Some(scale) => {
+                let (sc, nudge) = (
+                    L::<R>::splat(scale),
+                    L::<R>::splat(R::from_f64(1.0 / 1024.0)),
+                );
+                let cell = |v: L<R>| (v * sc + nudge).floor_i32();
+                let (cx, cy, cz) = (cell(local.x), cell(local.y), cell(local.z));
+                let mut odd = 0;
+                for k in 0..LANES {
+                    odd |= ((cx[k].wrapping_add(cy[k]).wrapping_add(cz[k]) & 1) as u8) << k;
+                }
+                odd
+            }
+            None => 0,
+        };
+        let odd = L::<R>::mask(odd);
+        let pick = |c: &[Color<R>; 2]| V3::select(odd, V3::splat(c[1]), V3::splat(c[0]));
+        let (ka, kd) = (pick(&quad.ka), pick(&quad.kd));
+        let mut color = V3::splat(quad.emissive) + ka.hadamard(V3::splat(scene.settings.ambient));
+        // Tracer::add_lights::<true> without a specular term: every shadow ray would test
+        // nothing, so each light's term arrives whole.
+        let n = V3::splat(plan.normal);
+        let (safe_min, safe_max) = (
+            L::<R>::splat(R::SQUARE_SAFE_MIN),
+            L::<R>::splat(R::SQUARE_SAFE_MAX),
+        );
+        let mut ok = fast;
+        let mut rays = [0u64; LANES];
+        for light in scene.lights {
+            // Illuminate::illuminate for a point light where Vec3::length_and_unit takes its
+            // unscaled branch (lanes elsewhere are left to the caller), and for a direction.
+            let (l, intensity) = match light.kind {
+                LightKind::Point { position } => {
+                    let to_light = V3::splat(position) - point;
+                    let l2 = to_light.dot(to_light);
+                    ok = ok & safe_min.le(l2) & l2.le(safe_max);
+                    let len = L::<R>::length3(to_light.x, to_light.y, to_light.z);
+                    let scale = if light.inverse_square {
+                        one / len / len
+                    } else {
+                        one
+                    };
+                    (to_light * (one / len), V3::splat(light.intensity) * scale)
+                }
+                LightKind::Directional { direction } => {
+                    (V3::splat(-direction), V3::splat(light.intensity))
+                }
+                LightKind::Spot { .. } => return 0,
+            };
+            // The geometric and shading normals are the plane's one normal: one product.
+            let n_dot_l = n.dot(l);
+            let term = kd * n_dot_l;
+            let black = term.x.eq(zero) & term.y.eq(zero) & term.z.eq(zero);
+            let active = !(n_dot_l.le(zero) | black);
+            if SHADOWS && light.shadows {
+                let b = L::<R>::bits(active);
+                for (k, r) in rays.iter_mut().enumerate() {
+                    *r += u64::from(b >> k & 1);
+                }
+            }
+            let lit = color + term.hadamard(intensity) * one;
+            color = V3::select(active, lit, color);
+        }
+        if SECONDARY && 1 < scene.settings.max_depth {
+            color = color + V3::splat(Color::ZERO);
+        }
+        // put_sample of a hit.
+        let c = (V3::splat(Color::ZERO) + color) * L::<R>::splat(inv_count);
+        let alpha = (R::ZERO + R::ONE) * inv_count;
+        let (r, g, b) = (c.x.to_array(), c.y.to_array(), c.z.to_array());
+        let done = L::<R>::bits(ok);
+        for k in 0..LANES {
+            if done & (1 << k) != 0 {
+                self.counts.primary += 1;
+                self.counts.shadow += rays[k];
+                frame.put(x + k as u32, y, [r[k], g[k], b[k], alpha]);
+            }
+        }
+        done
     }
 
     /// [`Tracer::shade_inline`] of a hit on `plan`'s plane seen from above along `d` by a ray
@@ -705,6 +832,111 @@ fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) ->
 /// Pixels that [`Tracer::floor_lanes`] takes at a time.
 const LANES: usize = 4;
 
+/// The four lanes of a number type ([`Real::Lanes`]).
+type L<R> = <R as Real>::Lanes;
+/// Their comparison mask.
+type Mask<R> = <L<R> as Lanes4<R>>::Mask;
+
+/// A [`Vec3`] of four lanes: four pixels' vectors side by side, each operation the one
+/// [`Vec3`]'s gives, in the same order.
+#[derive(Clone, Copy)]
+struct V3<R: Real> {
+    x: L<R>,
+    y: L<R>,
+    z: L<R>,
+}
+
+impl<R: Real> V3<R> {
+    #[inline(always)]
+    fn splat(v: Vec3<R>) -> Self {
+        V3 {
+            x: L::<R>::splat(v.x),
+            y: L::<R>::splat(v.y),
+            z: L::<R>::splat(v.z),
+        }
+    }
+    /// The first four of `v`, one per lane.
+    #[inline(always)]
+    fn from_columns(v: &[Vec3<R>]) -> Self {
+        let lane = |f: fn(&Vec3<R>) -> R| {
+            L::<R>::from_array(core::array::from_fn(|k| v.get(k).map_or(R::ZERO, f)))
+        };
+        V3 {
+            x: lane(|v| v.x),
+            y: lane(|v| v.y),
+            z: lane(|v| v.z),
+        }
+    }
+    #[inline(always)]
+    fn dot(self, o: Self) -> L<R> {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    fn hadamard(self, o: Self) -> Self {
+        V3 {
+            x: self.x * o.x,
+            y: self.y * o.y,
+            z: self.z * o.z,
+        }
+    }
+    #[inline(always)]
+    fn select(m: Mask<R>, a: Self, b: Self) -> Self {
+        V3 {
+            x: L::<R>::select(m, a.x, b.x),
+            y: L::<R>::select(m, a.y, b.y),
+            z: L::<R>::select(m, a.z, b.z),
+        }
+    }
+}
+
+impl<R: Real> core::ops::Add for V3<R> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl<R: Real> core::ops::Sub for V3<R> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+impl<R: Real> core::ops::Mul<L<R>> for V3<R> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, s: L<R>) -> Self {
+        V3 {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+}
+
+/// What [`Tracer::floor_quad`] needs of the floor's material beyond [`FloorPlan`]: its
+/// constant emission, the ambient and diffuse colours of even and odd cells (one colour twice
+/// where the slots are constants or the cells do not vary over the plane), and the checker's
+/// scale where they vary (solid space).
+#[derive(Clone, Copy)]
+struct QuadPlan<R> {
+    emissive: Color<R>,
+    ka: [Color<R>; 2],
+    kd: [Color<R>; 2],
+    scale: Option<R>,
+}
+
 /// What the floor's shading ([`Tracer::floor_lanes`], [`Tracer::shade_floor`]) needs of the
 /// scene's one plane (object `object`): its unit normal, the translation that places it (if
 /// any), the camera's origin in the plane's own space, eq. 2.3's numerator -(n . o + d) for
@@ -721,6 +953,9 @@ struct FloorPlan<'a, R> {
     /// over the same cells ([`map::solid_checker`]). The lanes then find the cell once for
     /// both.
     cells: Option<SharedCells<R>>,
+    /// What the four-pixel path needs, where the scene allows it: a constant emission, slots
+    /// that are constants or `cells`, and no spot light.
+    quad: Option<QuadPlan<R>>,
 }
 
 /// Two checkers of solid colours over the same cells: the cells' scale and space, and each
@@ -775,6 +1010,49 @@ impl<'a, R: Real> FloorPlan<'a, R> {
             }
             _ => None,
         };
+        let quad = match (
+            material.emissive,
+            &cells,
+            material.ambient,
+            material.diffuse,
+        ) {
+            _ if scene
+                .lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Spot { .. })) =>
+            {
+                None
+            }
+            (Slot::Color(emissive), Some(c), _, _) => Some(match c.space {
+                CheckerSpace::Solid => QuadPlan {
+                    emissive,
+                    ka: c.ambient,
+                    kd: c.diffuse,
+                    scale: Some(c.scale),
+                },
+                // Plane hits carry no surface coordinates: one cell serves every point.
+                CheckerSpace::Uv => {
+                    let ctx = MapContext {
+                        local: Vec3::ZERO,
+                        uv: [R::ZERO; 2],
+                    };
+                    let odd = (map::checker_cells(c.scale, c.space, &ctx) & 1) as usize;
+                    QuadPlan {
+                        emissive,
+                        ka: [c.ambient[odd]; 2],
+                        kd: [c.diffuse[odd]; 2],
+                        scale: None,
+                    }
+                }
+            }),
+            (Slot::Color(emissive), None, Slot::Color(a), Slot::Color(d)) => Some(QuadPlan {
+                emissive,
+                ka: [a; 2],
+                kd: [d; 2],
+                scale: None,
+            }),
+            _ => None,
+        };
         Some(FloorPlan {
             object,
             normal: p.normal,
@@ -783,6 +1061,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
             numerator: -(p.normal.dot(origin) + p.offset),
             material,
             cells,
+            quad,
         })
     }
 }
@@ -1354,8 +1633,10 @@ mod tests {
                 /// renderer takes neither, so equal images mean equal bits. The
                 /// view holds the horizon (rays of such blocks that miss go back to
                 /// render_pixel), the floor is checkered through two maps over the same cells,
-                /// translated or not, and lit by a spot light without shadows and a point light
-                /// behind a sphere, whose shadow reaches blocks of floor alone.
+                /// translated or not, and lit by a point light behind a sphere, whose shadow
+                /// reaches blocks of floor alone, with a spot light without shadows (the lanes
+                /// one pixel at a time) or with a directional light (the lit blocks' lanes four
+                /// at a time, Tracer::floor_quad).
                 #[test]
                 fn plane_only_blocks_in_lanes_match_the_general_renderer() {
                     use crate::accel::bvh::BvhNode;
@@ -1404,6 +1685,25 @@ mod tests {
                             ..light()
                         },
                     ];
+                    let quad_lights = [
+                        // Above the ball: its shadow falls on a few blocks, the rest are lit.
+                        Light {
+                            kind: LightKind::Point {
+                                position: Vec3::from_f64(0.3, 5.0, -0.5),
+                            },
+                            intensity: Vec3::splat(R::from_f64(12.0)),
+                            inverse_square: true,
+                            ..light()
+                        },
+                        Light {
+                            kind: LightKind::Directional {
+                                direction: Vec3::from_f64(0.3, -1.0, -0.4).normalize().unwrap(),
+                            },
+                            intensity: Vec3::from_f64(0.3, 0.2, 0.1),
+                            shadows: false,
+                            ..light()
+                        },
+                    ];
                     let settings = Settings {
                         max_depth: 3,
                         ..view([0.0, 1.5, 5.0], [0.0, 0.6, 0.0], 70.0, (64, 48))
@@ -1414,20 +1714,25 @@ mod tests {
                         Shape::Sphere(Sphere::new(Vec3::from_f64(0.0, 0.6, 0.0), R::HALF)),
                         1,
                     );
-                    for floor in [
+                    let floors = [
                         Object::new(plane, 0),
                         Object::new(plane, 0).with_transform(placed),
-                    ] {
+                    ];
+                    for (floor, lights) in floors
+                        .into_iter()
+                        .flat_map(|f| [(f, &lights[..]), (f, &quad_lights[..])])
+                    {
                         let objects = [floor, ball];
                         let mut binary = [BvhNode::<R>::default(); 16];
                         let mut wide = [Bvh4Node::<R>::default(); 16];
                         let mut order = [0u32; 4];
-                        let s = Scene::new(&objects, &[], &materials, &maps, &lights, settings)
+                        let s = Scene::new(&objects, &[], &materials, &maps, lights, settings)
                             .unwrap()
                             .with_accel(&mut binary, &mut wide, &mut order, true)
                             .unwrap();
                         let plan = FloorPlan::new(&s, s.sole_plane(), true).unwrap();
                         assert!(plan.cells.is_some());
+                        assert_eq!(plan.quad.is_some(), core::ptr::eq(lights, &quad_lights[..]));
                         // Blocks of floor alone, and those of them whose shadow rays test the
                         // sphere (the shadow falls towards the camera).
                         let (mut plane_only, mut shaded) = (0, 0);
@@ -1442,6 +1747,9 @@ mod tests {
                         }
                         if wide::FLAT_LIMIT > 0 && R::FLOAT {
                             assert!(plane_only >= 10 && shaded >= 2, "{plane_only} {shaded}");
+                            if plan.quad.is_some() {
+                                assert!(plane_only >= shaded + 10, "{plane_only} {shaded}");
+                            }
                         }
                         let tile = Tile::from_xywh(0, 0, 64, 48).unwrap();
                         let mut a = [0.0f32; 64 * 48 * 4];

@@ -212,6 +212,15 @@ impl<R: Real> Transform<R> {
     fn offset(m: &[[R; 4]; 3]) -> Vec3<R> {
         Vec3::new(m[0][3], m[1][3], m[2][3])
     }
+    /// The offset of a translation (whose [`Transform::point`] is `p + offset`), `None` for
+    /// any other transform.
+    #[inline]
+    pub fn translation_offset(&self) -> Option<Vec3<R>> {
+        match self.kind {
+            Kind::Translation => Some(Self::offset(&self.m)),
+            _ => None,
+        }
+    }
     /// Object point to world.
     #[inline]
     pub fn point(&self, p: Vec3<R>) -> Vec3<R> {

@@ -1,0 +1,311 @@
+//! Four values of a number type side by side, for the kernel's four-pixel paths.
+//!
+//! Every operation of [`Lanes4`] gives in each lane exactly what the number type's own
+//! operation gives for that lane's values (IEEE 754 operations are correctly rounded lane by
+//! lane, and fixed point runs its own operations one lane at a time). So a path written on
+//! lanes, doing the same operations in the same order as the one-pixel path, renders the same
+//! bits; it only does four pixels' work in one instruction where the target has SIMD. `f32`
+//! takes glam's `Vec4` (SSE2 on x86_64, NEON on aarch64, plain `f32` elsewhere); `f64` and
+//! [`Fixed`](crate::Fixed) take [`Each`], four scalars.
+
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+
+use crate::math;
+use crate::real::Real;
+
+/// Four lanes of `R`, each operated on as `R` itself would be (see the module docs).
+pub trait Lanes4<R: Real>:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// The result of a lane-wise comparison.
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+    /// `v` in every lane.
+    fn splat(v: R) -> Self;
+    /// Lane k is `a[k]`.
+    fn from_array(a: [R; 4]) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [R; 4];
+    /// [`Real::length3`] lane by lane.
+    fn length3(x: Self, y: Self, z: Self) -> Self;
+    /// [`Real::floor_i32`] lane by lane.
+    fn floor_i32(self) -> [i32; 4];
+    /// Lanes where `self < other` (false where either is NaN).
+    fn lt(self, other: Self) -> Self::Mask;
+    /// Lanes where `self <= other` (false where either is NaN).
+    fn le(self, other: Self) -> Self::Mask;
+    /// Lanes where `self == other` (false where either is NaN).
+    fn eq(self, other: Self) -> Self::Mask;
+    /// Lane k from `a` where mask lane k is set, from `b` elsewhere.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// Bit k set where mask lane k is set.
+    fn bits(mask: Self::Mask) -> u8;
+    /// The mask whose lane k is bit k of `bits`.
+    fn mask(bits: u8) -> Self::Mask;
+}
+
+/// Four scalars operated on one at a time: [`Lanes4`] for `f64` and fixed point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Each<R>(pub [R; 4]);
+
+/// A lane mask of [`Each`]: bit k for lane k (bits above 3 are ignored).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EachMask(pub u8);
+
+impl BitAnd for EachMask {
+    type Output = Self;
+    #[inline]
+    fn bitand(self, o: Self) -> Self {
+        EachMask(self.0 & o.0)
+    }
+}
+
+impl BitOr for EachMask {
+    type Output = Self;
+    #[inline]
+    fn bitor(self, o: Self) -> Self {
+        EachMask(self.0 | o.0)
+    }
+}
+
+impl Not for EachMask {
+    type Output = Self;
+    #[inline]
+    fn not(self) -> Self {
+        EachMask(!self.0 & 0xf)
+    }
+}
+
+macro_rules! each_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<R: Real> $tr for Each<R> {
+            type Output = Self;
+            #[inline]
+            fn $f(self, o: Self) -> Self {
+                Each(core::array::from_fn(|k| self.0[k] $op o.0[k]))
+            }
+        }
+    };
+}
+each_op!(Add, add, +);
+each_op!(Sub, sub, -);
+each_op!(Mul, mul, *);
+each_op!(Div, div, /);
+
+/// The bits of lanes where `f` holds.
+#[inline]
+fn each_bits<R: Copy>(a: [R; 4], b: [R; 4], f: impl Fn(R, R) -> bool) -> EachMask {
+    let mut m = 0;
+    for k in 0..4 {
+        if f(a[k], b[k]) {
+            m |= 1 << k;
+        }
+    }
+    EachMask(m)
+}
+
+impl<R: Real> Lanes4<R> for Each<R> {
+    type Mask = EachMask;
+    #[inline]
+    fn splat(v: R) -> Self {
+        Each([v; 4])
+    }
+    #[inline]
+    fn from_array(a: [R; 4]) -> Self {
+        Each(a)
+    }
+    #[inline]
+    fn to_array(self) -> [R; 4] {
+        self.0
+    }
+    #[inline]
+    fn length3(x: Self, y: Self, z: Self) -> Self {
+        Each(core::array::from_fn(|k| R::length3(x.0[k], y.0[k], z.0[k])))
+    }
+    #[inline]
+    fn floor_i32(self) -> [i32; 4] {
+        self.0.map(R::floor_i32)
+    }
+    #[inline]
+    fn lt(self, o: Self) -> EachMask {
+        each_bits(self.0, o.0, |a, b| a < b)
+    }
+    #[inline]
+    fn le(self, o: Self) -> EachMask {
+        each_bits(self.0, o.0, |a, b| a <= b)
+    }
+    #[inline]
+    fn eq(self, o: Self) -> EachMask {
+        each_bits(self.0, o.0, |a, b| a == b)
+    }
+    #[inline]
+    fn select(m: EachMask, a: Self, b: Self) -> Self {
+        Each(core::array::from_fn(|k| {
+            if m.0 & (1 << k) != 0 {
+                a.0[k]
+            } else {
+                b.0[k]
+            }
+        }))
+    }
+    #[inline]
+    fn bits(m: EachMask) -> u8 {
+        m.0 & 0xf
+    }
+    #[inline]
+    fn mask(bits: u8) -> EachMask {
+        EachMask(bits & 0xf)
+    }
+}
+
+impl Lanes4<f32> for glam::Vec4 {
+    type Mask = glam::BVec4A;
+    #[inline]
+    fn splat(v: f32) -> Self {
+        glam::Vec4::splat(v)
+    }
+    #[inline]
+    fn from_array(a: [f32; 4]) -> Self {
+        glam::Vec4::from_array(a)
+    }
+    #[inline]
+    fn to_array(self) -> [f32; 4] {
+        glam::Vec4::to_array(&self)
+    }
+    #[inline]
+    fn length3(x: Self, y: Self, z: Self) -> Self {
+        // `Real::length3` for f32 is glam's `Vec3A::length`: the squares summed left to
+        // right, then a correctly rounded root (tested against it below).
+        sqrt4(x * x + y * y + z * z)
+    }
+    #[inline]
+    fn floor_i32(self) -> [i32; 4] {
+        self.to_array().map(f32::floor_i32)
+    }
+    #[inline]
+    fn lt(self, o: Self) -> glam::BVec4A {
+        self.cmplt(o)
+    }
+    #[inline]
+    fn le(self, o: Self) -> glam::BVec4A {
+        self.cmple(o)
+    }
+    #[inline]
+    fn eq(self, o: Self) -> glam::BVec4A {
+        self.cmpeq(o)
+    }
+    #[inline]
+    fn select(m: glam::BVec4A, a: Self, b: Self) -> Self {
+        glam::Vec4::select(m, a, b)
+    }
+    #[inline]
+    fn bits(m: glam::BVec4A) -> u8 {
+        m.bitmask() as u8
+    }
+    #[inline]
+    fn mask(bits: u8) -> glam::BVec4A {
+        glam::BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0)
+    }
+}
+
+/// Correctly rounded square roots of four `f32`s, [`math::sqrtf`] lane by lane (glam's
+/// `Vec4::sqrt` would take libm's software root even where `math::sqrtf` has the
+/// instruction).
+#[inline]
+fn sqrt4(v: glam::Vec4) -> glam::Vec4 {
+    glam::Vec4::from_array(v.to_array().map(math::sqrtf))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Fixed;
+
+    /// Value `i` of a deterministic stream of awkward values: wide magnitudes, both signs,
+    /// values near integers and near the ends of the i32 range, zeros, infinities and NaN.
+    fn value(i: u64) -> f64 {
+        // splitmix64
+        let mut z = i.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        let s = z ^ (z >> 31);
+        let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+        let e = ((s >> 3) % 80) as i32 - 40;
+        let sign = if s & 1 == 0 { 1.0 } else { -1.0 };
+        match s % 16 {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::NAN,
+            3 => f64::INFINITY * sign,
+            4 => sign * 2147483648.0 * (1.0 + u * 1e-6),
+            5 => sign * (2147483520.0 + u * 256.0),
+            6 => sign * ((s % 1000) as f64 + [0.0, 1e-7, -1e-7, 0.5][(s >> 20) as usize % 4]),
+            _ => sign * u * libm::pow(2.0, e as f64),
+        }
+    }
+
+    fn check<R: Real>() {
+        type L<R> = <R as Real>::Lanes;
+        // Bit for bit (a zero's sign counts), any NaN matching any NaN.
+        let same = |x: R, y: R| {
+            let (x, y) = (x.to_f64(), y.to_f64());
+            x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())
+        };
+        let bit = |m, k: usize| L::<R>::bits(m) >> k & 1 == 1;
+        for i in 0..30_000u64 {
+            let lanes = |o: u64| -> [R; 4] {
+                core::array::from_fn(|k| R::from_f64(value(12 * i + o + k as u64)))
+            };
+            let (a, b, c) = (lanes(0), lanes(4), lanes(8));
+            let (la, lb, lc) = (
+                L::<R>::from_array(a),
+                L::<R>::from_array(b),
+                L::<R>::from_array(c),
+            );
+            let m = L::<R>::mask(0b0101);
+            assert_eq!(L::<R>::bits(!m), 0b1010);
+            assert_eq!(L::<R>::bits(m & L::<R>::mask(0b0110)), 0b0100);
+            assert_eq!(L::<R>::bits(m | L::<R>::mask(0b0110)), 0b0111);
+            for k in 0..4 {
+                assert!(same(L::<R>::splat(a[k]).to_array()[k], a[k]));
+                assert!(same((la + lb).to_array()[k], a[k] + b[k]));
+                assert!(same((la - lb).to_array()[k], a[k] - b[k]));
+                assert!(same((la * lb).to_array()[k], a[k] * b[k]));
+                assert!(same((la / lb).to_array()[k], a[k] / b[k]));
+                // length3 is only called where the squares stay in range.
+                let l2 = a[k] * a[k] + b[k] * b[k] + c[k] * c[k];
+                if l2 >= R::SQUARE_SAFE_MIN && l2 <= R::SQUARE_SAFE_MAX {
+                    let len = L::<R>::length3(la, lb, lc).to_array()[k];
+                    assert!(
+                        same(len, R::length3(a[k], b[k], c[k])),
+                        "{:?}",
+                        (a[k], b[k], c[k])
+                    );
+                }
+                assert_eq!(la.floor_i32()[k], a[k].floor_i32(), "{:?}", a[k]);
+                assert_eq!(bit(la.lt(lb), k), a[k] < b[k]);
+                assert_eq!(bit(la.le(lb), k), a[k] <= b[k]);
+                assert_eq!(bit(la.eq(lb), k), a[k] == b[k]);
+                let s = L::<R>::select(m, la, lb).to_array()[k];
+                assert!(same(s, if k % 2 == 0 { a[k] } else { b[k] }));
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_operations_f32() {
+        check::<f32>();
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_operations_f64() {
+        check::<f64>();
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_operations_fixed() {
+        check::<Fixed>();
+    }
+}
