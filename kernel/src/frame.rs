@@ -129,6 +129,36 @@ impl<'a> FrameMut<'a> {
         }
     }
 
+    /// Writes pixel (`x + k`, `y`) for each bit k of `lanes` (k < 4) as [`FrameMut::put`]
+    /// writes `[r[k], g[k], b[k], alpha]`: the four-pixel paths' store, with one bounds check
+    /// and one alpha byte for the four.
+    #[inline]
+    pub(crate) fn put_lanes<R: crate::Real>(
+        &mut self,
+        (x, y): (u32, u32),
+        (r, g, b): ([R; 4], [R; 4], [R; 4]),
+        alpha: R,
+        lanes: u8,
+    ) {
+        let i = (y as usize * self.width as usize + x as usize) * 4;
+        if let (Pixels::Rgba8(d), true) = (&mut self.pixels, x as u64 + 4 <= self.width as u64) {
+            if let Some(px) = d.get_mut(i..i + 16) {
+                let a = alpha_byte(alpha);
+                for (k, p) in px.chunks_exact_mut(4).enumerate() {
+                    if lanes & (1 << k) != 0 {
+                        p.copy_from_slice(&[r[k].to_srgb8(), g[k].to_srgb8(), b[k].to_srgb8(), a]);
+                    }
+                }
+                return;
+            }
+        }
+        for k in 0..4 {
+            if lanes & (1 << k) != 0 {
+                self.put(x + k as u32, y, [r[k], g[k], b[k], alpha]);
+            }
+        }
+    }
+
     /// Writes one pixel: `rgb` linear, `alpha` coverage, each written in the frame's encoding.
     #[inline]
     pub(crate) fn put<R: crate::Real>(&mut self, x: u32, y: u32, rgba: [R; 4]) {
@@ -140,17 +170,7 @@ impl<'a> FrameMut<'a> {
                         *c = v.to_srgb8();
                     }
                     if let Some(a) = px.get_mut(3) {
-                        // Alpha is linear coverage: round 255 * a. Full and no coverage (NaN
-                        // counts as none), the usual values, need no arithmetic.
-                        let c = rgba[3];
-                        *a = if !(c > R::ZERO) {
-                            0
-                        } else if c >= R::ONE {
-                            255
-                        } else {
-                            let v = (c * R::from_i32(255) + R::HALF).floor_i32();
-                            v.clamp(0, 255) as u8
-                        };
+                        *a = alpha_byte(rgba[3]);
                     }
                 }
             }
@@ -162,6 +182,20 @@ impl<'a> FrameMut<'a> {
                 }
             }
         }
+    }
+}
+
+/// The alpha byte of coverage `c`: round 255 c. Full and no coverage (NaN counts as none),
+/// the usual values, need no arithmetic.
+#[inline]
+fn alpha_byte<R: crate::Real>(c: R) -> u8 {
+    if !(c > R::ZERO) {
+        0
+    } else if c >= R::ONE {
+        255
+    } else {
+        let v = (c * R::from_i32(255) + R::HALF).floor_i32();
+        v.clamp(0, 255) as u8
     }
 }
 

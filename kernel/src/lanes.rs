@@ -32,6 +32,17 @@ pub trait Lanes4<R: Real>:
     fn length3(x: Self, y: Self, z: Self) -> Self;
     /// [`Real::floor_i32`] lane by lane.
     fn floor_i32(self) -> [i32; 4];
+    /// Bit k set where `x`, `y` and `z`'s [`Real::floor_i32`] in lane k sum (wrapping) to an
+    /// odd number: a solid checker's cell parity.
+    #[inline]
+    fn floor_sum_odd(x: Self, y: Self, z: Self) -> u8 {
+        let (x, y, z) = (x.floor_i32(), y.floor_i32(), z.floor_i32());
+        let mut odd = 0;
+        for k in 0..4 {
+            odd |= ((x[k].wrapping_add(y[k]).wrapping_add(z[k]) & 1) as u8) << k;
+        }
+        odd
+    }
     /// Lanes where `self < other` (false where either is NaN).
     fn lt(self, other: Self) -> Self::Mask;
     /// Lanes where `self <= other` (false where either is NaN).
@@ -185,6 +196,27 @@ impl Lanes4<f32> for glam::Vec4 {
         self.to_array().map(f32::floor_i32)
     }
     #[inline]
+    fn floor_sum_odd(x: Self, y: Self, z: Self) -> u8 {
+        // Below 2^22 in magnitude the floors are small integers, exact as floats, and so is
+        // their sum (below 2^24): its parity is the wrapping integer sum's. Elsewhere (and for
+        // NaN, which fails the comparison) the integer path.
+        let limit = glam::Vec4::splat(4_194_304.0);
+        let small = x.abs().cmplt(limit) & y.abs().cmplt(limit) & z.abs().cmplt(limit);
+        if !small.all() {
+            let (x, y, z) = (x.floor_i32(), y.floor_i32(), z.floor_i32());
+            let mut odd = 0;
+            for k in 0..4 {
+                odd |= ((x[k].wrapping_add(y[k]).wrapping_add(z[k]) & 1) as u8) << k;
+            }
+            return odd;
+        }
+        let s = x.floor() + y.floor() + z.floor();
+        let two = glam::Vec4::splat(2.0);
+        (s - (s * 0.5).floor() * two)
+            .cmpeq(glam::Vec4::ONE)
+            .bitmask() as u8
+    }
+    #[inline]
     fn lt(self, o: Self) -> glam::BVec4A {
         self.cmplt(o)
     }
@@ -285,6 +317,12 @@ mod tests {
                     );
                 }
                 assert_eq!(la.floor_i32()[k], a[k].floor_i32(), "{:?}", a[k]);
+                let sum = a[k]
+                    .floor_i32()
+                    .wrapping_add(b[k].floor_i32())
+                    .wrapping_add(c[k].floor_i32());
+                let odd = L::<R>::floor_sum_odd(la, lb, lc) >> k & 1;
+                assert_eq!(odd, (sum & 1) as u8, "{:?}", (a[k], b[k], c[k]));
                 assert_eq!(bit(la.lt(lb), k), a[k] < b[k]);
                 assert_eq!(bit(la.le(lb), k), a[k] <= b[k]);
                 assert_eq!(bit(la.eq(lb), k), a[k] == b[k]);
@@ -292,6 +330,38 @@ mod tests {
                 assert!(same(s, if k % 2 == 0 { a[k] } else { b[k] }));
             }
         }
+    }
+
+    /// The checker parity where every lane is small (the SIMD path of `f32`), values on and
+    /// next to cell boundaries included.
+    fn check_parity<R: Real>() {
+        type L<R> = <R as Real>::Lanes;
+        for i in 0..30_000u64 {
+            let lanes = |o: u64| -> [R; 4] {
+                core::array::from_fn(|k| {
+                    let v = value(12 * i + o + k as u64);
+                    R::from_f64(if v.is_finite() { v % 3000.0 } else { 0.5 })
+                })
+            };
+            let (a, b, c) = (lanes(0), lanes(4), lanes(8));
+            let (la, lb, lc) = (
+                L::<R>::from_array(a),
+                L::<R>::from_array(b),
+                L::<R>::from_array(c),
+            );
+            let odd = L::<R>::floor_sum_odd(la, lb, lc);
+            for k in 0..4 {
+                let sum = a[k].floor_i32() + b[k].floor_i32() + c[k].floor_i32();
+                assert_eq!(odd >> k & 1, (sum & 1) as u8, "{:?}", (a[k], b[k], c[k]));
+            }
+        }
+    }
+
+    #[test]
+    fn checker_parity_on_lanes_matches_the_scalar_cells() {
+        check_parity::<f32>();
+        check_parity::<f64>();
+        check_parity::<Fixed>();
     }
 
     #[test]

@@ -386,7 +386,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         plan: &FloorPlan<'a, R>,
         frame: &mut FrameMut<'_>,
         ((x, y), (ox, oy)): ((u32, u32), (u32, u32)),
-        columns: &[Vec3<R>],
+        (columns, soa): (&[Vec3<R>], V3<R>),
         row: Vec3<R>,
         inv_count: R,
         lit: bool,
@@ -402,7 +402,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // Camera::ray_through's normalize_or where Vec3::length_and_unit takes its unscaled
         // branch, four pixels at a time ([`Lanes4`]: lane by lane the same operations).
         let one = L::<R>::splat(R::ONE);
-        let s = V3::<R>::from_columns(columns) + V3::splat(row);
+        let s = soa + V3::splat(row);
         let l2 = s.dot(s);
         let unit =
             L::<R>::splat(R::SQUARE_SAFE_MIN).le(l2) & l2.le(L::<R>::splat(R::SQUARE_SAFE_MAX));
@@ -420,6 +420,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             }
             _ => 0,
         };
+        if done == 0xf {
+            return;
+        }
         let (dx, dy, dz, ts) = (d.x.to_array(), d.y.to_array(), d.z.to_array(), t.to_array());
         let normal = plan.normal;
         for (k, &column) in columns.iter().enumerate().take(LANES) {
@@ -506,13 +509,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     L::<R>::splat(scale),
                     L::<R>::splat(R::from_f64(1.0 / 1024.0)),
                 );
-                let cell = |v: L<R>| (v * sc + nudge).floor_i32();
-                let (cx, cy, cz) = (cell(local.x), cell(local.y), cell(local.z));
-                let mut odd = 0;
-                for k in 0..LANES {
-                    odd |= ((cx[k].wrapping_add(cy[k]).wrapping_add(cz[k]) & 1) as u8) << k;
-                }
-                odd
+                let cell = |v: L<R>| v * sc + nudge;
+                L::<R>::floor_sum_odd(cell(local.x), cell(local.y), cell(local.z))
             }
             None => 0,
         };
@@ -572,13 +570,13 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let alpha = (R::ZERO + R::ONE) * inv_count;
         let (r, g, b) = (c.x.to_array(), c.y.to_array(), c.z.to_array());
         let done = L::<R>::bits(ok);
-        for k in 0..LANES {
+        for (k, &n) in rays.iter().enumerate() {
             if done & (1 << k) != 0 {
                 self.counts.primary += 1;
-                self.counts.shadow += rays[k];
-                frame.put(x + k as u32, y, [r[k], g[k], b[k], alpha]);
+                self.counts.shadow += n;
             }
         }
+        frame.put_lanes((x, y), (r, g, b), alpha, done);
         done
     }
 
@@ -1201,6 +1199,12 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
             } else {
                 [Vec3::ZERO; BLOCK as usize]
             };
+            // The lanes' columns, four to a group, laid out lane by lane once per block.
+            let soa: [V3<R>; BLOCK as usize / LANES] =
+                core::array::from_fn(|g| match columns.get(g * LANES..) {
+                    Some(c) if lanes && floor.is_some() => V3::from_columns(c),
+                    _ => V3::splat(Vec3::ZERO),
+                });
             for y in by..by_end {
                 let row = if split {
                     cam.row(2 * y as i32 + 1, 2)
@@ -1212,6 +1216,7 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                         for (g, group) in columns.chunks_exact(LANES).enumerate() {
                             let x = bx + (g * LANES) as u32;
                             let at = ((x, y), (ox, oy));
+                            let group = (group, soa[g]);
                             tracer.floor_lanes(plan, frame, at, group, row, inv_count, lit);
                         }
                     }
