@@ -187,7 +187,7 @@ impl<'a> FrameMut<'a> {
 
 /// The alpha byte of coverage `c`: round 255 c. Full and no coverage (NaN counts as none),
 /// the usual values, need no arithmetic.
-#[inline]
+#[inline(always)]
 fn alpha_byte<R: crate::Real>(c: R) -> u8 {
     if !(c > R::ZERO) {
         0

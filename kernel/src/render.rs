@@ -1200,11 +1200,7 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                 [Vec3::ZERO; BLOCK as usize]
             };
             // The lanes' columns, four to a group, laid out lane by lane once per block.
-            let soa: [V3<R>; BLOCK as usize / LANES] =
-                core::array::from_fn(|g| match columns.get(g * LANES..) {
-                    Some(c) if lanes && floor.is_some() => V3::from_columns(c),
-                    _ => V3::splat(Vec3::ZERO),
-                });
+            let mut soa: Option<[V3<R>; BLOCK as usize / LANES]> = None;
             for y in by..by_end {
                 let row = if split {
                     cam.row(2 * y as i32 + 1, 2)
@@ -1213,6 +1209,11 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                 };
                 match &floor {
                     Some(plan) if lanes => {
+                        let soa = soa.get_or_insert_with(|| {
+                            core::array::from_fn(|g| {
+                                V3::from_columns(columns.get(g * LANES..).unwrap_or_default())
+                            })
+                        });
                         for (g, group) in columns.chunks_exact(LANES).enumerate() {
                             let x = bx + (g * LANES) as u32;
                             let at = ((x, y), (ox, oy));
