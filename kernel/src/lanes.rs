@@ -36,12 +36,7 @@ pub trait Lanes4<R: Real>:
     /// odd number: a solid checker's cell parity.
     #[inline]
     fn floor_sum_odd(x: Self, y: Self, z: Self) -> u8 {
-        let (x, y, z) = (x.floor_i32(), y.floor_i32(), z.floor_i32());
-        let mut odd = 0;
-        for k in 0..4 {
-            odd |= ((x[k].wrapping_add(y[k]).wrapping_add(z[k]) & 1) as u8) << k;
-        }
-        odd
+        cell_parity(x.floor_i32(), y.floor_i32(), z.floor_i32())
     }
     /// Lanes where `self < other` (false where either is NaN).
     fn lt(self, other: Self) -> Self::Mask;
@@ -55,6 +50,16 @@ pub trait Lanes4<R: Real>:
     fn bits(mask: Self::Mask) -> u8;
     /// The mask whose lane k is bit k of `bits`.
     fn mask(bits: u8) -> Self::Mask;
+}
+
+/// Bit k set where the cells `x[k] + y[k] + z[k]` (wrapping) sum to an odd number.
+#[inline]
+fn cell_parity(x: [i32; 4], y: [i32; 4], z: [i32; 4]) -> u8 {
+    let mut odd = 0;
+    for k in 0..4 {
+        odd |= ((x[k].wrapping_add(y[k]).wrapping_add(z[k]) & 1) as u8) << k;
+    }
+    odd
 }
 
 /// Four scalars operated on one at a time: [`Lanes4`] for `f64` and fixed point.
@@ -203,12 +208,7 @@ impl Lanes4<f32> for glam::Vec4 {
         let limit = glam::Vec4::splat(4_194_304.0);
         let small = x.abs().cmplt(limit) & y.abs().cmplt(limit) & z.abs().cmplt(limit);
         if !small.all() {
-            let (x, y, z) = (x.floor_i32(), y.floor_i32(), z.floor_i32());
-            let mut odd = 0;
-            for k in 0..4 {
-                odd |= ((x[k].wrapping_add(y[k]).wrapping_add(z[k]) & 1) as u8) << k;
-            }
-            return odd;
+            return cell_parity(x.floor_i32(), y.floor_i32(), z.floor_i32());
         }
         let s = x.floor() + y.floor() + z.floor();
         let two = glam::Vec4::splat(2.0);

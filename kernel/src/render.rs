@@ -496,11 +496,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let (zero, one) = (L::<R>::splat(R::ZERO), L::<R>::splat(R::ONE));
         // Plane::surface's point (Ray::at in the plane's space), then the translation back.
         let local = V3::splat(plan.origin) + d * t;
-        let point = match plan.translation.and_then(|tr| tr.translation_offset()) {
-            Some(offset) => local + V3::splat(offset),
-            None if plan.translation.is_some() => return 0,
-            None => local,
-        };
+        let point = quad
+            .offset
+            .map_or(local, |offset| local + V3::splat(offset));
         // map::checker_cells in solid space, lane by lane.
         let odd = match quad.scale {
             Some(_) if DETAIL < detail::SPAWN => return 0,
@@ -923,12 +921,14 @@ impl<R: Real> core::ops::Mul<L<R>> for V3<R> {
     }
 }
 
-/// What [`Tracer::floor_quad`] needs of the floor's material beyond [`FloorPlan`]: its
+/// What [`Tracer::floor_quad`] needs beyond [`FloorPlan`]: the plane's offset, its material's
 /// constant emission, the ambient and diffuse colours of even and odd cells (one colour twice
 /// where the slots are constants or the cells do not vary over the plane), and the checker's
 /// scale where they vary (solid space).
 #[derive(Clone, Copy)]
 struct QuadPlan<R> {
+    /// The plane's translation ([`FloorPlan::translation`]) as its offset.
+    offset: Option<Vec3<R>>,
     emissive: Color<R>,
     ka: [Color<R>; 2],
     kd: [Color<R>; 2],
@@ -1008,6 +1008,8 @@ impl<'a, R: Real> FloorPlan<'a, R> {
             }
             _ => None,
         };
+        // A translation's point is `p + offset` (Transform::point); FloorPlan takes no other.
+        let offset = translation.and_then(|t| t.translation_offset());
         let quad = match (
             material.emissive,
             &cells,
@@ -1023,6 +1025,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
             }
             (Slot::Color(emissive), Some(c), _, _) => Some(match c.space {
                 CheckerSpace::Solid => QuadPlan {
+                    offset,
                     emissive,
                     ka: c.ambient,
                     kd: c.diffuse,
@@ -1036,6 +1039,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
                     };
                     let odd = (map::checker_cells(c.scale, c.space, &ctx) & 1) as usize;
                     QuadPlan {
+                        offset,
                         emissive,
                         ka: [c.ambient[odd]; 2],
                         kd: [c.diffuse[odd]; 2],
@@ -1044,6 +1048,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
                 }
             }),
             (Slot::Color(emissive), None, Slot::Color(a), Slot::Color(d)) => Some(QuadPlan {
+                offset,
                 emissive,
                 ka: [a; 2],
                 kd: [d; 2],
