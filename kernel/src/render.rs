@@ -331,11 +331,11 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             }
             let s = if SHADOWS && light.shadows {
                 // Primary hits on the plane share their block's shadow candidates.
+                let from = self.leaving(object, hit.normal, l);
                 let candidates = match self.shadow.get(k) {
                     Some(&c) if depth <= 1 && object == self.plane => c,
-                    _ => ALL_CANDIDATES,
+                    _ => scene.shadow_candidates(object, k, from),
                 };
-                let from = self.leaving(object, hit.normal, l);
                 if LIT || scene.tests_nothing(candidates, from) {
                     // The shadow ray's search would test nothing (the floor of a block whose
                     // patch no object shades): it arrives whole.

@@ -498,6 +498,10 @@ pub(crate) const NO_OBJECT: usize = usize::MAX;
 /// Lights (the scene's first) whose shadow rays from a block get candidates of their own.
 pub(crate) const SHADOW_CANDIDATE_LIGHTS: usize = 4;
 
+/// Objects (by index) whose shadow rays get candidates of their own ([`Scene::shadow_lanes`]):
+/// as many as the flat search can hold, on the targets that have it.
+const SHADOW_FROM: usize = if wide::FLAT_LIMIT > 0 { 32 } else { 0 };
+
 /// The flat search's lanes that the rays of one block of pixels may need
 /// ([`Scene::block_candidates`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -576,6 +580,13 @@ struct Accel<'a, R> {
     flat: bool,
     bounded: &'a [u32],
     unbounded: &'a [u32],
+    /// For each object below [`SHADOW_FROM`] and each of the first
+    /// [`SHADOW_CANDIDATE_LIGHTS`] lights, the flat search's lanes that a shadow ray from a
+    /// point on the object towards the light may meet ([`Scene::shadow_lanes`]).
+    shadow_from: [[u16; SHADOW_CANDIDATE_LIGHTS]; SHADOW_FROM],
+    /// The lane of each object below [`SHADOW_FROM`] in the flat search, as a mask (every
+    /// lane where it has none).
+    own_lane: [u16; SHADOW_FROM],
 }
 
 /// A validated scene over borrowed data.
@@ -793,14 +804,133 @@ impl<'a, R: Real> Scene<'a, R> {
         let nodes: &'a [Bvh4Node<R>] = wide_nodes;
         let bounded: &'a [u32] = bounded;
         let unbounded: &'a [u32] = unbounded;
-        self.accel = Some(Accel {
+        let mut accel = Accel {
             nodes: nodes.get(..used).unwrap_or(&[]),
             flat,
             bounded,
             unbounded,
-        });
+            shadow_from: [[ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]; SHADOW_FROM],
+            own_lane: [ALL_CANDIDATES; SHADOW_FROM],
+        };
+        if flat && self.features.shadows {
+            for (slot, &i) in accel.bounded.iter().enumerate().take(16) {
+                if let Some(lane) = accel.own_lane.get_mut(i as usize) {
+                    *lane = 1 << slot;
+                }
+            }
+            let mut from = accel.shadow_from;
+            for (i, masks) in from.iter_mut().enumerate() {
+                for (mask, light) in masks.iter_mut().zip(self.lights) {
+                    *mask = self.shadow_lanes(&accel, i, light);
+                }
+            }
+            accel.shadow_from = from;
+        }
+        self.accel = Some(accel);
         self.features.accelerated = true;
         Ok(self)
+    }
+
+    /// The flat search's lanes that a shadow ray from a point on object `i` towards `light`
+    /// may meet: every lane unless `i` is a bounded object of the flat search, the light a
+    /// point or spot light with shadows, and the type a float. A lane is left out when no
+    /// segment from a point of `i`'s ball to the light meets the lane's ball, each ball
+    /// around the object's box (a sphere's own ball where smaller, [`Scene::sphere_reach`]),
+    /// grown by `4096 ε (1 + s)` with `s` the largest magnitude involved: far more than the
+    /// few ε by which a hit point, its shadow ray's origin offset off the surface, the ray's
+    /// unit direction and the lane's own test stray from the exact ones. Seen from the light,
+    /// a ball of radius `ρ` at distance `D` fills the cone of half-angle `asin(ρ / D)`; a
+    /// segment from the light meets the lane's ball only if the two cones overlap and the
+    /// lane's ball begins nearer the light than the object's ends.
+    fn shadow_lanes(&self, accel: &Accel<'_, R>, i: usize, light: &Light<R>) -> u16 {
+        let position = match light.kind {
+            LightKind::Point { position } | LightKind::Spot { position, .. } => position,
+            LightKind::Directional { .. } => return ALL_CANDIDATES,
+        };
+        let Some(from) = accel.bounded.iter().position(|&b| b as usize == i) else {
+            return ALL_CANDIDATES;
+        };
+        if !(R::FLOAT && light.shadows) {
+            return ALL_CANDIDATES;
+        }
+        let l = position.to_f64();
+        let eps = R::EPSILON.to_f64();
+        // Each lane's box and ball (centre, radius), and the largest magnitude of them all.
+        let mut balls = [([0.0; 3], f64::INFINITY); 16];
+        let mut size = norm_inf(l);
+        for (g, node) in accel.nodes.iter().enumerate().take(4) {
+            for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
+                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
+                size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
+                let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2.0);
+                let half = [0, 1, 2].map(|a| (hi[a] - lo[a]) / 2.0);
+                if let Some(b) = balls.get_mut(4 * g + k) {
+                    *b = (centre, dot(half, half).sqrt());
+                }
+            }
+        }
+        let pad = 4096.0 * eps * (1.0 + size);
+        let ball = |slot: usize| {
+            let (c, r) = balls.get(slot).copied()?;
+            let own = accel
+                .bounded
+                .get(slot)
+                .and_then(|&b| self.sphere_reach(b, size))
+                .filter(|&(_, reach)| reach < r);
+            let (c, r) = own.unwrap_or((c, r));
+            let r = r + pad;
+            let to = [c[0] - l[0], c[1] - l[1], c[2] - l[2]];
+            let d = dot(to, to).sqrt();
+            // A light inside or at the ball, or bounds that are not finite: no cone.
+            (r.is_finite() && d.is_finite() && d > r).then_some((to, d, r))
+        };
+        let Some((to_x, dx, rx)) = ball(from) else {
+            return ALL_CANDIDATES;
+        };
+        let mut mask = 0u16;
+        for slot in 0..accel.bounded.len().min(16) {
+            let keep = match ball(slot) {
+                // The object's own lane: see Scene::shadow_candidates.
+                _ if slot == from => false,
+                None => true,
+                Some((to_y, dy, ry)) => {
+                    let (sx, sy) = (rx / dx, ry / dy);
+                    let cos_sum = (1.0 - sx * sx).sqrt() * (1.0 - sy * sy).sqrt() - sx * sy;
+                    let cos_between = dot(to_x, to_y) / (dx * dy);
+                    let apart = cos_between < cos_sum - 1e-9;
+                    let beyond = dx + rx < dy - ry;
+                    !(apart || beyond)
+                }
+            };
+            if keep {
+                mask |= 1 << slot;
+            }
+        }
+        mask
+    }
+
+    /// The lanes [`Scene::shadow_lanes`] gives for a shadow ray from object `object` towards
+    /// light `light`, for a search that leaves out object `from` ([`NO_OBJECT`] or `object`):
+    /// the object's own lane is left out of the stored masks, so that a ray that leaves it
+    /// (the search skips it anyway) spares its group's box test; a ray that may meet it
+    /// again gets it back. Every lane past the lights and objects the masks cover.
+    #[inline]
+    pub(crate) fn shadow_candidates(&self, object: usize, light: usize, from: usize) -> u16 {
+        let Some(accel) = self.accel.as_ref() else {
+            return ALL_CANDIDATES;
+        };
+        match accel.shadow_from.get(object).and_then(|m| m.get(light)) {
+            Some(&mask) if from == object => mask,
+            Some(&mask) => {
+                mask | accel
+                    .own_lane
+                    .get(object)
+                    .copied()
+                    .unwrap_or(ALL_CANDIDATES)
+            }
+            None => ALL_CANDIDATES,
+        }
     }
 
     /// What the scene uses.
@@ -1135,7 +1265,7 @@ impl<'a, R: Real> Scene<'a, R> {
 
     /// The lanes whose boxes, grown by the margin of [`Scene::block_candidates`] for
     /// magnitudes up to `size`, are not wholly outside one of `faces`, each an outward normal
-    /// and a point on the face.
+    /// and a point on the face; nor, for a sphere, the ball of [`Scene::sphere_reach`].
     fn lanes_inside(&self, accel: &Accel<'_, R>, faces: &[([f64; 3], [f64; 3])], size: f64) -> u16 {
         let eps = R::EPSILON.to_f64();
         let mut mask = 0u16;
@@ -1150,7 +1280,7 @@ impl<'a, R: Real> Scene<'a, R> {
                 let pad = 64.0 * eps * (1.0 + size);
                 // The box's corner least far along each normal: outside there, outside
                 // everywhere. NaN or infinite bounds fail the comparison and keep the lane.
-                let outside = faces.iter().any(|(n, p)| {
+                let box_outside = faces.iter().any(|(n, p)| {
                     let least = (0..3).fold(0.0, |s, a| {
                         let c = if n[a] >= 0.0 {
                             lo[a] - pad
@@ -1161,12 +1291,58 @@ impl<'a, R: Real> Scene<'a, R> {
                     });
                     least > 0.0
                 });
-                if !outside {
+                // A sphere is far smaller than its box seen along a diagonal: the corners a
+                // block sees past its silhouette then leave the lane out too.
+                let ball_outside = || {
+                    let ball = accel
+                        .bounded
+                        .get(node.child[k] as usize)
+                        .and_then(|&i| self.sphere_reach(i, size));
+                    ball.is_some_and(|(c, reach)| {
+                        faces.iter().any(|(n, p)| {
+                            let along = dot(*n, [c[0] - p[0], c[1] - p[1], c[2] - p[2]]);
+                            along > reach * dot(*n, *n).sqrt()
+                        })
+                    })
+                };
+                if !(box_outside || ball_outside()) {
                     mask |= 1 << (4 * g + k);
                 }
             }
         }
         mask
+    }
+
+    /// For object `i` when it is a sphere (untransformed or translated), its world centre and
+    /// the distance from it beyond which no ray whose origin has magnitudes up to `size` is
+    /// found to hit it: `None` for every other object.
+    ///
+    /// The test ([`Sphere`](crate::shape::Sphere)'s, Haines et al.'s `r² - |f - (f·d) d|²` with `f` the origin
+    /// relative to the centre) rounds `|f - (f·d) d|²` by a few ε |f|² (its products and sums,
+    /// the offsets of a translation, and a unit direction that is unit only to a few ε), so
+    /// a line that passes the centre at a distance `q` can be found to cross the sphere only
+    /// where `q² ≤ r² + C ε (1 + F)²`, with `F` bounding every magnitude in `f` and `C` a
+    /// few tens; 256 leaves room, and the box margin of [`Scene::block_candidates`] is added.
+    /// A ball wholly outside a face of a convex region holding every such ray's forward part
+    /// (origin included) cannot be hit at any `t > 0`: where the line passes it nearest, ahead
+    /// of the origin, it is inside the region and so farther than the face's distance.
+    fn sphere_reach(&self, i: u32, size: f64) -> Option<([f64; 3], f64)> {
+        let object = self.objects.get(i as usize)?;
+        let Shape::Sphere(sphere) = &object.shape else {
+            return None;
+        };
+        let local = sphere.centre.to_f64();
+        let shift = match &object.transform {
+            None => [0.0; 3],
+            Some(t) => t.translation_offset()?.to_f64(),
+        };
+        let centre = [0, 1, 2].map(|a| local[a] + shift[a]);
+        let r = sphere.radius.to_f64().abs();
+        let eps = R::EPSILON.to_f64();
+        let f = size + norm_inf(local) + norm_inf(shift) + norm_inf(centre) + r;
+        let pad = 64.0 * eps * (1.0 + f);
+        let reach = (r * r + 256.0 * eps * (1.0 + f) * (1.0 + f)).sqrt() + 4.0 * pad;
+        reach.is_finite().then_some((centre, reach))
     }
 
     /// Whether anything blocks `ray` within its interval (any hit, stops at the first).
@@ -1616,6 +1792,308 @@ mod tests {
                             "{planar} {blocked} {checked} {nothing} {mixed}"
                         );
                         assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
+                    }
+                }
+
+                /// Shadow rays from hits on bounded objects, at any depth (rays from anywhere,
+                /// in every direction), spawned as the tracer spawns them: the lanes
+                /// `shadow_candidates` leaves out change neither the nearest hit nor whether
+                /// the ray is blocked, whether or not the ray leaves its object.
+                #[test]
+                fn object_shadow_candidates_leave_out_only_what_no_shadow_ray_meets() {
+                    use crate::light::Illuminate;
+                    let mut rng = Rng(0x0b1e_c75d);
+                    let all = objects(&mut rng);
+                    let (mut culled, mut lanes, mut checked, mut blocked) = (0u32, 0, 0, 0);
+                    let trials = if cfg!(miri) { 2 } else { 12 };
+                    for trial in 0..trials {
+                        let count = [16, 11, 6][trial % 3];
+                        let objects = &all[..count];
+                        let mut p = |lo: f64, hi: f64| rng.range(lo, hi);
+                        let at = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
+                        let point = |position| Light {
+                            kind: LightKind::Point { position },
+                            intensity: Vec3::ONE,
+                            inverse_square: false,
+                            shadows: true,
+                        };
+                        // Lights far off, among the objects and (for the spot) above them.
+                        let lights = [
+                            point(at(p(-9.0, 9.0), p(-9.0, 9.0), p(-9.0, 9.0))),
+                            point(at(p(-3.0, 3.0), p(-3.0, 3.0), p(-3.0, 3.0))),
+                            Light {
+                                kind: LightKind::Spot {
+                                    position: at(p(-5.0, 5.0), 7.0, p(-5.0, 5.0)),
+                                    direction: Vec3::new(R::ZERO, -R::ONE, R::ZERO),
+                                    cos_inner: R::from_f64(0.3),
+                                    cos_outer: R::from_f64(0.1),
+                                },
+                                ..point(Vec3::ZERO)
+                            },
+                            Light {
+                                kind: LightKind::Directional {
+                                    direction: Vec3::from_f64(0.3, -1.0, 0.2)
+                                        .normalize()
+                                        .expect("unit"),
+                                },
+                                ..point(Vec3::ZERO)
+                            },
+                        ];
+                        let origins: [[f64; 3]; 32] =
+                            core::array::from_fn(|_| [p(-9.0, 9.0), p(-9.0, 9.0), p(-9.0, 9.0)]);
+                        with_flat_scene(objects, &lights, settings(), |scene| {
+                            for (r, o) in origins.iter().enumerate() {
+                                for q in 0..40 {
+                                    // Towards an object's box, most of the time.
+                                    let b = objects[q % count].bounds(&[]);
+                                    let d = match b.filter(|_| q % 4 != 0) {
+                                        Some(b) => {
+                                            // Anywhere on it, the rims included.
+                                            let (lo, hi) = (b.min.to_f64(), b.max.to_f64());
+                                            let j = rng.unit::<R>().to_f64();
+                                            let to = [0, 1, 2].map(|a| {
+                                                (lo[a] + hi[a] + j[a] * (hi[a] - lo[a])) / 2.0
+                                                    - o[a]
+                                            });
+                                            let Some(d) = at(to[0], to[1], to[2]).normalize()
+                                            else {
+                                                continue;
+                                            };
+                                            d
+                                        }
+                                        None => rng.unit::<R>(),
+                                    };
+                                    let ray = Ray::new(at(o[0], o[1], o[2]), d);
+                                    let Some((hit, obj)) =
+                                        scene.intersect_with::<{ detail::SPAWN }>(&ray)
+                                    else {
+                                        continue;
+                                    };
+                                    for (k, light) in lights.iter().enumerate() {
+                                        let Some(sample) = light.illuminate(hit.point) else {
+                                            continue;
+                                        };
+                                        let l = sample.direction;
+                                        // Both faces, as the tracer turns the normal to the
+                                        // viewer before it spawns the shadow ray.
+                                        let ng = if hit.normal.dot(d) < R::ZERO {
+                                            hit.normal
+                                        } else {
+                                            -hit.normal
+                                        };
+                                        let o = crate::ray::spawn_origin(hit.point, ng, hit.error, l);
+                                        let t_max = if sample.distance >= R::MAX {
+                                            R::MAX
+                                        } else {
+                                            Real::max(
+                                                sample.distance - (o - hit.point).dot(l),
+                                                R::ZERO,
+                                            ) * (R::ONE - R::EPSILON * R::from_i32(64))
+                                        };
+                                        let shadow = Ray::segment(o, l, t_max);
+                                        let leaves = objects[obj].leaves_itself(hit.normal, l);
+                                        for from in [obj, NO_OBJECT] {
+                                            if from == obj && !leaves {
+                                                continue;
+                                            }
+                                            let mask = scene.shadow_candidates(obj, k, from);
+                                            if wide::FLAT_LIMIT == 0 || !R::FLOAT || k == 3 {
+                                                assert_eq!(mask, ALL_CANDIDATES);
+                                            }
+                                            let all = scene
+                                                .intersect_among::<{ detail::FULL }, false>(
+                                                    &shadow,
+                                                    ALL_CANDIDATES,
+                                                    from,
+                                                );
+                                            let some = scene
+                                                .intersect_among::<{ detail::FULL }, true>(
+                                                    &shadow, mask, from,
+                                                );
+                                            assert_eq!(all, some, "trial {trial} ray {r} light {k}");
+                                            let occluded = scene.occluded_from(&shadow, from);
+                                            assert_eq!(
+                                                occluded,
+                                                scene.occluded_among::<true>(&shadow, mask, from),
+                                                "trial {trial} ray {r} light {k}"
+                                            );
+                                            if mask != ALL_CANDIDATES {
+                                                lanes += count as u32;
+                                                culled += (0..count)
+                                                    .filter(|&j| mask & (1 << j) == 0)
+                                                    .count()
+                                                    as u32;
+                                            }
+                                            checked += 1;
+                                            blocked += occluded as u32;
+                                        }
+                                    }
+                                }
+                            }
+                        });
+                    }
+                    // Meaningful only if shadow rays were blocked and lanes were left out.
+                    assert!(checked > 5000 && blocked > 500, "{checked} {blocked}");
+                    if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        assert!(culled * 4 > lanes, "{culled} of {lanes} lanes left out");
+                    }
+                }
+
+                /// A ball just beside the shadow cone of a sphere below a light: every shadow
+                /// ray from the sphere's lit cap that the ball blocks keeps the ball's lane,
+                /// where the cones only just overlap, and the lane is left out once they are
+                /// clearly apart.
+                #[test]
+                fn object_shadow_candidates_hold_at_the_cone_edge() {
+                    let light = Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(0.0, 10.0, 0.0),
+                        },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        shadows: true,
+                    };
+                    let sphere = |x: f64, y: f64, r: f64| {
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, 0.0), R::from_f64(r))),
+                            0,
+                        )
+                    };
+                    let mut rng = Rng(0xc0_1e);
+                    let (mut kept_and_blocked, mut left_out) = (0u32, 0u32);
+                    // The exact cones touch where the offset is about 0.83 (10 sin(asin(0.1)
+                    // + asin(0.3 / 5)) / cos(...) at distance 5): offsets on both sides.
+                    for step in 0..40 {
+                        let offset = 0.6 + 0.01 * step as f64;
+                        let objects = [
+                            sphere(0.0, 0.0, 1.0),
+                            sphere(offset, 5.0, 0.3),
+                            sphere(-5.0, 0.0, 0.2),
+                            sphere(5.0, 0.0, 0.2),
+                            sphere(0.0, -5.0, 0.2),
+                        ];
+                        with_flat_scene(&objects, &[light], settings(), |scene| {
+                            let mask = scene.shadow_candidates(0, 0, 0);
+                            let keeps = mask & 0b10 != 0;
+                            if wide::FLAT_LIMIT == 0 || !R::FLOAT {
+                                assert!(keeps);
+                                return;
+                            }
+                            left_out += (!keeps) as u32;
+                            if offset > 1.0 {
+                                assert!(!keeps, "offset {offset}");
+                            }
+                            for _ in 0..2000 {
+                                // Points of the upper cap, the rim towards the ball included.
+                                let d = rng.unit::<R>();
+                                let up = Vec3::from_f64(0.0, 1.0, 0.0);
+                                let n = if d.dot(up) < R::ZERO { -d } else { d };
+                                let from = n * R::from_f64(3.0);
+                                let ray = Ray::new(from, -n);
+                                let Some((hit, 0)) = scene.intersect_with::<{ detail::SPAWN }>(&ray)
+                                else {
+                                    continue;
+                                };
+                                let to_light = Vec3::from_f64(0.0, 10.0, 0.0) - hit.point;
+                                let Some((dist, l)) = to_light.length_and_unit() else {
+                                    continue;
+                                };
+                                let o = hit.spawn_origin(l);
+                                let shadow = Ray::segment(o, l, dist * R::from_f64(0.99));
+                                let from = if objects[0].leaves_itself(hit.normal, l) {
+                                    0
+                                } else {
+                                    NO_OBJECT
+                                };
+                                let mask = scene.shadow_candidates(0, 0, from);
+                                let all = scene.occluded_from(&shadow, from);
+                                assert_eq!(
+                                    all,
+                                    scene.occluded_among::<true>(&shadow, mask, from),
+                                    "offset {offset}"
+                                );
+                                kept_and_blocked += (all && keeps) as u32;
+                            }
+                        });
+                    }
+                    if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        assert!(kept_and_blocked > 50 && left_out > 10, "{kept_and_blocked} {left_out}");
+                    }
+                }
+
+                /// Large spheres (untransformed and translated) seen near the image's centre
+                /// and edges: every primary ray finds the same hit with the block's lanes,
+                /// and the sphere's own ball leaves its lane out of clearly more blocks than
+                /// its box alone does (an axis box of the same bounds in its place).
+                #[test]
+                fn primary_candidates_follow_a_sphere_closer_than_its_box() {
+                    let (w, h) = (256u32, 192u32);
+                    let Ok(camera) =
+                        Camera::look_at([0.0, 0.0, 9.0], [0.0; 3], [0.0, 1.0, 0.0], 60.0, w, h)
+                    else {
+                        panic!("camera");
+                    };
+                    let settings = Settings {
+                        camera,
+                        ..settings()
+                    };
+                    let far = |x: f64| {
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(x, 0.0, -30.0), R::ONE)),
+                            0,
+                        )
+                    };
+                    let (mut ball_blocks, mut box_blocks) = (0u32, 0u32);
+                    for (k, c) in [[0.0, 0.0, 0.0], [3.0, 1.5, 1.0], [-2.5, -2.0, -1.0]]
+                        .iter()
+                        .enumerate()
+                    {
+                        let r = 2.5;
+                        let at = Vec3::<R>::from_f64(c[0], c[1], c[2]);
+                        let ball = if k == 1 {
+                            let moved = Affine::translate(c[0], c[1], c[2]);
+                            Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::from_f64(r))), 0)
+                                .with_transform(Transform::new(&moved).expect("invertible"))
+                        } else {
+                            Object::new(Shape::Sphere(Sphere::new(at, R::from_f64(r))), 0)
+                        };
+                        let lo = at - Vec3::splat(R::from_f64(r));
+                        let hi = at + Vec3::splat(R::from_f64(r));
+                        let cube = Object::new(Shape::Box(AxisBox::new(lo, hi)), 0);
+                        for (solid, is_ball) in [(ball, true), (cube, false)] {
+                            // The solid in lane 0, four far spheres in the other lanes.
+                            let objects = [solid, far(-9.0), far(-3.0), far(3.0), far(9.0)];
+                            with_flat_scene(&objects, &[], settings, |scene| {
+                                for (bx, by, x1, y1) in blocks(w, h, 8) {
+                                    let mask = scene.block_candidates(bx, by, x1, y1).primary;
+                                    let keeps = (mask & 1) as u32;
+                                    if !is_ball {
+                                        box_blocks += keeps;
+                                        continue;
+                                    }
+                                    ball_blocks += keeps;
+                                    for y in by..y1 {
+                                        for x in bx..x1 {
+                                            let ray =
+                                                camera.ray(2 * x as i32 + 1, 2 * y as i32 + 1, 2);
+                                            let all =
+                                                scene.intersect_with::<{ detail::FULL }>(&ray);
+                                            let some = scene
+                                                .intersect_among::<{ detail::FULL }, true>(
+                                                    &ray, mask, NO_OBJECT,
+                                                );
+                                            assert_eq!(all, some, "sphere {k} ({x}, {y})");
+                                        }
+                                    }
+                                }
+                            });
+                        }
+                    }
+                    if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        assert!(
+                            ball_blocks * 10 < box_blocks * 9,
+                            "{ball_blocks} blocks keep the balls, {box_blocks} the boxes"
+                        );
                     }
                 }
 
