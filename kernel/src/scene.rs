@@ -743,7 +743,10 @@ impl<'a, R: Real> Scene<'a, R> {
     /// Adds a BVH over the objects, built into caller storage sized by
     /// [`accel_storage_needed`]: `binary` is scratch, `wide` and `order` are kept. With
     /// [`ACCEL_THRESHOLD`] bounded objects or fewer the scene stays without one (a plain loop
-    /// is faster there), and `force` builds it anyway. Up to [`wide::FLAT_LIMIT`] bounded
+    /// is faster there), unless a plane lies beside them where the flat search exists: its
+    /// lanes give each block of pixels its candidates, and so the floor its lanes and its
+    /// shadow skips (lights.toml: 271 M instructions without, 101 M with). `force` builds it
+    /// anyway. Up to [`wide::FLAT_LIMIT`] bounded
     /// objects (16 on desktop targets, none elsewhere) the "BVH" is one level: their boxes in
     /// groups of four, all tested by every ray (whitted: 1.06-1.14x faster than the two-node
     /// tree it had).
@@ -774,7 +777,15 @@ impl<'a, R: Real> Scene<'a, R> {
                 *s = i as u32;
             }
         }
-        if k <= ACCEL_THRESHOLD && !force {
+        // A handful of objects beside a plane still takes the flat search: its lanes give the
+        // blocks of pixels their candidates, and the floor its lanes and shadow skips.
+        let beside_plane = k > 0
+            && k <= wide::FLAT_LIMIT
+            && self
+                .objects
+                .iter()
+                .any(|o| matches!(o.shape, Shape::Plane(_)));
+        if k <= ACCEL_THRESHOLD && !force && !beside_plane {
             return Ok(self);
         }
         let (bounded, unbounded) = order.split_at_mut(k);
@@ -1571,6 +1582,31 @@ mod tests {
                     assert_eq!(features(Some(4), None), (true, false));
                     assert_eq!(features(Some(5), None), (true, true));
                     assert_eq!(features(None, Some(2)), (true, true));
+                }
+
+                /// A few objects stay with the plain loop, unless a plane lies beside them
+                /// and the target has the flat search.
+                #[test]
+                fn a_plane_brings_the_flat_search_to_a_handful_of_objects() {
+                    let m = [Material::matte(Vec3::ONE)];
+                    let ball = Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0);
+                    let floor = Object::new(
+                        Shape::Plane(Plane::new(Vec3::Y, R::ONE).expect("plane")),
+                        0,
+                    );
+                    for (objects, plane) in [(&[ball, floor][..], true), (&[ball, ball][..], false)]
+                    {
+                        let mut binary = [BvhNode::<R>::default(); 8];
+                        let mut wide = [Bvh4Node::<R>::default(); 8];
+                        let mut order = [0u32; 2];
+                        let scene = Scene::new(objects, &[], &m, &[], &[], settings())
+                            .expect("scene")
+                            .with_accel(&mut binary, &mut wide, &mut order, false)
+                            .expect("accel");
+                        let flat = scene.accel.as_ref().is_some_and(|a| a.flat);
+                        assert_eq!(flat, plane && wide::FLAT_LIMIT > 0, "plane {plane}");
+                        assert_eq!(scene.features().accelerated, flat);
+                    }
                 }
 
                 #[test]
