@@ -1328,9 +1328,10 @@ impl<'a, R: Real> Scene<'a, R> {
     /// the distance from it beyond which no ray whose origin has magnitudes up to `size` is
     /// found to hit it: `None` for every other object.
     ///
-    /// The test ([`Sphere`](crate::shape::Sphere)'s, Haines et al.'s `r² - |f - (f·d) d|²` with `f` the origin
-    /// relative to the centre) rounds `|f - (f·d) d|²` by a few ε |f|² (its products and sums,
-    /// the offsets of a translation, and a unit direction that is unit only to a few ε), so
+    /// The test ([`Sphere`](crate::shape::Sphere)'s, Haines et al.'s `r² - |f - (f·d) d|²`
+    /// with `f` the origin relative to the centre) rounds `|f - (f·d) d|²` by a few ε |f|²
+    /// (its products and sums, the offsets of a translation, and a unit direction that is
+    /// unit only to a few ε), so
     /// a line that passes the centre at a distance `q` can be found to cross the sphere only
     /// where `q² ≤ r² + C ε (1 + F)²`, with `F` bounding every magnitude in `f` and `C` a
     /// few tens; 256 leaves room, and the box margin of [`Scene::block_candidates`] is added.

@@ -175,7 +175,8 @@ pub(crate) fn encode_f64(x: f64) -> u8 {
 #[inline(always)]
 fn count_from<T: PartialOrd + Copy>(bucket: usize, table: &[T; 256], x: T) -> u8 {
     let byte = START.get(bucket).copied().unwrap_or(0);
-    // A u8 indexes 256 entries: no bounds check, no panic.
+    // A u8 indexes 256 entries: no bounds check, no panic. The sum cannot overflow: at 255
+    // the entry is infinite, and `x` is finite (the callers return early otherwise).
     byte + u8::from(table[byte as usize] <= x)
 }
 
