@@ -520,6 +520,15 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// How far `object` is moved from its own space: zero untransformed, the offset of a
+/// translation, `None` for any other transform.
+fn world_shift<R: Real>(object: &Object<R>) -> Option<[f64; 3]> {
+    match &object.transform {
+        None => Some([0.0; 3]),
+        Some(t) => t.translation_offset().map(Vec3::to_f64),
+    }
+}
+
 fn norm_inf(a: [f64; 3]) -> f64 {
     a.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
@@ -1243,11 +1252,7 @@ impl<'a, R: Real> Scene<'a, R> {
         };
         let n = plane.normal.to_f64();
         // n · (x - t) + offset = 0 for a plane translated by t.
-        let shift = match &object.transform {
-            None => [0.0; 3],
-            Some(t) if t.is_translation() => t.point(Vec3::ZERO).to_f64(),
-            Some(_) => return None,
-        };
+        let shift = world_shift(object)?;
         let offset = plane.offset.to_f64();
         Some((n, offset - dot(n, shift), norm_inf(shift) + offset.abs()))
     }
@@ -1344,10 +1349,7 @@ impl<'a, R: Real> Scene<'a, R> {
             return None;
         };
         let local = sphere.centre.to_f64();
-        let shift = match &object.transform {
-            None => [0.0; 3],
-            Some(t) => t.translation_offset()?.to_f64(),
-        };
+        let shift = world_shift(object)?;
         let centre = [0, 1, 2].map(|a| local[a] + shift[a]);
         let r = sphere.radius.to_f64().abs();
         let eps = R::EPSILON.to_f64();
@@ -1507,6 +1509,76 @@ mod tests {
                             .step_by(block as usize)
                             .map(move |x| (x, y, (x + block).min(w), (y + block).min(h)))
                     })
+                }
+
+                /// A point light with shadows.
+                fn point_light(position: Vec3<R>) -> Light<R> {
+                    Light {
+                        kind: LightKind::Point { position },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        shadows: true,
+                    }
+                }
+
+                /// A spot light with shadows pointing straight down.
+                fn spot_down(position: Vec3<R>, cos_inner: f64, cos_outer: f64) -> Light<R> {
+                    Light {
+                        kind: LightKind::Spot {
+                            position,
+                            direction: Vec3::new(R::ZERO, -R::ONE, R::ZERO),
+                            cos_inner: R::from_f64(cos_inner),
+                            cos_outer: R::from_f64(cos_outer),
+                        },
+                        ..point_light(Vec3::ZERO)
+                    }
+                }
+
+                /// A directional light with shadows, slanted.
+                fn slanted_sun() -> Light<R> {
+                    Light {
+                        kind: LightKind::Directional {
+                            direction: Vec3::from_f64(0.3, -1.0, 0.2).normalize().expect("unit"),
+                        },
+                        ..point_light(Vec3::ZERO)
+                    }
+                }
+
+                /// The shadow ray the tracer spawns from `hit` (normal `ng` facing the viewer)
+                /// towards a light `sample`.
+                fn shadow_ray(
+                    hit: &Hit<R>,
+                    ng: Vec3<R>,
+                    sample: &crate::light::LightSample<R>,
+                ) -> Ray<R> {
+                    let l = sample.direction;
+                    let o = crate::ray::spawn_origin(hit.point, ng, hit.error, l);
+                    let t_max = if sample.distance >= R::MAX {
+                        R::MAX
+                    } else {
+                        Real::max(sample.distance - (o - hit.point).dot(l), R::ZERO)
+                            * (R::ONE - R::EPSILON * R::from_i32(64))
+                    };
+                    Ray::segment(o, l, t_max)
+                }
+
+                /// Asserts that `ray`'s searches limited to `mask` (leaving out `from`) find
+                /// what the full ones find, nearest hit and any hit; returns whether the
+                /// nearest search found a hit and whether the ray is blocked.
+                fn masked_agrees(
+                    scene: &Scene<'_, R>,
+                    ray: &Ray<R>,
+                    mask: u16,
+                    from: usize,
+                    what: &dyn core::fmt::Display,
+                ) -> (bool, bool) {
+                    let all =
+                        scene.intersect_among::<{ detail::FULL }, false>(ray, ALL_CANDIDATES, from);
+                    let some = scene.intersect_among::<{ detail::FULL }, true>(ray, mask, from);
+                    assert_eq!(all, some, "{what}");
+                    let occluded = scene.occluded_from(ray, from);
+                    assert_eq!(occluded, scene.occluded_among::<true>(ray, mask, from), "{what}");
+                    (all.is_some(), occluded)
                 }
 
                 fn settings() -> Settings<R> {
@@ -1694,35 +1766,14 @@ mod tests {
                         let objects = &all[..count];
                         let mut p = |lo: f64, hi: f64| rng.range(lo, hi);
                         let at = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
-                        let point = |position| Light {
-                            kind: LightKind::Point { position },
-                            intensity: Vec3::ONE,
-                            inverse_square: false,
-                            shadows: true,
-                        };
                         // Lights above the plane (y + z / 10 = -2), one below, a spot and a
                         // directional one (which keeps every lane).
                         let lights = [
-                            point(at(p(-8.0, 8.0), p(0.0, 9.0), p(-8.0, 8.0))),
-                            point(at(p(-3.0, 3.0), p(-1.5, 2.0), p(-3.0, 3.0))),
-                            point(at(p(-8.0, 8.0), -6.0, p(-8.0, 8.0))),
-                            Light {
-                                kind: LightKind::Spot {
-                                    position: at(p(-5.0, 5.0), 6.0, p(-5.0, 5.0)),
-                                    direction: Vec3::new(R::ZERO, -R::ONE, R::ZERO),
-                                    cos_inner: R::from_f64(0.5),
-                                    cos_outer: R::from_f64(0.2),
-                                },
-                                ..point(Vec3::ZERO)
-                            },
-                            Light {
-                                kind: LightKind::Directional {
-                                    direction: Vec3::from_f64(0.3, -1.0, 0.2)
-                                        .normalize()
-                                        .expect("unit"),
-                                },
-                                ..point(Vec3::ZERO)
-                            },
+                            point_light(at(p(-8.0, 8.0), p(0.0, 9.0), p(-8.0, 8.0))),
+                            point_light(at(p(-3.0, 3.0), p(-1.5, 2.0), p(-3.0, 3.0))),
+                            point_light(at(p(-8.0, 8.0), -6.0, p(-8.0, 8.0))),
+                            spot_down(at(p(-5.0, 5.0), 6.0, p(-5.0, 5.0)), 0.5, 0.2),
+                            slanted_sun(),
                         ];
                         let eye = [p(-12.0, 12.0), p(-1.0, 12.0), p(-12.0, 12.0)];
                         let look = [p(-3.0, 3.0), p(-4.0, 0.0), p(-3.0, 3.0)];
@@ -1772,16 +1823,7 @@ mod tests {
                                             };
                                             let l = sample.direction;
                                             // The shadow ray as the tracer spawns it.
-                                            let o = hit.spawn_origin(l);
-                                            let t_max = if sample.distance >= R::MAX {
-                                                R::MAX
-                                            } else {
-                                                Real::max(
-                                                    sample.distance - (o - hit.point).dot(l),
-                                                    R::ZERO,
-                                                ) * (R::ONE - R::EPSILON * R::from_i32(64))
-                                            };
-                                            let shadow = Ray::segment(o, l, t_max);
+                                            let shadow = shadow_ray(&hit, hit.normal, &sample);
                                             let from = if objects[obj].leaves_itself(hit.normal, l)
                                             {
                                                 obj
@@ -1790,27 +1832,14 @@ mod tests {
                                             };
                                             let mask =
                                                 c.shadow.get(k).copied().unwrap_or(ALL_CANDIDATES);
-                                            let all = scene
-                                                .intersect_among::<{ detail::FULL }, false>(
-                                                    &shadow,
-                                                    ALL_CANDIDATES,
-                                                    from,
-                                                );
-                                            let some = scene
-                                                .intersect_among::<{ detail::FULL }, true>(
-                                                    &shadow, mask, from,
-                                                );
-                                            assert_eq!(all, some, "trial {trial} ({x}, {y}) {k}");
-                                            let occluded = scene.occluded_from(&shadow, from);
-                                            assert_eq!(
-                                                occluded,
-                                                scene.occluded_among::<true>(&shadow, mask, from),
-                                                "trial {trial} ({x}, {y}) light {k}"
-                                            );
+                                            let what =
+                                                format_args!("trial {trial} ({x}, {y}) light {k}");
+                                            let (found, occluded) =
+                                                masked_agrees(scene, &shadow, mask, from, &what);
                                             // The tracer's shortcut: nothing to test means
                                             // nothing found.
                                             if scene.tests_nothing(mask, from) {
-                                                assert!(all.is_none() && !occluded);
+                                                assert!(!found && !occluded);
                                                 nothing += 1;
                                             }
                                             checked += 1;
@@ -1848,33 +1877,12 @@ mod tests {
                         let objects = &all[..count];
                         let mut p = |lo: f64, hi: f64| rng.range(lo, hi);
                         let at = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
-                        let point = |position| Light {
-                            kind: LightKind::Point { position },
-                            intensity: Vec3::ONE,
-                            inverse_square: false,
-                            shadows: true,
-                        };
                         // Lights far off, among the objects and (for the spot) above them.
                         let lights = [
-                            point(at(p(-9.0, 9.0), p(-9.0, 9.0), p(-9.0, 9.0))),
-                            point(at(p(-3.0, 3.0), p(-3.0, 3.0), p(-3.0, 3.0))),
-                            Light {
-                                kind: LightKind::Spot {
-                                    position: at(p(-5.0, 5.0), 7.0, p(-5.0, 5.0)),
-                                    direction: Vec3::new(R::ZERO, -R::ONE, R::ZERO),
-                                    cos_inner: R::from_f64(0.3),
-                                    cos_outer: R::from_f64(0.1),
-                                },
-                                ..point(Vec3::ZERO)
-                            },
-                            Light {
-                                kind: LightKind::Directional {
-                                    direction: Vec3::from_f64(0.3, -1.0, 0.2)
-                                        .normalize()
-                                        .expect("unit"),
-                                },
-                                ..point(Vec3::ZERO)
-                            },
+                            point_light(at(p(-9.0, 9.0), p(-9.0, 9.0), p(-9.0, 9.0))),
+                            point_light(at(p(-3.0, 3.0), p(-3.0, 3.0), p(-3.0, 3.0))),
+                            spot_down(at(p(-5.0, 5.0), 7.0, p(-5.0, 5.0)), 0.3, 0.1),
+                            slanted_sun(),
                         ];
                         let origins: [[f64; 3]; 32] =
                             core::array::from_fn(|_| [p(-9.0, 9.0), p(-9.0, 9.0), p(-9.0, 9.0)]);
@@ -1918,16 +1926,7 @@ mod tests {
                                         } else {
                                             -hit.normal
                                         };
-                                        let o = crate::ray::spawn_origin(hit.point, ng, hit.error, l);
-                                        let t_max = if sample.distance >= R::MAX {
-                                            R::MAX
-                                        } else {
-                                            Real::max(
-                                                sample.distance - (o - hit.point).dot(l),
-                                                R::ZERO,
-                                            ) * (R::ONE - R::EPSILON * R::from_i32(64))
-                                        };
-                                        let shadow = Ray::segment(o, l, t_max);
+                                        let shadow = shadow_ray(&hit, ng, &sample);
                                         let leaves = objects[obj].leaves_itself(hit.normal, l);
                                         for from in [obj, NO_OBJECT] {
                                             if from == obj && !leaves {
@@ -1937,23 +1936,10 @@ mod tests {
                                             if wide::FLAT_LIMIT == 0 || !R::FLOAT || k == 3 {
                                                 assert_eq!(mask, ALL_CANDIDATES);
                                             }
-                                            let all = scene
-                                                .intersect_among::<{ detail::FULL }, false>(
-                                                    &shadow,
-                                                    ALL_CANDIDATES,
-                                                    from,
-                                                );
-                                            let some = scene
-                                                .intersect_among::<{ detail::FULL }, true>(
-                                                    &shadow, mask, from,
-                                                );
-                                            assert_eq!(all, some, "trial {trial} ray {r} light {k}");
-                                            let occluded = scene.occluded_from(&shadow, from);
-                                            assert_eq!(
-                                                occluded,
-                                                scene.occluded_among::<true>(&shadow, mask, from),
-                                                "trial {trial} ray {r} light {k}"
-                                            );
+                                            let what =
+                                                format_args!("trial {trial} ray {r} light {k}");
+                                            let (_, occluded) =
+                                                masked_agrees(scene, &shadow, mask, from, &what);
                                             if mask != ALL_CANDIDATES {
                                                 lanes += count as u32;
                                                 culled += (0..count)
@@ -1982,14 +1968,7 @@ mod tests {
                 /// clearly apart.
                 #[test]
                 fn object_shadow_candidates_hold_at_the_cone_edge() {
-                    let light = Light {
-                        kind: LightKind::Point {
-                            position: Vec3::from_f64(0.0, 10.0, 0.0),
-                        },
-                        intensity: Vec3::ONE,
-                        inverse_square: false,
-                        shadows: true,
-                    };
+                    let light = point_light(Vec3::from_f64(0.0, 10.0, 0.0));
                     let sphere = |x: f64, y: f64, r: f64| {
                         Object::new(
                             Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, 0.0), R::from_f64(r))),
