@@ -833,50 +833,52 @@ impl<'a, R: Real> Scene<'a, R> {
             own_lane: [ALL_CANDIDATES; SHADOW_FROM],
         };
         if flat && self.features.shadows {
+            let mut from = accel.shadow_from;
+            for (k, light) in self.lights.iter().enumerate().take(SHADOW_CANDIDATE_LIGHTS) {
+                let lanes = self.shadow_lanes(&accel, light);
+                for (&i, &mask) in accel.bounded.iter().zip(&lanes) {
+                    if let Some(m) = from.get_mut(i as usize).and_then(|m| m.get_mut(k)) {
+                        *m = mask;
+                    }
+                }
+            }
+            accel.shadow_from = from;
             for (slot, &i) in accel.bounded.iter().enumerate().take(16) {
                 if let Some(lane) = accel.own_lane.get_mut(i as usize) {
                     *lane = 1 << slot;
                 }
             }
-            let mut from = accel.shadow_from;
-            for (i, masks) in from.iter_mut().enumerate() {
-                for (mask, light) in masks.iter_mut().zip(self.lights) {
-                    *mask = self.shadow_lanes(&accel, i, light);
-                }
-            }
-            accel.shadow_from = from;
         }
         self.accel = Some(accel);
         self.features.accelerated = true;
         Ok(self)
     }
 
-    /// The flat search's lanes that a shadow ray from a point on object `i` towards `light`
-    /// may meet: every lane unless `i` is a bounded object of the flat search, the light a
-    /// point or spot light with shadows, and the type a float. A lane is left out when no
-    /// segment from a point of `i`'s ball to the light meets the lane's ball, each ball
-    /// around the object's box (a sphere's own ball where smaller, [`Scene::sphere_reach`]),
-    /// grown by `4096 ε (1 + s)` with `s` the largest magnitude involved: far more than the
-    /// few ε by which a hit point, its shadow ray's origin offset off the surface, the ray's
-    /// unit direction and the lane's own test stray from the exact ones. Seen from the light,
-    /// a ball of radius `ρ` at distance `D` fills the cone of half-angle `asin(ρ / D)`; a
+    /// For each lane of the flat search (by slot), the lanes that a shadow ray from a point
+    /// on its object towards `light` may meet: every lane unless the light is a point or spot
+    /// light with shadows and the type a float. A lane is left out when no segment from a
+    /// point of the object's ball to the light meets the lane's ball, each ball around the
+    /// object's box (a sphere's own ball where smaller, [`Scene::sphere_reach`]), grown by
+    /// `4096 ε (1 + s)` with `s` the largest magnitude involved: far more than the few ε by
+    /// which a hit point, its shadow ray's origin offset off the surface, the ray's unit
+    /// direction and the lane's own test stray from the exact ones. Seen from the light, a
+    /// ball of radius `ρ` at distance `D` fills the cone of half-angle `asin(ρ / D)`; a
     /// segment from the light meets the lane's ball only if the two cones overlap and the
-    /// lane's ball begins nearer the light than the object's ends.
-    fn shadow_lanes(&self, accel: &Accel<'_, R>, i: usize, light: &Light<R>) -> u16 {
+    /// lane's ball begins nearer the light than the object's ends. An object's own lane is
+    /// left out (see [`Scene::shadow_candidates`]).
+    fn shadow_lanes(&self, accel: &Accel<'_, R>, light: &Light<R>) -> [u16; 16] {
+        let all = [ALL_CANDIDATES; 16];
         let position = match light.kind {
             LightKind::Point { position } | LightKind::Spot { position, .. } => position,
-            LightKind::Directional { .. } => return ALL_CANDIDATES,
-        };
-        let Some(from) = accel.bounded.iter().position(|&b| b as usize == i) else {
-            return ALL_CANDIDATES;
+            LightKind::Directional { .. } => return all,
         };
         if !(R::FLOAT && light.shadows) {
-            return ALL_CANDIDATES;
+            return all;
         }
         let l = position.to_f64();
         let eps = R::EPSILON.to_f64();
-        // Each lane's box and ball (centre, radius), and the largest magnitude of them all.
-        let mut balls = [([0.0; 3], f64::INFINITY); 16];
+        // Each lane's box ball (centre, radius), and the largest magnitude of them all.
+        let mut boxes = [([0.0; 3], f64::INFINITY); 16];
         let mut size = norm_inf(l);
         for (g, node) in accel.nodes.iter().enumerate().take(4) {
             for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
@@ -885,14 +887,16 @@ impl<'a, R: Real> Scene<'a, R> {
                 size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
                 let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2.0);
                 let half = [0, 1, 2].map(|a| (hi[a] - lo[a]) / 2.0);
-                if let Some(b) = balls.get_mut(4 * g + k) {
+                if let Some(b) = boxes.get_mut(4 * g + k) {
                     *b = (centre, dot(half, half).sqrt());
                 }
             }
         }
         let pad = 4096.0 * eps * (1.0 + size);
-        let ball = |slot: usize| {
-            let (c, r) = balls.get(slot).copied()?;
+        // Each lane's cone from the light: the axis, the distance and the grown radius; none
+        // for a light inside or at the ball, or bounds that are not finite.
+        let cones: [Option<([f64; 3], f64, f64)>; 16] = core::array::from_fn(|slot| {
+            let (c, r) = boxes.get(slot).copied()?;
             let own = accel
                 .bounded
                 .get(slot)
@@ -902,32 +906,33 @@ impl<'a, R: Real> Scene<'a, R> {
             let r = r + pad;
             let to = [c[0] - l[0], c[1] - l[1], c[2] - l[2]];
             let d = dot(to, to).sqrt();
-            // A light inside or at the ball, or bounds that are not finite: no cone.
             (r.is_finite() && d.is_finite() && d > r).then_some((to, d, r))
-        };
-        let Some((to_x, dx, rx)) = ball(from) else {
-            return ALL_CANDIDATES;
-        };
-        let mut mask = 0u16;
-        for slot in 0..accel.bounded.len().min(16) {
-            let keep = match ball(slot) {
-                // The object's own lane: see Scene::shadow_candidates.
-                _ if slot == from => false,
-                None => true,
-                Some((to_y, dy, ry)) => {
-                    let (sx, sy) = (rx / dx, ry / dy);
-                    let cos_sum = (1.0 - sx * sx).sqrt() * (1.0 - sy * sy).sqrt() - sx * sy;
-                    let cos_between = dot(to_x, to_y) / (dx * dy);
-                    let apart = cos_between < cos_sum - 1e-9;
-                    let beyond = dx + rx < dy - ry;
-                    !(apart || beyond)
-                }
+        });
+        let lanes = accel.bounded.len().min(16);
+        core::array::from_fn(|from| {
+            let Some(Some((to_x, dx, rx))) = cones.get(from).copied() else {
+                return ALL_CANDIDATES;
             };
-            if keep {
-                mask |= 1 << slot;
+            let mut mask = 0u16;
+            for (slot, cone) in cones.iter().enumerate().take(lanes) {
+                let keep = match cone {
+                    _ if slot == from => false,
+                    None => true,
+                    Some((to_y, dy, ry)) => {
+                        let (sx, sy) = (rx / dx, ry / dy);
+                        let cos_sum = (1.0 - sx * sx).sqrt() * (1.0 - sy * sy).sqrt() - sx * sy;
+                        let cos_between = dot(to_x, *to_y) / (dx * dy);
+                        let apart = cos_between < cos_sum - 1e-9;
+                        let beyond = dx + rx < dy - ry;
+                        !(apart || beyond)
+                    }
+                };
+                if keep {
+                    mask |= 1 << slot;
+                }
             }
-        }
-        mask
+            mask
+        })
     }
 
     /// The lanes [`Scene::shadow_lanes`] gives for a shadow ray from object `object` towards
