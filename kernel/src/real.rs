@@ -244,6 +244,32 @@ pub trait Real:
         slab4_generic(near, far, origin, inv, t_max, widen)
     }
 
+    /// The reciprocal direction component [`Real::slab4_grown`] takes for the far planes:
+    /// what [`Real::slab4`] works out from `inv` itself (`f32` grows it by 1 + `widen`; the
+    /// others use `inv` and widen the distances).
+    #[inline]
+    fn far_inverse(inv: Self, widen: Self) -> Self {
+        let _ = widen;
+        inv
+    }
+
+    /// [`Real::slab4`] with the far planes' reciprocals `inv_far` from
+    /// [`Real::far_inverse`] worked out beforehand, once per ray, for a walk that tests one
+    /// ray at a time against nodes in no fixed order (the packet walks). The same bits.
+    #[inline]
+    fn slab4_grown(
+        near: [&[Self; 4]; 3],
+        far: [&[Self; 4]; 3],
+        origin: [Self; 3],
+        inv: [Self; 3],
+        inv_far: [Self; 3],
+        t_max: Self,
+        widen: Self,
+    ) -> ([Self; 4], u8) {
+        let _ = inv_far;
+        Self::slab4(near, far, origin, inv, t_max, widen)
+    }
+
     /// [`Real::slab4`] for a bundle of rays from one origin whose reciprocal directions lie
     /// in [`lo`, `hi`] per axis (one sign per axis): lower bounds of the entry distances and
     /// the lanes that some ray of the bundle may enter (see `accel::wide`). `f32` runs it on
@@ -276,6 +302,8 @@ macro_rules! impl_float {
         $floor:path,
         $pow:path,
         $slab:ident,
+        $farinv:path,
+        $slabg:path,
         $len3:path,
         $tri4:path,
         $tri4rel:path,
@@ -433,6 +461,22 @@ macro_rules! impl_float {
                 $slab(near, far, origin, inv, t_max, widen)
             }
             #[inline]
+            fn far_inverse(inv: Self, widen: Self) -> Self {
+                $farinv(inv, widen)
+            }
+            #[inline]
+            fn slab4_grown(
+                near: [&[Self; 4]; 3],
+                far: [&[Self; 4]; 3],
+                origin: [Self; 3],
+                inv: [Self; 3],
+                inv_far: [Self; 3],
+                t_max: Self,
+                widen: Self,
+            ) -> ([Self; 4], u8) {
+                $slabg(near, far, origin, inv, inv_far, t_max, widen)
+            }
+            #[inline]
             fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
                 // f32 products are exact in f64, so the sign of the difference is exact; f64
                 // keeps its own precision (its rounding error is far below what f32 scenes see).
@@ -449,6 +493,8 @@ impl_float!(
     math::floorf,
     math::powf,
     slab4_f32,
+    far_reciprocal,
+    slab4_f32_grown,
     length3_f32,
     triangle4_f32,
     triangle4_f32_relative,
@@ -463,6 +509,8 @@ impl_float!(
     math::floor,
     math::pow,
     slab4_generic,
+    same_inverse::<f64>,
+    slab4_generic_grown::<f64>,
     length3_f64,
     triangle4_lanes,
     triangle4_lanes_relative,
@@ -723,13 +771,28 @@ fn slab4_f32(
     t_max: f32,
     widen: f32,
 ) -> ([f32; 4], u8) {
+    let inv_far = inv.map(|i| far_reciprocal(i, widen));
+    slab4_f32_grown(near, far, origin, inv, inv_far, t_max, widen)
+}
+
+/// [`Real::slab4_grown`] for `f32`: [`slab4_f32`] with the far reciprocals given.
+#[inline]
+fn slab4_f32_grown(
+    near: [&[f32; 4]; 3],
+    far: [&[f32; 4]; 3],
+    origin: [f32; 3],
+    inv: [f32; 3],
+    inv_far: [f32; 3],
+    t_max: f32,
+    _widen: f32,
+) -> ([f32; 4], u8) {
     use glam::Vec4;
     let mut t0 = Vec4::ZERO;
     let mut t1 = Vec4::splat(t_max);
     for axis in 0..3 {
         let o = Vec4::splat(origin[axis]);
         let i = Vec4::splat(inv[axis]);
-        let i_far = Vec4::splat(far_reciprocal(inv[axis], widen));
+        let i_far = Vec4::splat(inv_far[axis]);
         let tn = (Vec4::from_array(*near[axis]) - o) * i;
         let tf = (Vec4::from_array(*far[axis]) - o) * i_far;
         // Vec4::max/min are maxps/minps: a NaN lane (never formed here) would yield the
@@ -738,6 +801,26 @@ fn slab4_f32(
         t1 = t1.min(tf);
     }
     (t0.to_array(), t0.cmple(t1).bitmask() as u8)
+}
+
+/// [`Real::far_inverse`] for the types that widen distances instead.
+#[inline]
+fn same_inverse<R: Real>(inv: R, _widen: R) -> R {
+    inv
+}
+
+/// [`Real::slab4_grown`] for the types that widen distances: [`slab4_generic`].
+#[inline]
+fn slab4_generic_grown<R: Real>(
+    near: [&[R; 4]; 3],
+    far: [&[R; 4]; 3],
+    origin: [R; 3],
+    inv: [R; 3],
+    _inv_far: [R; 3],
+    t_max: R,
+    widen: R,
+) -> ([R; 4], u8) {
+    slab4_generic(near, far, origin, inv, t_max, widen)
 }
 
 /// [`Real::slab4`]'s lane-by-lane body for the types without a SIMD path.
@@ -888,6 +971,55 @@ mod tests {
             met > 40_000 && grazing > 10_000,
             "{met} met, {grazing} grazing"
         );
+    }
+
+    /// `slab4_grown` with `far_inverse`'s reciprocals against `slab4`, bit for bit, on
+    /// grazed boxes (random lanes empty) at random interval ends, for one number type.
+    fn grown_slab_matches<R: Real>(seed: u64) {
+        let mut rng = Rng(seed);
+        let widen = R::EPSILON * R::from_i32(4);
+        let mut entered = 0;
+        for case in 0..20_000 {
+            let (o, d, lo, hi) = grazed_box(&mut rng);
+            let inv = inverse_direction(Vec3::<R>::from_f64(d.x as f64, d.y as f64, d.z as f64));
+            let p = planes(
+                Vec3::new(
+                    inv.x.to_f64() as f32,
+                    inv.y.to_f64() as f32,
+                    inv.z.to_f64() as f32,
+                ),
+                case % 4,
+                lo,
+                hi,
+            );
+            let p: [[[R; 4]; 3]; 2] =
+                p.map(|side| side.map(|axis| axis.map(|v| R::from_f64(v as f64))));
+            let near = [&p[0][0], &p[0][1], &p[0][2]];
+            let far = [&p[1][0], &p[1][1], &p[1][2]];
+            let o = o.map(|v| R::from_f64(v as f64));
+            let inv = [inv.x, inv.y, inv.z];
+            let t_max = if case % 3 == 0 {
+                R::MAX
+            } else {
+                R::from_f64(rng.range(0.0, 60.0))
+            };
+            let inv_far = inv.map(|i| R::far_inverse(i, widen));
+            let plain = R::slab4(near, far, o, inv, t_max, widen);
+            let grown = R::slab4_grown(near, far, o, inv, inv_far, t_max, widen);
+            assert_eq!(plain.1, grown.1, "case {case}");
+            for (a, b) in plain.0.iter().zip(&grown.0) {
+                assert!(a == b, "case {case}: {a:?} {b:?}");
+            }
+            entered += plain.1.count_ones();
+        }
+        assert!(entered > 5_000, "{entered} boxes entered");
+    }
+
+    #[test]
+    fn the_slab_test_with_far_reciprocals_given_gives_the_same_bits() {
+        grown_slab_matches::<f32>(0x6e0e_5eed_0000_0001);
+        grown_slab_matches::<f64>(0x6e0e_5eed_0000_0002);
+        grown_slab_matches::<crate::Fixed>(0x6e0e_5eed_0000_0003);
     }
 
     #[test]

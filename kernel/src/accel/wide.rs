@@ -20,12 +20,13 @@ const STACK: usize = 3 * MAX_DEPTH + 1;
 #[derive(Clone, Copy, Debug, PartialEq)]
 // A cache line's alignment: an f32 node is exactly two lines, and unaligned it would touch a
 // third on most visits.
-#[repr(C, align(64))]
+#[repr(C, align(128))]
 pub struct Bvh4Node<R> {
-    /// Lowest corners, per axis, per child.
-    pub min: [[R; 4]; 3],
-    /// Highest corners, per axis, per child.
-    pub max: [[R; 4]; 3],
+    /// The children's box planes, per child: rows 0-2 the lowest corners along x, y and z,
+    /// rows 3-5 the highest. One array, so a walk picks a ray's near and far planes by a row
+    /// index it works out once per ray, where separate fields took a selection per plane per
+    /// visit.
+    pub planes: [[R; 4]; 6],
     /// Child node index (when `count` is 0), first primitive slot (leaf), or [`EMPTY`].
     pub child: [u32; 4],
     /// Primitives in a leaf child; 0 for an interior child.
@@ -39,12 +40,31 @@ impl<R: Real> Default for Bvh4Node<R> {
     fn default() -> Self {
         Bvh4Node {
             // An empty box no ray enters: min above max.
-            min: [[R::MAX; 4]; 3],
-            max: [[R::LOWEST; 4]; 3],
+            planes: [
+                [R::MAX; 4],
+                [R::MAX; 4],
+                [R::MAX; 4],
+                [R::LOWEST; 4],
+                [R::LOWEST; 4],
+                [R::LOWEST; 4],
+            ],
             child: [EMPTY; 4],
             count: [0; 4],
             leaf: 0,
         }
+    }
+}
+
+impl<R: Real> Bvh4Node<R> {
+    /// Child `k`'s lowest corner along `axis` (0-2).
+    #[inline]
+    pub fn lo(&self, axis: usize, k: usize) -> R {
+        self.planes[axis % 3][k & 3]
+    }
+    /// Child `k`'s highest corner along `axis` (0-2).
+    #[inline]
+    pub fn hi(&self, axis: usize, k: usize) -> R {
+        self.planes[3 + axis % 3][k & 3]
     }
 }
 
@@ -154,8 +174,8 @@ fn set_child<R: Real>(
     let s = slot & 3;
     let (lo, hi) = (b.bounds.min, b.bounds.max);
     for axis in 0..3 {
-        node.min[axis][s] = lo.axis(axis);
-        node.max[axis][s] = hi.axis(axis);
+        node.planes[axis][s] = lo.axis(axis);
+        node.planes[3 + axis][s] = hi.axis(axis);
     }
     node.child[s] = child;
     node.count[s] = u16::try_from(count).map_err(|_| Error::TooLarge)?;
@@ -171,11 +191,25 @@ fn set_child<R: Real>(
 /// [`Real::slab4`] and [`Real::interval4`] take them.
 #[inline(always)]
 fn planes<R: Real>(node: &Bvh4Node<R>, neg: [bool; 3]) -> ([&[R; 4]; 3], [&[R; 4]; 3]) {
+    // Row indices, not a choice between two fields: the index depends on the ray alone, so
+    // the walk works it out once and each visit addresses the rows directly (the choice
+    // between fields was made again at every visit).
+    let near = |axis: usize| &node.planes[axis + 3 * usize::from(neg[axis])];
+    let far = |axis: usize| &node.planes[axis + 3 * usize::from(!neg[axis])];
+    ([near(0), near(1), near(2)], [far(0), far(1), far(2)])
+}
+
+/// [`planes`] as a choice per axis between the two rows, for the flat search: it tests
+/// one to four nodes per ray, so the row indices [`planes`] keeps for a whole walk would not
+/// pay for themselves (whitted took 0.7 % more instructions with them).
+#[inline(always)]
+fn planes_chosen<R: Real>(node: &Bvh4Node<R>, neg: [bool; 3]) -> ([&[R; 4]; 3], [&[R; 4]; 3]) {
     let pick = |axis: usize| {
+        let (lo, hi) = (&node.planes[axis], &node.planes[3 + axis]);
         if neg[axis] {
-            (&node.max[axis], &node.min[axis])
+            (hi, lo)
         } else {
-            (&node.min[axis], &node.max[axis])
+            (lo, hi)
         }
     };
     let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
@@ -226,8 +260,8 @@ pub fn flat<R: Real>(
             };
             let b = bounds(p);
             for axis in 0..3 {
-                node.min[axis][lane] = b.min.axis(axis);
-                node.max[axis][lane] = b.max.axis(axis);
+                node.planes[axis][lane] = b.min.axis(axis);
+                node.planes[3 + axis][lane] = b.max.axis(axis);
             }
             node.child[lane] = slot as u32;
             node.count[lane] = 1;
@@ -273,7 +307,8 @@ pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R
         if MASKED && wanted == 0 {
             continue;
         }
-        let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);
+        let (near, far) = planes_chosen(node, neg);
+        let (t0, mask) = R::slab4(near, far, o, inv, t_best, widen);
         let mut lanes = mask & wanted;
         while lanes != 0 {
             let k = lanes.trailing_zeros() as usize & 3;
@@ -680,6 +715,11 @@ where
     let mut t_best = t_max;
     let r0 = active.trailing_zeros() as usize;
     let origin = o[r0 % N];
+    // Each ray's far reciprocals once, not at each of its box tests.
+    let mut inv_far = [[R::ZERO; 3]; N];
+    for (f, i) in inv_far.iter_mut().zip(inv) {
+        *f = i.map(|c| R::far_inverse(c, widen));
+    }
     // The packet's reciprocal directions per axis, as an interval (one sign per axis).
     let mut lo = inv[r0 % N];
     let mut hi = lo;
@@ -703,21 +743,32 @@ where
     let mut stack = [(0u32, R::ZERO); STACK];
     let mut top = 0usize;
     let mut current = 0u32;
+    // The farthest of the rays' interval ends: it changes only where a leaf is tested, so it
+    // is worked out again there rather than at every node (16 comparisons a visit).
+    let mut limit = far_limit(&t_best);
     loop {
         if let Some(node) = nodes.get(current as usize) {
             let (near, far) = planes(node, *neg);
-            let limit = far_limit(&t_best);
             // The interval test: lower bounds of entry, and the children some ray may enter.
             let (enter, maybe) = R::interval4(near, far, origin, lo, hi, limit, widen);
             let mut entered = 0u8;
             if maybe != 0 {
-                let (_, m0) = R::slab4(near, far, o[r0 % N], inv[r0 % N], t_best[r0 % N], widen);
+                let (_, m0) = R::slab4_grown(
+                    near,
+                    far,
+                    o[r0 % N],
+                    inv[r0 % N],
+                    inv_far[r0 % N],
+                    t_best[r0 % N],
+                    widen,
+                );
                 entered = m0 & maybe;
                 let mut pending = maybe & !entered;
                 let mut i = r0 + 1;
                 while pending != 0 && i < N {
                     if active & (1 << i) != 0 {
-                        let (_, m) = R::slab4(near, far, o[i], inv[i], t_best[i], widen);
+                        let (_, m) =
+                            R::slab4_grown(near, far, o[i], inv[i], inv_far[i], t_best[i], widen);
                         entered |= m & pending;
                         pending &= !m;
                     }
@@ -736,6 +787,7 @@ where
                     {
                         test(p, active, &mut t_best, &mut best);
                     }
+                    limit = far_limit(&t_best);
                 } else if nearest.is_none() {
                     nearest = Some(k);
                 }
@@ -754,7 +806,6 @@ where
                 continue;
             }
         }
-        let limit = far_limit(&t_best);
         let mut next = None;
         while top > 0 {
             top -= 1;
