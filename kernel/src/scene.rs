@@ -882,8 +882,8 @@ impl<'a, R: Real> Scene<'a, R> {
         let mut size = norm_inf(l);
         for (g, node) in accel.nodes.iter().enumerate().take(4) {
             for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
-                let lo = [0, 1, 2].map(|a| node.lo(a, k).to_f64());
-                let hi = [0, 1, 2].map(|a| node.hi(a, k).to_f64());
+                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
                 size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
                 let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2.0);
                 let half = [0, 1, 2].map(|a| (hi[a] - lo[a]) / 2.0);
@@ -1295,8 +1295,8 @@ impl<'a, R: Real> Scene<'a, R> {
                 if node.leaf & (1 << k) == 0 {
                     continue;
                 }
-                let lo = [0, 1, 2].map(|a| node.lo(a, k).to_f64());
-                let hi = [0, 1, 2].map(|a| node.hi(a, k).to_f64());
+                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
                 let size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
                 let pad = 64.0 * eps * (1.0 + size);
                 // The box's corner least far along each normal: outside there, outside

@@ -18,15 +18,15 @@ const STACK: usize = 3 * MAX_DEPTH + 1;
 
 /// Four children's boxes and links.
 #[derive(Clone, Copy, Debug, PartialEq)]
-// A cache line's alignment: an f32 node is exactly two lines, and unaligned it would touch a
-// third on most visits.
+// A pair of cache lines' alignment: an f32 node is exactly two lines, which then form the
+// aligned pair the L2's adjacent-line prefetcher fetches together; unaligned it would touch
+// a third line on most visits.
 #[repr(C, align(128))]
 pub struct Bvh4Node<R> {
-    /// The children's box planes, per child: rows 0-2 the lowest corners along x, y and z,
-    /// rows 3-5 the highest. One array, so a walk picks a ray's near and far planes by a row
-    /// index it works out once per ray, where separate fields took a selection per plane per
-    /// visit.
-    pub planes: [[R; 4]; 6],
+    /// Lowest corners, per axis, per child.
+    pub min: [[R; 4]; 3],
+    /// Highest corners, per axis, per child.
+    pub max: [[R; 4]; 3],
     /// Child node index (when `count` is 0), first primitive slot (leaf), or [`EMPTY`].
     pub child: [u32; 4],
     /// Primitives in a leaf child; 0 for an interior child.
@@ -40,31 +40,12 @@ impl<R: Real> Default for Bvh4Node<R> {
     fn default() -> Self {
         Bvh4Node {
             // An empty box no ray enters: min above max.
-            planes: [
-                [R::MAX; 4],
-                [R::MAX; 4],
-                [R::MAX; 4],
-                [R::LOWEST; 4],
-                [R::LOWEST; 4],
-                [R::LOWEST; 4],
-            ],
+            min: [[R::MAX; 4]; 3],
+            max: [[R::LOWEST; 4]; 3],
             child: [EMPTY; 4],
             count: [0; 4],
             leaf: 0,
         }
-    }
-}
-
-impl<R: Real> Bvh4Node<R> {
-    /// Child `k`'s lowest corner along `axis` (0-2).
-    #[inline]
-    pub fn lo(&self, axis: usize, k: usize) -> R {
-        self.planes[axis % 3][k & 3]
-    }
-    /// Child `k`'s highest corner along `axis` (0-2).
-    #[inline]
-    pub fn hi(&self, axis: usize, k: usize) -> R {
-        self.planes[3 + axis % 3][k & 3]
     }
 }
 
@@ -174,8 +155,8 @@ fn set_child<R: Real>(
     let s = slot & 3;
     let (lo, hi) = (b.bounds.min, b.bounds.max);
     for axis in 0..3 {
-        node.planes[axis][s] = lo.axis(axis);
-        node.planes[3 + axis][s] = hi.axis(axis);
+        node.min[axis][s] = lo.axis(axis);
+        node.max[axis][s] = hi.axis(axis);
     }
     node.child[s] = child;
     node.count[s] = u16::try_from(count).map_err(|_| Error::TooLarge)?;
@@ -191,25 +172,11 @@ fn set_child<R: Real>(
 /// [`Real::slab4`] and [`Real::interval4`] take them.
 #[inline(always)]
 fn planes<R: Real>(node: &Bvh4Node<R>, neg: [bool; 3]) -> ([&[R; 4]; 3], [&[R; 4]; 3]) {
-    // Row indices, not a choice between two fields: the index depends on the ray alone, so
-    // the walk works it out once and each visit addresses the rows directly (the choice
-    // between fields was made again at every visit).
-    let near = |axis: usize| &node.planes[axis + 3 * usize::from(neg[axis])];
-    let far = |axis: usize| &node.planes[axis + 3 * usize::from(!neg[axis])];
-    ([near(0), near(1), near(2)], [far(0), far(1), far(2)])
-}
-
-/// [`planes`] as a choice per axis between the two rows, for the flat search: it tests
-/// one to four nodes per ray, so the row indices [`planes`] keeps for a whole walk would not
-/// pay for themselves (whitted took 0.7 % more instructions with them).
-#[inline(always)]
-fn planes_chosen<R: Real>(node: &Bvh4Node<R>, neg: [bool; 3]) -> ([&[R; 4]; 3], [&[R; 4]; 3]) {
     let pick = |axis: usize| {
-        let (lo, hi) = (&node.planes[axis], &node.planes[3 + axis]);
         if neg[axis] {
-            (hi, lo)
+            (&node.max[axis], &node.min[axis])
         } else {
-            (lo, hi)
+            (&node.min[axis], &node.max[axis])
         }
     };
     let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
@@ -260,8 +227,8 @@ pub fn flat<R: Real>(
             };
             let b = bounds(p);
             for axis in 0..3 {
-                node.planes[axis][lane] = b.min.axis(axis);
-                node.planes[3 + axis][lane] = b.max.axis(axis);
+                node.min[axis][lane] = b.min.axis(axis);
+                node.max[axis][lane] = b.max.axis(axis);
             }
             node.child[lane] = slot as u32;
             node.count[lane] = 1;
@@ -307,8 +274,7 @@ pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R
         if MASKED && wanted == 0 {
             continue;
         }
-        let (near, far) = planes_chosen(node, neg);
-        let (t0, mask) = R::slab4(near, far, o, inv, t_best, widen);
+        let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);
         let mut lanes = mask & wanted;
         while lanes != 0 {
             let k = lanes.trailing_zeros() as usize & 3;

@@ -272,8 +272,8 @@ impl<'a, R: Real> Mesh<'a, R> {
             for k in 0..4 {
                 if root.child[k] != wide::EMPTY {
                     bounds = bounds.union(Aabb {
-                        min: Vec3::new(root.lo(0, k), root.lo(1, k), root.lo(2, k)),
-                        max: Vec3::new(root.hi(0, k), root.hi(1, k), root.hi(2, k)),
+                        min: Vec3::new(root.min[0][k], root.min[1][k], root.min[2][k]),
+                        max: Vec3::new(root.max[0][k], root.max[1][k], root.max[2][k]),
                     });
                 }
             }
