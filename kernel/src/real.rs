@@ -253,6 +253,12 @@ pub trait Real:
         inv
     }
 
+    /// [`Real::far_inverse`] lane by lane (`f32` on SIMD lanes: the same bits).
+    #[inline]
+    fn far_inverse4(inv: Self::Lanes, widen: Self) -> Self::Lanes {
+        Self::Lanes::from_array(inv.to_array().map(|v| Self::far_inverse(v, widen)))
+    }
+
     /// [`Real::slab4`] with the far planes' reciprocals `inv_far` from
     /// [`Real::far_inverse`] worked out beforehand, once per ray, for a walk that tests one
     /// ray at a time against nodes in no fixed order (the packet walks). The same bits.
@@ -268,6 +274,24 @@ pub trait Real:
     ) -> ([Self; 4], u8) {
         let _ = inv_far;
         Self::slab4(near, far, origin, inv, t_max, widen)
+    }
+
+    /// [`Real::slab4_grown`] turned the other way, for rays from one origin: one box, given by
+    /// its near and far planes' offsets from the origin per axis (`dn`, `df`), against four
+    /// rays, one per lane (reciprocal directions `inv`, far reciprocals `inv_far` from
+    /// [`Real::far_inverse`], interval ends `t_max`). Bit `l` is set when ray `l` meets the
+    /// box: the bit `slab4_grown` gives for that ray and box. `f32` runs it on SIMD lanes.
+    #[inline]
+    fn slab_rays4(
+        dn: [Self; 3],
+        df: [Self; 3],
+        inv: &[[Self; 4]; 3],
+        inv_far: &[[Self; 4]; 3],
+        t_max: [Self; 4],
+        widen: Self,
+    ) -> u8 {
+        let _ = inv_far;
+        slab_rays4_generic(dn, df, inv, t_max, widen)
     }
 
     /// [`Real::slab4`] for a bundle of rays from one origin whose reciprocal directions lie
@@ -303,7 +327,9 @@ macro_rules! impl_float {
         $pow:path,
         $slab:ident,
         $farinv:path,
+        $farinv4:path,
         $slabg:path,
+        $rays4:path,
         $len3:path,
         $tri4:path,
         $tri4rel:path,
@@ -465,6 +491,10 @@ macro_rules! impl_float {
                 $farinv(inv, widen)
             }
             #[inline]
+            fn far_inverse4(inv: Self::Lanes, widen: Self) -> Self::Lanes {
+                $farinv4(inv, widen)
+            }
+            #[inline]
             fn slab4_grown(
                 near: [&[Self; 4]; 3],
                 far: [&[Self; 4]; 3],
@@ -475,6 +505,17 @@ macro_rules! impl_float {
                 widen: Self,
             ) -> ([Self; 4], u8) {
                 $slabg(near, far, origin, inv, inv_far, t_max, widen)
+            }
+            #[inline]
+            fn slab_rays4(
+                dn: [Self; 3],
+                df: [Self; 3],
+                inv: &[[Self; 4]; 3],
+                inv_far: &[[Self; 4]; 3],
+                t_max: [Self; 4],
+                widen: Self,
+            ) -> u8 {
+                $rays4(dn, df, inv, inv_far, t_max, widen)
             }
             #[inline]
             fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
@@ -494,7 +535,9 @@ impl_float!(
     math::powf,
     slab4_f32,
     far_reciprocal,
+    far_reciprocal4,
     slab4_f32_grown,
+    slab_rays4_f32,
     length3_f32,
     triangle4_f32,
     triangle4_f32_relative,
@@ -510,7 +553,9 @@ impl_float!(
     math::pow,
     slab4_generic,
     same_inverse::<f64>,
+    same_inverse4::<f64>,
     slab4_generic_grown::<f64>,
+    slab_rays4_float::<f64>,
     length3_f64,
     triangle4_lanes,
     triangle4_lanes_relative,
@@ -761,6 +806,14 @@ fn far_reciprocal(inv: f32, widen: f32) -> f32 {
     }
 }
 
+/// [`Real::far_inverse4`] for `f32`: [`far_reciprocal`] on four lanes, the same bits.
+#[inline]
+fn far_reciprocal4(inv: glam::Vec4, widen: f32) -> glam::Vec4 {
+    use glam::Vec4;
+    let g = inv * Vec4::splat(1.0 + widen);
+    Vec4::select(g.is_finite_mask(), g, Vec4::splat(f32::MAX).copysign(inv))
+}
+
 /// [`Real::slab4`] for `f32` on four SIMD lanes.
 #[inline]
 fn slab4_f32(
@@ -803,9 +856,88 @@ fn slab4_f32_grown(
     (t0.to_array(), t0.cmple(t1).bitmask() as u8)
 }
 
+/// [`Real::slab_rays4`] for `f32`: [`slab4_f32_grown`]'s operations in its order (so the
+/// same bits), with the lanes running over rays instead of boxes.
+#[inline]
+fn slab_rays4_f32(
+    dn: [f32; 3],
+    df: [f32; 3],
+    inv: &[[f32; 4]; 3],
+    inv_far: &[[f32; 4]; 3],
+    t_max: [f32; 4],
+    _widen: f32,
+) -> u8 {
+    use glam::Vec4;
+    let mut t0 = Vec4::ZERO;
+    let mut t1 = Vec4::from_array(t_max);
+    for axis in 0..3 {
+        let tn = Vec4::splat(dn[axis]) * Vec4::from_array(inv[axis]);
+        let tf = Vec4::splat(df[axis]) * Vec4::from_array(inv_far[axis]);
+        t0 = t0.max(tn);
+        t1 = t1.min(tf);
+    }
+    t0.cmple(t1).bitmask() as u8
+}
+
+/// [`Real::slab_rays4`] for `f64`: [`slab_rays4_generic`], for the macro's list.
+#[inline]
+fn slab_rays4_float<R: Real>(
+    dn: [R; 3],
+    df: [R; 3],
+    inv: &[[R; 4]; 3],
+    _inv_far: &[[R; 4]; 3],
+    t_max: [R; 4],
+    widen: R,
+) -> u8 {
+    slab_rays4_generic(dn, df, inv, t_max, widen)
+}
+
+/// [`Real::slab_rays4`]'s lane-by-lane body: [`slab4_generic`] for one box and four rays.
+#[inline]
+fn slab_rays4_generic<R: Real>(
+    dn: [R; 3],
+    df: [R; 3],
+    inv: &[[R; 4]; 3],
+    t_max: [R; 4],
+    widen: R,
+) -> u8 {
+    let mut mask = 0u8;
+    for (l, &t_max) in t_max.iter().enumerate() {
+        let (mut lo, mut hi) = (R::ZERO, t_max);
+        let mut met = true;
+        for axis in 0..3 {
+            let i = inv[axis][l];
+            let tn = dn[axis] * i;
+            let tf = df[axis] * i;
+            let a = tf.abs();
+            let slack = if R::PRESCALE_LENGTHS {
+                (R::from_i32(4) + (a + a)) * (i.abs() * R::BOX_SLACK)
+            } else {
+                R::ZERO
+            };
+            lo = lo.max_fast(tn - slack);
+            hi = hi.min_fast(tf + a.times_widen(widen) + slack);
+            if !(lo <= hi) {
+                met = false;
+                break;
+            }
+        }
+        if met {
+            mask |= 1 << l;
+        }
+    }
+    mask
+}
+
 /// [`Real::far_inverse`] for the types that widen distances instead.
 #[inline]
 fn same_inverse<R: Real>(inv: R, _widen: R) -> R {
+    inv
+}
+
+/// [`Real::far_inverse4`] for the types that widen distances instead.
+#[inline]
+fn same_inverse4<R: Real>(inv: R::Lanes, _widen: R) -> R::Lanes {
     inv
 }
 
@@ -1013,6 +1145,84 @@ mod tests {
             entered += plain.1.count_ones();
         }
         assert!(entered > 5_000, "{entered} boxes entered");
+    }
+
+    /// `slab_rays4` (one box, four rays from one origin, far reciprocals from
+    /// `far_inverse4`) against `slab4_grown` ray by ray, bit for bit, on grazed boxes with
+    /// rays spread around the grazing one, for one number type.
+    fn box_against_rays_matches<R: Real>(seed: u64) {
+        let mut rng = Rng(seed);
+        let widen = R::EPSILON * R::from_i32(4);
+        let (mut entered, mut missed) = (0, 0);
+        for case in 0..20_000 {
+            let (o, d, lo, hi) = grazed_box(&mut rng);
+            let spread = [0.0, 1e-6, 0.05][case % 3];
+            let dirs: [Vec3<f32>; 4] = core::array::from_fn(|l| {
+                if l == 0 {
+                    return d;
+                }
+                let j = rng.unit::<f32>() * spread;
+                Vec3::new(d.x + j.x, d.y + j.y, d.z + j.z)
+            });
+            let inv = dirs.map(|d| {
+                let i = inverse_direction(Vec3::<R>::from_f64(d.x as f64, d.y as f64, d.z as f64));
+                [i.x, i.y, i.z]
+            });
+            let p = planes(Vec3::new(1.0, 1.0, 1.0), case % 4, lo, hi);
+            let p: [[[R; 4]; 3]; 2] =
+                p.map(|side| side.map(|axis| axis.map(|v| R::from_f64(v as f64))));
+            let o = o.map(|v| R::from_f64(v as f64));
+            let t_max: [R; 4] = core::array::from_fn(|_| {
+                if rng.range(0.0, 1.0) < 0.3 {
+                    R::MAX
+                } else {
+                    R::from_f64(rng.range(0.0, 60.0))
+                }
+            });
+            let lanes =
+                |a: usize| R::Lanes::from_array([inv[0][a], inv[1][a], inv[2][a], inv[3][a]]);
+            let inv4 = [lanes(0), lanes(1), lanes(2)].map(|v| v.to_array());
+            let far4 = [lanes(0), lanes(1), lanes(2)].map(|v| R::far_inverse4(v, widen).to_array());
+            for k in 0..4 {
+                // Each ray's own octant picks its near and far planes.
+                let mut expect = 0u8;
+                for l in 0..4 {
+                    let side = |a: usize| usize::from(inv[l][a] < R::ZERO);
+                    let near = [0, 1, 2].map(|a| &p[side(a)][a]);
+                    let far = [0, 1, 2].map(|a| &p[1 - side(a)][a]);
+                    let inv_far = inv[l].map(|i| R::far_inverse(i, widen));
+                    for a in 0..3 {
+                        assert!(far4[a][l] == inv_far[a], "case {case}: far reciprocal");
+                    }
+                    let (_, m) = R::slab4_grown(near, far, o, inv[l], inv_far, t_max[l], widen);
+                    expect |= ((m >> k) & 1) << l;
+                }
+                // The bundle walk only takes rays of one octant; so does this check.
+                let same_octant =
+                    (0..3).all(|a| (0..4).all(|l| (inv[l][a] < R::ZERO) == (inv[0][a] < R::ZERO)));
+                if !same_octant {
+                    continue;
+                }
+                let side = |a: usize| usize::from(inv[0][a] < R::ZERO);
+                let dn = [0, 1, 2].map(|a| p[side(a)][a][k] - o[a]);
+                let df = [0, 1, 2].map(|a| p[1 - side(a)][a][k] - o[a]);
+                let got = R::slab_rays4(dn, df, &inv4, &far4, t_max, widen);
+                assert_eq!(got, expect, "case {case}, box {k}");
+                entered += got.count_ones();
+                missed += 4 - got.count_ones();
+            }
+        }
+        assert!(
+            entered > 5_000 && missed > 5_000,
+            "{entered} entered, {missed} missed"
+        );
+    }
+
+    #[test]
+    fn one_box_against_four_rays_gives_each_rays_own_bits() {
+        box_against_rays_matches::<f32>(0x5eed_4a55_0000_0001);
+        box_against_rays_matches::<f64>(0x5eed_4a55_0000_0002);
+        box_against_rays_matches::<crate::Fixed>(0x5eed_4a55_0000_0003);
     }
 
     #[test]

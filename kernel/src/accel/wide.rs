@@ -5,7 +5,7 @@
 
 use crate::accel::bvh::{BvhNode, MAX_DEPTH};
 use crate::error::Error;
-use crate::real::Real;
+use crate::real::{Lanes4, Real};
 use crate::shape::Aabb;
 use crate::vec::Vec3;
 
@@ -571,14 +571,23 @@ where
             inv[i][2] < R::ZERO,
         ];
     }
-    // Float rays from one origin in one octant (primary rays): the cheaper walk.
-    if !R::PRESCALE_LENGTHS && active != 0 {
-        let r0 = active.trailing_zeros() as usize;
-        let shared = (0..N)
-            .filter(|&i| active & (1 << i) != 0)
-            .all(|i| o[i] == o[r0] && neg[i] == neg[r0]);
-        if shared {
-            return traverse_shared(nodes, order, &o, &inv, &neg[r0], t_max, active, test);
+    // Float rays from one origin in one octant (primary rays), whole groups of four all
+    // taking part: the cheaper walk.
+    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 && active == all {
+        let o0 = o[0];
+        if o.iter().all(|oi| *oi == o0) {
+            let mut lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
+            for (g, group) in lanes.iter_mut().enumerate().take(N / 4) {
+                for (a, lane) in group.iter_mut().enumerate() {
+                    let c = |l: usize| inv.get(4 * g + l).map_or(R::ZERO, |v| v[a]);
+                    *lane = R::Lanes::from_array([c(0), c(1), c(2), c(3)]);
+                }
+            }
+            if let Some(found) = Bundle::new(o0, &lanes, N / 4)
+                .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
+            {
+                return found;
+            }
         }
     }
     // Pending nodes with the rays that entered them and the nearest of their entries.
@@ -650,62 +659,113 @@ where
     best
 }
 
-/// [`traverse_packet`] for float rays that share their origin and octant. A child is entered
-/// when the packet's first ray enters it; otherwise an interval test over the packet's
-/// reciprocal directions rules it out for all rays at once, or the other rays are tried one
-/// by one until one enters it. Entered nodes are walked by the whole packet, so most nodes
-/// cost one box test instead of one per ray; a ray that meets a leaf's triangles without
-/// entering its box misses them or finds a real hit, so every ray still ends with its own
-/// closest hit.
+/// Up to sixteen float rays from one origin in one octant, in groups of four: what the
+/// coherent walk ([`traverse_bundle`]) needs of them, worked out once for the packet, laid
+/// out so that one box is tested against a group's four rays at a time.
+#[derive(Clone, Copy, Debug)]
+pub struct Bundle<R> {
+    origin: [R; 3],
+    neg: [bool; 3],
+    groups: usize,
+    /// Reciprocal directions per group, per axis, one lane per ray.
+    inv: [[[R; 4]; 3]; 4],
+    /// The far planes' reciprocals ([`Real::far_inverse`]), laid out as `inv`.
+    inv_far: [[[R; 4]; 3]; 4],
+    /// The reciprocals' least and greatest per axis over every ray.
+    lo: [R; 3],
+    hi: [R; 3],
+}
+
+impl<R: Real> Bundle<R> {
+    /// The bundle of `groups` (1 to 4) groups of four rays from `origin` with the reciprocal
+    /// directions `inv[g][axis]` (one lane per ray, as [`crate::shape::inverse_direction`]
+    /// gives them). `None` for a float type unless every ray has the first ray's octant,
+    /// and always for fixed point, whose walks widen boxes by the ray instead.
+    // Forced inline on desktop targets: called, the bundle (400 bytes) comes back through a
+    // copy in memory, and the call was a tenth of the coherent walk (callgrind).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub fn new(origin: [R; 3], inv: &[[R::Lanes; 3]; 4], groups: usize) -> Option<Self> {
+        if R::PRESCALE_LENGTHS || groups == 0 || groups > 4 {
+            return None;
+        }
+        let widen = R::EPSILON * R::from_i32(4);
+        let zero = R::Lanes::splat(R::ZERO);
+        let neg = inv[0].map(|v| v.to_array()[0] < R::ZERO);
+        let (mut lo, mut hi) = (inv[0], inv[0]);
+        let mut b = Bundle {
+            origin,
+            neg,
+            groups,
+            inv: [[[R::ZERO; 4]; 3]; 4],
+            inv_far: [[[R::ZERO; 4]; 3]; 4],
+            lo: [R::ZERO; 3],
+            hi: [R::ZERO; 3],
+        };
+        for (g, lanes) in inv.iter().enumerate().take(groups) {
+            for a in 0..3 {
+                let v = lanes[a];
+                let below = v.lt(zero);
+                if R::Lanes::bits(below) != if neg[a] { 0xF } else { 0 } {
+                    return None;
+                }
+                // Lane-wise least and greatest: exact, as no reciprocal is NaN.
+                lo[a] = R::Lanes::select(v.lt(lo[a]), v, lo[a]);
+                hi[a] = R::Lanes::select(hi[a].lt(v), v, hi[a]);
+                b.inv[g][a] = v.to_array();
+                b.inv_far[g][a] = R::far_inverse4(v, widen).to_array();
+            }
+        }
+        for a in 0..3 {
+            let (l, h) = (lo[a].to_array(), hi[a].to_array());
+            b.lo[a] = l[0].min_fast(l[1]).min_fast(l[2].min_fast(l[3]));
+            b.hi[a] = h[0].max_fast(h[1]).max_fast(h[2].max_fast(h[3]));
+        }
+        Some(b)
+    }
+}
+
+/// [`traverse_packet`] for a [`Bundle`] of `N` = 4 × its groups rays, all taking part; `None`
+/// where `N` is not that. A child is entered when the bundle's first ray enters it;
+/// otherwise an interval test over the reciprocal directions rules it out for all rays at
+/// once, or the groups are tried in turn until a ray of one enters it. Entered nodes are
+/// walked by the whole bundle, so most nodes cost one box test instead of one per ray; a ray
+/// that meets a leaf's triangles without entering its box misses them or finds a real hit,
+/// so every ray still ends with its own closest hit.
 ///
 /// The interval bounds are conservative bit for bit: for a fixed numerator the rounded
 /// product `fl(d x)` is monotone in `x`, and so is the widened far distance, so the bounds
 /// at the interval's ends enclose every ray's own slab distances.
-#[allow(clippy::too_many_arguments)]
 #[inline]
-fn traverse_shared<R: Real, T: Copy, const N: usize, F>(
+pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
-    o: &[[R; 3]; N],
-    inv: &[[R; 3]; N],
-    neg: &[bool; 3],
+    bundle: &Bundle<R>,
     t_max: [R; N],
-    active: u32,
     mut test: F,
-) -> [Option<T>; N]
+) -> Option<[Option<T>; N]>
 where
     F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
 {
+    if N != 4 * bundle.groups {
+        return None;
+    }
+    let Bundle {
+        origin,
+        neg,
+        lo,
+        hi,
+        ..
+    } = *bundle;
+    let (inv4, inv_far4) = (&bundle.inv, &bundle.inv_far);
     let widen = R::EPSILON * R::from_i32(4);
+    let active = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
     let mut best: [Option<T>; N] = [None; N];
     let mut t_best = t_max;
-    let r0 = active.trailing_zeros() as usize;
-    let origin = o[r0 % N];
-    // Each ray's far reciprocals once, not at each of its box tests.
-    let mut inv_far = [[R::ZERO; 3]; N];
-    for (f, i) in inv_far.iter_mut().zip(inv) {
-        *f = i.map(|c| R::far_inverse(c, widen));
-    }
-    // The packet's reciprocal directions per axis, as an interval (one sign per axis).
-    let mut lo = inv[r0 % N];
-    let mut hi = lo;
-    for (i, d) in inv.iter().enumerate() {
-        if active & (1 << i) != 0 {
-            for a in 0..3 {
-                lo[a] = lo[a].min_fast(d[a]);
-                hi[a] = hi[a].max_fast(d[a]);
-            }
-        }
-    }
-    let far_limit = |t_best: &[R; N]| {
-        let mut m = R::ZERO;
-        for (i, &t) in t_best.iter().enumerate() {
-            if active & (1 << i) != 0 {
-                m = m.max_fast(t);
-            }
-        }
-        m
-    };
+    // The first ray's reciprocals, as its own slab test takes them.
+    let inv0 = [inv4[0][0][0], inv4[0][1][0], inv4[0][2][0]];
+    let inv_far0 = [inv_far4[0][0][0], inv_far4[0][1][0], inv_far4[0][2][0]];
+    let far_limit = |t_best: &[R; N]| t_best.iter().fold(R::ZERO, |m, &t| m.max_fast(t));
     let mut stack = [(0u32, R::ZERO); STACK];
     let mut top = 0usize;
     let mut current = 0u32;
@@ -714,31 +774,36 @@ where
     let mut limit = far_limit(&t_best);
     loop {
         if let Some(node) = nodes.get(current as usize) {
-            let (near, far) = planes(node, *neg);
+            let (near, far) = planes(node, neg);
             // The interval test: lower bounds of entry, and the children some ray may enter.
             let (enter, maybe) = R::interval4(near, far, origin, lo, hi, limit, widen);
             let mut entered = 0u8;
             if maybe != 0 {
-                let (_, m0) = R::slab4_grown(
-                    near,
-                    far,
-                    o[r0 % N],
-                    inv[r0 % N],
-                    inv_far[r0 % N],
-                    t_best[r0 % N],
-                    widen,
-                );
+                let (_, m0) = R::slab4_grown(near, far, origin, inv0, inv_far0, t_best[0], widen);
                 entered = m0 & maybe;
                 let mut pending = maybe & !entered;
-                let mut i = r0 + 1;
-                while pending != 0 && i < N {
-                    if active & (1 << i) != 0 {
-                        let (_, m) =
-                            R::slab4_grown(near, far, o[i], inv[i], inv_far[i], t_best[i], widen);
-                        entered |= m & pending;
-                        pending &= !m;
+                // Each box left, against the groups in turn until some ray enters it: a box
+                // no ray enters costs N / 4 tests rather than N.
+                while pending != 0 {
+                    let k = pending.trailing_zeros() as usize & 3;
+                    pending &= pending - 1;
+                    let dn = [
+                        near[0][k] - origin[0],
+                        near[1][k] - origin[1],
+                        near[2][k] - origin[2],
+                    ];
+                    let df = [
+                        far[0][k] - origin[0],
+                        far[1][k] - origin[1],
+                        far[2][k] - origin[2],
+                    ];
+                    for ((t, i), f) in t_best.chunks_exact(4).zip(inv4).zip(inv_far4) {
+                        let &[t0, t1, t2, t3] = t else { break };
+                        if R::slab_rays4(dn, df, i, f, [t0, t1, t2, t3], widen) != 0 {
+                            entered |= 1 << k;
+                            break;
+                        }
                     }
-                    i += 1;
                 }
             }
             // Near to far by the interval's entry bound.
@@ -787,7 +852,7 @@ where
             None => break,
         }
     }
-    best
+    Some(best)
 }
 
 #[cfg(test)]
