@@ -290,8 +290,7 @@ pub trait Real:
         t_max: [Self; 4],
         widen: Self,
     ) -> u8 {
-        let _ = inv_far;
-        slab_rays4_generic(dn, df, inv, t_max, widen)
+        slab_rays4_float(dn, df, inv, inv_far, t_max, widen)
     }
 
     /// [`Real::slab4`] for a bundle of rays from one origin whose reciprocal directions lie
@@ -879,7 +878,7 @@ fn slab_rays4_f32(
     t0.cmple(t1).bitmask() as u8
 }
 
-/// [`Real::slab_rays4`] for `f64`: [`slab_rays4_generic`], for the macro's list.
+/// [`Real::slab_rays4`] for the types without a SIMD path: [`slab_rays4_generic`].
 #[inline]
 fn slab_rays4_float<R: Real>(
     dn: [R; 3],
@@ -892,7 +891,10 @@ fn slab_rays4_float<R: Real>(
     slab_rays4_generic(dn, df, inv, t_max, widen)
 }
 
-/// [`Real::slab_rays4`]'s lane-by-lane body: [`slab4_generic`] for one box and four rays.
+/// [`Real::slab_rays4`]'s lane-by-lane body: [`slab4_generic`] itself, ray by ray, with the
+/// box in its first lane and the others empty (min above max, one axis each). The offsets
+/// stand for the planes with the origin at zero: `x - 0` is `x` in every type, so the bits
+/// are the ones the walk's own `slab4_grown` gives.
 #[inline]
 fn slab_rays4_generic<R: Real>(
     dn: [R; 3],
@@ -901,30 +903,20 @@ fn slab_rays4_generic<R: Real>(
     t_max: [R; 4],
     widen: R,
 ) -> u8 {
+    let near = dn.map(|v| [v, R::MAX, R::MAX, R::MAX]);
+    let far = df.map(|v| [v, R::LOWEST, R::LOWEST, R::LOWEST]);
     let mut mask = 0u8;
     for (l, &t_max) in t_max.iter().enumerate() {
-        let (mut lo, mut hi) = (R::ZERO, t_max);
-        let mut met = true;
-        for axis in 0..3 {
-            let i = inv[axis][l];
-            let tn = dn[axis] * i;
-            let tf = df[axis] * i;
-            let a = tf.abs();
-            let slack = if R::PRESCALE_LENGTHS {
-                (R::from_i32(4) + (a + a)) * (i.abs() * R::BOX_SLACK)
-            } else {
-                R::ZERO
-            };
-            lo = lo.max_fast(tn - slack);
-            hi = hi.min_fast(tf + a.times_widen(widen) + slack);
-            if !(lo <= hi) {
-                met = false;
-                break;
-            }
-        }
-        if met {
-            mask |= 1 << l;
-        }
+        let inv = [inv[0][l], inv[1][l], inv[2][l]];
+        let (_, m) = slab4_generic(
+            [&near[0], &near[1], &near[2]],
+            [&far[0], &far[1], &far[2]],
+            [R::ZERO; 3],
+            inv,
+            t_max,
+            widen,
+        );
+        mask |= (m & 1) << l;
     }
     mask
 }
