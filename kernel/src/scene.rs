@@ -1131,17 +1131,23 @@ impl<'a, R: Real> Scene<'a, R> {
             if i as usize == from {
                 continue;
             }
-            let Some(o) = self.objects.get(i as usize) else {
-                continue;
-            };
             // The unbounded objects are planes: their own test, without the shape dispatch
-            // (desktop targets; the web modules keep one copy, for size).
-            let found = match &o.shape {
-                Shape::Plane(p) if wide::FLAT_LIMIT > 0 => {
-                    o.nearest_with(self.meshes, origin, direction, t_max, Some(p))
-                }
-                _ => o.nearest_on(self.meshes, origin, direction, t_max),
+            // (desktop targets; the web modules keep the one call, for size).
+            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+            let found = match self.objects.get(i as usize) {
+                Some(o) => match &o.shape {
+                    Shape::Plane(p) => {
+                        o.nearest_with(self.meshes, origin, direction, t_max, Some(p))
+                    }
+                    _ => o.nearest_on(self.meshes, origin, direction, t_max),
+                },
+                None => continue,
             };
+            #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+            let found = self
+                .objects
+                .get(i as usize)
+                .and_then(|o| o.nearest_on(self.meshes, origin, direction, t_max));
             if let Some((t, c)) = found {
                 t_max = t;
                 best = Some((t, c, i as usize));
