@@ -559,6 +559,25 @@ where
     let mut t_best = t_max;
     let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
     let active = active & all;
+    // Float rays from one origin in one octant (primary rays), whole groups of four all
+    // taking part: the cheaper walk, its lanes read straight from the rays.
+    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 && active == all {
+        let o0 = origins[0];
+        if origins.iter().all(|oi| *oi == o0) {
+            let mut lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
+            for (group, four) in lanes.iter_mut().zip(inv_dirs.chunks_exact(4)) {
+                let c = |l: usize, a: usize| four.get(l).map_or(R::ZERO, |v| v.axis(a));
+                for (a, lane) in group.iter_mut().enumerate() {
+                    *lane = R::Lanes::from_array([c(0, a), c(1, a), c(2, a), c(3, a)]);
+                }
+            }
+            if let Some(found) = Bundle::new([o0.x, o0.y, o0.z], &lanes, N / 4)
+                .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
+            {
+                return found;
+            }
+        }
+    }
     let mut o = [[R::ZERO; 3]; N];
     let mut inv = [[R::ZERO; 3]; N];
     let mut neg = [[false; 3]; N];
@@ -570,25 +589,6 @@ where
             inv[i][1] < R::ZERO,
             inv[i][2] < R::ZERO,
         ];
-    }
-    // Float rays from one origin in one octant (primary rays), whole groups of four all
-    // taking part: the cheaper walk.
-    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 && active == all {
-        let o0 = o[0];
-        if o.iter().all(|oi| *oi == o0) {
-            let mut lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
-            for (g, group) in lanes.iter_mut().enumerate().take(N / 4) {
-                for (a, lane) in group.iter_mut().enumerate() {
-                    let c = |l: usize| inv.get(4 * g + l).map_or(R::ZERO, |v| v[a]);
-                    *lane = R::Lanes::from_array([c(0), c(1), c(2), c(3)]);
-                }
-            }
-            if let Some(found) = Bundle::new(o0, &lanes, N / 4)
-                .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
-            {
-                return found;
-            }
-        }
     }
     // Pending nodes with the rays that entered them and the nearest of their entries.
     let mut stack = [(0u32, 0u32, R::ZERO); STACK];

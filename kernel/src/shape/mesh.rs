@@ -6,7 +6,7 @@ use crate::accel::bvh::{self, BvhNode};
 use crate::accel::wide::{self, Bvh4Node};
 use crate::error::Error;
 use crate::ray::{detail, Hit, Ray};
-use crate::real::Real;
+use crate::real::{Lanes4, Real};
 use crate::vec::Vec3;
 
 /// One triangle: three vertex indices (shared by position, normal and UV arrays) and a
@@ -123,6 +123,67 @@ impl Perm {
             Perm::Yxz => (v.y, v.x, v.z),
         }
     }
+}
+
+impl Perm {
+    /// [`Perm::apply`] on three values of any kind (the lanes of four directions).
+    #[inline]
+    fn apply3<T>(self, x: T, y: T, z: T) -> (T, T, T) {
+        match self {
+            Perm::Yzx => (y, z, x),
+            Perm::Zyx => (z, y, x),
+            Perm::Zxy => (z, x, y),
+            Perm::Xzy => (x, z, y),
+            Perm::Xyz => (x, y, z),
+            Perm::Yxz => (y, x, z),
+        }
+    }
+}
+
+/// The shears of four rays as one [`Shear4`] when each of them takes `perm`, `None` when one
+/// takes another: in each lane the bits [`Shear::new`] gives that ray, worked out four rays
+/// at a time ([`Lanes4`]: the same comparisons of the same magnitudes, the same divisions).
+#[inline]
+fn shear4<R: Real>(perm: Perm, rays: &[Ray<R>; 4]) -> Option<Shear4<R>> {
+    let lanes = |f: fn(&Ray<R>) -> R| R::Lanes::from_array(rays.each_ref().map(f));
+    let (dx, dy, dz) = (
+        lanes(|r| r.direction.x),
+        lanes(|r| r.direction.y),
+        lanes(|r| r.direction.z),
+    );
+    let zero = R::Lanes::splat(R::ZERO);
+    // |v| as a value: -v where v < 0 (a zero of either sign compares as zero).
+    let abs = |v: R::Lanes| R::Lanes::select(v.lt(zero), zero - v, v);
+    let (ax, ay, az) = (abs(dx), abs(dy), abs(dz));
+    // Vec3::max_abs_axis, lane by lane.
+    let x_major = ay.le(ax) & az.le(ax);
+    let y_major = !x_major & az.le(ay);
+    let z_major = !x_major & !y_major;
+    let negative = (x_major & dx.lt(zero)) | (y_major & dy.lt(zero)) | (z_major & dz.lt(zero));
+    let (major, below) = match perm {
+        Perm::Yzx => (x_major, false),
+        Perm::Zyx => (x_major, true),
+        Perm::Zxy => (y_major, false),
+        Perm::Xzy => (y_major, true),
+        Perm::Xyz => (z_major, false),
+        Perm::Yxz => (z_major, true),
+    };
+    let all = |m| R::Lanes::bits(m) & 0xF == 0xF;
+    if !(all(major) && all(if below { negative } else { !negative })) {
+        return None;
+    }
+    let (px, py, pz) = perm.apply3(dx, dy, dz);
+    let o = |l: usize| perm.apply(rays[l].origin);
+    let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
+    Some(Shear4 {
+        perm,
+        sx: (px / pz).to_array(),
+        sy: (py / pz).to_array(),
+        sz: (R::Lanes::splat(R::ONE) / pz).to_array(),
+        ox: [o0.0, o1.0, o2.0, o3.0],
+        oy: [o0.1, o1.1, o2.1, o3.1],
+        oz: [o0.2, o1.2, o2.2, o3.2],
+    })
 }
 
 impl<R: Real> Shear<R> {
@@ -317,30 +378,22 @@ impl<'a, R: Real> Mesh<'a, R> {
         // Filled by plain loops: `array::from_fn` over these structs left a call per element
         // and a copy through memory that stalled store-to-load forwarding (perf annotate:
         // a fifth of the packet walk).
-        let mut shears = [Shear {
-            perm: Perm::Xyz,
-            sx: R::ZERO,
-            sy: R::ZERO,
-            sz: R::ZERO,
-        }; N];
         let mut origins = [Vec3::ZERO; N];
         let mut inv = [Vec3::ZERO; N];
         let mut t_max = [R::ZERO; N];
         for (i, r) in rays.iter().enumerate() {
-            shears[i] = Shear::new(r.direction);
             origins[i] = r.origin;
             inv[i] = inverse_direction(r.direction);
             t_max[i] = r.t_max;
         }
-        // Groups of four rays that share a permutation take the four-lane test; when every
-        // ray also shares the origin (primary rays), each triangle's corners are taken
-        // relative to it once rather than once per group.
-        let perm = shears[0].perm;
+        // Groups of four rays that share a permutation take the four-lane test, their shears
+        // worked out four at a time; when every ray also shares the origin (primary rays),
+        // each triangle's corners are taken relative to it once rather than once per group.
+        let perm = rays
+            .first()
+            .map_or(Perm::Xyz, |r| Shear::new(r.direction).perm);
         let origin = origins[0];
         let same_origin = origins.iter().all(|o| *o == origin);
-        // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
-        let shared = N % 4 == 0 && N <= 32 && shears.iter().all(|s| s.perm == perm);
-        // Only the first N / 4 groups are used, and only when the permutation is shared.
         let z = [R::ZERO; 4];
         let mut groups = [Shear4 {
             perm,
@@ -351,22 +404,29 @@ impl<'a, R: Real> Mesh<'a, R> {
             oy: z,
             oz: z,
         }; 8];
+        // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
+        let mut shared = N % 4 == 0 && N <= 32;
         if shared {
-            // Each lane array is assembled whole and stored once: lanes written one by one
-            // and read back as a vector by the four-lane test would stall forwarding.
-            for (g, group) in groups.iter_mut().enumerate().take(N / 4) {
-                let s = |l: usize| shears[4 * g + l];
-                let o = |l: usize| perm.apply(origins[4 * g + l]);
-                let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
-                *group = Shear4 {
-                    perm,
-                    sx: [s(0).sx, s(1).sx, s(2).sx, s(3).sx],
-                    sy: [s(0).sy, s(1).sy, s(2).sy, s(3).sy],
-                    sz: [s(0).sz, s(1).sz, s(2).sz, s(3).sz],
-                    ox: [o0.0, o1.0, o2.0, o3.0],
-                    oy: [o0.1, o1.1, o2.1, o3.1],
-                    oz: [o0.2, o1.2, o2.2, o3.2],
-                };
+            for (group, four) in groups.iter_mut().zip(rays.chunks_exact(4)) {
+                match four.try_into().ok().and_then(|four| shear4(perm, four)) {
+                    Some(s) => *group = s,
+                    None => {
+                        shared = false;
+                        break;
+                    }
+                }
+            }
+        }
+        // The ray-by-ray test's shears, only where some group does not share the permutation.
+        let mut shears = [Shear {
+            perm: Perm::Xyz,
+            sx: R::ZERO,
+            sy: R::ZERO,
+            sz: R::ZERO,
+        }; N];
+        if !shared {
+            for (s, r) in shears.iter_mut().zip(rays) {
+                *s = Shear::new(r.direction);
             }
         }
         wide::traverse_packet(
@@ -646,6 +706,49 @@ mod tests {
                         }
                     }
                     assert!(hits > rays_total / 2, "{hits} of {rays_total}");
+                }
+
+                /// Four rays' shears worked out together are each ray's own, bit for bit, and
+                /// come only when all four take the first one's permutation; the directions
+                /// include ties between axes and zeros of both signs, where the permutation's
+                /// choice is decided by the order of the comparisons.
+                #[test]
+                fn four_shears_at_once_are_each_rays_own() {
+                    let mut rng = crate::shape::test_support::Rng(0x5EED_0404);
+                    let pick = |rng: &mut crate::shape::test_support::Rng| {
+                        let v = [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 0.3];
+                        let k = (rng.next_f64() * 9.0) as usize;
+                        v.get(k).map_or_else(|| rng.range(-1.0, 1.0), |&v| v)
+                    };
+                    let (mut some, mut none) = (0, 0);
+                    for _ in 0..if cfg!(miri) { 200 } else { 20_000 } {
+                        let rays: [Ray<R>; 4] = core::array::from_fn(|_| {
+                            let d =
+                                Vec3::<R>::from_f64(pick(&mut rng), pick(&mut rng), pick(&mut rng));
+                            Ray::new(Vec3::from_f64(0.1, -0.2, 0.3), d)
+                        });
+                        let each = rays.each_ref().map(|r| Shear::new(r.direction));
+                        let perm = each[0].perm;
+                        match shear4(perm, &rays) {
+                            Some(s) => {
+                                some += 1;
+                                assert!(each.iter().all(|e| e.perm == perm), "{rays:?}");
+                                for (l, e) in each.iter().enumerate() {
+                                    let bits = |v: R| v.to_f64().to_bits();
+                                    assert_eq!(bits(s.sx[l]), bits(e.sx), "{rays:?}");
+                                    assert_eq!(bits(s.sy[l]), bits(e.sy), "{rays:?}");
+                                    assert_eq!(bits(s.sz[l]), bits(e.sz), "{rays:?}");
+                                    let o = perm.apply(rays[l].origin);
+                                    assert_eq!((s.ox[l], s.oy[l], s.oz[l]), o);
+                                }
+                            }
+                            None => {
+                                none += 1;
+                                assert!(each.iter().any(|e| e.perm != perm), "{rays:?}");
+                            }
+                        }
+                    }
+                    assert!(some > 100 && none > 100, "{some} {none}");
                 }
 
                 #[test]
