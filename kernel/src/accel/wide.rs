@@ -530,6 +530,39 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     Ok(best)
 }
 
+/// [`traverse_packet`] for `N` rays from one `origin`, all taking part, whose reciprocal
+/// directions the caller has laid out by group: `inv[g][axis]`, lane `l` for ray `4 g + l`,
+/// as [`crate::shape::inverse_direction`] gives them. The bundle walk takes them as they are;
+/// where it does not apply, the general walk reads each ray's back from the lanes.
+#[inline]
+pub fn traverse_packet_lanes<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv: &[[R::Lanes; 3]; 4],
+    t_max: [R; N],
+    mut test: F,
+) -> [Option<T>; N]
+where
+    F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
+{
+    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 {
+        if let Some(found) = Bundle::new([origin.x, origin.y, origin.z], inv, N / 4)
+            .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
+        {
+            return found;
+        }
+    }
+    let mut inv_dirs = [Vec3::ZERO; N];
+    for (i, v) in inv_dirs.iter_mut().enumerate() {
+        if let Some(lanes) = inv.get(i / 4) {
+            let [x, y, z] = lanes.map(|a| a.to_array()[i % 4]);
+            *v = Vec3::new(x, y, z);
+        }
+    }
+    traverse_packet(nodes, order, &[origin; N], &inv_dirs, t_max, u32::MAX, test)
+}
+
 /// Visits the leaves that any of `N` rays may reach, as one walk: the coherent path for
 /// primary rays. Each node's four boxes are tested against every ray still in the walk below
 /// it (the `N` slab tests are independent, so they overlap in the pipeline where a single ray

@@ -144,13 +144,11 @@ impl Perm {
 /// takes another: in each lane the bits [`Shear::new`] gives that ray, worked out four rays
 /// at a time ([`Lanes4`]: the same comparisons of the same magnitudes, the same divisions).
 #[inline]
-fn shear4<R: Real>(perm: Perm, rays: &[Ray<R>; 4]) -> Option<Shear4<R>> {
-    let lanes = |f: fn(&Ray<R>) -> R| R::Lanes::from_array(rays.each_ref().map(f));
-    let (dx, dy, dz) = (
-        lanes(|r| r.direction.x),
-        lanes(|r| r.direction.y),
-        lanes(|r| r.direction.z),
-    );
+fn shear4<R: Real>(
+    perm: Perm,
+    rays: &[Ray<R>; 4],
+    [dx, dy, dz]: [R::Lanes; 3],
+) -> Option<Shear4<R>> {
     let zero = R::Lanes::splat(R::ZERO);
     // |v| as a value: -v where v < 0 (a zero of either sign compares as zero).
     let abs = |v: R::Lanes| R::Lanes::select(v.lt(zero), zero - v, v);
@@ -183,6 +181,33 @@ fn shear4<R: Real>(perm: Perm, rays: &[Ray<R>; 4]) -> Option<Shear4<R>> {
         ox: [o0.0, o1.0, o2.0, o3.0],
         oy: [o0.1, o1.1, o2.1, o3.1],
         oz: [o0.2, o1.2, o2.2, o3.2],
+    })
+}
+
+/// The directions of four rays, one lane per ray, per axis.
+#[inline]
+fn direction_lanes<R: Real>(rays: &[Ray<R>; 4]) -> [R::Lanes; 3] {
+    let lanes = |f: fn(&Ray<R>) -> R| R::Lanes::from_array(rays.each_ref().map(f));
+    [
+        lanes(|r| r.direction.x),
+        lanes(|r| r.direction.y),
+        lanes(|r| r.direction.z),
+    ]
+}
+
+/// [`inverse_direction`] of four directions given by lane: in each lane its bits for that
+/// direction (the greatest value where a component is zero, the reciprocal elsewhere).
+#[inline]
+fn inverse_lanes<R: Real>(d: [R::Lanes; 3]) -> [R::Lanes; 3] {
+    let (zero, one) = (R::Lanes::splat(R::ZERO), R::Lanes::splat(R::ONE));
+    d.map(|v| {
+        let at_zero = v.eq(zero);
+        // Divided by one, not zero, where the lane is replaced anyway.
+        R::Lanes::select(
+            at_zero,
+            R::Lanes::splat(R::MAX),
+            one / R::Lanes::select(at_zero, one, v),
+        )
     })
 }
 
@@ -379,11 +404,9 @@ impl<'a, R: Real> Mesh<'a, R> {
         // and a copy through memory that stalled store-to-load forwarding (perf annotate:
         // a fifth of the packet walk).
         let mut origins = [Vec3::ZERO; N];
-        let mut inv = [Vec3::ZERO; N];
         let mut t_max = [R::ZERO; N];
         for (i, r) in rays.iter().enumerate() {
             origins[i] = r.origin;
-            inv[i] = inverse_direction(r.direction);
             t_max[i] = r.t_max;
         }
         // Groups of four rays that share a permutation take the four-lane test, their shears
@@ -404,17 +427,36 @@ impl<'a, R: Real> Mesh<'a, R> {
             oy: z,
             oz: z,
         }; 8];
+        // The first four groups' reciprocal directions, by lane, for the bundle walk.
+        let mut inv_lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
         // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
         let mut shared = N % 4 == 0 && N <= 32;
         if shared {
-            for (group, four) in groups.iter_mut().zip(rays.chunks_exact(4)) {
-                match four.try_into().ok().and_then(|four| shear4(perm, four)) {
+            for (g, (group, four)) in groups.iter_mut().zip(rays.chunks_exact(4)).enumerate() {
+                let Ok(four) = four.try_into() else {
+                    shared = false;
+                    break;
+                };
+                let d = direction_lanes(four);
+                match shear4(perm, four, d) {
                     Some(s) => *group = s,
                     None => {
                         shared = false;
                         break;
                     }
                 }
+                if let Some(lanes) = inv_lanes.get_mut(g) {
+                    *lanes = inverse_lanes::<R>(d);
+                }
+            }
+        }
+        // One origin, whole groups of four sharing the permutation: the walk takes the
+        // reciprocals as lanes. Otherwise each ray's own.
+        let by_lanes = shared && same_origin && N <= 16;
+        let mut inv = [Vec3::ZERO; N];
+        if !by_lanes {
+            for (v, r) in inv.iter_mut().zip(rays) {
+                *v = inverse_direction(r.direction);
             }
         }
         // The ray-by-ray test's shears, only where some group does not share the permutation.
@@ -429,58 +471,61 @@ impl<'a, R: Real> Mesh<'a, R> {
                 *s = Shear::new(r.direction);
             }
         }
-        wide::traverse_packet(
-            self.nodes,
-            self.order,
-            &origins,
-            &inv,
-            t_max,
-            u32::MAX,
-            |prim, mask, t_best, best| {
-                let Some(p) = self
-                    .triangles
-                    .get(prim as usize)
-                    .and_then(|t| self.corners(t))
-                else {
-                    return;
-                };
-                if shared {
-                    let rel = p.map(|c| {
-                        let (x, y, z) = perm.apply(c - origin);
-                        [x, y, z]
-                    });
-                    for (g, group) in groups.iter().enumerate().take(N / 4) {
-                        let lanes = (mask >> (4 * g)) & 0xF;
-                        if lanes == 0 {
-                            continue;
-                        }
-                        let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
-                        let found = if same_origin {
-                            R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
-                        } else {
-                            intersect_triangle4(group, p, t_max)
-                        };
-                        for (l, t) in found.into_iter().enumerate() {
-                            if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
-                                t_best[4 * g + l] = t;
-                                best[4 * g + l] = Some((t, prim));
-                            }
-                        }
+        let test = |prim, mask: u32, t_best: &mut [R; N], best: &mut [Option<(R, u32)>; N]| {
+            let Some(p) = self
+                .triangles
+                .get(prim as usize)
+                .and_then(|t| self.corners(t))
+            else {
+                return;
+            };
+            if shared {
+                let rel = p.map(|c| {
+                    let (x, y, z) = perm.apply(c - origin);
+                    [x, y, z]
+                });
+                for (g, group) in groups.iter().enumerate().take(N / 4) {
+                    let lanes = (mask >> (4 * g)) & 0xF;
+                    if lanes == 0 {
+                        continue;
                     }
-                    return;
-                }
-                for i in 0..N {
-                    if mask & (1 << i) != 0 {
-                        if let Some((t, _)) =
-                            intersect_triangle(&shears[i], origins[i], p, t_best[i])
-                        {
-                            t_best[i] = t;
-                            best[i] = Some((t, prim));
+                    let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
+                    let found = if same_origin {
+                        R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
+                    } else {
+                        intersect_triangle4(group, p, t_max)
+                    };
+                    for (l, t) in found.into_iter().enumerate() {
+                        if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
+                            t_best[4 * g + l] = t;
+                            best[4 * g + l] = Some((t, prim));
                         }
                     }
                 }
-            },
-        )
+                return;
+            }
+            for i in 0..N {
+                if mask & (1 << i) != 0 {
+                    if let Some((t, _)) = intersect_triangle(&shears[i], origins[i], p, t_best[i]) {
+                        t_best[i] = t;
+                        best[i] = Some((t, prim));
+                    }
+                }
+            }
+        };
+        if by_lanes {
+            wide::traverse_packet_lanes(self.nodes, self.order, origin, &inv_lanes, t_max, test)
+        } else {
+            wide::traverse_packet(
+                self.nodes,
+                self.order,
+                &origins,
+                &inv,
+                t_max,
+                u32::MAX,
+                test,
+            )
+        }
     }
 
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
@@ -646,7 +691,8 @@ mod tests {
                     // packets of 16 neighbouring rays from one eye (the relative four-lane
                     // test) or from eyes spread along x (the four-lane test with origins), and
                     // by packets whose rays point every way (no shared permutation: the
-                    // one-ray fallback inside the packet).
+                    // one-ray fallback inside the packet). The packets at x = 4 fan out across
+                    // the plane x = 0: one permutation, two octants (no bundle walk).
                     const G: usize = 12;
                     let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
                         let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
@@ -683,8 +729,9 @@ mod tests {
                                 rng.unit::<R>()
                             } else {
                                 let (x, y) = ((packet % 8) as f64, (packet / 8) as f64);
+                                let spread = if packet % 8 == 4 { 0.2 } else { 0.01 };
                                 let (u, v) = (
-                                    x * 0.2 + (k % 4) as f64 * 0.01,
+                                    x * 0.2 + ((k % 4) as f64 - 1.5) * spread,
                                     y * 0.15 + (k / 4) as f64 * 0.01,
                                 );
                                 (Vec3::from_f64(u - 0.8, -0.5 - v, -1.0))
@@ -709,7 +756,8 @@ mod tests {
                 }
 
                 /// Four rays' shears worked out together are each ray's own, bit for bit, and
-                /// come only when all four take the first one's permutation; the directions
+                /// come only when all four take the first one's permutation; so are their
+                /// reciprocal directions ([`inverse_lanes`]). The directions
                 /// include ties between axes and zeros of both signs, where the permutation's
                 /// choice is decided by the order of the comparisons.
                 #[test]
@@ -729,7 +777,15 @@ mod tests {
                         });
                         let each = rays.each_ref().map(|r| Shear::new(r.direction));
                         let perm = each[0].perm;
-                        match shear4(perm, &rays) {
+                        let inv = inverse_lanes::<R>(direction_lanes(&rays));
+                        for (l, r) in rays.iter().enumerate() {
+                            let want = inverse_direction(r.direction);
+                            for (a, lanes) in inv.iter().enumerate() {
+                                let got = lanes.to_array()[l].to_f64().to_bits();
+                                assert_eq!(got, want.axis(a).to_f64().to_bits(), "{r:?}");
+                            }
+                        }
+                        match shear4(perm, &rays, direction_lanes(&rays)) {
                             Some(s) => {
                                 some += 1;
                                 assert!(each.iter().all(|e| e.perm == perm), "{rays:?}");
