@@ -144,11 +144,24 @@ impl Perm {
 /// takes another: in each lane the bits [`Shear::new`] gives that ray, worked out four rays
 /// at a time ([`Lanes4`]: the same comparisons of the same magnitudes, the same divisions).
 #[inline]
-fn shear4<R: Real>(
-    perm: Perm,
-    rays: &[Ray<R>; 4],
-    [dx, dy, dz]: [R::Lanes; 3],
-) -> Option<Shear4<R>> {
+fn shear4<R: Real>(perm: Perm, rays: &[Ray<R>; 4], d: [R::Lanes; 3]) -> Option<Shear4<R>> {
+    let [sx, sy, sz] = shears4::<R>(perm, d)?;
+    let o = |l: usize| perm.apply(rays[l].origin);
+    let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
+    Some(Shear4 {
+        perm,
+        sx,
+        sy,
+        sz,
+        ox: [o0.0, o1.0, o2.0, o3.0],
+        oy: [o0.1, o1.1, o2.1, o3.1],
+        oz: [o0.2, o1.2, o2.2, o3.2],
+    })
+}
+
+/// [`shear4`]'s shears alone, lane by lane (`sx`, `sy`, `sz`), for rays that share an origin.
+#[inline]
+fn shears4<R: Real>(perm: Perm, [dx, dy, dz]: [R::Lanes; 3]) -> Option<[[R; 4]; 3]> {
     let zero = R::Lanes::splat(R::ZERO);
     // |v| as a value: -v where v < 0 (a zero of either sign compares as zero).
     let abs = |v: R::Lanes| R::Lanes::select(v.lt(zero), zero - v, v);
@@ -171,17 +184,11 @@ fn shear4<R: Real>(
         return None;
     }
     let (px, py, pz) = perm.apply3(dx, dy, dz);
-    let o = |l: usize| perm.apply(rays[l].origin);
-    let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
-    Some(Shear4 {
-        perm,
-        sx: (px / pz).to_array(),
-        sy: (py / pz).to_array(),
-        sz: (R::Lanes::splat(R::ONE) / pz).to_array(),
-        ox: [o0.0, o1.0, o2.0, o3.0],
-        oy: [o0.1, o1.1, o2.1, o3.1],
-        oz: [o0.2, o1.2, o2.2, o3.2],
-    })
+    Some([
+        (px / pz).to_array(),
+        (py / pz).to_array(),
+        (R::Lanes::splat(R::ONE) / pz).to_array(),
+    ])
 }
 
 /// The directions of four rays, one lane per ray, per axis.
@@ -400,18 +407,23 @@ impl<'a, R: Real> Mesh<'a, R> {
     /// result is the ray's own closest hit (two triangles at exactly the same distance, as on
     /// a shared edge, may be reported either way).
     pub fn closest_hits<const N: usize>(&self, rays: &[Ray<R>; N]) -> [Option<(R, u32)>; N] {
+        if let Some(found) = self.closest_hits_from_one_origin(rays) {
+            return found;
+        }
         // Filled by plain loops: `array::from_fn` over these structs left a call per element
         // and a copy through memory that stalled store-to-load forwarding (perf annotate:
         // a fifth of the packet walk).
         let mut origins = [Vec3::ZERO; N];
+        let mut inv = [Vec3::ZERO; N];
         let mut t_max = [R::ZERO; N];
         for (i, r) in rays.iter().enumerate() {
             origins[i] = r.origin;
+            inv[i] = inverse_direction(r.direction);
             t_max[i] = r.t_max;
         }
         // Groups of four rays that share a permutation take the four-lane test, their shears
-        // worked out four at a time; when every ray also shares the origin (primary rays),
-        // each triangle's corners are taken relative to it once rather than once per group.
+        // worked out four at a time; when every ray also shares the origin, each triangle's
+        // corners are taken relative to it once rather than once per group.
         let perm = rays
             .first()
             .map_or(Perm::Xyz, |r| Shear::new(r.direction).perm);
@@ -427,36 +439,21 @@ impl<'a, R: Real> Mesh<'a, R> {
             oy: z,
             oz: z,
         }; 8];
-        // The first four groups' reciprocal directions, by lane, for the bundle walk.
-        let mut inv_lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
         // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
         let mut shared = N % 4 == 0 && N <= 32;
         if shared {
-            for (g, (group, four)) in groups.iter_mut().zip(rays.chunks_exact(4)).enumerate() {
-                let Ok(four) = four.try_into() else {
-                    shared = false;
-                    break;
-                };
-                let d = direction_lanes(four);
-                match shear4(perm, four, d) {
+            for (group, four) in groups.iter_mut().zip(rays.chunks_exact(4)) {
+                match four
+                    .try_into()
+                    .ok()
+                    .and_then(|four| shear4(perm, four, direction_lanes(four)))
+                {
                     Some(s) => *group = s,
                     None => {
                         shared = false;
                         break;
                     }
                 }
-                if let Some(lanes) = inv_lanes.get_mut(g) {
-                    *lanes = inverse_lanes::<R>(d);
-                }
-            }
-        }
-        // One origin, whole groups of four sharing the permutation: the walk takes the
-        // reciprocals as lanes. Otherwise each ray's own.
-        let by_lanes = shared && same_origin && N <= 16;
-        let mut inv = [Vec3::ZERO; N];
-        if !by_lanes {
-            for (v, r) in inv.iter_mut().zip(rays) {
-                *v = inverse_direction(r.direction);
             }
         }
         // The ray-by-ray test's shears, only where some group does not share the permutation.
@@ -471,30 +468,111 @@ impl<'a, R: Real> Mesh<'a, R> {
                 *s = Shear::new(r.direction);
             }
         }
-        let test = |prim, mask: u32, t_best: &mut [R; N], best: &mut [Option<(R, u32)>; N]| {
-            let Some(p) = self
-                .triangles
-                .get(prim as usize)
-                .and_then(|t| self.corners(t))
-            else {
-                return;
-            };
-            if shared {
+        wide::traverse_packet(
+            self.nodes,
+            self.order,
+            &origins,
+            &inv,
+            t_max,
+            u32::MAX,
+            |prim, mask, t_best, best| {
+                let Some(p) = self
+                    .triangles
+                    .get(prim as usize)
+                    .and_then(|t| self.corners(t))
+                else {
+                    return;
+                };
+                if shared {
+                    let rel = p.map(|c| {
+                        let (x, y, z) = perm.apply(c - origin);
+                        [x, y, z]
+                    });
+                    for (g, group) in groups.iter().enumerate().take(N / 4) {
+                        let lanes = (mask >> (4 * g)) & 0xF;
+                        if lanes == 0 {
+                            continue;
+                        }
+                        let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
+                        let found = if same_origin {
+                            R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
+                        } else {
+                            intersect_triangle4(group, p, t_max)
+                        };
+                        for (l, t) in found.into_iter().enumerate() {
+                            if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
+                                t_best[4 * g + l] = t;
+                                best[4 * g + l] = Some((t, prim));
+                            }
+                        }
+                    }
+                    return;
+                }
+                for i in 0..N {
+                    if mask & (1 << i) != 0 {
+                        if let Some((t, _)) =
+                            intersect_triangle(&shears[i], origins[i], p, t_best[i])
+                        {
+                            t_best[i] = t;
+                            best[i] = Some((t, prim));
+                        }
+                    }
+                }
+            },
+        )
+    }
+
+    /// [`Mesh::closest_hits`] for primary rays: up to four whole groups of four from one
+    /// origin, each group sharing the first ray's permutation. Their shears and reciprocal
+    /// directions are worked out four rays at a time and handed to the walk as lanes
+    /// ([`wide::traverse_packet_lanes`]), and each triangle is tested relative to the origin
+    /// four rays at a time. `None` for any other packet, which takes the general set-up.
+    #[inline(always)]
+    fn closest_hits_from_one_origin<const N: usize>(
+        &self,
+        rays: &[Ray<R>; N],
+    ) -> Option<[Option<(R, u32)>; N]> {
+        let first = rays.first()?;
+        if !(N % 4 == 0 && N <= 16) || rays.iter().any(|r| r.origin != first.origin) {
+            return None;
+        }
+        let (origin, perm) = (first.origin, Shear::new(first.direction).perm);
+        let mut shears = [[[R::ZERO; 4]; 3]; 4];
+        let mut inv = [[R::Lanes::splat(R::ZERO); 3]; 4];
+        for ((s, v), four) in shears.iter_mut().zip(&mut inv).zip(rays.chunks_exact(4)) {
+            let d = direction_lanes(four.try_into().ok()?);
+            *s = shears4::<R>(perm, d)?;
+            *v = inverse_lanes::<R>(d);
+        }
+        let mut t_max = [R::ZERO; N];
+        for (t, r) in t_max.iter_mut().zip(rays) {
+            *t = r.t_max;
+        }
+        let found = wide::traverse_packet_lanes(
+            self.nodes,
+            self.order,
+            origin,
+            &inv,
+            t_max,
+            |prim, mask, t_best, best| {
+                let Some(p) = self
+                    .triangles
+                    .get(prim as usize)
+                    .and_then(|t| self.corners(t))
+                else {
+                    return;
+                };
                 let rel = p.map(|c| {
                     let (x, y, z) = perm.apply(c - origin);
                     [x, y, z]
                 });
-                for (g, group) in groups.iter().enumerate().take(N / 4) {
+                for (g, s) in shears.iter().enumerate().take(N / 4) {
                     let lanes = (mask >> (4 * g)) & 0xF;
                     if lanes == 0 {
                         continue;
                     }
                     let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
-                    let found = if same_origin {
-                        R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
-                    } else {
-                        intersect_triangle4(group, p, t_max)
-                    };
+                    let found = R::triangle4_relative(rel, *s, t_max);
                     for (l, t) in found.into_iter().enumerate() {
                         if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
                             t_best[4 * g + l] = t;
@@ -502,30 +580,9 @@ impl<'a, R: Real> Mesh<'a, R> {
                         }
                     }
                 }
-                return;
-            }
-            for i in 0..N {
-                if mask & (1 << i) != 0 {
-                    if let Some((t, _)) = intersect_triangle(&shears[i], origins[i], p, t_best[i]) {
-                        t_best[i] = t;
-                        best[i] = Some((t, prim));
-                    }
-                }
-            }
-        };
-        if by_lanes {
-            wide::traverse_packet_lanes(self.nodes, self.order, origin, &inv_lanes, t_max, test)
-        } else {
-            wide::traverse_packet(
-                self.nodes,
-                self.order,
-                &origins,
-                &inv,
-                t_max,
-                u32::MAX,
-                test,
-            )
-        }
+            },
+        );
+        Some(found)
     }
 
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
