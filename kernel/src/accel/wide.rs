@@ -769,7 +769,10 @@ impl<R: Real> Bundle<R> {
 /// The interval bounds are conservative bit for bit: for a fixed numerator the rounded
 /// product `fl(d x)` is monotone in `x`, and so is the widened far distance, so the bounds
 /// at the interval's ends enclose every ray's own slab distances.
-#[inline]
+// Forced inline on desktop targets, where two walks call it (a call per packet, 2 % of the
+// coherent path's instructions).
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
 pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
