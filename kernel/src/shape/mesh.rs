@@ -123,9 +123,7 @@ impl Perm {
             Perm::Yxz => (v.y, v.x, v.z),
         }
     }
-}
 
-impl Perm {
     /// [`Perm::apply`] on three values of any kind (the lanes of four directions).
     #[inline]
     fn apply3<T>(self, x: T, y: T, z: T) -> (T, T, T) {
@@ -189,6 +187,25 @@ fn shears4<R: Real>(perm: Perm, [dx, dy, dz]: [R::Lanes; 3]) -> Option<[[R; 4]; 
         (py / pz).to_array(),
         (R::Lanes::splat(R::ONE) / pz).to_array(),
     ])
+}
+
+/// Group `g`'s four-lane results `found`, for the lanes set in `lanes` (bit `l` for ray
+/// `4 g + l`), as those rays' nearest hits so far on triangle `prim`.
+#[inline(always)]
+fn take_group_hits<R: Real, const N: usize>(
+    g: usize,
+    lanes: u32,
+    found: [Option<R>; 4],
+    prim: u32,
+    t_best: &mut [R; N],
+    best: &mut [Option<(R, u32)>; N],
+) {
+    for (l, t) in found.into_iter().enumerate() {
+        if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
+            t_best[4 * g + l] = t;
+            best[4 * g + l] = Some((t, prim));
+        }
+    }
 }
 
 /// The directions of four rays, one lane per ray, per axis.
@@ -427,7 +444,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         let perm = rays
             .first()
             .map_or(Perm::Xyz, |r| Shear::new(r.direction).perm);
-        let origin = origins[0];
+        let origin = origins.first().copied().unwrap_or(Vec3::ZERO);
         let same_origin = origins.iter().all(|o| *o == origin);
         let z = [R::ZERO; 4];
         let mut groups = [Shear4 {
@@ -499,12 +516,7 @@ impl<'a, R: Real> Mesh<'a, R> {
                         } else {
                             intersect_triangle4(group, p, t_max)
                         };
-                        for (l, t) in found.into_iter().enumerate() {
-                            if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
-                                t_best[4 * g + l] = t;
-                                best[4 * g + l] = Some((t, prim));
-                            }
-                        }
+                        take_group_hits(g, lanes, found, prim, t_best, best);
                     }
                     return;
                 }
@@ -573,12 +585,7 @@ impl<'a, R: Real> Mesh<'a, R> {
                     }
                     let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
                     let found = R::triangle4_relative(rel, *s, t_max);
-                    for (l, t) in found.into_iter().enumerate() {
-                        if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
-                            t_best[4 * g + l] = t;
-                            best[4 * g + l] = Some((t, prim));
-                        }
-                    }
+                    take_group_hits(g, lanes, found, prim, t_best, best);
                 }
             },
         );
