@@ -189,6 +189,16 @@ fn shears4<R: Real>(perm: Perm, [dx, dy, dz]: [R::Lanes; 3]) -> Option<[[R; 4]; 
     ])
 }
 
+/// A triangle's corners relative to the rays' shared origin, permuted into ray space: the
+/// relative four-lane test's input ([`Real::triangle4_relative`]).
+#[inline(always)]
+fn relative_corners<R: Real>(p: [Vec3<R>; 3], perm: Perm, origin: Vec3<R>) -> [[R; 3]; 3] {
+    p.map(|c| {
+        let (x, y, z) = perm.apply(c - origin);
+        [x, y, z]
+    })
+}
+
 /// Group `g`'s four-lane results `found`, for the lanes set in `lanes` (bit `l` for ray
 /// `4 g + l`), as those rays' nearest hits so far on triangle `prim`.
 #[inline(always)]
@@ -404,6 +414,14 @@ impl<'a, R: Real> Mesh<'a, R> {
         self.triangles
     }
 
+    /// Triangle `prim`'s corners (`None` for an index or a vertex past the mesh).
+    #[inline(always)]
+    fn triangle_corners(&self, prim: u32) -> Option<[Vec3<R>; 3]> {
+        self.triangles
+            .get(prim as usize)
+            .and_then(|t| self.corners(t))
+    }
+
     fn corners(&self, t: &Triangle) -> Option<[Vec3<R>; 3]> {
         let get = |i: u32| self.positions.get(i as usize).copied();
         Some([
@@ -493,18 +511,11 @@ impl<'a, R: Real> Mesh<'a, R> {
             t_max,
             u32::MAX,
             |prim, mask, t_best, best| {
-                let Some(p) = self
-                    .triangles
-                    .get(prim as usize)
-                    .and_then(|t| self.corners(t))
-                else {
+                let Some(p) = self.triangle_corners(prim) else {
                     return;
                 };
                 if shared {
-                    let rel = p.map(|c| {
-                        let (x, y, z) = perm.apply(c - origin);
-                        [x, y, z]
-                    });
+                    let rel = relative_corners(p, perm, origin);
                     for (g, group) in groups.iter().enumerate().take(N / 4) {
                         let lanes = (mask >> (4 * g)) & 0xF;
                         if lanes == 0 {
@@ -567,17 +578,10 @@ impl<'a, R: Real> Mesh<'a, R> {
             &inv,
             t_max,
             |prim, mask, t_best, best| {
-                let Some(p) = self
-                    .triangles
-                    .get(prim as usize)
-                    .and_then(|t| self.corners(t))
-                else {
+                let Some(p) = self.triangle_corners(prim) else {
                     return;
                 };
-                let rel = p.map(|c| {
-                    let (x, y, z) = perm.apply(c - origin);
-                    [x, y, z]
-                });
+                let rel = relative_corners(p, perm, origin);
                 for (g, s) in shears.iter().enumerate().take(N / 4) {
                     let lanes = (mask >> (4 * g)) & 0xF;
                     if lanes == 0 {
