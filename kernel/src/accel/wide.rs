@@ -546,12 +546,8 @@ pub fn traverse_packet_lanes<R: Real, T: Copy, const N: usize, F>(
 where
     F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
 {
-    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 {
-        if let Some(found) = Bundle::new([origin.x, origin.y, origin.z], inv, N / 4)
-            .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
-        {
-            return found;
-        }
+    if let Some(found) = try_bundle(nodes, order, origin, inv, t_max, &mut test) {
+        return found;
     }
     let mut inv_dirs = [Vec3::ZERO; N];
     for (i, v) in inv_dirs.iter_mut().enumerate() {
@@ -560,7 +556,29 @@ where
             *v = Vec3::new(x, y, z);
         }
     }
-    traverse_packet(nodes, order, &[origin; N], &inv_dirs, t_max, u32::MAX, test)
+    walk_packet(nodes, order, &[origin; N], &inv_dirs, t_max, u32::MAX, test)
+}
+
+/// The bundle walk ([`traverse_bundle`]) for `N` rays from `origin` whose reciprocal
+/// directions `inv` are laid out by group, where it applies: float rays, whole groups of
+/// four (at most four groups), one octant. `None` where it does not.
+#[inline(always)]
+fn try_bundle<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv: &[[R::Lanes; 3]; 4],
+    t_max: [R; N],
+    test: &mut F,
+) -> Option<[Option<T>; N]>
+where
+    F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
+{
+    if R::PRESCALE_LENGTHS || N % 4 != 0 || N > 16 {
+        return None;
+    }
+    let bundle = Bundle::new([origin.x, origin.y, origin.z], inv, N / 4)?;
+    traverse_bundle(nodes, order, &bundle, t_max, test)
 }
 
 /// Visits the leaves that any of `N` rays may reach, as one walk: the coherent path for
@@ -587,16 +605,11 @@ pub fn traverse_packet<R: Real, T: Copy, const N: usize, F>(
 where
     F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
 {
-    let widen = R::EPSILON * R::from_i32(4);
-    let mut best: [Option<T>; N] = [None; N];
-    let mut t_best = t_max;
     let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
-    let active = active & all;
     // Float rays from one origin in one octant (primary rays), whole groups of four all
     // taking part: the cheaper walk, its lanes read straight from the rays.
-    if !R::PRESCALE_LENGTHS && N % 4 == 0 && N <= 16 && active == all {
-        let o0 = origins[0];
-        if origins.iter().all(|oi| *oi == o0) {
+    if let (true, Some(o0)) = (active & all == all, origins.first()) {
+        if origins.iter().all(|oi| oi == o0) {
             let mut lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
             for (group, four) in lanes.iter_mut().zip(inv_dirs.chunks_exact(4)) {
                 let c = |l: usize, a: usize| four.get(l).map_or(R::ZERO, |v| v.axis(a));
@@ -604,13 +617,33 @@ where
                     *lane = R::Lanes::from_array([c(0, a), c(1, a), c(2, a), c(3, a)]);
                 }
             }
-            if let Some(found) = Bundle::new([o0.x, o0.y, o0.z], &lanes, N / 4)
-                .and_then(|bundle| traverse_bundle(nodes, order, &bundle, t_max, &mut test))
-            {
+            if let Some(found) = try_bundle(nodes, order, *o0, &lanes, t_max, &mut test) {
                 return found;
             }
         }
     }
+    walk_packet(nodes, order, origins, inv_dirs, t_max, active, test)
+}
+
+/// [`traverse_packet`]'s general walk, without the bundle attempt.
+#[inline(always)]
+fn walk_packet<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origins: &[Vec3<R>; N],
+    inv_dirs: &[Vec3<R>; N],
+    t_max: [R; N],
+    active: u32,
+    mut test: F,
+) -> [Option<T>; N]
+where
+    F: FnMut(u32, u32, &mut [R; N], &mut [Option<T>; N]),
+{
+    let widen = R::EPSILON * R::from_i32(4);
+    let mut best: [Option<T>; N] = [None; N];
+    let mut t_best = t_max;
+    let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
+    let active = active & all;
     let mut o = [[R::ZERO; 3]; N];
     let mut inv = [[R::ZERO; 3]; N];
     let mut neg = [[false; 3]; N];
