@@ -22,6 +22,9 @@ pub trait Lanes4<R: Real>:
         + BitAnd<Output = Self::Mask>
         + BitOr<Output = Self::Mask>
         + Not<Output = Self::Mask>;
+    /// Whether the four lanes run as one instruction each (SIMD), so that a test of four at
+    /// a time costs about one: `f32` on the desktop targets. Four scalars take four times one.
+    const WIDE: bool;
     /// `v` in every lane.
     fn splat(v: R) -> Self;
     /// Lane k is `a[k]`.
@@ -30,6 +33,8 @@ pub trait Lanes4<R: Real>:
     fn to_array(self) -> [R; 4];
     /// [`Real::length3`] lane by lane.
     fn length3(x: Self, y: Self, z: Self) -> Self;
+    /// [`Real::sqrt`] lane by lane (zero where a lane is not above zero, NaN included).
+    fn sqrt(self) -> Self;
     /// [`Real::floor_i32`] lane by lane.
     fn floor_i32(self) -> [i32; 4];
     /// Bit k set where `x`, `y` and `z`'s [`Real::floor_i32`] in lane k sum (wrapping) to an
@@ -124,6 +129,7 @@ fn each_bits<R: Copy>(a: [R; 4], b: [R; 4], f: impl Fn(R, R) -> bool) -> EachMas
 
 impl<R: Real> Lanes4<R> for Each<R> {
     type Mask = EachMask;
+    const WIDE: bool = false;
     #[inline]
     fn splat(v: R) -> Self {
         Each([v; 4])
@@ -139,6 +145,10 @@ impl<R: Real> Lanes4<R> for Each<R> {
     #[inline]
     fn length3(x: Self, y: Self, z: Self) -> Self {
         Each(core::array::from_fn(|k| R::length3(x.0[k], y.0[k], z.0[k])))
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        Each(self.0.map(R::sqrt))
     }
     #[inline]
     fn floor_i32(self) -> [i32; 4] {
@@ -178,6 +188,8 @@ impl<R: Real> Lanes4<R> for Each<R> {
 
 impl Lanes4<f32> for glam::Vec4 {
     type Mask = glam::BVec4A;
+    // glam's SSE2 and NEON paths; elsewhere its Vec4 is four scalars.
+    const WIDE: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
     #[inline]
     fn splat(v: f32) -> Self {
         glam::Vec4::splat(v)
@@ -195,6 +207,12 @@ impl Lanes4<f32> for glam::Vec4 {
         // `Real::length3` for f32 is glam's `Vec3A::length`: the squares summed left to
         // right, then a correctly rounded root (tested against it below).
         sqrt4(x * x + y * y + z * z)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        // `Real::sqrt` for f32: the correctly rounded root above zero, zero elsewhere.
+        let above = self.cmpgt(glam::Vec4::ZERO);
+        glam::Vec4::select(above, sqrt4(self), glam::Vec4::ZERO)
     }
     #[inline]
     fn floor_i32(self) -> [i32; 4] {
@@ -316,6 +334,7 @@ mod tests {
                         (a[k], b[k], c[k])
                     );
                 }
+                assert!(same(la.sqrt().to_array()[k], a[k].sqrt()), "{:?}", a[k]);
                 assert_eq!(la.floor_i32()[k], a[k].floor_i32(), "{:?}", a[k]);
                 let sum = a[k]
                     .floor_i32()

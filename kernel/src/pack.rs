@@ -891,8 +891,8 @@ mod tests {
                     let (b, w, k) = crate::accel_storage_needed(4);
                     let mut binary = [BvhNode::default(); 8];
                     let mut wide = [Bvh4Node::default(); 8];
-                    let mut order = [0u32; 4];
-                    assert!(b <= 8 && w <= 8 && k <= 4);
+                    let mut order = [0u32; 7];
+                    assert!(b <= 8 && w <= 8 && k <= 7);
                     let scene = storage
                         .build(&pack, &o, &mut binary, &mut wide, &mut order)
                         .unwrap();

@@ -483,11 +483,17 @@ pub struct Features {
 pub const ACCEL_THRESHOLD: usize = 4;
 
 /// Storage [`Scene::with_accel`] needs for `objects` objects: binary nodes (scratch), wide
-/// nodes, and `u32` slots for the object order.
+/// nodes, and `u32` slots for the object order (where the flat search exists, up to three
+/// more, which can give the spheres a group of their own: [`Scene::with_accel`]).
 pub const fn accel_storage_needed(objects: usize) -> (usize, usize, usize) {
     let binary = bvh::nodes_needed(objects);
-    (binary, wide::nodes_needed(binary), objects)
+    let pad = if wide::FLAT_LIMIT > 0 { 3 } else { 0 };
+    (binary, wide::nodes_needed(binary), objects + pad)
 }
+
+/// The flat search's groups that can hold spheres tested four at a time
+/// ([`Accel::spheres`]): the first, where the flat search exists.
+const SPHERE_GROUPS: usize = if wide::FLAT_LIMIT > 0 { 1 } else { 0 };
 
 /// Every lane of the flat search (see [`Scene::intersect_among`]).
 pub(crate) const ALL_CANDIDATES: u16 = u16::MAX;
@@ -596,7 +602,19 @@ struct Accel<'a, R> {
     /// The lane of each object below [`SHADOW_FROM`] in the flat search, as a mask (every
     /// lane where it has none).
     own_lane: [u16; SHADOW_FROM],
+    /// The first group's spheres as lanes of centre x, y, z, radius, and the offset x, y, z
+    /// that takes a world point to the sphere's frame, where `sphere_lanes` is not zero:
+    /// then every object of that group is a sphere, untransformed or translated, and the
+    /// closest-hit search tests them four at a time ([`roots4`](crate::shape::roots4)) in
+    /// place of their boxes.
+    spheres: [[[R; 4]; 7]; SPHERE_GROUPS],
+    /// The lanes of the first group that `spheres` holds.
+    sphere_lanes: u8,
 }
+
+/// What the closest-hit search finds: the hit's world `t`, the object's candidate, and the
+/// object's index.
+type Nearest<R> = (R, Candidate<R>, usize);
 
 /// A validated scene over borrowed data.
 #[derive(Clone, Copy, Debug)]
@@ -770,7 +788,6 @@ impl<'a, R: Real> Scene<'a, R> {
         if order.len() < n || n > u32::MAX as usize / 2 {
             return Err(Error::StorageTooSmall);
         }
-        let order = order.get_mut(..n).ok_or(Error::StorageTooSmall)?;
         // One pass: bounded objects fill the order from the front, unbounded ones (planes,
         // whose order does not matter) from the back.
         let (mut k, mut u) = (0usize, n);
@@ -797,7 +814,17 @@ impl<'a, R: Real> Scene<'a, R> {
         if k <= ACCEL_THRESHOLD && !force && !beside_plane {
             return Ok(self);
         }
-        let (bounded, unbounded) = order.split_at_mut(k);
+        // Written so that targets without the flat layout (FLAT_LIMIT 0) fold it away.
+        let flat = k > 0 && k <= wide::FLAT_LIMIT;
+        // Where four lanes are four scalars (f64, fixed point), four spheres at a time cost
+        // more than their boxes (whitted in f64: 0.89 s against 1.06 s at 2560x1920).
+        let (spheres, pad) = if flat && <R::Lanes as crate::lanes::Lanes4<R>>::WIDE {
+            self.group_spheres(order, k, n)
+        } else {
+            (0, 0)
+        };
+        let order = order.get_mut(..n + pad).ok_or(Error::StorageTooSmall)?;
+        let (bounded, unbounded) = order.split_at_mut(k + pad);
         let meshes = self.meshes;
         let objects = self.objects;
         let bounds = |i: u32| {
@@ -806,8 +833,6 @@ impl<'a, R: Real> Scene<'a, R> {
                 .and_then(|o| o.bounds(meshes))
                 .unwrap_or(Aabb::EMPTY)
         };
-        // Written so that targets without the flat layout (FLAT_LIMIT 0) fold it away.
-        let flat = k > 0 && k <= wide::FLAT_LIMIT;
         let used = if flat {
             wide::flat(bounds, bounded, wide_nodes)?
         } else {
@@ -831,7 +856,36 @@ impl<'a, R: Real> Scene<'a, R> {
             unbounded,
             shadow_from: [[ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]; SHADOW_FROM],
             own_lane: [ALL_CANDIDATES; SHADOW_FROM],
+            spheres: [[[R::ZERO; 4]; 7]; SPHERE_GROUPS],
+            sphere_lanes: 0,
         };
+        if let Some(group) = accel.spheres.first_mut() {
+            for (lane, &i) in accel.bounded.iter().enumerate().take(spheres) {
+                let Some(o) = objects.get(i as usize) else {
+                    continue;
+                };
+                let Shape::Sphere(s) = &o.shape else {
+                    continue;
+                };
+                // +0 for an untransformed sphere (see Scene::nearest_sphere).
+                let offset = match &o.transform {
+                    None => Vec3::ZERO,
+                    Some(t) => match t.inverse_translation_offset() {
+                        Some(v) => v,
+                        None => continue,
+                    },
+                };
+                let values = [
+                    s.centre.x, s.centre.y, s.centre.z, s.radius, offset.x, offset.y, offset.z,
+                ];
+                for (row, v) in group.iter_mut().zip(values) {
+                    if let Some(slot) = row.get_mut(lane) {
+                        *slot = v;
+                    }
+                }
+                accel.sphere_lanes |= 1 << lane;
+            }
+        }
         if flat && self.features.shadows {
             let mut from = accel.shadow_from;
             for (k, light) in self.lights.iter().enumerate().take(SHADOW_CANDIDATE_LIGHTS) {
@@ -843,6 +897,8 @@ impl<'a, R: Real> Scene<'a, R> {
                 }
             }
             accel.shadow_from = from;
+        }
+        if flat {
             for (slot, &i) in accel.bounded.iter().enumerate().take(16) {
                 if let Some(lane) = accel.own_lane.get_mut(i as usize) {
                     *lane = 1 << slot;
@@ -852,6 +908,57 @@ impl<'a, R: Real> Scene<'a, R> {
         self.accel = Some(accel);
         self.features.accelerated = true;
         Ok(self)
+    }
+
+    /// Lays the flat search's first group out for [`Accel::spheres`]: moves the spheres,
+    /// untransformed or translated, among the `k` bounded objects at the front of `order` (whose first `n` slots
+    /// are filled) to its front, in their order, and where fewer than four are followed by
+    /// other objects, pads the group with [`wide::EMPTY_SLOT`]s so that those begin the next
+    /// group (moving the rest of the order back). Only where that adds no group and `order`
+    /// has room. Returns how many spheres the first group holds (none: no sphere group) and
+    /// the slots of padding.
+    fn group_spheres(&self, order: &mut [u32], k: usize, n: usize) -> (usize, usize) {
+        let plain = |i: u32| {
+            self.objects.get(i as usize).is_some_and(|o| {
+                matches!(o.shape, Shape::Sphere(_))
+                    && o.transform.as_ref().is_none_or(Transform::is_translation)
+            })
+        };
+        let Some(head) = order.get_mut(..k) else {
+            return (0, 0);
+        };
+        let first = head.iter().filter(|&&i| plain(i)).count().min(4);
+        let pad = if first == 4 || first == k {
+            0
+        } else {
+            4 - first
+        };
+        // The spheres' group and the rest's groups come to no more groups than before.
+        let fits = (k - first.min(k)).div_ceil(4) < k.div_ceil(4)
+            && k + pad <= wide::FLAT_LIMIT
+            && n + pad <= order.len();
+        if first == 0 || (pad > 0 && !fits) {
+            return (0, 0);
+        }
+        // A stable partition, spheres first: each sphere moves down past the others.
+        let mut placed = 0;
+        for j in 0..k {
+            if order.get(j).is_some_and(|&i| plain(i)) {
+                if let Some(run) = order.get_mut(placed..=j) {
+                    run.rotate_right(1);
+                }
+                placed += 1;
+            }
+        }
+        if pad > 0 {
+            if let Some(all) = order.get_mut(..n + pad) {
+                all.copy_within(first..n, first + pad);
+            }
+            if let Some(gap) = order.get_mut(first..first + pad) {
+                gap.fill(wide::EMPTY_SLOT);
+            }
+        }
+        (first, pad)
     }
 
     /// For each lane of the flat search (by slot), the lanes that a shadow ray from a point
@@ -1170,13 +1277,86 @@ impl<'a, R: Real> Scene<'a, R> {
         };
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         let found = if wide::FLAT_LIMIT > 0 && accel.flat {
-            wide::search_flat::<MASKED, _, _, _>(
-                nodes, bounded, origin, inv, t_max, false, candidates, test,
+            let spheres = accel
+                .spheres
+                .first()
+                .filter(|_| accel.sphere_lanes != 0)
+                .zip(nodes.first())
+                .map(|(group, node)| {
+                    move |wanted: u8, t_best: R| {
+                        let lanes = wanted & accel.sphere_lanes;
+                        let ray = (origin, direction, t_best);
+                        self.nearest_sphere(accel, group, node, lanes, ray, from)
+                    }
+                });
+            wide::search_flat::<MASKED, _, _, _, _>(
+                nodes, bounded, origin, inv, t_max, false, candidates, test, spheres,
             )
         } else {
             wide::traverse(nodes, bounded, origin, inv, t_max, false, test)
         };
         found.or(best)
+    }
+
+    /// The nearest hit among the first group's spheres ([`Accel::spheres`]) in `lanes` on
+    /// `ray`, leaving out object `from`, as [`Scene::nearest`]'s test gives it: each lane's
+    /// root is the one its sphere's own test finds ([`roots4`]), and of equal roots
+    /// the first lane's is kept, as the lane-by-lane search keeps it.
+    ///
+    /// [`roots4`]: crate::shape::roots4
+    #[inline(always)]
+    fn nearest_sphere(
+        &self,
+        accel: &Accel<'_, R>,
+        group: &[[R; 4]; 7],
+        node: &Bvh4Node<R>,
+        lanes: u8,
+        (origin, direction, t_max): (Vec3<R>, Vec3<R>, R),
+        from: usize,
+    ) -> Option<(R, Nearest<R>)> {
+        use crate::lanes::Lanes4;
+        type L<R> = <R as Real>::Lanes;
+        // The lane of the object the ray leaves, where known: rays that leave a sphere would
+        // otherwise always find its lane's line meeting the sphere (the loop below checks
+        // `from` in any case).
+        let own = match accel.own_lane.get(from) {
+            Some(&m) if m.count_ones() == 1 => m as u8 & 0xf,
+            _ => 0,
+        };
+        let lanes = lanes & !own;
+        if lanes == 0 {
+            return None;
+        }
+        let [cx, cy, cz, r, ox, oy, oz] = group.map(L::<R>::from_array);
+        // As Object::nearest_on: a translated sphere's test starts from the origin moved into
+        // its frame (Transform::inverse_point), then takes the centre off; the direction and
+        // the interval pass unchanged (a translation's length factor is exactly 1). An
+        // untransformed sphere's offset is +0, and o + 0 is o but for o = -0, where it is +0:
+        // then only the sign of a zero in f changes, which no root's bits depend on (the
+        // squares and sums lose it, and a zero b either way gives the same q).
+        let o = [origin.x, origin.y, origin.z].map(L::<R>::splat);
+        let f = [(o[0], ox, cx), (o[1], oy, cy), (o[2], oz, cz)].map(|(o, off, c)| (o + off) - c);
+        let (t, hits) = crate::shape::roots4(f, r, direction, t_max, lanes);
+        let t = t.to_array();
+        let mut best: Option<(R, usize)> = None;
+        let mut left = hits & lanes;
+        while left != 0 {
+            let k = left.trailing_zeros() as usize & 3;
+            left &= left - 1;
+            let (Some(&tk), Some(&i)) = (
+                t.get(k),
+                node.child
+                    .get(k)
+                    .and_then(|&c| accel.bounded.get(c as usize)),
+            ) else {
+                continue;
+            };
+            if i as usize != from && best.is_none_or(|(b, _)| tk < b) {
+                best = Some((tk, i as usize));
+            }
+        }
+        let (t, i) = best?;
+        Some((t, (t, Candidate::at(t), i)))
     }
 
     /// The flat search's lanes (as in [`Scene::intersect_among`]) that rays from the block of
@@ -1423,8 +1603,9 @@ impl<'a, R: Real> Scene<'a, R> {
         let test = |i, _| hit(i).then_some((R::ZERO, ()));
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         if wide::FLAT_LIMIT > 0 && accel.flat {
-            wide::search_flat::<MASKED, _, _, _>(
-                nodes, bounded, origin, inv, t_max, true, candidates, test,
+            let boxes_only: Option<wide::GroupTest<R, ()>> = None;
+            wide::search_flat::<MASKED, _, _, _, _>(
+                nodes, bounded, origin, inv, t_max, true, candidates, test, boxes_only,
             )
             .is_some()
         } else {
@@ -1507,7 +1688,7 @@ mod tests {
                     let m = [Material::matte(Vec3::ONE)];
                     let mut binary = [BvhNode::<R>::default(); 128];
                     let mut wide = [Bvh4Node::<R>::default(); 128];
-                    let mut order = [0u32; 40];
+                    let mut order = [0u32; 43];
                     let scene = Scene::new(objects, &[], &m, &[], lights, settings)
                         .expect("scene")
                         .with_accel(&mut binary, &mut wide, &mut order, true)
@@ -1707,6 +1888,130 @@ mod tests {
                     for count in [40, 16, 11, 5] {
                         accelerated_search_agrees(count);
                     }
+                }
+
+                #[test]
+                fn spheres_four_at_a_time_find_what_the_linear_search_finds() {
+                    use crate::lanes::Lanes4;
+                    let mut rng = Rng(0x5be7_0f04);
+                    let t = |a: &Affine| Transform::new(a).expect("invertible");
+                    let ball = |x: f64, y: f64, z: f64, r: f64| {
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, z), R::from_f64(r))),
+                            0,
+                        )
+                    };
+                    let floor = Object::new(
+                        Shape::Plane(Plane::new(Vec3::<R>::Y, R::ONE).expect("plane")),
+                        0,
+                    );
+                    let moved = ball(0.5, 0.0, -0.5, 0.8)
+                        .with_transform(t(&Affine::translate(-2.0, 0.5, 1.0)));
+                    let post = Object::new(Shape::Cylinder(Cylinder::new(R::HALF, R::TWO, true)), 0)
+                        .with_transform(t(&Affine::translate(2.5, -1.0, 0.0)));
+                    let cube = Object::new(
+                        Shape::Box(AxisBox::new(
+                            Vec3::from_f64(-0.5, -1.0, 2.0),
+                            Vec3::from_f64(0.5, 0.0, 3.0),
+                        )),
+                        0,
+                    );
+                    // Three spheres (one translated) with two other shapes after them: the
+                    // first group is padded. Five spheres: the fifth goes by its box. Two
+                    // spheres alone fill the one group.
+                    let whitted = [
+                        floor,
+                        ball(-1.5, 0.0, -1.0, 1.0),
+                        post,
+                        moved,
+                        ball(0.0, -0.2, 1.2, 0.8),
+                        cube,
+                    ];
+                    let five = [
+                        ball(-2.0, 0.0, 0.0, 0.7),
+                        ball(-0.5, 0.0, 0.0, 0.7),
+                        cube,
+                        ball(1.0, 0.0, 0.0, 0.7),
+                        ball(2.5, 0.0, 0.0, 0.7),
+                        moved,
+                        floor,
+                    ];
+                    let two = [ball(0.0, 0.0, 0.0, 1.0), floor, moved];
+                    let m = [Material::matte(Vec3::ONE)];
+                    let wide_lanes = <<R as Real>::Lanes as Lanes4<R>>::WIDE;
+                    let (mut hits, mut rays) = (0usize, 0usize);
+                    for (objects, lanes) in [(&whitted[..], 0b111), (&five, 0b1111), (&two, 0b11)] {
+                        let linear =
+                            Scene::new(objects, &[], &m, &[], &[], settings()).expect("scene");
+                        let (nb, nw, no) = accel_storage_needed(objects.len());
+                        let mut binary = [BvhNode::<R>::default(); 32];
+                        let mut wide = [Bvh4Node::<R>::default(); 32];
+                        let mut order = [0u32; 16];
+                        assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
+                        let fast = Scene::new(objects, &[], &m, &[], &[], settings())
+                            .expect("scene")
+                            .with_accel(&mut binary, &mut wide, &mut order, true)
+                            .expect("accel");
+                        let accel = fast.accel.as_ref().expect("accel");
+                        let expect = if wide_lanes && wide::FLAT_LIMIT > 0 { lanes } else { 0 };
+                        assert_eq!(accel.sphere_lanes, expect);
+                        let n = if cfg!(miri) { 60 } else { 6000 };
+                        for k in 0..n {
+                            rays += 1;
+                            let from = [NO_OBJECT, k % objects.len()][k % 2];
+                            // From a point on an object where it has one (as spawned rays
+                            // start), else from anywhere; aimed near an object or anywhere.
+                            let start = objects.get(from).and_then(|o| {
+                                let c = o.bounds(&[])?;
+                                let d = rng.unit::<R>();
+                                let r = Ray::new((c.min + c.max) * R::HALF - d * R::from_f64(9.0), d);
+                                o.intersect(&[], &r).map(|h| h.point)
+                            });
+                            let o = start.unwrap_or_else(|| {
+                                Vec3::from_f64(
+                                    rng.range(-5.0, 5.0),
+                                    rng.range(-2.0, 5.0),
+                                    rng.range(-5.0, 5.0),
+                                )
+                            });
+                            let aim = objects[(k / 2) % objects.len()].bounds(&[]);
+                            let d = aim
+                                .filter(|_| k % 3 != 0)
+                                .and_then(|b| {
+                                    let jitter = rng.unit::<R>() * R::from_f64(0.9);
+                                    ((b.min + b.max) * R::HALF + jitter - o).normalize()
+                                })
+                                .unwrap_or_else(|| rng.unit::<R>());
+                            let ray = if k % 4 == 0 {
+                                Ray::segment(o, d, R::from_f64(rng.range(0.2, 6.0)))
+                            } else {
+                                Ray::new(o, d)
+                            };
+                            let a = linear.intersect_among::<{ detail::FULL }, false>(
+                                &ray,
+                                ALL_CANDIDATES,
+                                from,
+                            );
+                            let b = fast.intersect_among::<{ detail::FULL }, false>(
+                                &ray,
+                                ALL_CANDIDATES,
+                                from,
+                            );
+                            match (&a, &b) {
+                                (Some((ha, ia)), Some((hb, ib))) => {
+                                    hits += 1;
+                                    assert_eq!(ha.t.to_f64().to_bits(), hb.t.to_f64().to_bits());
+                                    if ia == ib {
+                                        assert_eq!(ha, hb, "ray {k}");
+                                    }
+                                }
+                                (None, None) => {}
+                                _ => panic!("ray {k} from {from}: {a:?} against {b:?}"),
+                            }
+                        }
+                    }
+                    // Meaningful only if many rays hit.
+                    assert!(hits * 2 > rays, "{hits} hits of {rays}");
                 }
 
                 #[test]
@@ -2095,12 +2400,20 @@ mod tests {
                         let hi = at + Vec3::splat(R::from_f64(r));
                         let cube = Object::new(Shape::Box(AxisBox::new(lo, hi)), 0);
                         for (solid, is_ball) in [(ball, true), (cube, false)] {
-                            // The solid in lane 0, four far spheres in the other lanes.
+                            // The solid and four far spheres, which the layout may put
+                            // before it (Scene::group_spheres): its own lane is looked up.
                             let objects = [solid, far(-9.0), far(-3.0), far(3.0), far(9.0)];
                             with_flat_scene(&objects, &[], settings, |scene| {
+                                let own = scene
+                                    .accel
+                                    .as_ref()
+                                    .and_then(|a| a.own_lane.first().copied())
+                                    .filter(|m| m.count_ones() == 1);
+                                assert!(own.is_some() || wide::FLAT_LIMIT == 0);
+                                let own = own.unwrap_or(1);
                                 for (bx, by, x1, y1) in blocks(w, h, 8) {
                                     let mask = scene.block_candidates(bx, by, x1, y1).primary;
-                                    let keeps = (mask & 1) as u32;
+                                    let keeps = u32::from(mask & own != 0);
                                     if !is_ball {
                                         box_blocks += keeps;
                                         continue;
@@ -2217,7 +2530,7 @@ mod tests {
                     let (nb, nw, no) = accel_storage_needed(objects.len());
                     let mut binary = [BvhNode::<R>::default(); 128];
                     let mut wide = [Bvh4Node::<R>::default(); 128];
-                    let mut order = [0u32; 40];
+                    let mut order = [0u32; 43];
                     assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
                     let fast = Scene::new(objects, &[], &m, &[], &[], settings())
                         .expect("scene")

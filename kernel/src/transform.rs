@@ -221,6 +221,15 @@ impl<R: Real> Transform<R> {
             _ => None,
         }
     }
+    /// The offset [`Transform::inverse_point`] adds for a translation (world point to
+    /// object), `None` for any other transform.
+    #[inline]
+    pub fn inverse_translation_offset(&self) -> Option<Vec3<R>> {
+        match self.kind {
+            Kind::Translation => Some(Self::offset(&self.inv)),
+            _ => None,
+        }
+    }
     /// Object point to world.
     #[inline]
     pub fn point(&self, p: Vec3<R>) -> Vec3<R> {

@@ -208,6 +208,13 @@ pub const FLAT_LIMIT: usize = if cfg!(any(target_arch = "x86_64", target_arch = 
     0
 };
 
+/// A test of a whole group for [`search_flat`]'s `first`: the wanted lanes and the
+/// interval's end in, the nearest hit out.
+pub type GroupTest<R, T> = fn(u8, R) -> Option<(R, T)>;
+
+/// A slot of [`flat`]'s order that holds no primitive: its lane stays empty.
+pub const EMPTY_SLOT: u32 = u32::MAX;
+
 /// Lays `order.len()` primitives out as groups of four leaf lanes (one primitive each, in
 /// `order`'s order) in `out`, for [`search_flat`]; `bounds(order[slot])` is each one's box.
 /// Returns the number of nodes used, `order.len()` divided by four and rounded up.
@@ -225,6 +232,9 @@ pub fn flat<R: Real>(
             let Some(&p) = order.get(slot) else {
                 break;
             };
+            if p == EMPTY_SLOT {
+                continue;
+            }
             let b = bounds(p);
             for axis in 0..3 {
                 node.min[axis][lane] = b.min.axis(axis);
@@ -247,9 +257,21 @@ pub fn flat<R: Real>(
 /// lane `k`; groups past the fourth are always tested): a caller that knows a lane's box out
 /// of the ray's reach spares the group's box test when none of its lanes is left. Without
 /// it `lanes_in` is not read, and the search pays nothing for the choice.
+///
+/// `first`, where given, tests the first group's wanted lanes (its argument) as a whole in
+/// place of its box test and `test`, against the interval's end: the nearest hit among them
+/// as `test` gives it, or with `any` any one. A caller whose first group holds primitives
+/// that four at a time cost no more than their boxes (spheres) spares the box test and the
+/// calls.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+pub fn search_flat<
+    const MASKED: bool,
+    R: Real,
+    T,
+    F: FnMut(u32, R) -> Option<(R, T)>,
+    G: FnMut(u8, R) -> Option<(R, T)>,
+>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
     origin: Vec3<R>,
@@ -258,6 +280,7 @@ pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R
     any: bool,
     lanes_in: u16,
     mut test: F,
+    mut first: Option<G>,
 ) -> Option<T> {
     let o = [origin.x, origin.y, origin.z];
     let inv = [inv_dir.x, inv_dir.y, inv_dir.z];
@@ -272,6 +295,16 @@ pub fn search_flat<const MASKED: bool, R: Real, T, F: FnMut(u32, R) -> Option<(R
             node.leaf
         };
         if MASKED && wanted == 0 {
+            continue;
+        }
+        if let (0, Some(first)) = (g, first.as_mut()) {
+            if let Some((t, payload)) = first(wanted, t_best) {
+                t_best = t;
+                best = Some(payload);
+                if any {
+                    return best;
+                }
+            }
             continue;
         }
         let (t0, mask) = node_slab(node, neg, o, inv, t_best, widen);

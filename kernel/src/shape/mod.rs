@@ -17,6 +17,7 @@ pub use disk::Disk;
 pub use ellipsoid::Ellipsoid;
 pub use mesh::{Mesh, Triangle};
 pub use plane::Plane;
+pub(crate) use sphere::roots4;
 pub use sphere::Sphere;
 
 use crate::math;

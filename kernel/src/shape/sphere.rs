@@ -43,6 +43,59 @@ impl<R: Real> Sphere<R> {
     }
 }
 
+/// [`Sphere::root`] for four spheres (radii `radius`, lane by lane) against one ray with
+/// direction `direction` and interval end `t_max`, given each lane's `f`, the ray's origin
+/// minus the centre as that sphere's test computes it: the same operations in the same order
+/// on [`Real::Lanes`], so each lane's root has the bits that sphere's own test gives (see
+/// [`crate::lanes`]). Returns the roots and the bits of the lanes that have one; only the
+/// lanes set in `lanes` are asked for (none of the others' roots is then computed where no
+/// lane asked for passes near enough).
+#[inline(always)]
+pub(crate) fn roots4<R: Real>(
+    f: [R::Lanes; 3],
+    radius: R::Lanes,
+    direction: Vec3<R>,
+    t_max: R,
+    lanes: u8,
+) -> (R::Lanes, u8) {
+    use crate::lanes::Lanes4;
+    type L<R> = <R as Real>::Lanes;
+    let splat = L::<R>::splat;
+    let d = [splat(direction.x), splat(direction.y), splat(direction.z)];
+    // Negation as a product by -1: exact, zeros' signs included.
+    let b = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) * splat(-R::ONE);
+    let l = [f[0] + d[0] * b, f[1] + d[1] * b, f[2] + d[2] * b];
+    let r2 = radius * radius;
+    let disc = r2 - (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+    let zero = splat(R::ZERO);
+    let hit = !disc.lt(zero);
+    // Most rays pass by every sphere they may meet: then nothing more to compute.
+    if L::<R>::bits(hit) & lanes == 0 {
+        return (zero, 0);
+    }
+    let c = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) - r2;
+    // stable_roots with a = 1 (x / 1 is x in every type).
+    let s = disc.sqrt();
+    // The comparisons read as the scalar test's, so that NaN lanes take the same branch.
+    let q = L::<R>::select(zero.le(b), b + s, b - s);
+    let big = splat(R::MAX * R::HALF).le(c);
+    let t0 = L::<R>::select(big, b - (q - b), c / q);
+    let q_zero = q.eq(zero);
+    let (t0, t1) = (
+        L::<R>::select(q_zero, zero, t0),
+        L::<R>::select(q_zero, zero, q),
+    );
+    // nearest_root.
+    let ordered = t0.le(t1);
+    let near = L::<R>::select(ordered, t0, t1);
+    let far = L::<R>::select(ordered, t1, t0);
+    let t_max = splat(t_max);
+    let near_ok = zero.lt(near) & near.lt(t_max);
+    let far_ok = zero.lt(far) & far.lt(t_max);
+    let t = L::<R>::select(near_ok, near, far);
+    (t, L::<R>::bits(hit & (near_ok | far_ok)))
+}
+
 impl<R: Real> Intersect<R> for Sphere<R> {
     #[inline]
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
@@ -109,6 +162,75 @@ mod tests {
                     let hit = s.intersect(&Ray::new(Vec3::ZERO, z)).expect("hit");
                     assert!((hit.t.to_f64() - 4.0).abs() < tolerance::<R>() * 4.0);
                     assert!((hit.normal.z.to_f64() + 1.0).abs() < tolerance::<R>() * 4.0);
+                }
+
+                #[test]
+                fn four_spheres_at_once_give_each_spheres_own_root() {
+                    use crate::lanes::Lanes4;
+                    type L = <R as Real>::Lanes;
+                    let mut rng = Rng(0x5be7_e404);
+                    let (mut roots, mut inside) = (0usize, 0usize);
+                    let n = if cfg!(miri) { 200 } else { 20_000 };
+                    for i in 0..n {
+                        let spheres: [Sphere<R>; 4] = core::array::from_fn(|_| {
+                            let c = Vec3::<R>::from_f64(
+                                rng.range(-3.0, 3.0),
+                                rng.range(-3.0, 3.0),
+                                rng.range(-3.0, 3.0),
+                            );
+                            Sphere::new(c, R::from_f64(rng.range(0.05, 2.0)))
+                        });
+                        // From anywhere, from on a sphere (as spawned rays start), aimed at a
+                        // sphere's edge (grazing) or anywhere; open or cut short.
+                        let on = &spheres[i % 4];
+                        let d = rng.unit::<R>();
+                        let o = match i % 3 {
+                            0 => on.centre + d * on.radius,
+                            _ => Vec3::from_f64(
+                                rng.range(-5.0, 5.0),
+                                rng.range(-5.0, 5.0),
+                                rng.range(-5.0, 5.0),
+                            ),
+                        };
+                        let aim = spheres[(i / 3) % 4].centre + rng.unit::<R>() * on.radius;
+                        let d = if i % 2 == 0 {
+                            (aim - o).normalize().unwrap_or(d)
+                        } else {
+                            rng.unit::<R>()
+                        };
+                        let t_max = if i % 5 == 0 {
+                            R::MAX
+                        } else {
+                            R::from_f64(rng.range(0.1, 6.0))
+                        };
+                        let ray = Ray::segment(o, d, t_max);
+                        let f = [
+                            L::from_array(spheres.map(|s| o.x - s.centre.x)),
+                            L::from_array(spheres.map(|s| o.y - s.centre.y)),
+                            L::from_array(spheres.map(|s| o.z - s.centre.z)),
+                        ];
+                        let radius = L::from_array(spheres.map(|s| s.radius));
+                        let lanes = (i % 16) as u8 | 1;
+                        let (t, hits) = roots4(f, radius, d, t_max, lanes);
+                        for (k, s) in spheres.iter().enumerate() {
+                            if lanes & (1 << k) == 0 {
+                                continue;
+                            }
+                            let own = s.root(&ray);
+                            assert_eq!(hits >> k & 1 == 1, own.is_some(), "ray {i} lane {k}");
+                            if let Some(own) = own {
+                                let lane = t.to_array()[k];
+                                assert_eq!(lane.to_f64().to_bits(), own.to_f64().to_bits());
+                                roots += 1;
+                                inside += usize::from((o - s.centre).length() < s.radius);
+                            }
+                        }
+                    }
+                    // Meaningful only if many lanes had roots, from inside and cut short too.
+                    assert!(
+                        roots > n / 5 && inside > n / 20,
+                        "{roots} roots, {inside} inside"
+                    );
                 }
             }
         };
