@@ -318,7 +318,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 let b = indicatif::ProgressBar::new(0);
                 b.set_style(
                     indicatif::ProgressStyle::with_template(
-                        "{bar:40} {pos}/{len} tiles  {elapsed} ETA {eta}  {msg}",
+                        "{bar:40} {pos}/{len} bands  {elapsed} ETA {eta}  {msg}",
                     )
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
                 );

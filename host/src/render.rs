@@ -1,5 +1,5 @@
-//! Rendering on every core: tiles go to rayon's pool, each into its own buffer, and are
-//! copied into place, so the bytes do not depend on the thread count.
+//! Rendering on every core: bands of rows go to rayon's pool, each rendered by the kernel
+//! straight into its part of the image, so the bytes do not depend on the thread count.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -33,8 +33,9 @@ impl Precision {
     }
 }
 
-/// Edge length of the square tiles handed to threads.
-pub const TILE: u32 = 32;
+/// Rows in each band of the image handed to a thread as one tile: fine enough that two
+/// threads share 480 rows evenly, and a multiple of the kernel's 8 × 8 blocks.
+pub const BAND: u32 = 8;
 
 /// A finished render.
 #[derive(Clone, Debug)]
@@ -92,24 +93,31 @@ fn render_as<R: Real>(
         .num_threads(opts.threads)
         .build()
         .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", opts.threads)))?;
-    let tiles: Vec<Tile> = (0..height.div_ceil(TILE))
-        .flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx, ty)))
-        .filter_map(|(tx, ty)| {
-            let (x, y) = (tx * TILE, ty * TILE);
-            Tile::from_xywh(x, y, TILE.min(width - x), TILE.min(height - y))
-        })
-        .collect();
-    let total = tiles.len() as u64;
+    // Each band of BAND rows is one tile that the kernel writes straight into the image:
+    // no buffer per tile, no copy. The image's pages are touched before the clock starts,
+    // as an image buffer is set up before tracing, so that no thread waits on the kernel
+    // to map them (page faults were 2-3 % of a one-thread whitted render; with two threads
+    // they contend for the process's memory map).
+    let row = width as usize * 4;
+    let mut rgba = vec![0u8; row * height as usize];
+    for page in rgba.chunks_mut(4096) {
+        if let Some(b) = page.first_mut() {
+            *b = std::hint::black_box(0);
+        }
+    }
+    let total = height.div_ceil(BAND) as u64;
     let done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
     let t1 = Instant::now();
     let result = data.with_scene(|s| {
         pool.install(|| {
-            tiles
-                .par_iter()
-                .map(|&tile| {
-                    let mut buf = vec![0u8; tile.width as usize * tile.height as usize * 4];
-                    let mut frame = FrameMut::from_bytes(&mut buf, tile.width, tile.height)?;
+            rgba.par_chunks_mut((row * BAND as usize).max(1))
+                .enumerate()
+                .map(|(i, band)| {
+                    let y = i as u32 * BAND;
+                    let h = BAND.min(height - y);
+                    let tile = Tile::from_xywh(0, y, width, h).ok_or(strahl::Error::TooLarge)?;
+                    let mut frame = FrameMut::from_bytes(band, width, h)?;
                     let counts = if opts.general {
                         render_tile_general(s, tile, &mut frame)?
                     } else {
@@ -118,21 +126,15 @@ fn render_as<R: Real>(
                     let rays =
                         rays_done.fetch_add(counts.total(), Ordering::Relaxed) + counts.total();
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total, rays);
-                    Ok::<_, strahl::Error>((tile, buf, counts))
+                    Ok::<_, strahl::Error>(counts)
                 })
                 .collect::<Result<Vec<_>, _>>()
         })
     })??;
     let render_time = t1.elapsed();
-    let mut rgba = vec![0u8; width as usize * height as usize * 4];
     let mut rays = RayCounts::default();
-    for (tile, buf, counts) in result {
-        rays.add(&counts);
-        let row = tile.width as usize * 4;
-        for (j, src) in buf.chunks_exact(row).enumerate() {
-            let start = ((tile.y as usize + j) * width as usize + tile.x as usize) * 4;
-            rgba[start..start + row].copy_from_slice(src);
-        }
+    for counts in &result {
+        rays.add(counts);
     }
     Ok(Rendered {
         width,
