@@ -610,6 +610,9 @@ struct Accel<'a, R> {
     spheres: [[[R; 4]; 7]; SPHERE_GROUPS],
     /// The lanes of the first group that `spheres` holds.
     sphere_lanes: u8,
+    /// The lanes of every other group (by slot; all past the fourth group), which go by
+    /// their boxes.
+    box_lanes: u16,
 }
 
 /// What the closest-hit search finds: the hit's world `t`, the object's candidate, and the
@@ -858,6 +861,7 @@ impl<'a, R: Real> Scene<'a, R> {
             own_lane: [ALL_CANDIDATES; SHADOW_FROM],
             spheres: [[[R::ZERO; 4]; 7]; SPHERE_GROUPS],
             sphere_lanes: 0,
+            box_lanes: ALL_CANDIDATES,
         };
         if let Some(group) = accel.spheres.first_mut() {
             for (lane, &i) in accel.bounded.iter().enumerate().take(spheres) {
@@ -885,6 +889,14 @@ impl<'a, R: Real> Scene<'a, R> {
                 }
                 accel.sphere_lanes |= 1 << lane;
             }
+        }
+        if accel.sphere_lanes != 0 && accel.nodes.len() <= 4 {
+            accel.box_lanes = accel
+                .nodes
+                .iter()
+                .enumerate()
+                .skip(1)
+                .fold(0, |m, (g, node)| m | u16::from(node.leaf) << (4 * g));
         }
         if flat && self.features.shadows {
             let mut from = accel.shadow_from;
@@ -1263,6 +1275,20 @@ impl<'a, R: Real> Scene<'a, R> {
         // A block of primary rays may have no bounded candidates at all: no box setup then.
         if accel.nodes.is_empty() || (MASKED && candidates == 0) {
             return best;
+        }
+        // Nor where they are all in the first group's spheres: its test alone, without the
+        // reciprocals or the walk over the groups.
+        if let (true, Some(group), Some(node)) = (
+            MASKED && accel.sphere_lanes != 0 && candidates & accel.box_lanes == 0,
+            accel.spheres.first(),
+            accel.nodes.first(),
+        ) {
+            let lanes = candidates as u8 & node.leaf & accel.sphere_lanes;
+            let ray = (origin, direction, t_max);
+            return match self.nearest_sphere(accel, group, node, lanes, ray, from) {
+                Some((_, found)) => Some(found),
+                None => best,
+            };
         }
         let inv = inverse_direction(direction);
         let test = |i: u32, t_max| {
@@ -1939,7 +1965,7 @@ mod tests {
                     let two = [ball(0.0, 0.0, 0.0, 1.0), floor, moved];
                     let m = [Material::matte(Vec3::ONE)];
                     let wide_lanes = <<R as Real>::Lanes as Lanes4<R>>::WIDE;
-                    let (mut hits, mut rays) = (0usize, 0usize);
+                    let (mut hits, mut rays, mut alone) = (0usize, 0usize, 0usize);
                     for (objects, lanes) in [(&whitted[..], 0b111), (&five, 0b1111), (&two, 0b11)] {
                         let linear =
                             Scene::new(objects, &[], &m, &[], &[], settings()).expect("scene");
@@ -2008,10 +2034,34 @@ mod tests {
                                 (None, None) => {}
                                 _ => panic!("ray {k} from {from}: {a:?} against {b:?}"),
                             }
+                            // Where the ray meets no bounded object but the spheres, a search
+                            // limited to the spheres' lanes takes their test alone, and finds
+                            // the same.
+                            let sphere_lane = |i: usize| {
+                                accel.own_lane.get(i).is_some_and(|&m| {
+                                    m.count_ones() == 1 && m & u16::from(accel.sphere_lanes) != 0
+                                })
+                            };
+                            let others = objects.iter().enumerate().any(|(i, o)| {
+                                i != from
+                                    && o.bounds(&[]).is_some()
+                                    && !sphere_lane(i)
+                                    && o.nearest(&[], &ray).is_some()
+                            });
+                            if accel.sphere_lanes != 0 && !others {
+                                let c = fast.intersect_among::<{ detail::FULL }, true>(
+                                    &ray,
+                                    u16::from(accel.sphere_lanes),
+                                    from,
+                                );
+                                assert_eq!(a, c, "ray {k} from {from}, spheres only");
+                                alone += 1;
+                            }
                         }
                     }
-                    // Meaningful only if many rays hit.
+                    // Meaningful only if many rays hit, and many searched the spheres alone.
                     assert!(hits * 2 > rays, "{hits} hits of {rays}");
+                    assert!(!wide_lanes || alone * 2 > rays, "{alone} of {rays} spheres only");
                 }
 
                 #[test]
