@@ -452,11 +452,12 @@ macro_rules! impl_float {
                 if n as $t != exponent || n > 4096 {
                     return $pow(self, exponent);
                 }
+                // A product by 1 is exact, so taking it for the clear bits gives the same
+                // bits without a branch on them (materials of different shininess side by
+                // side made that branch a guess).
                 let (mut n, mut base, mut acc) = (n, self, 1.0);
                 while n > 0 {
-                    if n & 1 == 1 {
-                        acc *= base;
-                    }
+                    acc *= if n & 1 == 1 { base } else { 1.0 };
                     base *= base;
                     n >>= 1;
                 }
