@@ -1722,6 +1722,43 @@ mod tests {
                     f(&scene);
                 }
 
+                /// Storage for [`accelerated`]'s search, room for 40 objects.
+                struct AccelStorage {
+                    binary: [BvhNode<R>; 128],
+                    wide: [Bvh4Node<R>; 128],
+                    order: [u32; 43],
+                }
+
+                impl AccelStorage {
+                    fn new() -> Self {
+                        AccelStorage {
+                            binary: [BvhNode::default(); 128],
+                            wide: [Bvh4Node::default(); 128],
+                            order: [0; 43],
+                        }
+                    }
+                }
+
+                /// The objects (matte material 0) as a scene with its search built, forced,
+                /// in `storage`, which must be as large as `accel_storage_needed` says.
+                fn accelerated<'a>(
+                    objects: &'a [Object<R>],
+                    materials: &'a [Material<R>],
+                    storage: &'a mut AccelStorage,
+                ) -> Scene<'a, R> {
+                    let (nb, nw, no) = accel_storage_needed(objects.len());
+                    let AccelStorage {
+                        binary,
+                        wide,
+                        order,
+                    } = storage;
+                    assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
+                    Scene::new(objects, &[], materials, &[], &[], settings())
+                        .expect("scene")
+                        .with_accel(binary, wide, order, true)
+                        .expect("accel")
+                }
+
                 /// The `block` × `block` squares (cut at the edges) that tile a `w` × `h`
                 /// image, as `(x0, y0, x1, y1)`.
                 fn blocks(
@@ -1969,15 +2006,8 @@ mod tests {
                     for (objects, lanes) in [(&whitted[..], 0b111), (&five, 0b1111), (&two, 0b11)] {
                         let linear =
                             Scene::new(objects, &[], &m, &[], &[], settings()).expect("scene");
-                        let (nb, nw, no) = accel_storage_needed(objects.len());
-                        let mut binary = [BvhNode::<R>::default(); 32];
-                        let mut wide = [Bvh4Node::<R>::default(); 32];
-                        let mut order = [0u32; 16];
-                        assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
-                        let fast = Scene::new(objects, &[], &m, &[], &[], settings())
-                            .expect("scene")
-                            .with_accel(&mut binary, &mut wide, &mut order, true)
-                            .expect("accel");
+                        let mut storage = AccelStorage::new();
+                        let fast = accelerated(objects, &m, &mut storage);
                         let accel = fast.accel.as_ref().expect("accel");
                         let expect = if wide_lanes && wide::FLAT_LIMIT > 0 { lanes } else { 0 };
                         assert_eq!(accel.sphere_lanes, expect);
@@ -2577,15 +2607,8 @@ mod tests {
                     let objects = &all[..count];
                     let m = [Material::matte(Vec3::ONE)];
                     let linear = Scene::new(objects, &[], &m, &[], &[], settings()).expect("scene");
-                    let (nb, nw, no) = accel_storage_needed(objects.len());
-                    let mut binary = [BvhNode::<R>::default(); 128];
-                    let mut wide = [Bvh4Node::<R>::default(); 128];
-                    let mut order = [0u32; 43];
-                    assert!(nb <= binary.len() && nw <= wide.len() && no <= order.len());
-                    let fast = Scene::new(objects, &[], &m, &[], &[], settings())
-                        .expect("scene")
-                        .with_accel(&mut binary, &mut wide, &mut order, true)
-                        .expect("accel");
+                    let mut storage = AccelStorage::new();
+                    let fast = accelerated(objects, &m, &mut storage);
                     assert!(fast.features().accelerated);
                     let flat = fast.accel.as_ref().is_some_and(|a| a.flat);
                     assert_eq!(flat, count <= wide::FLAT_LIMIT, "{count} objects");
