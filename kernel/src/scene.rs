@@ -890,6 +890,10 @@ impl<'a, R: Real> Scene<'a, R> {
                 accel.sphere_lanes |= 1 << lane;
             }
         }
+        // The group's box test gives way to the spheres' only where they are all its lanes.
+        if accel.nodes.first().map(|n| n.leaf) != Some(accel.sphere_lanes) {
+            accel.sphere_lanes = 0;
+        }
         if accel.sphere_lanes != 0 && accel.nodes.len() <= 4 {
             accel.box_lanes = accel
                 .nodes
@@ -923,10 +927,10 @@ impl<'a, R: Real> Scene<'a, R> {
     }
 
     /// Lays the flat search's first group out for [`Accel::spheres`]: moves the spheres,
-    /// untransformed or translated, among the `k` bounded objects at the front of `order` (whose first `n` slots
-    /// are filled) to its front, in their order, and where fewer than four are followed by
-    /// other objects, pads the group with [`wide::EMPTY_SLOT`]s so that those begin the next
-    /// group (moving the rest of the order back). Only where that adds no group and `order`
+    /// untransformed or translated, among the `k` bounded objects at the front of `order`
+    /// (whose first `n` slots are filled) to its front, in their order, and where fewer than
+    /// four are followed by other objects, pads the group with [`wide::EMPTY_SLOT`]s so that
+    /// those begin the next group (moving the rest of the order back). Only where that adds no group and `order`
     /// has room. Returns how many spheres the first group holds (none: no sphere group) and
     /// the slots of padding.
     fn group_spheres(&self, order: &mut [u32], k: usize, n: usize) -> (usize, usize) {
