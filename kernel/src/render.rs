@@ -399,14 +399,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             }
             return;
         }
-        // Camera::ray_through's normalize_or where Vec3::length_and_unit takes its unscaled
-        // branch, four pixels at a time ([`Lanes4`]: lane by lane the same operations).
-        let one = L::<R>::splat(R::ONE);
-        let s = soa + V3::splat(row);
-        let l2 = s.dot(s);
-        let unit =
-            L::<R>::splat(R::SQUARE_SAFE_MIN).le(l2) & l2.le(L::<R>::splat(R::SQUARE_SAFE_MAX));
-        let d = s * (one / L::<R>::length3(s.x, s.y, s.z));
+        let (d, unit) = primary_lanes(soa, row);
         // Plane::root on an unbounded ray (reaches: t <= MAX), and shade's `entering`, which
         // is the same n . d below zero.
         let denom = V3::splat(plan.normal).dot(d);
@@ -660,6 +653,77 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let ray = scene.settings.camera.ray_through(column, row);
         self.counts.primary += 1;
         let found = scene.intersect_among::<DETAIL, true>(&ray, self.primary, NO_OBJECT);
+        self.mixed_shade(plan, frame, (x, y), &ray, found, inv_count, lit);
+    }
+
+    /// Pixels `x .. x + LANES` of row `y` of such a block (written at `x - ox`, `y - oy`
+    /// onwards), `columns` and `row` their directions' parts ([`Tracer::floor_lanes`]'s): each
+    /// [`Tracer::mixed_pixel`], with the four primary rays searched together
+    /// ([`Scene::nearest_quad`]) where their directions take the plain normalisation and
+    /// the scene's search allows it. The results are the per-ray search's, bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    #[inline(always)]
+    fn mixed_quad(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        frame: &mut FrameMut<'_>,
+        ((x, y), (ox, oy)): ((u32, u32), (u32, u32)),
+        (columns, soa): (&[Vec3<R>], V3<R>),
+        row: Vec3<R>,
+        inv_count: R,
+        lit: bool,
+    ) {
+        let scene = self.scene;
+        let origin = scene.settings.camera.origin();
+        let quad = (!R::PRESCALE_LENGTHS && columns.len() >= LANES)
+            .then(|| primary_lanes(soa, row))
+            .filter(|&(_, unit)| L::<R>::bits(unit) == 0xf)
+            .and_then(|(d, _)| {
+                // Plane::root on an unbounded ray, both sides (as floor_lanes, which takes
+                // only the upper one).
+                let t = L::<R>::splat(plan.numerator) / V3::splat(plan.normal).dot(d);
+                let zero = L::<R>::splat(R::ZERO);
+                let hits = L::<R>::bits(zero.lt(t) & t.le(L::<R>::splat(R::MAX)));
+                let plane = (plan.object, t, hits);
+                let found = scene.nearest_quad(origin, [d.x, d.y, d.z], plane, self.primary)?;
+                Some((found, d))
+            });
+        let Some((found, d)) = quad else {
+            for (k, &column) in columns.iter().enumerate() {
+                let at = (x + k as u32 - ox, y - oy);
+                self.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
+            }
+            return;
+        };
+        let (dx, dy, dz) = (d.x.to_array(), d.y.to_array(), d.z.to_array());
+        for (k, nearest) in found.into_iter().enumerate() {
+            let ray = Ray::new(origin, Vec3::new(dx[k], dy[k], dz[k]));
+            self.counts.primary += 1;
+            // Scene::intersect_among's hit record for what the search found.
+            let found = nearest.and_then(|(t, c, i)| {
+                let h = scene.objects.get(i)?;
+                Some((h.surface::<DETAIL>(scene.meshes, &ray, t, &c)?, i))
+            });
+            let at = (x + k as u32 - ox, y - oy);
+            self.mixed_shade(plan, frame, at, &ray, found, inv_count, lit);
+        }
+    }
+
+    /// [`Tracer::mixed_pixel`]'s shading and writing of what the search `found` on `ray`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn mixed_shade(
+        &mut self,
+        plan: &FloorPlan<'a, R>,
+        frame: &mut FrameMut<'_>,
+        (x, y): (u32, u32),
+        ray: &Ray<R>,
+        found: Option<(Hit<R>, usize)>,
+        inv_count: R,
+        lit: bool,
+    ) {
+        let scene = self.scene;
         let d = ray.direction;
         let (c, hit) = match found {
             Some((h, object)) if object == plan.object && h.normal.dot(d) < R::ZERO => {
@@ -668,9 +732,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             found => {
                 let hit = found.is_some();
                 let c = if SHADOWS || SECONDARY {
-                    self.shade(found, &ray, 1, R::ONE)
+                    self.shade(found, ray, 1, R::ONE)
                 } else {
-                    self.shade_inline(found, &ray, 1, R::ONE)
+                    self.shade_inline(found, ray, 1, R::ONE)
                 };
                 (c, hit)
             }
@@ -827,6 +891,20 @@ fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) ->
 
 /// Pixels that [`Tracer::floor_lanes`] takes at a time.
 const LANES: usize = 4;
+
+/// [`Camera::ray_through`]'s directions for four pixels, their parts `soa` (the columns, lane
+/// by lane) and `row`, where its `normalize_or` goes by [`Vec3::length_and_unit`]'s unscaled
+/// branch (lane by lane the same operations, [`Lanes4`]), and the lanes where it does so.
+///
+/// [`Camera::ray_through`]: crate::camera::Camera::ray_through
+#[inline(always)]
+fn primary_lanes<R: Real>(soa: V3<R>, row: Vec3<R>) -> (V3<R>, Mask<R>) {
+    let one = L::<R>::splat(R::ONE);
+    let s = soa + V3::splat(row);
+    let l2 = s.dot(s);
+    let unit = L::<R>::splat(R::SQUARE_SAFE_MIN).le(l2) & l2.le(L::<R>::splat(R::SQUARE_SAFE_MAX));
+    (s * (one / L::<R>::length3(s.x, s.y, s.z)), unit)
+}
 
 /// The four lanes of a number type ([`Real::Lanes`]).
 type L<R> = <R as Real>::Lanes;
@@ -1224,6 +1302,21 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                             let at = ((x, y), (ox, oy));
                             let group = (group, soa[g]);
                             tracer.floor_lanes(plan, frame, at, group, row, inv_count, lit);
+                        }
+                    }
+                    // Full blocks four pixels at a time (desktop targets, as the flat search).
+                    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                    Some(plan) if bx_end - bx == BLOCK => {
+                        let soa = soa.get_or_insert_with(|| {
+                            core::array::from_fn(|g| {
+                                V3::from_columns(columns.get(g * LANES..).unwrap_or_default())
+                            })
+                        });
+                        for (g, group) in columns.chunks_exact(LANES).enumerate() {
+                            let x = bx + (g * LANES) as u32;
+                            let at = ((x, y), (ox, oy));
+                            let group = (group, soa[g]);
+                            tracer.mixed_quad(plan, frame, at, group, row, inv_count, lit);
                         }
                     }
                     Some(plan) => {

@@ -1295,16 +1295,7 @@ impl<'a, R: Real> Scene<'a, R> {
             };
         }
         let inv = inverse_direction(direction);
-        let test = |i: u32, t_max| {
-            if i as usize == from {
-                return None;
-            }
-            let (t, c) =
-                self.objects
-                    .get(i as usize)?
-                    .nearest_on(self.meshes, origin, direction, t_max)?;
-            Some((t, (t, c, i as usize)))
-        };
+        let test = self.object_test(origin, direction, from);
         let (nodes, bounded) = (accel.nodes, accel.bounded);
         let found = if wide::FLAT_LIMIT > 0 && accel.flat {
             let spheres = accel
@@ -1326,6 +1317,148 @@ impl<'a, R: Real> Scene<'a, R> {
             wide::traverse(nodes, bounded, origin, inv, t_max, false, test)
         };
         found.or(best)
+    }
+
+    /// The flat search's test of one object (by its index) against the ray from `origin`
+    /// along `direction` up to the interval's end it is given, leaving out object `from`.
+    #[inline(always)]
+    fn object_test(
+        &self,
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        from: usize,
+    ) -> impl Fn(u32, R) -> Option<(R, Nearest<R>)> + '_ {
+        move |i: u32, t_max| {
+            if i as usize == from {
+                return None;
+            }
+            let (t, c) =
+                self.objects
+                    .get(i as usize)?
+                    .nearest_on(self.meshes, origin, direction, t_max)?;
+            Some((t, (t, c, i as usize)))
+        }
+    }
+
+    /// [`Scene::nearest`] with `MASKED` for four rays from `origin` along the unit directions
+    /// `d` (lane by lane, interval end [`Real::MAX`], no object left out): the primary rays of
+    /// four pixels of a block whose lanes are `candidates`. The scene's one unbounded object
+    /// must be the plane `plane.0`, whose test gave `plane.1` and the lanes `plane.2` that
+    /// meet it. The spheres of the first group are tested one at a time against the four rays
+    /// ([`roots_lanes`](crate::shape::roots_lanes)): each lane's root has the bits that the
+    /// search of its own ray finds, and so each ray's result is that search's, the same
+    /// comparisons in the same order. `None` where this does not apply (no sphere group, or
+    /// another unbounded object); the caller then searches ray by ray.
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    #[inline(always)]
+    pub(crate) fn nearest_quad(
+        &self,
+        origin: Vec3<R>,
+        d: [R::Lanes; 3],
+        plane: (usize, R::Lanes, u8),
+        candidates: u16,
+    ) -> Option<[Option<Nearest<R>>; 4]> {
+        use crate::lanes::Lanes4;
+        type L<R> = <R as Real>::Lanes;
+        let accel = self.accel.as_ref()?;
+        let (&[unbounded], true, true) = (
+            accel.unbounded,
+            accel.flat && wide::FLAT_LIMIT > 0 && <L<R> as Lanes4<R>>::WIDE,
+            accel.sphere_lanes != 0,
+        ) else {
+            return None;
+        };
+        let (group, node) = (accel.spheres.first()?, accel.nodes.first()?);
+        let (index, plane_t, plane_hits) = plane;
+        if unbounded as usize != index {
+            return None;
+        }
+        // The plane first, as the search tests its unbounded objects first: its hit becomes
+        // each ray's interval end.
+        let t_plane = plane_t.to_array();
+        let mut best: [Option<Nearest<R>>; 4] = core::array::from_fn(|k| {
+            let t = t_plane
+                .get(k)
+                .copied()
+                .filter(|_| plane_hits & (1 << k) != 0)?;
+            Some((t, Candidate::at(t), index))
+        });
+        if candidates == 0 {
+            return Some(best);
+        }
+        let max = L::<R>::splat(R::MAX);
+        let t_max = L::<R>::select(L::<R>::mask(plane_hits), plane_t, max);
+        let t_ends = t_max.to_array();
+        // The first group's spheres, each against the four rays. Scene::nearest_sphere keeps
+        // the nearest root of each ray over the lanes in order, the first of equal ones.
+        let mut sphere: [Option<(R, usize)>; 4] = [None; 4];
+        let mut lanes = candidates as u8 & node.leaf & accel.sphere_lanes;
+        while lanes != 0 {
+            let s = lanes.trailing_zeros() as usize & 3;
+            lanes &= lanes - 1;
+            let Some(&i) = node
+                .child
+                .get(s)
+                .and_then(|&c| accel.bounded.get(c as usize))
+            else {
+                continue;
+            };
+            let at = |row: usize| group.get(row).and_then(|r| r.get(s)).copied();
+            let (Some(cx), Some(cy), Some(cz), Some(r), Some(ox), Some(oy), Some(oz)) =
+                (at(0), at(1), at(2), at(3), at(4), at(5), at(6))
+            else {
+                continue;
+            };
+            let f = [
+                (origin.x + ox) - cx,
+                (origin.y + oy) - cy,
+                (origin.z + oz) - cz,
+            ];
+            let (t, hits) = crate::shape::roots_lanes::<R>(
+                f.map(L::<R>::splat),
+                L::<R>::splat(r),
+                d,
+                t_max,
+                0xf,
+            );
+            let t = t.to_array();
+            for (k, (best, &tk)) in sphere.iter_mut().zip(t.iter()).enumerate() {
+                if hits & (1 << k) != 0 && best.is_none_or(|(b, _)| tk < b) {
+                    *best = Some((tk, i as usize));
+                }
+            }
+        }
+        let found = |k: usize| sphere[k].map(|(t, i)| (t, (t, Candidate::at(t), i)));
+        // The other groups go by their boxes, ray by ray, as Scene::nearest's walk does, with
+        // the spheres' result in place of their group's test.
+        let boxes = candidates & accel.box_lanes != 0;
+        let (dx, dy, dz) = (d[0].to_array(), d[1].to_array(), d[2].to_array());
+        for (k, best) in best.iter_mut().enumerate() {
+            let spheres = found(k);
+            let result = if boxes {
+                let direction = Vec3::new(dx[k], dy[k], dz[k]);
+                let test = self.object_test(origin, direction, NO_OBJECT);
+                let first = Some(move |_: u8, _: R| spheres);
+                let inv = inverse_direction(direction);
+                wide::search_flat::<true, _, _, _, _>(
+                    accel.nodes,
+                    accel.bounded,
+                    origin,
+                    inv,
+                    t_ends[k],
+                    false,
+                    candidates,
+                    test,
+                    first,
+                )
+            } else {
+                spheres.map(|(_, n)| n)
+            };
+            if result.is_some() {
+                *best = result;
+            }
+        }
+        Some(best)
     }
 
     /// The nearest hit among the first group's spheres ([`Accel::spheres`]) in `lanes` on
@@ -1957,10 +2090,11 @@ mod tests {
                     }
                 }
 
-                #[test]
-                fn spheres_four_at_a_time_find_what_the_linear_search_finds() {
-                    use crate::lanes::Lanes4;
-                    let mut rng = Rng(0x5be7_0f04);
+                /// Three layouts of the flat search with spheres first: three spheres (one
+                /// translated) with two other shapes after them, so that the first group is
+                /// padded; five spheres, the fifth going by its box; two spheres alone filling
+                /// the one group. Each has the plane `y = -1`.
+                fn sphere_layouts() -> ([Object<R>; 6], [Object<R>; 7], [Object<R>; 3]) {
                     let t = |a: &Affine| Transform::new(a).expect("invertible");
                     let ball = |x: f64, y: f64, z: f64, r: f64| {
                         Object::new(
@@ -1983,9 +2117,6 @@ mod tests {
                         )),
                         0,
                     );
-                    // Three spheres (one translated) with two other shapes after them: the
-                    // first group is padded. Five spheres: the fifth goes by its box. Two
-                    // spheres alone fill the one group.
                     let whitted = [
                         floor,
                         ball(-1.5, 0.0, -1.0, 1.0),
@@ -2004,6 +2135,14 @@ mod tests {
                         floor,
                     ];
                     let two = [ball(0.0, 0.0, 0.0, 1.0), floor, moved];
+                    (whitted, five, two)
+                }
+
+                #[test]
+                fn spheres_four_at_a_time_find_what_the_linear_search_finds() {
+                    use crate::lanes::Lanes4;
+                    let mut rng = Rng(0x5be7_0f04);
+                    let (whitted, five, two) = sphere_layouts();
                     let m = [Material::matte(Vec3::ONE)];
                     let wide_lanes = <<R as Real>::Lanes as Lanes4<R>>::WIDE;
                     let (mut hits, mut rays, mut alone) = (0usize, 0usize, 0usize);
@@ -2096,6 +2235,88 @@ mod tests {
                     // Meaningful only if many rays hit, and many searched the spheres alone.
                     assert!(hits * 2 > rays, "{hits} hits of {rays}");
                     assert!(!wide_lanes || alone * 2 > rays, "{alone} of {rays} spheres only");
+                }
+
+                #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                #[test]
+                fn four_rays_from_one_origin_find_what_each_rays_search_finds() {
+                    use crate::lanes::Lanes4;
+                    type L = <R as Real>::Lanes;
+                    let mut rng = Rng(0x9ad4_0001);
+                    let (whitted, five, two) = sphere_layouts();
+                    let m = [Material::matte(Vec3::ONE)];
+                    let wide_lanes = <L as Lanes4<R>>::WIDE;
+                    let (mut quads, mut hits, mut spheres, mut boxes) = (0usize, 0, 0, 0);
+                    // Twins: two spheres alike, whose roots tie; the first lane's must win.
+                    let ball = whitted[1];
+                    let twins = [whitted[0], ball, ball, whitted[2], whitted[5], whitted[3]];
+                    for objects in [&whitted[..], &five, &two, &twins] {
+                        let mut storage = AccelStorage::new();
+                        let fast = accelerated(objects, &m, &mut storage);
+                        let accel = fast.accel.as_ref().expect("accel");
+                        let &[plane] = accel.unbounded else {
+                            panic!("one plane");
+                        };
+                        let Shape::Plane(p) = &objects[plane as usize].shape else {
+                            panic!("a plane");
+                        };
+                        let n = if cfg!(miri) { 30 } else { 3000 };
+                        for k in 0..n {
+                            // A camera anywhere above or below the plane; four unit directions
+                            // aimed near an object or anywhere.
+                            let o = Vec3::<R>::from_f64(
+                                rng.range(-5.0, 5.0),
+                                rng.range(-3.0, 5.0),
+                                rng.range(-5.0, 5.0),
+                            );
+                            let d: [Vec3<R>; 4] = core::array::from_fn(|j| {
+                                let aim = objects[(k + j) % objects.len()].bounds(&[]);
+                                aim.filter(|_| (k + j) % 4 != 0)
+                                    .and_then(|b| {
+                                        let jitter = rng.unit::<R>() * R::from_f64(0.9);
+                                        ((b.min + b.max) * R::HALF + jitter - o).normalize()
+                                    })
+                                    .unwrap_or_else(|| rng.unit::<R>())
+                            });
+                            // Every lane, none, or some: a block's candidates may be any set.
+                            let candidates = match k % 4 {
+                                0 => ALL_CANDIDATES,
+                                1 => 0,
+                                _ => (rng.range(0.0, 65536.0) as u16) | 1,
+                            };
+                            // The plane's test as the renderer's lanes take it (FloorPlan).
+                            let numerator = -(p.normal.dot(o) + p.offset);
+                            let t = L::from_array(d.map(|d| numerator / p.normal.dot(d)));
+                            let zero = L::splat(R::ZERO);
+                            let on = L::bits(zero.lt(t) & t.le(L::splat(R::MAX)));
+                            let lanes = [0, 1, 2].map(|a| L::from_array(d.map(|d| d.axis(a))));
+                            let quad =
+                                fast.nearest_quad(o, lanes, (plane as usize, t, on), candidates);
+                            let Some(quad) = quad else {
+                                // Only where four lanes are one instruction.
+                                assert!(!wide_lanes, "layout of {} objects", objects.len());
+                                continue;
+                            };
+                            quads += 1;
+                            for (j, (&d, got)) in d.iter().zip(quad.iter()).enumerate() {
+                                let ray = Ray::new(o, d);
+                                let own = fast.nearest::<true>(&ray, candidates, NO_OBJECT);
+                                assert_eq!(got, &own, "quad {k} ray {j}, lanes {candidates:x}");
+                                if let Some((t, _, i)) = own {
+                                    assert_eq!(got.map(|g| g.0.to_bits()), Some(t.to_bits()));
+                                    hits += 1;
+                                    let lane = accel.own_lane.get(i).copied().unwrap_or(0);
+                                    spheres += usize::from(lane & u16::from(accel.sphere_lanes) != 0);
+                                    boxes += usize::from(lane & accel.box_lanes != 0);
+                                }
+                            }
+                        }
+                    }
+                    // Meaningful only if the quads ran, and found spheres and boxed objects.
+                    if wide_lanes {
+                        assert!(quads > 8000 && hits > quads, "{quads} quads, {hits} hits");
+                        assert!(spheres > quads / 4 && boxes > quads / 20, "{spheres}, {boxes}");
+                    }
                 }
 
                 #[test]

@@ -17,8 +17,8 @@ pub use disk::Disk;
 pub use ellipsoid::Ellipsoid;
 pub use mesh::{Mesh, Triangle};
 pub use plane::Plane;
-pub(crate) use sphere::roots4;
 pub use sphere::Sphere;
+pub(crate) use sphere::{roots4, roots_lanes};
 
 use crate::math;
 use crate::ray::{detail, Hit, Ray};

@@ -59,9 +59,25 @@ pub(crate) fn roots4<R: Real>(
     lanes: u8,
 ) -> (R::Lanes, u8) {
     use crate::lanes::Lanes4;
+    let splat = <R::Lanes as Lanes4<R>>::splat;
+    let d = [splat(direction.x), splat(direction.y), splat(direction.z)];
+    roots_lanes::<R>(f, radius, d, splat(t_max), lanes)
+}
+
+/// [`roots4`] with a direction and an interval end for each lane: lane by lane
+/// [`Sphere::root`]'s operations, whether the lanes hold four spheres against one ray or one
+/// sphere against four rays (`f`, `radius` and `direction` then broadcast or per ray).
+#[inline(always)]
+pub(crate) fn roots_lanes<R: Real>(
+    f: [R::Lanes; 3],
+    radius: R::Lanes,
+    d: [R::Lanes; 3],
+    t_max: R::Lanes,
+    lanes: u8,
+) -> (R::Lanes, u8) {
+    use crate::lanes::Lanes4;
     type L<R> = <R as Real>::Lanes;
     let splat = L::<R>::splat;
-    let d = [splat(direction.x), splat(direction.y), splat(direction.z)];
     // Negation as a product by -1: exact, zeros' signs included.
     let b = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) * splat(-R::ONE);
     let l = [f[0] + d[0] * b, f[1] + d[1] * b, f[2] + d[2] * b];
@@ -89,7 +105,6 @@ pub(crate) fn roots4<R: Real>(
     let ordered = t0.le(t1);
     let near = L::<R>::select(ordered, t0, t1);
     let far = L::<R>::select(ordered, t1, t0);
-    let t_max = splat(t_max);
     let near_ok = zero.lt(near) & near.lt(t_max);
     let far_ok = zero.lt(far) & far.lt(t_max);
     let t = L::<R>::select(near_ok, near, far);
@@ -231,6 +246,66 @@ mod tests {
                         roots > n / 5 && inside > n / 20,
                         "{roots} roots, {inside} inside"
                     );
+                }
+
+                #[test]
+                fn one_sphere_against_four_rays_gives_each_rays_own_root() {
+                    use crate::lanes::Lanes4;
+                    type L = <R as Real>::Lanes;
+                    let mut rng = Rng(0x4a75_0001);
+                    let (mut roots, mut cut) = (0usize, 0usize);
+                    let n = if cfg!(miri) { 200 } else { 20_000 };
+                    for i in 0..n {
+                        let c = Vec3::<R>::from_f64(
+                            rng.range(-3.0, 3.0),
+                            rng.range(-3.0, 3.0),
+                            rng.range(-3.0, 3.0),
+                        );
+                        let s = Sphere::new(c, R::from_f64(rng.range(0.05, 2.0)));
+                        // One origin (a camera's), anywhere or on the sphere; four directions
+                        // aimed at its edge or anywhere, each with its own interval end.
+                        let o = if i % 3 == 0 {
+                            s.centre + rng.unit::<R>() * s.radius
+                        } else {
+                            Vec3::from_f64(
+                                rng.range(-5.0, 5.0),
+                                rng.range(-5.0, 5.0),
+                                rng.range(-5.0, 5.0),
+                            )
+                        };
+                        let rays: [Ray<R>; 4] = core::array::from_fn(|k| {
+                            let aim = s.centre + rng.unit::<R>() * s.radius;
+                            let d = match (i + k) % 3 {
+                                0 => rng.unit::<R>(),
+                                _ => (aim - o).normalize().unwrap_or(Vec3::Y),
+                            };
+                            let t_max = if (i + k) % 4 == 0 {
+                                R::from_f64(rng.range(0.1, 6.0))
+                            } else {
+                                R::MAX
+                            };
+                            Ray::segment(o, d, t_max)
+                        });
+                        let f = [o.x - c.x, o.y - c.y, o.z - c.z].map(L::splat);
+                        let d = [
+                            L::from_array(rays.map(|r| r.direction.x)),
+                            L::from_array(rays.map(|r| r.direction.y)),
+                            L::from_array(rays.map(|r| r.direction.z)),
+                        ];
+                        let t_max = L::from_array(rays.map(|r| r.t_max));
+                        let (t, hits) = roots_lanes::<R>(f, L::splat(s.radius), d, t_max, 0xf);
+                        for (k, ray) in rays.iter().enumerate() {
+                            let own = s.root(ray);
+                            assert_eq!(hits >> k & 1 == 1, own.is_some(), "ray {i} lane {k}");
+                            if let Some(own) = own {
+                                let lane = t.to_array()[k];
+                                assert_eq!(lane.to_f64().to_bits(), own.to_f64().to_bits());
+                                roots += 1;
+                                cut += usize::from(ray.t_max < R::MAX);
+                            }
+                        }
+                    }
+                    assert!(roots > n && cut > n / 20, "{roots} roots, {cut} cut short");
                 }
             }
         };
