@@ -452,6 +452,16 @@ macro_rules! impl_float {
                 if n as $t != exponent || n > 4096 {
                     return $pow(self, exponent);
                 }
+                // Zero without the chain where the chain gives zero: with e the binary
+                // exponent of self (self < 2^(e + 1)), every product is monotone in its
+                // factors, and the chain's powers of 2^(e + 1) are exact until they fall to
+                // half the least subnormal or below, which rounds to zero. So where
+                // (e + 1) n is at most that half's exponent the chain's result is zero (a
+                // Phong lobe at shininess 200 and R . V under one half).
+                let e1 = (self.to_bits() >> ($t::MANTISSA_DIGITS - 1)) as i32 - ($t::MAX_EXP - 2);
+                if e1 * n as i32 <= $t::MIN_EXP - $t::MANTISSA_DIGITS as i32 - 1 {
+                    return 0.0;
+                }
                 // A product by 1 is exact, so taking it for the clear bits gives the same
                 // bits without a branch on them (materials of different shininess side by
                 // side made that branch a guess).
@@ -1275,6 +1285,56 @@ mod tests {
             }
         }
         assert!(entered > 10_000, "{entered}");
+    }
+
+    /// The chain of squarings without the early zero: what pow_unit must give, bit for bit.
+    fn chain<T: Copy + core::ops::MulAssign + From<u8>>(x: T, n: u32) -> T {
+        let (mut n, mut base, mut acc) = (n, x, T::from(1));
+        while n > 0 {
+            if n & 1 == 1 {
+                acc *= base;
+            }
+            base *= base;
+            n >>= 1;
+        }
+        acc
+    }
+
+    #[test]
+    fn the_early_zero_of_whole_powers_is_the_chains_own() {
+        // Around every power of two from 1 down past the subnormals, the values just below,
+        // at and above it, and random values, for every whole exponent up to 4096.
+        let mut rng = crate::shape::test_support::Rng(0x90e7_0001);
+        let (mut zeros, mut early) = (0u32, 0u32);
+        let step: u32 = if cfg!(miri) { 97 } else { 1 };
+        for n in (0..=4096u32).step_by(step as usize) {
+            for m in (0..=150).step_by(step.min(7) as usize) {
+                let p32 = libm::scalbnf(1.0, -m).max(f32::from_bits(1));
+                let p64 = libm::scalbn(1.0, -(m * 7).min(1074));
+                let r = rng.range(0.0, 1.0);
+                let near32 = [p32.to_bits() - 1, p32.to_bits(), p32.to_bits() + 1];
+                // (Zero and below are pow_unit's zero by its own rule.)
+                let above32 = near32.map(f32::from_bits).into_iter().filter(|&x| x > 0.0);
+                for x in above32.chain([r as f32]) {
+                    let want = chain(x, n);
+                    let got = x.pow_unit(n as f32);
+                    assert_eq!(got.to_bits(), want.to_bits(), "f32 {x:e}^{n}");
+                    zeros += u32::from(want == 0.0);
+                    early += u32::from(want == 0.0 && chain(x, n / 2) != 0.0);
+                }
+                let near64 = [p64.to_bits() - 1, p64.to_bits(), p64.to_bits() + 1];
+                let above64 = near64.map(f64::from_bits).into_iter().filter(|&x| x > 0.0);
+                for x in above64.chain([r]) {
+                    let want = chain(x, n);
+                    let got = x.pow_unit(n as f64);
+                    assert_eq!(got.to_bits(), want.to_bits(), "f64 {x:e}^{n}");
+                }
+            }
+        }
+        assert!(
+            zeros > 10_000 / step && early > 1000 / step,
+            "{zeros} zeros, {early} late"
+        );
     }
 
     #[test]
