@@ -34,7 +34,8 @@ impl Precision {
 }
 
 /// Rows in each band of the image handed to a thread as one tile: fine enough that two
-/// threads share 480 rows evenly, and a multiple of the kernel's 8 × 8 blocks.
+/// threads share 480 rows evenly; the kernel's 16-pixel blocks are cut to 16 × 8 in it
+/// (16 × 16 measured no faster on whitted at 2560x1920).
 pub const BAND: u32 = 8;
 
 /// A finished render.

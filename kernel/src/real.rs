@@ -459,7 +459,8 @@ macro_rules! impl_float {
                 // (e + 1) n is at most that half's exponent the chain's result is zero (a
                 // Phong lobe at shininess 200 and R . V under one half).
                 let e1 = (self.to_bits() >> ($t::MANTISSA_DIGITS - 1)) as i32 - ($t::MAX_EXP - 2);
-                if e1 * n as i32 <= $t::MIN_EXP - $t::MANTISSA_DIGITS as i32 - 1 {
+                // (MIN_EXP - MANTISSA_DIGITS is the least subnormal's exponent: -149 for f32.)
+                if e1 * (n as i32) < $t::MIN_EXP - $t::MANTISSA_DIGITS as i32 {
                     return 0.0;
                 }
                 // A product by 1 is exact, so taking it for the clear bits gives the same

@@ -1160,7 +1160,7 @@ impl<'a, R: Real> FloorPlan<'a, R> {
 /// [`render_tile_general`]'s.
 ///
 /// Both skip searches that cannot change a pixel. On desktop targets (floats, flat search) the
-/// primary rays of each 8 × 8 block of pixels test only the objects whose boxes the block's
+/// primary rays of each 16 × 16 block of pixels (cut to the tile) test only the objects whose boxes the block's
 /// pyramid of rays reaches, and where a block can see only the scene's one plane, its primary
 /// rays test that plane without the search and its shadow rays test only the objects that can
 /// stand between that patch of plane and each light.
@@ -1387,8 +1387,13 @@ fn put_sample<R: Real>(
     frame.put(x, y, [c.x, c.y, c.z, alpha * inv_count]);
 }
 
-/// Edge of the square blocks of pixels that share one set of primary search candidates.
-const BLOCK: u32 = 8;
+/// Edge of the square blocks of pixels that share one set of primary search candidates
+/// (cut to the tile: the host's bands of 8 rows give 16 × 8). 16 rather than 8: whitted at
+/// 2560x1920 1.03-1.08x faster (fewer blocks' candidates to find; at that size a block's
+/// pyramid is narrow), 361.7 M -> 355.0 M instructions at 640x480; glass, plain, primitives
+/// and showcase within 1 %; 32 gained 1-3 % more on whitted, not measured elsewhere. Other
+/// targets have no candidates, and keep 8 for the stack the block's columns take.
+const BLOCK: u32 = if wide::FLAT_LIMIT > 0 { 16 } else { 8 };
 
 /// Traces pixel (`x`, `y`)'s samples and writes it at (`x - ox`, `y - oy`). With one sample
 /// per pixel, `parts` may hold its direction's column and row parts ([`Camera::ray_through`]).
