@@ -18,7 +18,9 @@ pub use ellipsoid::Ellipsoid;
 pub use mesh::{Mesh, Triangle};
 pub use plane::Plane;
 pub use sphere::Sphere;
-pub(crate) use sphere::{roots4, roots_lanes};
+pub(crate) use sphere::roots4;
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+pub(crate) use sphere::roots_lanes;
 
 use crate::math;
 use crate::ray::{detail, Hit, Ray};
