@@ -892,6 +892,10 @@ fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) ->
 /// Pixels that [`Tracer::floor_lanes`] takes at a time.
 const LANES: usize = 4;
 
+/// Whether full blocks that may see objects search their primary rays four at a time
+/// ([`Tracer::mixed_quad`]): where the flat search exists.
+const QUADS: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
+
 /// [`Camera::ray_through`]'s directions for four pixels, their parts `soa` (the columns, lane
 /// by lane) and `row`, where its `normalize_or` goes by [`Vec3::length_and_unit`]'s unscaled
 /// branch (lane by lane the same operations, [`Lanes4`]), and the lanes where it does so.
@@ -1291,7 +1295,10 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                     Vec3::ZERO
                 };
                 match &floor {
-                    Some(plan) if lanes => {
+                    // Full blocks four pixels at a time: in lanes where they see only the
+                    // plane, else searched four at a time (desktop targets, as the flat
+                    // search).
+                    Some(plan) if lanes || (QUADS && bx_end - bx == BLOCK) => {
                         let soa = soa.get_or_insert_with(|| {
                             core::array::from_fn(|g| {
                                 V3::from_columns(columns.get(g * LANES..).unwrap_or_default())
@@ -1301,22 +1308,12 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
                             let x = bx + (g * LANES) as u32;
                             let at = ((x, y), (ox, oy));
                             let group = (group, soa[g]);
-                            tracer.floor_lanes(plan, frame, at, group, row, inv_count, lit);
-                        }
-                    }
-                    // Full blocks four pixels at a time (desktop targets, as the flat search).
-                    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-                    Some(plan) if bx_end - bx == BLOCK => {
-                        let soa = soa.get_or_insert_with(|| {
-                            core::array::from_fn(|g| {
-                                V3::from_columns(columns.get(g * LANES..).unwrap_or_default())
-                            })
-                        });
-                        for (g, group) in columns.chunks_exact(LANES).enumerate() {
-                            let x = bx + (g * LANES) as u32;
-                            let at = ((x, y), (ox, oy));
-                            let group = (group, soa[g]);
-                            tracer.mixed_quad(plan, frame, at, group, row, inv_count, lit);
+                            if lanes {
+                                tracer.floor_lanes(plan, frame, at, group, row, inv_count, lit);
+                            } else {
+                                #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                                tracer.mixed_quad(plan, frame, at, group, row, inv_count, lit);
+                            }
                         }
                     }
                     Some(plan) => {

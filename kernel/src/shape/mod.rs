@@ -17,10 +17,10 @@ pub use disk::Disk;
 pub use ellipsoid::Ellipsoid;
 pub use mesh::{Mesh, Triangle};
 pub use plane::Plane;
-pub use sphere::Sphere;
 pub(crate) use sphere::roots4;
 #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
 pub(crate) use sphere::roots_lanes;
+pub use sphere::Sphere;
 
 use crate::math;
 use crate::ray::{detail, Hit, Ray};
