@@ -1164,10 +1164,10 @@ impl<'a, R: Real> FloorPlan<'a, R> {
 /// [`render_tile_general`]'s.
 ///
 /// Both skip searches that cannot change a pixel. On desktop targets (floats, flat search) the
-/// primary rays of each 16 × 16 block of pixels (cut to the tile) test only the objects whose boxes the block's
-/// pyramid of rays reaches, and where a block can see only the scene's one plane, its primary
-/// rays test that plane without the search and its shadow rays test only the objects that can
-/// stand between that patch of plane and each light.
+/// primary rays of each 16 × 16 block of pixels (cut to the tile) test only the objects whose
+/// boxes the block's pyramid of rays reaches, and where a block can see only the scene's one
+/// plane, its primary rays test that plane without the search and its shadow rays test only
+/// the objects that can stand between that patch of plane and each light.
 /// With `specialize`, a ray spawned from a plane, a disk or the outside of a convex solid does
 /// not test that object again.
 pub fn render_tile<R: Real>(
