@@ -400,12 +400,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             return;
         }
         let (d, unit) = primary_lanes(soa, row);
-        // Plane::root on an unbounded ray (reaches: t <= MAX), and shade's `entering`, which
-        // is the same n . d below zero.
-        let denom = V3::splat(plan.normal).dot(d);
-        let t = L::<R>::splat(plan.numerator) / denom;
-        let zero = L::<R>::splat(R::ZERO);
-        let fast = unit & denom.lt(zero) & zero.lt(t) & t.le(L::<R>::splat(R::MAX));
+        // The plane's hits, met from above: shade's `entering` is the same n . d below zero.
+        let (denom, t, hit) = plan.root_lanes(d);
+        let fast = unit & denom.lt(L::<R>::splat(R::ZERO)) & hit;
         let fast_bits = L::<R>::bits(fast);
         let done = match &plan.quad {
             Some(quad) if lit => {
@@ -680,12 +677,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             .then(|| primary_lanes(soa, row))
             .filter(|&(_, unit)| L::<R>::bits(unit) == 0xf)
             .and_then(|(d, _)| {
-                // Plane::root on an unbounded ray, both sides (as floor_lanes, which takes
-                // only the upper one).
-                let t = L::<R>::splat(plan.numerator) / V3::splat(plan.normal).dot(d);
-                let zero = L::<R>::splat(R::ZERO);
-                let hits = L::<R>::bits(zero.lt(t) & t.le(L::<R>::splat(R::MAX)));
-                let plane = (plan.object, t, hits);
+                // The plane's hits from either side (floor_lanes takes only the upper one).
+                let (_, t, hit) = plan.root_lanes(d);
+                let plane = (plan.object, t, L::<R>::bits(hit));
                 let found = scene.nearest_quad(origin, [d.x, d.y, d.z], plane, self.primary)?;
                 Some((found, d))
             });
@@ -1049,6 +1043,17 @@ struct SharedCells<R> {
 }
 
 impl<'a, R: Real> FloorPlan<'a, R> {
+    /// Plane::root on four primary rays along the unit directions `d` (lane by lane the same
+    /// operations): n . d, t, and the lanes that meet the plane, 0 < t <= MAX as an unbounded
+    /// ray reaches (a parallel ray's t is infinite or NaN, and fails that too).
+    #[inline(always)]
+    fn root_lanes(&self, d: V3<R>) -> (L<R>, L<R>, Mask<R>) {
+        let denom = V3::splat(self.normal).dot(d);
+        let t = L::<R>::splat(self.numerator) / denom;
+        let zero = L::<R>::splat(R::ZERO);
+        (denom, t, zero.lt(t) & t.le(L::<R>::splat(R::MAX)))
+    }
+
     /// The plan for `scene`'s plane `object` ([`Scene::sole_plane`]), where its hits shade as
     /// [`Tracer::shade_floor`] does: placed by a translation or not at all, a material without
     /// a specular term, and without reflection or transmission where the tracer has
