@@ -68,6 +68,19 @@ struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAI
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
     Tracer<'s, 'a, R, SHADOWS, SECONDARY, DETAIL>
 {
+    /// `object` where a ray spawned at its hit with geometric normal `normal` (outward)
+    /// heads along `d` into it, so that its search may first take the lanes a ray inside it
+    /// can meet ([`Scene::nearest_inside`]); otherwise [`NO_OBJECT`]. Builds without
+    /// `specialize` search every lane, for size.
+    #[inline]
+    fn entering(object: usize, normal: Vec3<R>, d: Vec3<R>) -> usize {
+        if cfg!(feature = "specialize") && normal.dot(d) < R::ZERO {
+            object
+        } else {
+            NO_OBJECT
+        }
+    }
+
     /// `object` where a ray spawned at its hit with geometric normal `normal` along `d` cannot
     /// meet it again ([`Object::leaves_itself`](crate::scene::Object::leaves_itself)), so
     /// that the ray's search leaves it out; otherwise [`NO_OBJECT`]. Builds without
@@ -84,15 +97,15 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     }
 
     /// The fraction of the light that reaches through (1 where nothing blocks), along a
-    /// ray that leaves object `from` (see [`Tracer::leaving`]); the first segment's search is
-    /// limited to `candidates` (as in [`Scene::intersect_among`]).
+    /// ray towards light `light` that leaves object `from` (see [`Tracer::leaving`]); the
+    /// first segment's search is limited to `candidates` (as in [`Scene::intersect_among`]).
     fn shadow(
         &mut self,
         origin: Vec3<R>,
         direction: Vec3<R>,
         distance: R,
         mut from: usize,
-        candidates: u16,
+        (candidates, light): (u16, usize),
     ) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
@@ -110,17 +123,21 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
         let mut through = Color::ONE;
         let mut ray = Ray::segment(origin, direction, t_max);
-        for layer in 0..MAX_SHADOW_LAYERS {
-            // Only the first segment starts where the block's candidates were found for.
-            let lanes = if layer == 0 {
-                candidates
-            } else {
-                ALL_CANDIDATES
-            };
+        #[cfg(feature = "specialize")]
+        let mut into = NO_OBJECT;
+        let mut lanes = candidates;
+        for _ in 0..MAX_SHADOW_LAYERS {
             // The loop reads the material and spawns the next ray: no surface coordinates.
             // Builds without `specialize` keep their one instantiation of the search (size).
             #[cfg(feature = "specialize")]
-            let found = scene.intersect_within::<{ detail::SPAWN }>(&ray, lanes, from);
+            let found = scene.hit_of::<{ detail::SPAWN }>(
+                &ray,
+                if into == NO_OBJECT {
+                    scene.nearest_within(&ray, lanes, from)
+                } else {
+                    scene.nearest_inside(&ray, into, from)
+                },
+            );
             #[cfg(not(feature = "specialize"))]
             let found = scene.intersect_within::<DETAIL>(&ray, lanes, from);
             let Some((hit, obj)) = found else {
@@ -134,6 +151,20 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 return Color::ZERO;
             }
             from = self.leaving(obj, hit.normal, direction);
+            // The next segment starts on the surface just passed, on the line towards the
+            // light: the lanes of a shadow ray from that object (those of a ray into it, when
+            // it goes in, see Scene::nearest_inside). Builds without `specialize` search every
+            // lane, for size.
+            #[cfg(feature = "specialize")]
+            {
+                into = Self::entering(obj, hit.normal, direction);
+                lanes = scene.shadow_candidates(obj, light, from);
+            }
+            #[cfg(not(feature = "specialize"))]
+            {
+                let _ = light;
+                lanes = ALL_CANDIDATES;
+            }
             let next = hit.spawn_origin(direction);
             let advanced = (next - ray.origin).dot(direction);
             ray = Ray::segment(
@@ -160,18 +191,41 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         s.materials.get(index as usize)
     }
 
-    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns its linear
-    /// colour.
-    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> Color<R> {
-        self.trace_hit(ray, depth, weight, from).0
+    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]) and starts into
+    /// object `into` (see [`Tracer::entering`]); returns its linear colour.
+    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize, into: usize) -> Color<R> {
+        if !cfg!(feature = "specialize") {
+            return self.trace_hit(ray, depth, weight, from).0;
+        }
+        let scene = self.scene;
+        let found = if into == NO_OBJECT {
+            scene.nearest_among::<false>(ray, ALL_CANDIDATES, from)
+        } else {
+            scene.nearest_inside(ray, into, from)
+        };
+        self.trace_found(scene.hit_of::<DETAIL>(ray, found), ray, depth, weight)
+            .0
     }
 
-    /// [`Tracer::trace`], and whether the ray hit anything.
+    /// [`Tracer::trace`] for a ray from outside every object (a camera ray), and whether it
+    /// hit anything.
     #[inline(always)]
     fn trace_hit(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: usize) -> (Color<R>, bool) {
         let found = self
             .scene
             .intersect_among::<DETAIL, false>(ray, ALL_CANDIDATES, from);
+        self.trace_found(found, ray, depth, weight)
+    }
+
+    /// The colour of what a search `found` on `ray`, and whether it found anything.
+    #[inline(always)]
+    fn trace_found(
+        &mut self,
+        found: Option<(Hit<R>, usize)>,
+        ray: &Ray<R>,
+        depth: u8,
+        weight: R,
+    ) -> (Color<R>, bool) {
         let hit = found.is_some();
         // Spawned rays that meet the floor from above take its shading too (desktop targets,
         // where the plan exists).
@@ -356,7 +410,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                     } else {
                         (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
                     };
-                    let s = self.shadow(o, l, dist, from, candidates);
+                    let s = self.shadow(o, l, dist, from, (candidates, k));
                     if s == Color::ZERO {
                         continue;
                     }
@@ -801,7 +855,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                         self.counts.refracted += 1;
                         let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, t), t);
                         let from = self.leaving(object, hit.normal, t);
-                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
+                        let into = Self::entering(object, hit.normal, t);
+                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from, into));
                     }
                 }
                 // Total internal reflection: the transmitted share is reflected.
@@ -821,7 +876,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 self.counts.reflected += 1;
                 let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, r), r);
                 let from = self.leaving(object, hit.normal, r);
-                color += kr.hadamard(self.trace(&ray, depth + 1, w, from));
+                let into = Self::entering(object, hit.normal, r);
+                color += kr.hadamard(self.trace(&ray, depth + 1, w, from, into));
             }
         }
         color

@@ -602,6 +602,10 @@ struct Accel<'a, R> {
     /// The lane of each object below [`SHADOW_FROM`] in the flat search, as a mask (every
     /// lane where it has none).
     own_lane: [u16; SHADOW_FROM],
+    /// For each sphere of the first group (below [`SHADOW_FROM`], in the float types), the
+    /// lanes a ray from inside it may meet before it leaves a box around it, and that box
+    /// ([`Scene::inside_lanes`], [`Scene::nearest_inside`]). `None` elsewhere.
+    inside: [Option<(u16, Aabb<R>)>; SHADOW_FROM],
     /// The first group's spheres as lanes of centre x, y, z, radius, and the offset x, y, z
     /// that takes a world point to the sphere's frame, where `sphere_lanes` is not zero:
     /// then every object of that group is a sphere, untransformed or translated, and the
@@ -617,7 +621,7 @@ struct Accel<'a, R> {
 
 /// What the closest-hit search finds: the hit's world `t`, the object's candidate, and the
 /// object's index.
-type Nearest<R> = (R, Candidate<R>, usize);
+pub(crate) type Nearest<R> = (R, Candidate<R>, usize);
 
 /// A validated scene over borrowed data.
 #[derive(Clone, Copy, Debug)]
@@ -859,6 +863,7 @@ impl<'a, R: Real> Scene<'a, R> {
             unbounded,
             shadow_from: [[ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS]; SHADOW_FROM],
             own_lane: [ALL_CANDIDATES; SHADOW_FROM],
+            inside: [None; SHADOW_FROM],
             spheres: [[[R::ZERO; 4]; 7]; SPHERE_GROUPS],
             sphere_lanes: 0,
             box_lanes: ALL_CANDIDATES,
@@ -920,6 +925,9 @@ impl<'a, R: Real> Scene<'a, R> {
                     *lane = 1 << slot;
                 }
             }
+        }
+        if flat && R::FLOAT {
+            accel.inside = self.inside_lanes(&accel);
         }
         self.accel = Some(accel);
         self.features.accelerated = true;
@@ -1058,6 +1066,166 @@ impl<'a, R: Real> Scene<'a, R> {
         })
     }
 
+    /// [`Accel::inside`] for every object: for each sphere of the first group (see
+    /// [`Accel::spheres`]), its box grown by `g = 4096 ε (1 + s)` (`s` the largest magnitude
+    /// of every lane's box), and as lanes its own and those of the group's other spheres
+    /// whose [`Scene::sphere_reach`] ball, for origins in that box, comes within `g` of it.
+    /// Only where every other lane's box keeps more than `2 g` from the sphere's box: then a
+    /// segment within the grown box passes no slab test of theirs (whose slack is a few ε).
+    fn inside_lanes(&self, accel: &Accel<'_, R>) -> [Option<(u16, Aabb<R>)>; SHADOW_FROM] {
+        let mut out = [None; SHADOW_FROM];
+        let mut boxes = [None; 16];
+        let mut size = 0.0f64;
+        for (g, node) in accel.nodes.iter().enumerate().take(4) {
+            for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
+                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
+                size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
+                if let Some(b) = boxes.get_mut(4 * g + k) {
+                    *b = Some((lo, hi));
+                }
+            }
+        }
+        let grow = 4096.0 * R::EPSILON.to_f64() * (1.0 + size);
+        if !(grow.is_finite() && accel.sphere_lanes != 0) {
+            return out;
+        }
+        let spheres = u16::from(accel.sphere_lanes);
+        for (slot, &i) in accel.bounded.iter().enumerate().take(4) {
+            let (true, Some(Some((lo, hi))), Some(entry)) = (
+                spheres & (1 << slot) != 0,
+                boxes.get(slot).copied(),
+                out.get_mut(i as usize),
+            ) else {
+                continue;
+            };
+            let near = (
+                [0, 1, 2].map(|a| lo[a] - grow),
+                [0, 1, 2].map(|a| hi[a] + grow),
+            );
+            let reach_size = near
+                .0
+                .iter()
+                .chain(&near.1)
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            // The squared distance from `c` to the grown box.
+            let gap = |c: [f64; 3]| {
+                (0..3).fold(0.0, |s, a| {
+                    let d = (near.0[a] - c[a]).max(c[a] - near.1[a]).max(0.0);
+                    s + d * d
+                })
+            };
+            let mut mask = 0u16;
+            let mut apart = true;
+            for (lane, b) in boxes.iter().enumerate() {
+                let Some((blo, bhi)) = b else {
+                    continue;
+                };
+                if spheres & (1 << lane) == 0 {
+                    // A box lane: more than 2 g from the sphere's box on some axis.
+                    apart &=
+                        (0..3).any(|a| blo[a] > hi[a] + 2.0 * grow || bhi[a] < lo[a] - 2.0 * grow);
+                    continue;
+                }
+                let ball = accel
+                    .bounded
+                    .get(lane)
+                    .and_then(|&j| self.sphere_reach(j, reach_size));
+                let keep = lane == slot
+                    || match ball {
+                        Some((c, reach)) => !(gap(c) > (reach + grow) * (reach + grow)),
+                        None => true,
+                    };
+                if keep {
+                    mask |= 1 << lane;
+                }
+            }
+            if apart {
+                let box_of = |p: [f64; 3]| Vec3::from_f64(p[0], p[1], p[2]);
+                let held = Aabb {
+                    min: box_of(near.0),
+                    max: box_of(near.1),
+                };
+                *entry = Some((mask, held));
+            }
+        }
+        out
+    }
+
+    /// [`Scene::nearest`] with every lane, for a ray spawned into object `solid`
+    /// (its origin on the solid's surface, its direction inward), where that is a sphere of
+    /// the first group with [`Accel::inside`] lanes: the search first takes only those lanes
+    /// (the spheres' test alone). Its result stands where the ray's origin and the point at
+    /// the hit's `t` both lie in the grown box there: then the segment between them does too
+    /// (a box is convex), so that the search over every lane finds the same nearest hit.
+    /// Its planes come first in either search; its test of the first group gives each lane
+    /// the same root ([`roots4`](crate::shape::roots4)), and those of the spheres left out,
+    /// which lie in their reach balls, beyond the segment; with the interval then ending at
+    /// the segment's end, no other group's box passes its slab test. Elsewhere (a hit
+    /// outside the box, none at all, or no such lanes) the search over every lane runs.
+    #[inline(always)]
+    pub(crate) fn nearest_inside(
+        &self,
+        ray: &Ray<R>,
+        solid: usize,
+        from: usize,
+    ) -> Option<Nearest<R>> {
+        match self.inside_shortcut(ray, solid, from) {
+            Some(found) => found,
+            None => self.nearest::<false>(ray, ALL_CANDIDATES, from),
+        }
+    }
+
+    /// [`Scene::nearest_inside`]'s search of the lanes near `solid`, where its result stands;
+    /// `None` where the search over every lane must run.
+    #[inline(always)]
+    fn inside_shortcut(
+        &self,
+        ray: &Ray<R>,
+        solid: usize,
+        from: usize,
+    ) -> Option<Option<Nearest<R>>> {
+        let inside = self
+            .accel
+            .as_ref()
+            .and_then(|a| a.inside.get(solid).copied().flatten());
+        let (true, Some((lanes, near))) = (wide::FLAT_LIMIT > 0, inside) else {
+            return None;
+        };
+        let holds = |p: Vec3<R>| {
+            near.min.x <= p.x
+                && p.x <= near.max.x
+                && near.min.y <= p.y
+                && p.y <= near.max.y
+                && near.min.z <= p.z
+                && p.z <= near.max.z
+        };
+        if !holds(ray.origin) {
+            return None;
+        }
+        let found = self.nearest::<true>(ray, lanes, from);
+        found
+            .is_some_and(|f| holds(ray.origin + ray.direction * f.0))
+            .then_some(found)
+    }
+
+    /// The hit record of what a search found on `ray` (as [`Scene::intersect_among`] gives
+    /// it).
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn hit_of<const DETAIL: u8>(
+        &self,
+        ray: &Ray<R>,
+        found: Option<Nearest<R>>,
+    ) -> Option<(Hit<R>, usize)> {
+        let (t, c, i) = found?;
+        let h = self
+            .objects
+            .get(i)?
+            .surface::<DETAIL>(self.meshes, ray, t, &c)?;
+        Some((h, i))
+    }
+
     /// The lanes [`Scene::shadow_lanes`] gives for a shadow ray from object `object` towards
     /// light `light`, for a search that leaves out object `from` ([`NO_OBJECT`] or `object`):
     /// the object's own lane is left out of the stored masks, so that a ray that leaves it
@@ -1117,9 +1285,10 @@ impl<'a, R: Real> Scene<'a, R> {
     }
 
     /// [`Scene::intersect_among`], masked only where `candidates` leaves a lane out (and the
-    /// target has the flat search): an unmasked search pays nothing for the choice.
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
-    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    /// target has the flat search): an unmasked search pays nothing for the choice. The
+    /// shadow rays of builds without `specialize` (the web modules' size budget).
+    #[cfg(not(feature = "specialize"))]
+    #[inline]
     pub(crate) fn intersect_within<const DETAIL: u8>(
         &self,
         ray: &Ray<R>,
@@ -1133,8 +1302,26 @@ impl<'a, R: Real> Scene<'a, R> {
         }
     }
 
+    /// [`Scene::nearest_among`], masked only where `candidates` leaves a lane out (and the
+    /// target has the flat search): an unmasked search pays nothing for the choice.
+    #[cfg(feature = "specialize")]
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn nearest_within(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+        from: usize,
+    ) -> Option<Nearest<R>> {
+        if wide::FLAT_LIMIT > 0 && candidates != ALL_CANDIDATES {
+            self.nearest_among::<true>(ray, candidates, from)
+        } else {
+            self.nearest_among::<false>(ray, ALL_CANDIDATES, from)
+        }
+    }
+
     /// [`Scene::occluded_among`], masked only where `candidates` leaves a lane out, as in
-    /// [`Scene::intersect_within`].
+    /// [`Scene::nearest_within`].
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub(crate) fn occluded_within(&self, ray: &Ray<R>, candidates: u16, from: usize) -> bool {
@@ -1158,15 +1345,23 @@ impl<'a, R: Real> Scene<'a, R> {
         candidates: u16,
         from: usize,
     ) -> Option<(Hit<R>, usize)> {
-        let (t, c, i) = match self.only_plane::<MASKED>(ray, candidates, from) {
-            Some(found) => found?,
-            None => self.nearest::<MASKED>(ray, candidates, from)?,
-        };
-        let h = self
-            .objects
-            .get(i)?
-            .surface::<DETAIL>(self.meshes, ray, t, &c)?;
-        Some((h, i))
+        let found = self.nearest_among::<MASKED>(ray, candidates, from);
+        self.hit_of::<DETAIL>(ray, found)
+    }
+
+    /// [`Scene::intersect_among`]'s search without the hit record.
+    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+    pub(crate) fn nearest_among<const MASKED: bool>(
+        &self,
+        ray: &Ray<R>,
+        candidates: u16,
+        from: usize,
+    ) -> Option<Nearest<R>> {
+        match self.only_plane::<MASKED>(ray, candidates, from) {
+            Some(found) => found,
+            None => self.nearest::<MASKED>(ray, candidates, from),
+        }
     }
 
     /// The index of the scene's one unbounded object when it is a plane, which
@@ -1780,6 +1975,7 @@ impl<'a, R: Real> Scene<'a, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ray::spawn_origin;
     use crate::shape::test_support::Rng;
     use crate::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Sphere};
     use crate::transform::Affine;
@@ -2235,6 +2431,133 @@ mod tests {
                     // Meaningful only if many rays hit, and many searched the spheres alone.
                     assert!(hits * 2 > rays, "{hits} hits of {rays}");
                     assert!(!wide_lanes || alone * 2 > rays, "{alone} of {rays} spheres only");
+                }
+
+                #[test]
+                fn rays_into_a_sphere_find_what_the_full_search_finds() {
+                    use crate::lanes::Lanes4;
+                    let mut rng = Rng(0x1a5_1de5);
+                    let (whitted, five, two) = sphere_layouts();
+                    let ball = |x: f64, y: f64, z: f64, r: f64| {
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, z), R::from_f64(r))),
+                            0,
+                        )
+                    };
+                    let floor = whitted[0];
+                    let cube = |lo: [f64; 3], hi: [f64; 3]| {
+                        Object::new(
+                            Shape::Box(AxisBox::new(
+                                Vec3::from_f64(lo[0], lo[1], lo[2]),
+                                Vec3::from_f64(hi[0], hi[1], hi[2]),
+                            )),
+                            0,
+                        )
+                    };
+                    // Two spheres that overlap (each must keep the other's lane), one far
+                    // off, and boxes that do not come near them (two, so that the spheres
+                    // take a group of their own).
+                    let touching = [
+                        ball(0.0, 0.0, 0.0, 1.0),
+                        ball(1.2, 0.3, 0.0, 0.5),
+                        floor,
+                        ball(-4.0, 0.0, 1.0, 0.6),
+                        cube([3.0, -1.0, 3.0], [4.0, 0.0, 4.0]),
+                        cube([-4.0, -1.0, -4.0], [-3.0, 0.0, -3.0]),
+                    ];
+                    // A box whose corner reaches into the first sphere: no lanes of their own
+                    // for it, and the full search finds the box first from inside.
+                    let boxed = [
+                        ball(0.0, 0.0, 0.0, 1.0),
+                        ball(3.0, 0.0, 0.0, 0.5),
+                        cube([0.5, 0.5, 0.5], [1.5, 1.5, 1.5]),
+                        floor,
+                        cube([-4.0, -1.0, -4.0], [-3.0, 0.0, -3.0]),
+                        cube([-4.0, -1.0, 3.0], [-3.0, 0.0, 4.0]),
+                    ];
+                    let m = [Material::matte(Vec3::ONE)];
+                    let wide_lanes = <<R as Real>::Lanes as Lanes4<R>>::WIDE;
+                    let layouts: [&[Object<R>]; 5] = [&whitted, &five, &two, &touching, &boxed];
+                    let (mut rays, mut taken) = (0usize, 0usize);
+                    for (l, objects) in layouts.into_iter().enumerate() {
+                        let mut storage = AccelStorage::new();
+                        let fast = accelerated(objects, &m, &mut storage);
+                        let accel = fast.accel.as_ref().expect("accel");
+                        let inside = |i: usize| accel.inside.get(i).copied().flatten();
+                        if wide_lanes && wide::FLAT_LIMIT > 0 {
+                            let own = |i: usize| accel.own_lane.get(i).copied().unwrap_or(0);
+                            match l {
+                                3 => {
+                                    let (a, _) = inside(0).expect("lanes inside");
+                                    assert_eq!(a, own(0) | own(1), "the overlapping spheres");
+                                    assert!(inside(3).is_some_and(|(m, _)| m == own(3)));
+                                }
+                                4 => {
+                                    assert!(inside(0).is_none(), "a box reaches the sphere");
+                                    assert!(inside(1).is_some());
+                                }
+                                _ => {}
+                            }
+                        } else {
+                            assert!((0..objects.len()).all(|i| inside(i).is_none()));
+                        }
+                        let spheres = objects.iter().enumerate().filter(|(_, o)| {
+                            matches!(o.shape, Shape::Sphere(_))
+                        });
+                        for (i, o) in spheres {
+                            let c = o.bounds(&[]).expect("bounds");
+                            let (centre, radius) = ((c.min + c.max) * R::HALF, (c.max.x - c.min.x) * R::HALF);
+                            let n = if cfg!(miri) { 40 } else { 3000 };
+                            for k in 0..n {
+                                rays += 1;
+                                // Spawned as the tracer spawns a refracted or reflected ray:
+                                // from a hit on the sphere, inward; or from a point inside
+                                // it, or anywhere near it.
+                                let d = rng.unit::<R>();
+                                let aim = Ray::new(centre - d * R::from_f64(9.0), d);
+                                let hit = o.intersect(&[], &aim).expect("aimed at the centre");
+                                let inward = {
+                                    let w = rng.unit::<R>();
+                                    if w.dot(hit.normal) < R::ZERO { w } else { -w }
+                                };
+                                let (origin, dir) = match k % 4 {
+                                    0 | 1 => (
+                                        spawn_origin(hit.point, hit.normal, hit.error, inward),
+                                        inward,
+                                    ),
+                                    2 => (
+                                        centre + rng.unit::<R>() * (radius * R::from_f64(rng.range(0.0, 0.99))),
+                                        rng.unit::<R>(),
+                                    ),
+                                    _ => (
+                                        centre + rng.unit::<R>() * (radius * R::from_f64(rng.range(0.9, 1.5))),
+                                        rng.unit::<R>(),
+                                    ),
+                                };
+                                let ray = if k % 5 == 0 {
+                                    Ray::segment(origin, dir, R::from_f64(rng.range(0.01, 2.5)))
+                                } else {
+                                    Ray::new(origin, dir)
+                                };
+                                let full = fast.nearest::<false>(&ray, ALL_CANDIDATES, NO_OBJECT);
+                                let got = fast.nearest_inside(&ray, i, NO_OBJECT);
+                                let bits = |f: &Option<Nearest<R>>| {
+                                    f.map(|(t, c, j)| (t.to_f64().to_bits(), c.part, j))
+                                };
+                                assert_eq!(bits(&got), bits(&full), "layout {l}, sphere {i}, ray {k}");
+                                assert_eq!(got.map(|f| f.1), full.map(|f| f.1));
+                                if fast.inside_shortcut(&ray, i, NO_OBJECT).is_some() {
+                                    taken += 1;
+                                }
+                            }
+                        }
+                    }
+                    // Meaningful only where the lanes inside are taken for most rays.
+                    if wide_lanes && wide::FLAT_LIMIT > 0 {
+                        assert!(taken * 2 > rays, "{taken} of {rays} took the lanes inside");
+                    } else {
+                        assert_eq!(taken, 0);
+                    }
                 }
 
                 #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
