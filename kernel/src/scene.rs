@@ -1345,8 +1345,17 @@ impl<'a, R: Real> Scene<'a, R> {
         candidates: u16,
         from: usize,
     ) -> Option<(Hit<R>, usize)> {
-        let found = self.nearest_among::<MASKED>(ray, candidates, from);
-        self.hit_of::<DETAIL>(ray, found)
+        // Written out rather than as hit_of(nearest_among(..)): that form cost the primary
+        // loop of plain 1.9 % more instructions (the result went through an Option).
+        let (t, c, i) = match self.only_plane::<MASKED>(ray, candidates, from) {
+            Some(found) => found?,
+            None => self.nearest::<MASKED>(ray, candidates, from)?,
+        };
+        let h = self
+            .objects
+            .get(i)?
+            .surface::<DETAIL>(self.meshes, ray, t, &c)?;
+        Some((h, i))
     }
 
     /// [`Scene::intersect_among`]'s search without the hit record.
