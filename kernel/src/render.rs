@@ -1698,6 +1698,121 @@ mod tests {
                 /// seen in the same blocks keeps its shadow from a small sphere above it, which
                 /// no shadow ray from the floor patch behind it can meet.
                 #[test]
+                fn shadows_through_glass_find_what_the_linear_search_finds() {
+                    use crate::accel::bvh::BvhNode;
+                    use crate::accel::wide::Bvh4Node;
+                    use crate::shape::test_support::Rng;
+                    use crate::shape::AxisBox;
+                    let ball = |x: f64, y: f64, z: f64, r: f64, m: u16| {
+                        Object::new(
+                            Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, z), R::from_f64(r))),
+                            m,
+                        )
+                    };
+                    let floor = Object::new(Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap()), 0);
+                    // Under a light straight above: glass, then an opaque ball above it, so
+                    // that shadow rays from the floor pass the glass and then meet the ball;
+                    // a second glass ball alone, an opaque ball aside, and a box.
+                    let objects = [
+                        floor,
+                        ball(0.0, 1.5, 0.0, 0.6, 1),
+                        ball(0.3, 3.2, 0.1, 0.45, 0),
+                        ball(-2.0, 1.0, 1.0, 0.5, 1),
+                        ball(2.0, 0.8, -1.0, 0.5, 0),
+                        Object::new(
+                            Shape::Box(AxisBox::new(
+                                Vec3::from_f64(1.0, 0.0, 1.0),
+                                Vec3::from_f64(1.6, 0.6, 1.6),
+                            )),
+                            0,
+                        ),
+                    ];
+                    let mut glass = Material::matte(Vec3::ZERO);
+                    glass.transmission = Vec3::from_f64(0.9, 0.8, 0.7);
+                    glass.ior = R::from_f64(1.5);
+                    let m = [Material::matte(Vec3::splat(R::HALF)), glass];
+                    let lights = [Light {
+                        kind: LightKind::Point {
+                            position: Vec3::from_f64(0.2, 8.0, 0.1),
+                        },
+                        ..light()
+                    }];
+                    let settings = settings();
+                    let linear = Scene::new(&objects, &[], &m, &[], &lights, settings).unwrap();
+                    let mut binary = [BvhNode::<R>::default(); 32];
+                    let mut wide = [Bvh4Node::<R>::default(); 16];
+                    let mut order = [0u32; 12];
+                    let fast = Scene::new(&objects, &[], &m, &[], &lights, settings)
+                        .unwrap()
+                        .with_accel(&mut binary, &mut wide, &mut order, true)
+                        .unwrap();
+                    let tracer = |scene| Tracer::<'_, '_, R, true, true, { detail::FULL }> {
+                        scene,
+                        counts: RayCounts::default(),
+                        primary: ALL_CANDIDATES,
+                        shadow: [ALL_CANDIDATES; SHADOW_CANDIDATE_LIGHTS],
+                        plane: NO_OBJECT,
+                        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                        floor: None,
+                    };
+                    let (mut slow, mut quick) = (tracer(&linear), tracer(&fast));
+                    let light = match lights[0].kind {
+                        LightKind::Point { position } => position,
+                        _ => unreachable!(),
+                    };
+                    let mut rng = Rng(0x9_1a55);
+                    let (mut through, mut blocked_past_glass) = (0usize, 0usize);
+                    let n = if cfg!(miri) { 40 } else { 4000 };
+                    for k in 0..n {
+                        // From the floor under the objects (leaving it), or from a point on
+                        // an object towards the light.
+                        let (origin, from, object) = if k % 3 != 0 {
+                            let p = Vec3::from_f64(rng.range(-2.5, 2.5), 0.0, rng.range(-2.0, 2.0));
+                            (p, 0, 0)
+                        } else {
+                            let i = 1 + k % 5;
+                            let c = objects[i].bounds(&[]).unwrap();
+                            let d = rng.unit::<R>();
+                            let r = Ray::new((c.min + c.max) * R::HALF - d * R::from_f64(9.0), d);
+                            let Some(h) = objects[i].intersect(&[], &r) else {
+                                continue;
+                            };
+                            let o = spawn_origin(
+                                h.point,
+                                h.normal,
+                                h.error,
+                                (light - h.point).normalize().unwrap(),
+                            );
+                            let from = quick.leaving(i, h.normal, (light - o).normalize().unwrap());
+                            (o, from, i)
+                        };
+                        let Some((distance, l)) = (light - origin).length_and_unit() else {
+                            continue;
+                        };
+                        let lanes = fast.shadow_candidates(object, 0, from);
+                        let a = slow.shadow(origin, l, distance, from, (ALL_CANDIDATES, 0));
+                        let b = quick.shadow(origin, l, distance, from, (lanes, 0));
+                        let bits = |c: Color<R>| [c.x, c.y, c.z].map(|v| v.to_f64().to_bits());
+                        assert_eq!(bits(a), bits(b), "{} ray {k} from {origin:?}", R::NAME);
+                        // Whether the ray passed glass on the way: its first hit is glass.
+                        let first = linear.intersect(&Ray::segment(origin, l, distance));
+                        let past_glass = first.is_some_and(|(_, i)| i == 1 || i == 3);
+                        if a != Color::ZERO && a != Color::ONE {
+                            through += 1;
+                        }
+                        if a == Color::ZERO && past_glass {
+                            blocked_past_glass += 1;
+                        }
+                    }
+                    // Meaningful only where many rays pass glass, and many are then blocked.
+                    assert!(through * 20 > n, "{through} of {n} through glass");
+                    assert!(
+                        blocked_past_glass * 20 > n,
+                        "{blocked_past_glass} of {n} blocked past glass"
+                    );
+                }
+
+                #[test]
                 fn block_shadow_candidates_serve_only_the_plane() {
                     use crate::accel::bvh::BvhNode;
                     use crate::accel::wide::Bvh4Node;
