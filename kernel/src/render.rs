@@ -197,12 +197,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         if !cfg!(feature = "specialize") {
             return self.trace_hit(ray, depth, weight, from).0;
         }
+        // With `into` NO_OBJECT this is the search over every lane.
         let scene = self.scene;
-        let found = if into == NO_OBJECT {
-            scene.nearest_among::<false>(ray, ALL_CANDIDATES, from)
-        } else {
-            scene.nearest_inside(ray, into, from)
-        };
+        let found = scene.nearest_inside(ray, into, from);
         self.trace_found(scene.hit_of::<DETAIL>(ray, found), ray, depth, weight)
             .0
     }

@@ -535,6 +535,27 @@ fn world_shift<R: Real>(object: &Object<R>) -> Option<[f64; 3]> {
     }
 }
 
+/// A lane's box as its lowest and highest corners.
+type LaneBox = ([f64; 3], [f64; 3]);
+
+/// The flat search's first sixteen lanes' boxes (`None` for an empty lane), by lane `4 g + k`
+/// for group `g`, lane `k`, and the largest magnitude among them (0 for none).
+fn lane_boxes<R: Real>(accel: &Accel<'_, R>) -> ([Option<LaneBox>; 16], f64) {
+    let mut boxes = [None; 16];
+    let mut size = 0.0f64;
+    for (g, node) in accel.nodes.iter().enumerate().take(4) {
+        for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
+            let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
+            let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
+            size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
+            if let Some(b) = boxes.get_mut(4 * g + k) {
+                *b = Some((lo, hi));
+            }
+        }
+    }
+    (boxes, size)
+}
+
 fn norm_inf(a: [f64; 3]) -> f64 {
     a.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
@@ -1009,20 +1030,16 @@ impl<'a, R: Real> Scene<'a, R> {
         let l = position.to_f64();
         let eps = R::EPSILON.to_f64();
         // Each lane's box ball (centre, radius), and the largest magnitude of them all.
-        let mut boxes = [([0.0; 3], f64::INFINITY); 16];
-        let mut size = norm_inf(l);
-        for (g, node) in accel.nodes.iter().enumerate().take(4) {
-            for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
-                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
-                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
-                size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
+        let (lanes_boxes, box_size) = lane_boxes(accel);
+        let boxes = lanes_boxes.map(|b| match b {
+            Some((lo, hi)) => {
                 let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2.0);
                 let half = [0, 1, 2].map(|a| (hi[a] - lo[a]) / 2.0);
-                if let Some(b) = boxes.get_mut(4 * g + k) {
-                    *b = (centre, dot(half, half).sqrt());
-                }
+                (centre, dot(half, half).sqrt())
             }
-        }
+            None => ([0.0; 3], f64::INFINITY),
+        });
+        let size = norm_inf(l).max(box_size);
         let pad = 4096.0 * eps * (1.0 + size);
         // Each lane's cone from the light: the axis, the distance and the grown radius; none
         // for a light inside or at the ball, or bounds that are not finite.
@@ -1074,18 +1091,7 @@ impl<'a, R: Real> Scene<'a, R> {
     /// segment within the grown box passes no slab test of theirs (whose slack is a few ε).
     fn inside_lanes(&self, accel: &Accel<'_, R>) -> [Option<(u16, Aabb<R>)>; SHADOW_FROM] {
         let mut out = [None; SHADOW_FROM];
-        let mut boxes = [None; 16];
-        let mut size = 0.0f64;
-        for (g, node) in accel.nodes.iter().enumerate().take(4) {
-            for k in (0..4).filter(|k| node.leaf & (1 << k) != 0) {
-                let lo = [0, 1, 2].map(|a| node.min[a][k].to_f64());
-                let hi = [0, 1, 2].map(|a| node.max[a][k].to_f64());
-                size = lo.iter().chain(&hi).fold(size, |m, v| m.max(v.abs()));
-                if let Some(b) = boxes.get_mut(4 * g + k) {
-                    *b = Some((lo, hi));
-                }
-            }
-        }
+        let (boxes, size) = lane_boxes(accel);
         let grow = 4096.0 * R::EPSILON.to_f64() * (1.0 + size);
         if !(grow.is_finite() && accel.sphere_lanes != 0) {
             return out;
@@ -1162,7 +1168,8 @@ impl<'a, R: Real> Scene<'a, R> {
     /// the same root ([`roots4`](crate::shape::roots4)), and those of the spheres left out,
     /// which lie in their reach balls, beyond the segment; with the interval then ending at
     /// the segment's end, no other group's box passes its slab test. Elsewhere (a hit
-    /// outside the box, none at all, or no such lanes) the search over every lane runs.
+    /// outside the box, none at all, or no such lanes, as for `solid` [`NO_OBJECT`]) the
+    /// search over every lane runs.
     #[inline(always)]
     pub(crate) fn nearest_inside(
         &self,
@@ -1192,20 +1199,12 @@ impl<'a, R: Real> Scene<'a, R> {
         let (true, Some((lanes, near))) = (wide::FLAT_LIMIT > 0, inside) else {
             return None;
         };
-        let holds = |p: Vec3<R>| {
-            near.min.x <= p.x
-                && p.x <= near.max.x
-                && near.min.y <= p.y
-                && p.y <= near.max.y
-                && near.min.z <= p.z
-                && p.z <= near.max.z
-        };
-        if !holds(ray.origin) {
+        if !near.contains(ray.origin) {
             return None;
         }
         let found = self.nearest::<true>(ray, lanes, from);
         found
-            .is_some_and(|f| holds(ray.origin + ray.direction * f.0))
+            .is_some_and(|f| near.contains(ray.origin + ray.direction * f.0))
             .then_some(found)
     }
 
@@ -1359,6 +1358,7 @@ impl<'a, R: Real> Scene<'a, R> {
     }
 
     /// [`Scene::intersect_among`]'s search without the hit record.
+    #[cfg(feature = "specialize")]
     #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
     #[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
     pub(crate) fn nearest_among<const MASKED: bool>(

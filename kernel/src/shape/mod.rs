@@ -64,6 +64,16 @@ impl<R: Real> Aabb<R> {
     pub fn centre(self) -> Vec3<R> {
         (self.min + self.max) * R::HALF
     }
+    /// Whether `p` lies in the box, faces included (NaN does not).
+    #[inline]
+    pub fn contains(self, p: Vec3<R>) -> bool {
+        self.min.x <= p.x
+            && p.x <= self.max.x
+            && self.min.y <= p.y
+            && p.y <= self.max.y
+            && self.min.z <= p.z
+            && p.z <= self.max.z
+    }
     /// Whether `min <= max` on every axis.
     #[inline]
     pub fn is_valid(self) -> bool {
