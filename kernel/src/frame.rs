@@ -146,7 +146,8 @@ impl<'a> FrameMut<'a> {
                 let a = alpha_byte(alpha);
                 for (k, p) in px.chunks_exact_mut(4).enumerate() {
                     if lanes & (1 << k) != 0 {
-                        p.copy_from_slice(&[r[k].to_srgb8(), g[k].to_srgb8(), b[k].to_srgb8(), a]);
+                        let [r, g, b] = srgb3(r[k], g[k], b[k]);
+                        p.copy_from_slice(&[r, g, b, a]);
                     }
                 }
                 return;
@@ -166,12 +167,8 @@ impl<'a> FrameMut<'a> {
         match &mut self.pixels {
             Pixels::Rgba8(d) => {
                 if let Some(px) = d.get_mut(i..i + 4) {
-                    for (c, v) in px.iter_mut().zip(rgba.iter().take(3)) {
-                        *c = v.to_srgb8();
-                    }
-                    if let Some(a) = px.get_mut(3) {
-                        *a = alpha_byte(rgba[3]);
-                    }
+                    let [r, g, b] = srgb3(rgba[0], rgba[1], rgba[2]);
+                    px.copy_from_slice(&[r, g, b, alpha_byte(rgba[3])]);
                 }
             }
             Pixels::RgbaF32(d) => {
@@ -183,6 +180,20 @@ impl<'a> FrameMut<'a> {
             }
         }
     }
+}
+
+/// The sRGB bytes of a linear colour. A grey one (equal channels: a grey floor under white
+/// light, the most common pixel of the classic scenes) is encoded once, as equal values give
+/// equal bytes (0 and -0 both give 0; a NaN is unequal to itself and takes the three
+/// encodings). Desktop targets only: the web modules keep the smaller loop.
+#[inline(always)]
+fn srgb3<R: crate::Real>(r: R, g: R, b: R) -> [u8; 3] {
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    if r == g && g == b {
+        let v = r.to_srgb8();
+        return [v, v, v];
+    }
+    [r.to_srgb8(), g.to_srgb8(), b.to_srgb8()]
 }
 
 /// The alpha byte of coverage `c`: round 255 c. Full and no coverage (NaN counts as none),
@@ -295,6 +306,36 @@ mod tests {
                     f.fill((3, 3), (0, 4), value);
                     f.fill((0, 5), (4, 9), value);
                     assert_eq!(filled, put);
+                }
+
+                /// Each channel's byte is its own value's encoding, whether the pixel is grey
+                /// (one encoding shared) or not, through `put` and `put_lanes` alike.
+                #[test]
+                fn grey_and_coloured_pixels_encode_each_channel() {
+                    let values = [
+                        -0.0, 0.0, 1e-4, 0.002, 0.0031, 0.2, 0.5, 0.73, 0.999, 1.0, 3.0,
+                    ];
+                    let mut tested = 0;
+                    for (i, &a) in values.iter().enumerate() {
+                        for &b in &values[i..] {
+                            let (a, b) = (R::from_f64(a), R::from_f64(b));
+                            for rgb in [[a, a, a], [a, a, b], [a, b, a], [b, a, a], [a, b, b]] {
+                                let want = rgb.map(|v| v.to_srgb8());
+                                let mut one = [0u8; 4];
+                                let mut f = FrameMut::from_bytes(&mut one, 1, 1).expect("frame");
+                                f.put(0, 0, [rgb[0], rgb[1], rgb[2], R::ONE]);
+                                assert_eq!(one[..3], want, "{} put {rgb:?}", R::NAME);
+                                let mut four = [0u8; 16];
+                                let mut f = FrameMut::from_bytes(&mut four, 4, 1).expect("frame");
+                                let lanes = rgb.map(|v| [v; 4]);
+                                f.put_lanes((0, 0), (lanes[0], lanes[1], lanes[2]), R::ONE, 0b1010);
+                                assert_eq!(four[4..7], want, "{} put_lanes {rgb:?}", R::NAME);
+                                assert_eq!(four[..4], [0; 4], "lane 0 is not written");
+                                tested += 1;
+                            }
+                        }
+                    }
+                    assert!(tested > 300);
                 }
             }
         };
