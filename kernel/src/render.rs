@@ -61,8 +61,11 @@ struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAI
     /// The plan for shading hits on that plane ([`Tracer::shade_floor`]), where it has one.
     /// Desktop targets only, as the flat search: in the web module the field alone (never
     /// set there) made LLVM lay the tracer out 5 KB larger.
+    /// A reference, not a copy: the plan is built once per tile, and a hit on the floor read
+    /// it while `self` was borrowed, which made every such hit copy it whole (192 bytes
+    /// through `memcpy`).
     #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-    floor: Option<FloorPlan<'a, R>>,
+    floor: Option<&'s FloorPlan<'a, R>>,
 }
 
 impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
@@ -227,13 +230,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         // Spawned rays that meet the floor from above take its shading too (desktop targets,
         // where the plan exists).
         #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-        if let (Some(plan), Some((h, object))) = (&self.floor, &found) {
+        if let (Some(plan), Some((h, object))) = (self.floor, &found) {
             if *object == plan.object && depth > 1 && h.normal.dot(ray.direction) < R::ZERO {
-                let plan = *plan;
-                return (
-                    self.shade_floor(&plan, depth, h, ray.direction, false),
-                    true,
-                );
+                return (self.shade_floor(plan, depth, h, ray.direction, false), true);
             }
         }
         (self.shade(found, ray, depth, weight), hit)
@@ -724,17 +723,18 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     ) {
         let scene = self.scene;
         let origin = scene.settings.camera.origin();
+        let mut found = [None; 4];
         let quad = (!R::PRESCALE_LENGTHS && columns.len() >= LANES)
             .then(|| primary_lanes(soa, row))
             .filter(|&(_, unit)| L::<R>::bits(unit) == 0xf)
-            .and_then(|(d, _)| {
+            .filter(|&(d, _)| {
                 // The plane's hits from either side (floor_lanes takes only the upper one).
                 let (_, t, hit) = plan.root_lanes(d);
                 let plane = (plan.object, t, L::<R>::bits(hit));
-                let found = scene.nearest_quad(origin, [d.x, d.y, d.z], plane, self.primary)?;
-                Some((found, d))
+                let d = [d.x, d.y, d.z];
+                scene.nearest_quad(origin, d, plane, self.primary, &mut found)
             });
-        let Some((found, d)) = quad else {
+        let Some((d, _)) = quad else {
             for (k, &column) in columns.iter().enumerate() {
                 let at = (x + k as u32 - ox, y - oy);
                 self.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
@@ -742,7 +742,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             return;
         };
         let (dx, dy, dz) = (d.x.to_array(), d.y.to_array(), d.z.to_array());
-        for (k, nearest) in found.into_iter().enumerate() {
+        for (k, &nearest) in found.iter().enumerate() {
             let ray = Ray::new(origin, Vec3::new(dx[k], dy[k], dz[k]));
             self.counts.primary += 1;
             // Scene::intersect_among's hit record for what the search found.
@@ -1320,7 +1320,7 @@ fn render_with<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL
     };
     #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
     {
-        tracer.floor = floor;
+        tracer.floor = floor.as_ref();
     }
     // Blocks of pixels whose primary rays search only the objects their pyramid reaches.
     for by in (tile.y..y_end).step_by(BLOCK as usize) {

@@ -1551,8 +1551,10 @@ impl<'a, R: Real> Scene<'a, R> {
     /// meet it. The spheres of the first group are tested one at a time against the four rays
     /// ([`roots_lanes`](crate::shape::roots_lanes)): each lane's root has the bits that the
     /// search of its own ray finds, and so each ray's result is that search's, the same
-    /// comparisons in the same order. `None` where this does not apply (no sphere group, or
-    /// another unbounded object); the caller then searches ray by ray.
+    /// comparisons in the same order. The results are written into `best`, ray by ray (an
+    /// array returned by value went through `memcpy` twice, 152 bytes each time). False
+    /// where this does not apply (no sphere group, or another unbounded object), and `best`
+    /// is then not read; the caller searches ray by ray.
     #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
     #[inline(always)]
     pub(crate) fn nearest_quad(
@@ -1561,7 +1563,23 @@ impl<'a, R: Real> Scene<'a, R> {
         d: [R::Lanes; 3],
         plane: (usize, R::Lanes, u8),
         candidates: u16,
-    ) -> Option<[Option<Nearest<R>>; 4]> {
+        best: &mut [Option<Nearest<R>>; 4],
+    ) -> bool {
+        self.nearest_quad_into(origin, d, plane, candidates, best)
+            .is_some()
+    }
+
+    /// [`Scene::nearest_quad`], with `None` where it does not apply.
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    #[inline(always)]
+    fn nearest_quad_into(
+        &self,
+        origin: Vec3<R>,
+        d: [R::Lanes; 3],
+        plane: (usize, R::Lanes, u8),
+        candidates: u16,
+        best: &mut [Option<Nearest<R>>; 4],
+    ) -> Option<()> {
         use crate::lanes::Lanes4;
         type L<R> = <R as Real>::Lanes;
         let accel = self.accel.as_ref()?;
@@ -1580,15 +1598,11 @@ impl<'a, R: Real> Scene<'a, R> {
         // The plane first, as the search tests its unbounded objects first: its hit becomes
         // each ray's interval end.
         let t_plane = plane_t.to_array();
-        let mut best: [Option<Nearest<R>>; 4] = core::array::from_fn(|k| {
-            let t = t_plane
-                .get(k)
-                .copied()
-                .filter(|_| plane_hits & (1 << k) != 0)?;
-            Some((t, Candidate::at(t), index))
-        });
+        for (k, (best, &t)) in best.iter_mut().zip(t_plane.iter()).enumerate() {
+            *best = (plane_hits & (1 << k) != 0).then(|| (t, Candidate::at(t), index));
+        }
         if candidates == 0 {
-            return Some(best);
+            return Some(());
         }
         let max = L::<R>::splat(R::MAX);
         let t_max = L::<R>::select(L::<R>::mask(plane_hits), plane_t, max);
@@ -1662,7 +1676,7 @@ impl<'a, R: Real> Scene<'a, R> {
                 *best = result;
             }
         }
-        Some(best)
+        Some(())
     }
 
     /// The nearest hit among the first group's spheres ([`Accel::spheres`]) in `lanes` on
@@ -2622,13 +2636,13 @@ mod tests {
                             let zero = L::splat(R::ZERO);
                             let on = L::bits(zero.lt(t) & t.le(L::splat(R::MAX)));
                             let lanes = [0, 1, 2].map(|a| L::from_array(d.map(|d| d.axis(a))));
-                            let quad =
-                                fast.nearest_quad(o, lanes, (plane as usize, t, on), candidates);
-                            let Some(quad) = quad else {
+                            let mut quad = [None; 4];
+                            let planes = (plane as usize, t, on);
+                            if !fast.nearest_quad(o, lanes, planes, candidates, &mut quad) {
                                 // Only where four lanes are one instruction.
                                 assert!(!wide_lanes, "layout of {} objects", objects.len());
                                 continue;
-                            };
+                            }
                             quads += 1;
                             for (j, (&d, got)) in d.iter().zip(quad.iter()).enumerate() {
                                 let ray = Ray::new(o, d);
