@@ -1652,28 +1652,32 @@ impl<'a, R: Real> Scene<'a, R> {
         let boxes = candidates & accel.box_lanes != 0;
         let (dx, dy, dz) = (d[0].to_array(), d[1].to_array(), d[2].to_array());
         for (k, best) in best.iter_mut().enumerate() {
+            // Each result is written into `best` where it is formed: built aside and copied,
+            // it was stored in 4-byte pieces and read back in 8-byte ones, a stalled load
+            // per ray (perf annotate).
+            if !boxes {
+                if let Some((t, i)) = sphere[k] {
+                    *best = Some((t, Candidate::at(t), i));
+                }
+                continue;
+            }
             let spheres = found(k);
-            let result = if boxes {
-                let direction = Vec3::new(dx[k], dy[k], dz[k]);
-                let test = self.object_test(origin, direction, NO_OBJECT);
-                let first = Some(move |_: u8, _: R| spheres);
-                let inv = inverse_direction(direction);
-                wide::search_flat::<true, _, _, _, _>(
-                    accel.nodes,
-                    accel.bounded,
-                    origin,
-                    inv,
-                    t_ends[k],
-                    false,
-                    candidates,
-                    test,
-                    first,
-                )
-            } else {
-                spheres.map(|(_, n)| n)
-            };
-            if result.is_some() {
-                *best = result;
+            let direction = Vec3::new(dx[k], dy[k], dz[k]);
+            let test = self.object_test(origin, direction, NO_OBJECT);
+            let first = Some(move |_: u8, _: R| spheres);
+            let inv = inverse_direction(direction);
+            if let Some(result) = wide::search_flat::<true, _, _, _, _>(
+                accel.nodes,
+                accel.bounded,
+                origin,
+                inv,
+                t_ends[k],
+                false,
+                candidates,
+                test,
+                first,
+            ) {
+                *best = Some(result);
             }
         }
         Some(())
