@@ -1443,12 +1443,15 @@ fn put_sample<R: Real>(
 }
 
 /// Edge of the square blocks of pixels that share one set of primary search candidates
-/// (cut to the tile: the host's bands of 8 rows give 16 × 8). 16 rather than 8: whitted at
+/// (cut to the tile: the host's bands of 8 rows give 32 × 8). 16 rather than 8: whitted at
 /// 2560x1920 1.03-1.08x faster (fewer blocks' candidates to find; at that size a block's
-/// pyramid is narrow), 361.7 M -> 355.0 M instructions at 640x480; glass, plain, primitives
-/// and showcase within 1 %; 32 gained 1-3 % more on whitted, not measured elsewhere. Other
-/// targets have no candidates, and keep 8 for the stack the block's columns take.
-const BLOCK: u32 = if wide::FLAT_LIMIT > 0 { 16 } else { 8 };
+/// pyramid is narrow), 361.7 M -> 355.0 M instructions at 640x480. 32 rather than 16
+/// (session 20): whitted at 2560x1920 1.012x (nine pairs; 1.017x by the fastest), glass and
+/// primitives there 1.000x and 1.035x (five pairs each); at 640x480 whitted 341.5 M ->
+/// 341.1 M instructions, glass, primitives and plain 0.7-1.0 % more, where blocks are wide
+/// already. Other targets have no candidates, and keep 8 for the stack the block's columns
+/// take.
+const BLOCK: u32 = if wide::FLAT_LIMIT > 0 { 32 } else { 8 };
 
 /// Traces pixel (`x`, `y`)'s samples and writes it at (`x - ox`, `y - oy`). With one sample
 /// per pixel, `parts` may hold its direction's column and row parts ([`Camera::ray_through`]).
