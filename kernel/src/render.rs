@@ -727,22 +727,39 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         let quad = (!R::PRESCALE_LENGTHS && columns.len() >= LANES)
             .then(|| primary_lanes(soa, row))
             .filter(|&(_, unit)| L::<R>::bits(unit) == 0xf)
-            .filter(|&(d, _)| {
+            .map(|(d, _)| (d, plan.root_lanes(d)))
+            .filter(|&(d, (_, t, hit))| {
                 // The plane's hits from either side (floor_lanes takes only the upper one).
-                let (_, t, hit) = plan.root_lanes(d);
                 let plane = (plan.object, t, L::<R>::bits(hit));
                 let d = [d.x, d.y, d.z];
                 scene.nearest_quad(origin, d, plane, self.primary, &mut found)
             });
-        let Some((d, _)) = quad else {
+        let Some((d, (denom, t, _))) = quad else {
             for (k, &column) in columns.iter().enumerate() {
                 let at = (x + k as u32 - ox, y - oy);
                 self.mixed_pixel(plan, frame, at, (column, row), inv_count, lit);
             }
             return;
         };
+        // In a lit block, the lanes whose nearest hit is the plane met from above shade as a
+        // block of floor alone does (floor_lanes): their search found the plane's own t.
+        let done = match &plan.quad {
+            Some(quad) if lit => {
+                let on_plane = found.iter().enumerate().fold(0u8, |m, (k, f)| match f {
+                    Some((_, _, i)) if *i == plan.object => m | 1 << k,
+                    _ => m,
+                });
+                let above = denom.lt(L::<R>::splat(R::ZERO));
+                let fast = L::<R>::mask(on_plane) & above;
+                self.floor_quad(plan, quad, frame, (x - ox, y - oy), d, t, fast, inv_count)
+            }
+            _ => 0,
+        };
         let (dx, dy, dz) = (d.x.to_array(), d.y.to_array(), d.z.to_array());
         for (k, &nearest) in found.iter().enumerate() {
+            if done & (1 << k) != 0 {
+                continue;
+            }
             let ray = Ray::new(origin, Vec3::new(dx[k], dy[k], dz[k]));
             self.counts.primary += 1;
             // Scene::intersect_among's hit record for what the search found.
@@ -1986,6 +2003,12 @@ mod tests {
                             ..light()
                         },
                     ];
+                    // No shadows: every block is lit, and the quads of blocks that see the
+                    // ball shade their floor hits four at a time too (Tracer::mixed_quad).
+                    let unshadowed = [Light {
+                        shadows: false,
+                        ..quad_lights[0]
+                    }];
                     let settings = Settings {
                         max_depth: 3,
                         ..view([0.0, 1.5, 5.0], [0.0, 0.6, 0.0], 70.0, (64, 48))
@@ -2000,10 +2023,13 @@ mod tests {
                         Object::new(plane, 0),
                         Object::new(plane, 0).with_transform(placed),
                     ];
-                    for (floor, lights) in floors
-                        .into_iter()
-                        .flat_map(|f| [(f, &lights[..]), (f, &quad_lights[..])])
-                    {
+                    for (floor, lights) in floors.into_iter().flat_map(|f| {
+                        [
+                            (f, &lights[..]),
+                            (f, &quad_lights[..]),
+                            (f, &unshadowed[..]),
+                        ]
+                    }) {
                         let objects = [floor, ball];
                         let mut binary = [BvhNode::<R>::default(); 16];
                         let mut wide = [Bvh4Node::<R>::default(); 16];
@@ -2014,7 +2040,10 @@ mod tests {
                             .unwrap();
                         let plan = FloorPlan::new(&s, s.sole_plane(), true).unwrap();
                         assert!(plan.cells.is_some());
-                        assert_eq!(plan.quad.is_some(), core::ptr::eq(lights, &quad_lights[..]));
+                        let spot = lights
+                            .iter()
+                            .any(|l| matches!(l.kind, LightKind::Spot { .. }));
+                        assert_eq!(plan.quad.is_some(), !spot);
                         // Blocks of floor alone, and those of them whose shadow rays test the
                         // sphere (the shadow falls towards the camera).
                         let (mut plane_only, mut shaded) = (0, 0);
@@ -2027,7 +2056,7 @@ mod tests {
                                 }
                             }
                         }
-                        if wide::FLAT_LIMIT > 0 && R::FLOAT {
+                        if wide::FLAT_LIMIT > 0 && R::FLOAT && lights[0].shadows {
                             assert!(plane_only >= 10 && shaded >= 2, "{plane_only} {shaded}");
                             if plan.quad.is_some() {
                                 assert!(plane_only >= shaded + 10, "{plane_only} {shaded}");
