@@ -732,7 +732,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 // The plane's hits from either side (floor_lanes takes only the upper one).
                 let plane = (plan.object, t, L::<R>::bits(hit));
                 let d = [d.x, d.y, d.z];
-                scene.nearest_quad(origin, d, plane, self.primary, &mut found)
+                scene
+                    .nearest_quad(origin, d, plane, self.primary, &mut found)
+                    .is_some()
             });
         let Some((d, (denom, t, _))) = quad else {
             for (k, &column) in columns.iter().enumerate() {

@@ -1552,27 +1552,12 @@ impl<'a, R: Real> Scene<'a, R> {
     /// ([`roots_lanes`](crate::shape::roots_lanes)): each lane's root has the bits that the
     /// search of its own ray finds, and so each ray's result is that search's, the same
     /// comparisons in the same order. The results are written into `best`, ray by ray (an
-    /// array returned by value went through `memcpy` twice, 152 bytes each time). False
+    /// array returned by value went through `memcpy` twice, 152 bytes each time). `None`
     /// where this does not apply (no sphere group, or another unbounded object), and `best`
     /// is then not read; the caller searches ray by ray.
     #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
     #[inline(always)]
     pub(crate) fn nearest_quad(
-        &self,
-        origin: Vec3<R>,
-        d: [R::Lanes; 3],
-        plane: (usize, R::Lanes, u8),
-        candidates: u16,
-        best: &mut [Option<Nearest<R>>; 4],
-    ) -> bool {
-        self.nearest_quad_into(origin, d, plane, candidates, best)
-            .is_some()
-    }
-
-    /// [`Scene::nearest_quad`], with `None` where it does not apply.
-    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-    #[inline(always)]
-    fn nearest_quad_into(
         &self,
         origin: Vec3<R>,
         d: [R::Lanes; 3],
@@ -2642,7 +2627,9 @@ mod tests {
                             let lanes = [0, 1, 2].map(|a| L::from_array(d.map(|d| d.axis(a))));
                             let mut quad = [None; 4];
                             let planes = (plane as usize, t, on);
-                            if !fast.nearest_quad(o, lanes, planes, candidates, &mut quad) {
+                            let quad_ran =
+                                fast.nearest_quad(o, lanes, planes, candidates, &mut quad);
+                            if quad_ran.is_none() {
                                 // Only where four lanes are one instruction.
                                 assert!(!wide_lanes, "layout of {} objects", objects.len());
                                 continue;
