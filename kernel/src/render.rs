@@ -61,6 +61,7 @@ struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAI
     /// The plan for shading hits on that plane ([`Tracer::shade_floor`]), where it has one.
     /// Desktop targets only, as the flat search: in the web module the field alone (never
     /// set there) made LLVM lay the tracer out 5 KB larger.
+    ///
     /// A reference, not a copy: the plan is built once per tile, and a hit on the floor read
     /// it while `self` was borrowed, which made every such hit copy it whole (192 bytes
     /// through `memcpy`).
