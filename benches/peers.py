@@ -9,10 +9,13 @@
    time per ray against log n.
 4. What each skip saves: specialised against --general, in seconds and in instructions
    (valgrind --tool=callgrind), same scene, same run.
+5. The procedural scenes of benches/procedural.py against POV-Ray at 512x512 (1 and 2
+   threads), each ratio and their geometric mean.
 
 Needs: cargo build --release; apt-get install povray libembree-dev valgrind;
 make -C ../shared/peers && make -C ../shared/peers data.
-Usage: python3 benches/peers.py [--quick] [--skip-callgrind]
+Usage: python3 benches/peers.py [--quick] [--skip-callgrind] [--only embree,povray,scaling,skips,procedural]
+       [--strahl BINARY]
 """
 import argparse, json, math, os, re, statistics, subprocess, sys, tempfile
 
@@ -75,15 +78,28 @@ def callgrind(cmd):
 
 
 def main():
+    global STRAHL
     ap = argparse.ArgumentParser()
     ap.add_argument('--quick', action='store_true', help='fewer passes and runs')
     ap.add_argument('--skip-callgrind', action='store_true')
+    ap.add_argument('--only', default='embree,povray,scaling,skips,procedural',
+                    help='the sections to run, comma-separated')
+    ap.add_argument('--strahl', default=STRAHL, help='the strahl binary to measure')
+    ap.add_argument('--scenes', default=','.join(PROCEDURAL), help='procedural scenes to time')
     a = ap.parse_args()
+    STRAHL = a.strahl
+    only = set(a.only.split(','))
     passes = 3 if a.quick else 9
     runs = 1 if a.quick else 3
     print(f"machine: {open('/proc/cpuinfo').read().split('model name')[1].split(':')[1].splitlines()[0].strip()}, "
           f"{os.cpu_count()} cores")
 
+    for name in ('procedural', 'embree', 'povray', 'scaling', 'skips'):
+        if name in only:
+            SECTIONS[name](a, passes, runs)
+
+
+def embree_section(a, passes, runs):
     print(f'\n## Embree 3 against strahl raybench (1024x1024 primary rays, 1 thread; {runs} alternating runs of each, '
           'medians; ratios are medians of the ratios within each pair)')
     print('| mesh | triangles | Embree build s | Strahl build s | build ratio | Embree i1 | Strahl single | ratio | Embree i8 | Strahl coherent | ratio | hits Embree | hits Strahl | hit diff % | bytes/tri |')
@@ -105,6 +121,8 @@ def main():
               f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {coherent:.2f} | "
               f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} |", flush=True)
 
+
+def povray_section(a, passes, runs):
     print('\n## POV-Ray 3.7 trace time against strahl render (f32; runs alternate, medians)')
     print('| scene | size | threads | POV-Ray trace s | Strahl render s | Strahl speed-up | median of per-pair speed-ups |')
     print('|---|---|---|---|---|---|---|')
@@ -129,6 +147,8 @@ def main():
             pair = statistics.median(a / b for a, b in zip(ps, ss))
             print(f"| {name} | {size[0]}x{size[1]} | {threads} | {p:.3f} | {s:.3f} | {p / s:.2f}x | {pair:.2f}x |", flush=True)
 
+
+def scaling_section(a, passes, runs):
     print('\n## Scaling (terrain meshes, strahl raybench, 1 thread)')
     print('| triangles | build s | build / (n log2 n) ns | ns per ray (single) | ns per ray / log2 n |')
     print('|---|---|---|---|---|')
@@ -141,6 +161,8 @@ def main():
         ns_ray = 1e3 / s['mrays_per_second']
         print(f"| {tri} | {s['build_seconds']:.4f} | {s['build_seconds'] * 1e9 / (tri * math.log2(tri)):.1f} | {ns_ray:.1f} | {ns_ray / math.log2(tri):.2f} |", flush=True)
 
+
+def skips_section(a, passes, runs):
     print('\n## Skipping what a scene does not need: specialised against --general (f32, 1 thread; runs alternate, medians)')
     print('| scene | features | specialised s | general s | speed-up | median of per-pair speed-ups | specialised instructions | general instructions | ratio |')
     print('|---|---|---|---|---|---|---|---|---|')
@@ -161,6 +183,67 @@ def main():
             ci = callgrind([STRAHL, 'render', scene, *small])
             cg = callgrind([STRAHL, 'render', scene, *small, '--general'])
         print(f"| {name} | {feats} | {ts:.4f} | {tg:.4f} | {tg / ts:.2f}x | {pair:.2f}x | {ci:,} | {cg:,} | {cg / ci:.2f}x |", flush=True)
+
+
+def procedural_section(a, passes, runs):
+    """The scenes of benches/procedural.py at 512x512 against POV-Ray, 1 and 2 threads,
+    POV-Ray and Strahl alternating run by run; the geometric mean of the ratios."""
+    scenes = a.scenes.split(',')
+    out = os.path.join(OUT, 'procedural')
+    run([sys.executable, os.path.join(ROOT, 'benches', 'procedural.py'), '-o', out, *scenes])
+    print(f'\n## Procedural scenes (benches/procedural.py, 512x512, f32, 1 spp; {runs} alternating runs, medians)')
+    print('| scene | threads | POV-Ray trace s | Strahl prepare s | Strahl render s | speed-up | median of per-pair speed-ups |')
+    print('|---|---|---|---|---|---|---|')
+    ratios = {1: [], 2: []}
+    singles = {}
+    for name in scenes:
+        for threads in (1, 2):
+            ps, ss, prep = [], [], []
+            for _ in range(runs):
+                ps.append(povray_file(os.path.join(out, name + '.pov'), threads))
+                t, p = strahl_times(os.path.join(out, name + '.toml'), threads)
+                ss.append(t)
+                prep.append(p)
+            p, s_ = statistics.median(ps), statistics.median(ss)
+            pair = statistics.median(x / y for x, y in zip(ps, ss))
+            ratios[threads].append(pair)
+            if threads == 1:
+                singles[name] = s_
+            else:
+                print(f"| {name} | 2 / 1 | | | | {singles[name] / s_:.2f}x (Strahl, two threads against one) | |")
+            print(f"| {name} | {threads} | {p:.3f} | {statistics.median(prep):.4f} | {s_:.3f} | {p / s_:.2f}x | {pair:.2f}x |", flush=True)
+    for threads in (1, 2):
+        g = math.exp(sum(math.log(r) for r in ratios[threads]) / len(ratios[threads]))
+        print(f'geometric mean of the per-pair speed-ups, {threads} thread(s): {g:.2f}x')
+
+
+def povray_file(path, threads):
+    """POV-Ray's trace time for one render of a scene file at 512x512."""
+    d = os.path.dirname(path)
+    name = os.path.basename(path)[:-4]
+    out = run(['povray', f'+I{name}.pov', f'+O{name}_wt{threads}.png', '+W512', '+H512', '-A', '-D', '+FN',
+               f'+WT{threads}'], cwd=d).replace('\r', '\n')
+    return float(re.search(r'Trace Time:.*?\(([\d.]+) seconds\)', out).group(1))
+
+
+def strahl_times(scene, threads):
+    """Strahl's render and preparation seconds for one render."""
+    with tempfile.TemporaryDirectory() as tmp:
+        run([STRAHL, 'render', scene, '-o', os.path.join(tmp, 'o.png'), '--threads', str(threads), '--quiet',
+             '--stats-json', os.path.join(tmp, 's.json')])
+        with open(os.path.join(tmp, 's.json')) as f:
+            stats = json.load(f)
+    return stats['render_seconds'], stats.get('prepare_seconds', float('nan'))
+
+
+SECTIONS = {
+    'procedural': procedural_section,
+    'embree': embree_section,
+    'povray': povray_section,
+    'scaling': scaling_section,
+    'skips': skips_section,
+}
+PROCEDURAL = ['flake7k', 'flake66k', 'rings', 'gears', 'mountain', 'teapot', 'tetra', 'tree']
 
 
 TERRAIN = '''# terrain_1m.pov rebuilt for Strahl (z negated; the OBJ is mirrored in z like the bunny).

@@ -5,7 +5,7 @@
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
-use strahl::accel::{bvh::BvhNode, wide::Bvh4Node};
+use strahl::accel::{Bvh4Node, BvhNode};
 use strahl::light::{Light, LightKind};
 use strahl::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Shape, Sphere};
 use strahl::{render_tile, Affine, Camera, FrameMut, Material, Object, Ray, Real, Scene, Settings, Tile, Transform, Vec3};

@@ -3,8 +3,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use strahl::accel::bvh::BvhNode;
-use strahl::accel::wide::Bvh4Node;
+use strahl::accel::BvhNode;
+use strahl::accel::Bvh4Node;
 use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::shape::Intersect;
 use strahl::{Ray, Vec3};

@@ -3,8 +3,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use strahl::accel::bvh::BvhNode;
-use strahl::accel::wide::Bvh4Node;
+use strahl::accel::BvhNode;
+use strahl::accel::Bvh4Node;
 use strahl::pack::{Overrides, Pack, Storage};
 use strahl::{render_tile, FrameMut, Real, Tile};
 

@@ -1,7 +1,7 @@
 //! From a loaded scene (owned, `f64`) to the kernel's borrowed scene in any number type.
 
-use strahl::accel::bvh::BvhNode;
-use strahl::accel::wide::Bvh4Node;
+use strahl::accel::BvhNode;
+use strahl::accel::Bvh4Node;
 use strahl::light::Light;
 use strahl::map::Map;
 use strahl::pack::Pack;
@@ -115,7 +115,7 @@ impl<R: Real> KernelData<R> {
             &self.lights,
             self.settings,
         )?
-        .with_accel(&mut binary, &mut wide, &mut order, false)?;
+        .with_accel(&mut binary, &mut wide, &mut order)?;
         Ok(f(&scene))
     }
 }

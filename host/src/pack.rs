@@ -92,7 +92,7 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
     o.v3(target);
     o.v3(up);
     // The kernel's own tangent, so that the pack holds exactly what `Camera::look_at` uses.
-    o.f64(strahl::math::tan(fov.to_radians() / 2.0));
+    o.f64(strahl::num::math::tan(fov.to_radians() / 2.0));
     o.v3(s.ambient);
     let lights = count(&s.lights, u16::MAX as usize)?;
     let maps = count(&s.maps, u16::MAX as usize)?;

@@ -2,10 +2,10 @@
 //! spans the view plane.
 
 use crate::error::Error;
-use crate::math;
-use crate::ray::Ray;
-use crate::real::Real;
-use crate::vec::Vec3;
+use crate::num::math;
+use crate::geom::ray::Ray;
+use crate::num::Real;
+use crate::geom::vec::Vec3;
 
 /// A pinhole camera for an image of `width` × `height` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -107,12 +107,6 @@ impl<R: Real> Camera<R> {
         self.height
     }
 
-    /// Where every primary ray starts.
-    #[inline]
-    pub(crate) fn origin(&self) -> Vec3<R> {
-        self.origin
-    }
-
     /// The primary ray through the image point (`x`, `y`) in pixels (y down, (0,0) the top
     /// left corner), given as numerator/denominator pairs so fixed point keeps its precision:
     /// x = `x_num / den`, y = `y_num / den`.
@@ -146,67 +140,6 @@ impl<R: Real> Camera<R> {
     pub(crate) fn ray_through(&self, column: Vec3<R>, row: Vec3<R>) -> Ray<R> {
         Ray::new(self.origin, (column + row).normalize_or(self.forward))
     }
-
-    /// A pyramid from the camera's origin that holds every primary ray [`Camera::ray`] gives
-    /// for image points inside the pixels `x0..x1` × `y0..y1`. `None` where that cannot be
-    /// promised cheaply: fixed point, whose rounding is absolute and coarse, and near-180°
-    /// fields of view.
-    ///
-    /// The pyramid is the block grown by two pixels and by `100 ε (1 + w + h)²` in view-plane
-    /// units (`w`, `h` the half-sizes): a computed direction strays from its exact one by a few
-    /// ε (1 + w + h) per component, the `R`-valued frame from orthonormal by a few ε, and a
-    /// normal `r - u f` scales that by at most 1 + w, which the margin covers with room.
-    pub(crate) fn block_pyramid(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> Option<Pyramid> {
-        let eps = R::EPSILON.to_f64();
-        let (hw, hh) = (self.half_width.to_f64(), self.half_height.to_f64());
-        if !(R::FLOAT && hw > 0.0 && hh > 0.0 && hw <= 1e3 && hh <= 1e3) {
-            return None;
-        }
-        let margin = 100.0 * eps * (1.0 + hw + hh) * (1.0 + hw + hh);
-        let (w, h) = (self.width as f64, self.height as f64);
-        // View-plane coordinates of image points: u = (2 x / W - 1) hw, v = (1 - 2 y / H) hh.
-        let u = |x: f64| (2.0 * x / w - 1.0) * hw;
-        let v = |y: f64| (1.0 - 2.0 * y / h) * hh;
-        let (u_lo, u_hi) = (u(x0 as f64 - 2.0) - margin, u(x1 as f64 + 2.0) + margin);
-        let (v_hi, v_lo) = (v(y0 as f64 - 2.0) + margin, v(y1 as f64 + 2.0) - margin);
-        let f = self.forward.to_f64();
-        let r = self.right.to_f64();
-        let up = self.up.to_f64();
-        let along =
-            |a: [f64; 3], s: f64, b: [f64; 3]| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]];
-        let neg = |a: [f64; 3]| [-a[0], -a[1], -a[2]];
-        let corner = |u: f64, v: f64| along(along(f, u, r), v, up);
-        // A direction f + r u + up v has u ≥ u_lo exactly when (r - u_lo f) · d ≥ 0 (the frame
-        // orthonormal); likewise for the other three sides.
-        Some(Pyramid {
-            origin: self.origin.to_f64(),
-            planes: [
-                along(r, -u_lo, f),
-                along(neg(r), u_hi, f),
-                along(up, -v_lo, f),
-                along(neg(up), v_hi, f),
-            ],
-            edges: [
-                corner(u_lo, v_lo),
-                corner(u_hi, v_lo),
-                corner(u_hi, v_hi),
-                corner(u_lo, v_hi),
-            ],
-        })
-    }
-}
-
-/// A pyramid of rays from [`Camera::block_pyramid`], in `f64`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Pyramid {
-    /// The apex, the camera's origin.
-    pub origin: [f64; 3],
-    /// Inward normals of the four sides: a point `p` with `n · (p - origin) < 0` for one of
-    /// them lies on none of the rays.
-    pub planes: [[f64; 3]; 4],
-    /// Directions of the four edges, in order around the pyramid: every ray is a positive
-    /// combination of them.
-    pub edges: [[f64; 3]; 4],
 }
 
 /// The parts of a view-plane coordinate reach W den (5120 at 640 px and 16 spp), past fixed

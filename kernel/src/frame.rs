@@ -87,79 +87,6 @@ impl<'a> FrameMut<'a> {
     pub fn height(&self) -> u32 {
         self.height
     }
-    /// Writes the pixels `x0..x1` × `y0..y1` (clipped to the frame) all with one value, as
-    /// [`FrameMut::put`] would write each: the encoding is done once.
-    pub(crate) fn fill<R: crate::Real>(
-        &mut self,
-        (x0, x1): (u32, u32),
-        (y0, y1): (u32, u32),
-        rgba: [R; 4],
-    ) {
-        let (x1, y1) = (x1.min(self.width), y1.min(self.height));
-        if x0 >= x1 || y0 >= y1 {
-            return;
-        }
-        let width = self.width as usize;
-        let row =
-            |y: u32| (y as usize * width + x0 as usize) * 4..(y as usize * width + x1 as usize) * 4;
-        match &mut self.pixels {
-            Pixels::Rgba8(d) => {
-                let mut one = [0u8; 4];
-                FrameMut::from_bytes(&mut one, 1, 1)
-                    .map(|mut f| f.put(0, 0, rgba))
-                    .ok();
-                for y in y0..y1 {
-                    if let Some(px) = d.get_mut(row(y)) {
-                        for p in px.chunks_exact_mut(4) {
-                            p.copy_from_slice(&one);
-                        }
-                    }
-                }
-            }
-            Pixels::RgbaF32(d) => {
-                let one = rgba.map(|v| finite_f32(v.to_f64()));
-                for y in y0..y1 {
-                    if let Some(px) = d.get_mut(row(y)) {
-                        for p in px.chunks_exact_mut(4) {
-                            p.copy_from_slice(&one);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Writes pixel (`x + k`, `y`) for each bit k of `lanes` (k < 4) as [`FrameMut::put`]
-    /// writes `[r[k], g[k], b[k], alpha]`: the four-pixel paths' store, with one bounds check
-    /// and one alpha byte for the four.
-    #[inline]
-    pub(crate) fn put_lanes<R: crate::Real>(
-        &mut self,
-        (x, y): (u32, u32),
-        (r, g, b): ([R; 4], [R; 4], [R; 4]),
-        alpha: R,
-        lanes: u8,
-    ) {
-        let i = (y as usize * self.width as usize + x as usize) * 4;
-        if let (Pixels::Rgba8(d), true) = (&mut self.pixels, x as u64 + 4 <= self.width as u64) {
-            if let Some(px) = d.get_mut(i..i + 16) {
-                let a = alpha_byte(alpha);
-                for (k, p) in px.chunks_exact_mut(4).enumerate() {
-                    if lanes & (1 << k) != 0 {
-                        let [r, g, b] = srgb3(r[k], g[k], b[k]);
-                        p.copy_from_slice(&[r, g, b, a]);
-                    }
-                }
-                return;
-            }
-        }
-        for k in 0..4 {
-            if lanes & (1 << k) != 0 {
-                self.put(x + k as u32, y, [r[k], g[k], b[k], alpha]);
-            }
-        }
-    }
-
     /// Writes one pixel: `rgb` linear, `alpha` coverage, each written in the frame's encoding.
     #[inline]
     pub(crate) fn put<R: crate::Real>(&mut self, x: u32, y: u32, rgba: [R; 4]) {
@@ -182,17 +109,9 @@ impl<'a> FrameMut<'a> {
     }
 }
 
-/// The sRGB bytes of a linear colour. A grey one (equal channels: a grey floor under white
-/// light, the most common pixel of the classic scenes) is encoded once, as equal values give
-/// equal bytes (0 and -0 both give 0; a NaN is unequal to itself and takes the three
-/// encodings). Desktop targets only: the web modules keep the smaller loop.
+/// The sRGB bytes of a linear colour.
 #[inline(always)]
 fn srgb3<R: crate::Real>(r: R, g: R, b: R) -> [u8; 3] {
-    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-    if r == g && g == b {
-        let v = r.to_srgb8();
-        return [v, v, v];
-    }
     [r.to_srgb8(), g.to_srgb8(), b.to_srgb8()]
 }
 
@@ -265,77 +184,6 @@ mod tests {
                         f.put(0, 0, [R::ZERO, R::ZERO, R::ZERO, R::from_f64(f64::NAN)]);
                         assert_eq!(bytes[3], 0, "{} NaN alpha", R::NAME);
                     }
-                }
-
-                /// `fill` writes what `put` writes, pixel by pixel, in both encodings, inside
-                /// the rectangle and clipped to the frame, and nothing elsewhere.
-                #[test]
-                fn fill_writes_what_put_writes() {
-                    let value = [0.3, 0.0031, 0.9, 0.5].map(R::from_f64);
-                    let (w, h) = (5u32, 4u32);
-                    let inside = |x: u32, y: u32| (1..4).contains(&x) && (2..9).contains(&y);
-                    let mut filled = [7u8; 5 * 4 * 4];
-                    let mut put = [7u8; 5 * 4 * 4];
-                    FrameMut::from_bytes(&mut filled, w, h)
-                        .expect("frame")
-                        .fill((1, 4), (2, 9), value);
-                    let mut f = FrameMut::from_bytes(&mut put, w, h).expect("frame");
-                    for y in 0..h {
-                        for x in (0..w).filter(|&x| inside(x, y)) {
-                            f.put(x, y, value);
-                        }
-                    }
-                    assert_eq!(filled, put, "{}", R::NAME);
-                    assert_ne!(filled[(2 * 5 + 1) * 4..][..4], [7; 4], "written");
-                    let mut filled = [-1f32; 5 * 4 * 4];
-                    let mut put = [-1f32; 5 * 4 * 4];
-                    FrameMut::from_f32(&mut filled, w, h).expect("frame").fill(
-                        (1, 4),
-                        (2, 9),
-                        value,
-                    );
-                    let mut f = FrameMut::from_f32(&mut put, w, h).expect("frame");
-                    for y in 0..h {
-                        for x in (0..w).filter(|&x| inside(x, y)) {
-                            f.put(x, y, value);
-                        }
-                    }
-                    assert_eq!(filled, put, "{}", R::NAME);
-                    // An empty or outside rectangle writes nothing.
-                    let mut f = FrameMut::from_f32(&mut filled, w, h).expect("frame");
-                    f.fill((3, 3), (0, 4), value);
-                    f.fill((0, 5), (4, 9), value);
-                    assert_eq!(filled, put);
-                }
-
-                /// Each channel's byte is its own value's encoding, whether the pixel is grey
-                /// (one encoding shared) or not, through `put` and `put_lanes` alike.
-                #[test]
-                fn grey_and_coloured_pixels_encode_each_channel() {
-                    let values = [
-                        -0.0, 0.0, 1e-4, 0.002, 0.0031, 0.2, 0.5, 0.73, 0.999, 1.0, 3.0,
-                    ];
-                    let mut tested = 0;
-                    for (i, &a) in values.iter().enumerate() {
-                        for &b in &values[i..] {
-                            let (a, b) = (R::from_f64(a), R::from_f64(b));
-                            for rgb in [[a, a, a], [a, a, b], [a, b, a], [b, a, a], [a, b, b]] {
-                                let want = rgb.map(|v| v.to_srgb8());
-                                let mut one = [0u8; 4];
-                                let mut f = FrameMut::from_bytes(&mut one, 1, 1).expect("frame");
-                                f.put(0, 0, [rgb[0], rgb[1], rgb[2], R::ONE]);
-                                assert_eq!(one[..3], want, "{} put {rgb:?}", R::NAME);
-                                let mut four = [0u8; 16];
-                                let mut f = FrameMut::from_bytes(&mut four, 4, 1).expect("frame");
-                                let lanes = rgb.map(|v| [v; 4]);
-                                f.put_lanes((0, 0), (lanes[0], lanes[1], lanes[2]), R::ONE, 0b1010);
-                                assert_eq!(four[4..7], want, "{} put_lanes {rgb:?}", R::NAME);
-                                assert_eq!(four[..4], [0; 4], "lane 0 is not written");
-                                tested += 1;
-                            }
-                        }
-                    }
-                    assert!(tested > 300);
                 }
             }
         };

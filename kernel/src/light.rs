@@ -1,7 +1,7 @@
 //! Lights: each illuminates a point (the study's `ILight::Illuminate`).
 
-use crate::real::Real;
-use crate::vec::{Color, Vec3};
+use crate::num::Real;
+use crate::geom::vec::{Color, Vec3};
 
 /// What a light sends to a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,7 +63,7 @@ pub trait Illuminate<R: Real> {
 impl<R: Real> Illuminate<R> for Light<R> {
     // Forced inline on the desktop targets for the reason given at `Object::surface` (the
     // loads of the returned sample stalled: 9 % of a plain render).
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(wide_simd, inline(always))]
     fn illuminate(&self, point: Vec3<R>) -> Option<LightSample<R>> {
         let (position, cone) = match self.kind {
             LightKind::Directional { direction } => {

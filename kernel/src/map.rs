@@ -4,8 +4,8 @@
 //! ones), so maps of maps form a DAG that always terminates.
 
 use crate::error::Error;
-use crate::real::Real;
-use crate::vec::{Color, Vec3};
+use crate::num::Real;
+use crate::geom::vec::{Color, Vec3};
 
 /// Deepest nesting of maps that [`validate`] accepts (bounds the evaluation stack).
 pub const MAX_MAP_DEPTH: usize = 16;
@@ -210,7 +210,7 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
 }
 
 /// The colour checker `index` with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
-#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+#[cfg_attr(wide_simd, inline(always))]
 fn checker<R: Real>(
     maps: &[Map<'_, R>],
     index: u16,
@@ -233,8 +233,8 @@ fn checker<R: Real>(
 
 /// The sum of the cell indices a checker with cells of size 1 / `scale` in `space` finds at
 /// `ctx`: its even cells have an even sum.
-#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
-#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+#[cfg_attr(wide_simd, inline(always))]
+#[cfg_attr(not(wide_simd), inline)]
 pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> i32 {
     // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
     // checker) on one side instead of flickering with rounding.
@@ -248,35 +248,11 @@ pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapCon
     }
 }
 
-/// Map `index` as a checker whose two cells [`eval`] reads without evaluating another map
-/// (solid colours, or black for a pick that is not a lower index): its scale, space and the
-/// even and odd cells' colours. `None` for anything else.
-pub(crate) fn solid_checker<R: Real>(
-    maps: &[Map<'_, R>],
-    index: u16,
-) -> Option<(R, CheckerSpace, [Color<R>; 2])> {
-    let &Map::Checker {
-        even,
-        odd,
-        scale,
-        space,
-    } = maps.get(index as usize)?
-    else {
-        return None;
-    };
-    let cell = |pick: u16| match maps.get(pick as usize) {
-        _ if pick >= index => Some(Color::ZERO),
-        Some(Map::Solid(c)) => Some(*c),
-        _ => None,
-    };
-    Some((scale, space, [cell(even)?, cell(odd)?]))
-}
-
 /// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
 /// (a call's entry and exit were a fifth of a checker's instructions, and its colour came back
 /// through memory); anything else goes to [`eval`]. Same colours.
 #[cfg_attr(
-    not(any(target_arch = "x86_64", target_arch = "aarch64")),
+    not(wide_simd),
     allow(dead_code)
 )]
 #[inline(always)]
@@ -463,47 +439,6 @@ mod tests {
                         wrap: Wrap::Repeat,
                     };
                     assert!((sample::<R>(&f, R::HALF, R::HALF).y.to_f64() - 0.25).abs() < 1e-4);
-                }
-
-                /// `solid_checker` takes only checkers whose cells are solid colours, and
-                /// its colours with `checker_cells`' parity are what `eval` gives.
-                #[test]
-                fn solid_checkers_give_evals_colours() {
-                    let maps = [
-                        Map::Solid(Vec3::from_f64(0.1, 0.2, 0.3)),
-                        Map::Solid(Vec3::from_f64(0.9, 0.8, 0.7)),
-                        Map::Checker {
-                            even: 0,
-                            odd: 1,
-                            scale: R::from_f64(3.0),
-                            space: CheckerSpace::Solid,
-                        },
-                        Map::Checker {
-                            even: 2,
-                            odd: 1,
-                            scale: R::ONE,
-                            space: CheckerSpace::Solid,
-                        },
-                    ];
-                    assert!(solid_checker(&maps, 0).is_none());
-                    assert!(
-                        solid_checker(&maps, 3).is_none(),
-                        "a checker cell is no solid"
-                    );
-                    let (scale, space, colours) = solid_checker(&maps, 2).unwrap();
-                    let mut rng = crate::shape::test_support::Rng(0x9e37_79b9_7f4a_7c15);
-                    let mut seen = [false; 2];
-                    for _ in 0..200 {
-                        let [x, y, z] = [0; 3].map(|_| R::from_f64(rng.range(-4.0, 4.0)));
-                        let ctx = MapContext {
-                            local: Vec3::new(x, y, z),
-                            uv: [R::ZERO; 2],
-                        };
-                        let odd = (checker_cells(scale, space, &ctx) & 1) as usize;
-                        seen[odd] = true;
-                        assert_eq!(colours[odd], eval(&maps, 2, &ctx), "{}", R::NAME);
-                    }
-                    assert_eq!(seen, [true, true]);
                 }
 
                 #[test]

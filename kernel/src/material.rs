@@ -2,8 +2,8 @@
 
 use crate::error::Error;
 use crate::map::{self, Map, MapContext};
-use crate::real::Real;
-use crate::vec::Color;
+use crate::num::Real;
+use crate::geom::vec::Color;
 
 /// A material slot: a constant colour or a map.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,9 +24,9 @@ impl<R: Real> Slot<R> {
         match *self {
             Slot::Color(c) => c,
             // Desktop targets take the usual maps inline; others keep one call (size).
-            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+            #[cfg(wide_simd)]
             Slot::Map(i) => map::eval_inline(maps, i, ctx),
-            #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+            #[cfg(not(wide_simd))]
             Slot::Map(i) => map::eval(maps, i, ctx),
         }
     }

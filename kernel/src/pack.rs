@@ -62,18 +62,19 @@
 //! # Ok::<(), strahl::Error>(())
 //! ```
 
-use crate::accel::bvh::BvhNode;
-use crate::accel::wide::Bvh4Node;
+use crate::accel::build::BvhNode;
+use crate::accel::node::Bvh4Node;
 use crate::camera::Camera;
 use crate::error::Error;
 use crate::light::{Light, LightKind};
 use crate::map::{Bitmap, CheckerSpace, Filter, Map, Texels, Wrap};
 use crate::material::{Bump, Material, Model, Slot};
-use crate::real::Real;
-use crate::scene::{Object, Scene, Settings};
+use crate::num::Real;
+use crate::object::Object;
+use crate::scene::{Scene, Settings};
 use crate::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Shape, Sphere, Triangle};
-use crate::transform::{Affine, Transform};
-use crate::vec::Vec3;
+use crate::geom::transform::{Affine, Transform};
+use crate::geom::vec::Vec3;
 
 /// The first bytes of every pack.
 pub const MAGIC: &[u8; 8] = b"STRAHLPK";
@@ -444,7 +445,7 @@ pub fn build_scene<'a, 'p: 'a, R: Real>(
         lights,
         pack.settings(overrides)?,
     )?
-    .with_accel(binary, wide, order, false)
+    .with_accel(binary, wide, order)
 }
 
 /// Room for `N` objects, materials, maps and lights, filled with placeholders, for

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use strahl::optics::{reflect, refract};
+use strahl::geom::optics::{reflect, refract};
 use strahl::shape::{Intersect, Sphere};
 use strahl::{Affine, Ray, Real, Transform, Vec3};
 

@@ -2,8 +2,8 @@
 //! input, seeded, in f32, f64 and (within its documented range) fixed point. Each test counts
 //! failures and asserts the count, so each can fail; the counts are printed (`--nocapture`).
 
-use strahl::accel::bvh::BvhNode;
-use strahl::accel::wide::Bvh4Node;
+use strahl::accel::BvhNode;
+use strahl::accel::Bvh4Node;
 use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Intersect, Plane, Shape, Sphere};
 use strahl::{Affine, Object, Ray, Real, Transform, Vec3};
@@ -413,7 +413,7 @@ fn self_hits<R: Real>(
     for i in 0..shapes {
         let (obj, name) = random_object::<R>(i % 6, &mut rng, scale_range, shift);
         // A ray from far outside towards a point near the shape's origin.
-        let Some(b) = obj.bounds(&[]).or(Some(strahl::shape::Aabb {
+        let Some(b) = obj.bounds(&[]).or(Some(strahl::geom::Aabb {
             min: Vec3::ZERO,
             max: Vec3::ZERO,
         })) else {

@@ -1,9 +1,11 @@
 //! An axis-aligned box by the slab method.
 
-use super::{inverse_direction, surface_hit, Aabb, Candidate, Intersect};
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use super::{surface_hit, Candidate, Intersect};
+use crate::geom::ray::{Hit, Ray, Rays4};
+use crate::geom::vec::Vec3;
+use crate::geom::{inverse_direction, Aabb};
+use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// A solid axis-aligned box (rotate it with the object's transform).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,9 +26,9 @@ impl<R: Real> AxisBox<R> {
     }
 
     /// The parameter and the face (axis, +1/-1) of the nearest crossing in (0, t_max).
-    // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
+    // Forced inline on wide-SIMD targets (see `SceneShape::nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(wide_simd, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, usize, bool)> {
         let inv = inverse_direction(ray.direction);
         let mut t_near = -R::MAX;
@@ -63,13 +65,68 @@ impl<R: Real> AxisBox<R> {
     }
 }
 
+/// The candidate of a crossing [`AxisBox::root`] found.
+#[inline(always)]
+fn face<R: Real>((t, axis, positive): (R, usize, bool)) -> Candidate<R> {
+    Candidate {
+        part: 2 * axis as u32 + positive as u32,
+        ..Candidate::at(t)
+    }
+}
+
 impl<R: Real> Intersect<R> for AxisBox<R> {
     #[inline]
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
-        self.root(ray).map(|(t, axis, positive)| Candidate {
-            part: 2 * axis as u32 + positive as u32,
-            ..Candidate::at(t)
+        self.root(ray).map(face)
+    }
+    /// [`AxisBox::root`]'s slabs on four lanes, in its order; each lane's faces and the
+    /// choice between entry and exit then as the one-ray test makes them.
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        type L<R> = <R as Real>::Lanes;
+        let zero = L::<R>::splat(R::ZERO);
+        let (mut t_near, mut t_far) = (L::<R>::splat(-R::MAX), L::<R>::splat(R::MAX));
+        let (mut near_axis, mut far_axis) = ([0u8; 4], [0u8; 4]);
+        for axis in 0..3 {
+            let d = rays.direction[axis];
+            let inv = L::<R>::select(d.eq(zero), L::<R>::splat(R::MAX), L::<R>::splat(R::ONE) / d);
+            let o = rays.origin[axis];
+            let a = (L::<R>::splat(self.min.axis(axis)) - o) * inv;
+            let b = (L::<R>::splat(self.max.axis(axis)) - o) * inv;
+            let ordered = a.le(b);
+            let (lo, hi) = (L::<R>::select(ordered, a, b), L::<R>::select(ordered, b, a));
+            let (closer, sooner) = (t_near.lt(lo), hi.lt(t_far));
+            t_near = L::<R>::select(closer, lo, t_near);
+            t_far = L::<R>::select(sooner, hi, t_far);
+            let (c, s) = (L::<R>::bits(closer), L::<R>::bits(sooner));
+            for l in 0..4 {
+                if c & (1 << l) != 0 {
+                    near_axis[l] = axis as u8;
+                }
+                if s & (1 << l) != 0 {
+                    far_axis[l] = axis as u8;
+                }
+            }
+        }
+        let (t_near, t_far) = (t_near.to_array(), t_far.to_array());
+        let d = rays.direction.map(|v| v.to_array());
+        core::array::from_fn(|l| {
+            let (tn, tf, end) = (t_near[l], t_far[l], t_max[l]);
+            let (na, fa) = (near_axis[l] as usize % 3, far_axis[l] as usize % 3);
+            if tn > tf {
+                None
+            } else if tn > R::ZERO && tn < end {
+                Some(face((tn, na, d[na][l] < R::ZERO)))
+            } else if tf > R::ZERO && tf < end {
+                Some(face((tf, fa, d[fa][l] > R::ZERO)))
+            } else {
+                None
+            }
         })
+    }
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        normal.dot(direction) > R::ZERO
     }
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
@@ -128,6 +185,14 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                #[test]
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let s = AxisBox::new(Vec3::<R>::from_f64(-0.5, -0.3, -0.8), Vec3::<R>::from_f64(0.7, 0.4, 0.6));
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
+                    assert!(hits > n / 2, "{hits}");
+                }
 
                 #[test]
                 fn hits_lie_on_a_face() {

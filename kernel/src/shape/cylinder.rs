@@ -1,10 +1,11 @@
 //! A finite cylinder around +y from y = 0 to y = height, capped or open.
 
-use super::{around_y_tangent, stable_roots, surface_hit, Aabb, Candidate, Intersect};
-use crate::math;
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use super::{around_y_tangent, stable_roots, surface_hit, Candidate, Intersect};
+use crate::num::trig::atan2;
+use crate::geom::ray::{Hit, Ray};
+use crate::num::Real;
+use crate::geom::vec::Vec3;
+use crate::geom::Aabb;
 
 /// A cylinder of `radius` around the y axis from 0 to `height`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,7 +37,7 @@ impl<R: Real> Cylinder<R> {
 
     // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(wide_simd, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, Part)> {
         let o = ray.origin;
         let d = ray.direction;
@@ -114,7 +115,7 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
             || match part {
                 Part::Side => {
                     let tau = R::from_f64(core::f64::consts::TAU);
-                    let mut phi = math::atan2(normal.z, normal.x);
+                    let mut phi = atan2(normal.z, normal.x);
                     if phi < R::ZERO {
                         phi += tau;
                     }
@@ -130,6 +131,11 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
                 }
             },
         ))
+    }
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        // Convex (an open tube is the side of a convex solid).
+        normal.dot(direction) > R::ZERO
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         Some(Aabb {
@@ -156,6 +162,14 @@ mod tests {
                     let side = (radial - r).abs() + (-y).max(0.0) + (y - h).max(0.0);
                     let caps = y.abs().min((y - h).abs()) + (radial - r).max(0.0);
                     side.min(caps)
+                }
+
+                #[test]
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let s = Cylinder::new(R::from_f64(0.6), R::from_f64(1.2), true);
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
+                    assert!(hits > n / 2, "{hits}");
                 }
 
                 #[test]

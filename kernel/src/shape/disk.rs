@@ -1,9 +1,11 @@
 //! A flat disk: a plane cut to a radius around a centre.
 
-use super::{surface_hit, Aabb, Candidate, Intersect};
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use super::{surface_hit, Candidate, Intersect};
+use crate::geom::ray::{Hit, Ray, Rays4};
+use crate::geom::vec::Vec3;
+use crate::geom::Aabb;
+use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// A disk with centre, unit normal and radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +60,39 @@ impl<R: Real> Intersect<R> for Disk<R> {
             ..Candidate::at(t)
         })
     }
+    /// [`Disk::root`]'s operations on four lanes, in its order.
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        type L<R> = <R as Real>::Lanes;
+        let s = |v: Vec3<R>| [v.x, v.y, v.z].map(L::<R>::splat);
+        let (n, c) = (s(self.normal), s(self.centre));
+        let (tan, bi) = (s(self.tangent), s(self.bitangent));
+        let dot = |a: [L<R>; 3], b: &[L<R>; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (o, d) = (&rays.origin, &rays.direction);
+        let denom = dot(*d, &n);
+        let t = dot([0, 1, 2].map(|a| c[a] - o[a]), &n) / denom;
+        let zero = L::<R>::splat(R::ZERO);
+        let front = !denom.eq(zero) & zero.lt(t) & t.lt(L::<R>::from_array(t_max));
+        if L::<R>::bits(front) == 0 {
+            return [None; 4];
+        }
+        let p = [0, 1, 2].map(|a| (o[a] + d[a] * t) - c[a]);
+        let r = L::<R>::splat(self.radius);
+        let (u, v) = (dot(p, &tan) / r, dot(p, &bi) / r);
+        let inside = (u * u + v * v).le(L::<R>::splat(R::ONE));
+        let hit = L::<R>::bits(front & inside);
+        let (t, u, v) = (t.to_array(), u.to_array(), v.to_array());
+        core::array::from_fn(|l| {
+            (hit & (1 << l) != 0).then(|| Candidate {
+                coords: [u[l], v[l], R::ZERO],
+                ..Candidate::at(t[l])
+            })
+        })
+    }
+    #[inline]
+    fn leaves_for_good(&self, _normal: Vec3<R>, _direction: Vec3<R>) -> bool {
+        true
+    }
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let (t, [u, v, _]) = (c.t, c.coords);
@@ -97,6 +132,14 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                #[test]
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let s = Disk::new(Vec3::<R>::from_f64(0.1, 0.2, -0.1), Vec3::<R>::from_f64(0.3, 1.0, 0.2), R::from_f64(0.9)).expect("disk");
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
+                    assert!(hits > n / 2, "{hits}");
+                }
 
                 #[test]
                 fn hits_lie_on_the_disk() {

@@ -1,12 +1,13 @@
 //! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Candidate,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate,
     Intersect,
 };
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use crate::geom::ray::{Hit, Ray};
+use crate::num::Real;
+use crate::geom::vec::Vec3;
+use crate::geom::Aabb;
 
 /// An ellipsoid centred on the origin with the given semi-axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,7 +29,7 @@ impl<R: Real> Ellipsoid<R> {
 
     // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(wide_simd, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         // Scale space so the ellipsoid is the unit sphere; the direction stops being unit, so
         // normalise it and convert the parameter back by its length.
@@ -64,6 +65,11 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
             (spherical_uv(sphere_dir), around_y_tangent(point))
         }))
     }
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        // Convex (an open tube is the side of a convex solid).
+        normal.dot(direction) > R::ZERO
+    }
     fn bounds(&self) -> Option<Aabb<R>> {
         Some(Aabb {
             min: -self.radii,
@@ -82,6 +88,14 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                #[test]
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let s = Ellipsoid::new(Vec3::<R>::from_f64(0.8, 0.4, 0.6));
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
+                    assert!(hits > n / 2, "{hits}");
+                }
 
                 #[test]
                 fn hits_satisfy_the_implicit_equation() {

@@ -1,13 +1,18 @@
-//! Indexed triangle meshes with shared vertices, watertight intersection (Woop, Benthin and
-//! Wald, "Watertight Ray/Triangle Intersection", JCGT 2013) and a BVH in borrowed storage.
+//! Indexed triangle meshes with shared vertices, a BVH in borrowed storage, and the walks
+//! that search it for one ray and for a packet (the watertight test is [`super::triangle`]).
 
-use super::{inverse_direction, point_error, Aabb, Candidate, Intersect};
-use crate::accel::bvh::{self, BvhNode};
-use crate::accel::wide::{self, Bvh4Node};
+use super::triangle::{self, direction_lanes, inverse_lanes, relative_to, Shear, Shear4};
+use super::{point_error, Candidate, Intersect};
+use crate::accel::build::{self, BvhNode};
+use crate::accel::node::{self, Bvh4Node};
+use crate::accel::packet::{traverse_packet, traverse_packet_lanes, PacketHits};
+use crate::accel::walk::traverse;
 use crate::error::Error;
-use crate::ray::{detail, Hit, Ray};
-use crate::real::{Lanes4, Real};
-use crate::vec::Vec3;
+use crate::geom::ray::{detail, Hit, Ray};
+use crate::geom::vec::Vec3;
+use crate::geom::{inverse_direction, Aabb};
+use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// One triangle: three vertex indices (shared by position, normal and UV arrays) and a
 /// material index (`u16::MAX` uses the object's material).
@@ -34,8 +39,8 @@ pub struct Mesh<'a, R> {
 /// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
 /// 4-wide nodes (kept by the mesh). The order array takes one `u32` per triangle.
 pub const fn storage_needed(triangles: usize) -> (usize, usize) {
-    let binary = bvh::nodes_needed(triangles);
-    (binary, wide::nodes_needed(binary))
+    let binary = build::nodes_needed(triangles);
+    (binary, node::nodes_needed(binary))
 }
 
 /// Builds the BVH of a mesh: a binary SAH tree into `binary` (scratch), collapsed into the
@@ -55,7 +60,7 @@ pub fn build_bvh<R: Real>(
     for (i, slot) in order.iter_mut().enumerate() {
         *slot = i as u32;
     }
-    let used = bvh::build(
+    let used = build::build(
         |i| {
             triangles
                 .get(i as usize)
@@ -65,7 +70,7 @@ pub fn build_bvh<R: Real>(
         order,
         binary,
     )?;
-    wide::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
+    node::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
 }
 
 fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Error> {
@@ -88,258 +93,21 @@ fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
     b
 }
 
-/// Per-ray constants of the watertight test: the axis permutation and the shear.
-#[derive(Clone, Copy)]
-struct Shear<R> {
-    perm: Perm,
-    sx: R,
-    sy: R,
-    sz: R,
-}
-
-/// Which axes become the ray space's x, y and z: z is the direction's dominant axis, x and
-/// y follow it cyclically and swap when its component is negative (to keep the winding).
-/// A ray uses one permutation for every triangle, so the match in [`Perm::apply`] is a
-/// branch the predictor always gets right, cheaper than indexing a vector by axis.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Perm {
-    Yzx,
-    Zyx,
-    Zxy,
-    Xzy,
-    Xyz,
-    Yxz,
-}
-
-impl Perm {
-    #[inline]
-    fn apply<R: Real>(self, v: Vec3<R>) -> (R, R, R) {
-        match self {
-            Perm::Yzx => (v.y, v.z, v.x),
-            Perm::Zyx => (v.z, v.y, v.x),
-            Perm::Zxy => (v.z, v.x, v.y),
-            Perm::Xzy => (v.x, v.z, v.y),
-            Perm::Xyz => (v.x, v.y, v.z),
-            Perm::Yxz => (v.y, v.x, v.z),
-        }
-    }
-
-    /// [`Perm::apply`] on three values of any kind (the lanes of four directions).
-    #[inline]
-    fn apply3<T>(self, x: T, y: T, z: T) -> (T, T, T) {
-        match self {
-            Perm::Yzx => (y, z, x),
-            Perm::Zyx => (z, y, x),
-            Perm::Zxy => (z, x, y),
-            Perm::Xzy => (x, z, y),
-            Perm::Xyz => (x, y, z),
-            Perm::Yxz => (y, x, z),
-        }
-    }
-}
-
-/// The shears of four rays as one [`Shear4`] when each of them takes `perm`, `None` when one
-/// takes another: in each lane the bits [`Shear::new`] gives that ray, worked out four rays
-/// at a time ([`Lanes4`]: the same comparisons of the same magnitudes, the same divisions).
-#[inline]
-fn shear4<R: Real>(perm: Perm, rays: &[Ray<R>; 4], d: [R::Lanes; 3]) -> Option<Shear4<R>> {
-    let [sx, sy, sz] = shears4::<R>(perm, d)?;
-    let o = |l: usize| perm.apply(rays[l].origin);
-    let (o0, o1, o2, o3) = (o(0), o(1), o(2), o(3));
-    Some(Shear4 {
-        perm,
-        sx,
-        sy,
-        sz,
-        ox: [o0.0, o1.0, o2.0, o3.0],
-        oy: [o0.1, o1.1, o2.1, o3.1],
-        oz: [o0.2, o1.2, o2.2, o3.2],
-    })
-}
-
-/// [`shear4`]'s shears alone, lane by lane (`sx`, `sy`, `sz`), for rays that share an origin.
-#[inline]
-fn shears4<R: Real>(perm: Perm, [dx, dy, dz]: [R::Lanes; 3]) -> Option<[[R; 4]; 3]> {
-    let zero = R::Lanes::splat(R::ZERO);
-    // |v| as a value: -v where v < 0 (a zero of either sign compares as zero).
-    let abs = |v: R::Lanes| R::Lanes::select(v.lt(zero), zero - v, v);
-    let (ax, ay, az) = (abs(dx), abs(dy), abs(dz));
-    // Vec3::max_abs_axis, lane by lane.
-    let x_major = ay.le(ax) & az.le(ax);
-    let y_major = !x_major & az.le(ay);
-    let z_major = !x_major & !y_major;
-    let negative = (x_major & dx.lt(zero)) | (y_major & dy.lt(zero)) | (z_major & dz.lt(zero));
-    let (major, below) = match perm {
-        Perm::Yzx => (x_major, false),
-        Perm::Zyx => (x_major, true),
-        Perm::Zxy => (y_major, false),
-        Perm::Xzy => (y_major, true),
-        Perm::Xyz => (z_major, false),
-        Perm::Yxz => (z_major, true),
-    };
-    let all = |m| R::Lanes::bits(m) & 0xF == 0xF;
-    if !(all(major) && all(if below { negative } else { !negative })) {
-        return None;
-    }
-    let (px, py, pz) = perm.apply3(dx, dy, dz);
-    Some([
-        (px / pz).to_array(),
-        (py / pz).to_array(),
-        (R::Lanes::splat(R::ONE) / pz).to_array(),
-    ])
-}
-
-/// A triangle's corners relative to the rays' shared origin, permuted into ray space: the
-/// relative four-lane test's input ([`Real::triangle4_relative`]).
-#[inline(always)]
-fn relative_corners<R: Real>(p: [Vec3<R>; 3], perm: Perm, origin: Vec3<R>) -> [[R; 3]; 3] {
-    p.map(|c| {
-        let (x, y, z) = perm.apply(c - origin);
-        [x, y, z]
-    })
-}
-
-/// Group `g`'s four-lane results `found`, for the lanes set in `lanes` (bit `l` for ray
-/// `4 g + l`), as those rays' nearest hits so far on triangle `prim`.
+/// Records group `g`'s four-lane results `found` for the lanes set in `lanes` (bit `l` for
+/// ray `4 g + l`) as those rays' hits on triangle `prim`.
 #[inline(always)]
 fn take_group_hits<R: Real, const N: usize>(
     g: usize,
     lanes: u32,
     found: [Option<R>; 4],
     prim: u32,
-    t_best: &mut [R; N],
-    best: &mut [Option<(R, u32)>; N],
+    hits: &mut PacketHits<R, (R, u32), N>,
 ) {
     for (l, t) in found.into_iter().enumerate() {
         if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
-            t_best[4 * g + l] = t;
-            best[4 * g + l] = Some((t, prim));
+            hits.set(4 * g + l, t, prim, (t, prim));
         }
     }
-}
-
-/// The directions of four rays, one lane per ray, per axis.
-#[inline]
-fn direction_lanes<R: Real>(rays: &[Ray<R>; 4]) -> [R::Lanes; 3] {
-    let lanes = |f: fn(&Ray<R>) -> R| R::Lanes::from_array(rays.each_ref().map(f));
-    [
-        lanes(|r| r.direction.x),
-        lanes(|r| r.direction.y),
-        lanes(|r| r.direction.z),
-    ]
-}
-
-/// [`inverse_direction`] of four directions given by lane: in each lane its bits for that
-/// direction (the greatest value where a component is zero, the reciprocal elsewhere).
-#[inline]
-fn inverse_lanes<R: Real>(d: [R::Lanes; 3]) -> [R::Lanes; 3] {
-    let (zero, one) = (R::Lanes::splat(R::ZERO), R::Lanes::splat(R::ONE));
-    d.map(|v| {
-        let at_zero = v.eq(zero);
-        // Divided by one, not zero, where the lane is replaced anyway.
-        R::Lanes::select(
-            at_zero,
-            R::Lanes::splat(R::MAX),
-            one / R::Lanes::select(at_zero, one, v),
-        )
-    })
-}
-
-impl<R: Real> Shear<R> {
-    fn new(d: Vec3<R>) -> Self {
-        let kz = d.max_abs_axis();
-        let negative = d.axis(kz) < R::ZERO;
-        let perm = match (kz, negative) {
-            (0, false) => Perm::Yzx,
-            (0, true) => Perm::Zyx,
-            (1, false) => Perm::Zxy,
-            (1, true) => Perm::Xzy,
-            (_, false) => Perm::Xyz,
-            (_, true) => Perm::Yxz,
-        };
-        let (dx, dy, dz) = perm.apply(d);
-        Shear {
-            perm,
-            sx: dx / dz,
-            sy: dy / dz,
-            sz: R::ONE / dz,
-        }
-    }
-}
-
-/// Four rays that share one [`Perm`], for [`intersect_triangle4`]: their shears and their
-/// origins already permuted, lane by lane.
-#[derive(Clone, Copy)]
-struct Shear4<R> {
-    perm: Perm,
-    sx: [R; 4],
-    sy: [R; 4],
-    sz: [R; 4],
-    ox: [R; 4],
-    oy: [R; 4],
-    oz: [R; 4],
-}
-
-/// [`intersect_triangle`] for four rays at once ([`Real::triangle4`]): each lane gives the
-/// bits the single test gives. Returns each lane's `t`, or `None` for a miss.
-#[inline]
-fn intersect_triangle4<R: Real>(s: &Shear4<R>, p: [Vec3<R>; 3], t_max: [R; 4]) -> [Option<R>; 4] {
-    let corner = |v: Vec3<R>| {
-        let (x, y, z) = s.perm.apply(v);
-        [x, y, z]
-    };
-    R::triangle4(
-        [corner(p[0]), corner(p[1]), corner(p[2])],
-        [s.sx, s.sy, s.sz],
-        [s.ox, s.oy, s.oz],
-        t_max,
-    )
-}
-
-/// The watertight test; returns `t` and the barycentric weights of the three corners.
-// Always inlined: called from the single walk and the packet fallback, LLVM otherwise keeps
-// one out-of-line copy and the single walk pays a call per triangle (+13 % instructions).
-#[inline(always)]
-fn intersect_triangle<R: Real>(
-    s: &Shear<R>,
-    origin: Vec3<R>,
-    p: [Vec3<R>; 3],
-    t_max: R,
-) -> Option<(R, [R; 3])> {
-    let (ax0, ay0, az0) = s.perm.apply(p[0] - origin);
-    let (bx0, by0, bz0) = s.perm.apply(p[1] - origin);
-    let (cx0, cy0, cz0) = s.perm.apply(p[2] - origin);
-    let ax = ax0 - s.sx * az0;
-    let ay = ay0 - s.sy * az0;
-    let bx = bx0 - s.sx * bz0;
-    let by = by0 - s.sy * bz0;
-    let cx = cx0 - s.sx * cz0;
-    let cy = cy0 - s.sy * cz0;
-    let (u, v, w) = R::edge_functions([ax, ay], [bx, by], [cx, cy]);
-    let z = R::ZERO;
-    // Non-short-circuit `|` and `&`: one branch on the outcome instead of up to six, each as
-    // unpredictable as whether the ray meets the triangle (callgrind's branch simulation:
-    // 3.4 mispredictions per ray on the bunny before).
-    let negative = (u < z) | (v < z) | (w < z);
-    let positive = (u > z) | (v > z) | (w > z);
-    if negative & positive {
-        return None;
-    }
-    let det = u + v + w;
-    if det == z {
-        return None;
-    }
-    let az = s.sz * az0;
-    let bz = s.sz * bz0;
-    let cz = s.sz * cz0;
-    // t = (U az + V bz + W cz) / det; fixed point keeps the products exact, or a tiny
-    // triangle's depth would round away.
-    let t = R::dot3_div([u, v, w], [az, bz, cz], det);
-    if !(t > z && t < t_max) {
-        return None;
-    }
-    let inv = R::ONE / det;
-    Some((t, [u * inv, v * inv, w * inv]))
 }
 
 impl<'a, R: Real> Mesh<'a, R> {
@@ -372,25 +140,15 @@ impl<'a, R: Real> Mesh<'a, R> {
             return Err(Error::NotFinite);
         }
         check_indices(positions.len(), triangles)?;
-        let in_range = |n: &Bvh4Node<R>| {
-            let leaves = (0..4).fold(0u8, |m, k| m | (u8::from(n.count[k] > 0) << k));
-            n.leaf == leaves
-                && n.child.iter().zip(&n.count).all(|(&c, &k)| {
-                    c == wide::EMPTY
-                        || if k == 0 {
-                            (c as usize) < nodes.len()
-                        } else {
-                            c as usize + k as usize <= order.len()
-                        }
-                })
-        };
-        if order.iter().any(|&o| o as usize >= triangles.len()) || !nodes.iter().all(in_range) {
+        if order.iter().any(|&o| o as usize >= triangles.len())
+            || !node::links_in_range(nodes, order.len())
+        {
             return Err(Error::IndexOutOfRange);
         }
         let mut bounds = Aabb::EMPTY;
         if let Some(root) = nodes.first() {
             for k in 0..4 {
-                if root.child[k] != wide::EMPTY {
+                if root.child[k] != node::EMPTY {
                     bounds = bounds.union(Aabb {
                         min: Vec3::new(root.min[0][k], root.min[1][k], root.min[2][k]),
                         max: Vec3::new(root.max[0][k], root.max[1][k], root.max[2][k]),
@@ -437,10 +195,10 @@ impl<'a, R: Real> Mesh<'a, R> {
         self.find(ray, false).map(|(t, prim, _)| (t, prim))
     }
 
-    /// [`Mesh::closest_hit`] for `N` rays at once, through one packet walk of the BVH
-    /// ([`wide::traverse_packet`]): the coherent path for neighbouring primary rays. Each
-    /// result is the ray's own closest hit (two triangles at exactly the same distance, as on
-    /// a shared edge, may be reported either way).
+    /// [`Mesh::closest_hit`] for `N` rays at once (up to 32), through one packet walk of the
+    /// BVH ([`traverse_packet`]): the coherent path for neighbouring rays. Each result is the
+    /// ray's own closest hit, the one [`Mesh::closest_hit`] gives. A ray with `t_max` zero
+    /// takes no part.
     pub fn closest_hits<const N: usize>(&self, rays: &[Ray<R>; N]) -> [Option<(R, u32)>; N] {
         if let Some(found) = self.closest_hits_from_one_origin(rays) {
             return found;
@@ -457,99 +215,64 @@ impl<'a, R: Real> Mesh<'a, R> {
             t_max[i] = r.t_max;
         }
         // Groups of four rays that share a permutation take the four-lane test, their shears
-        // worked out four at a time; when every ray also shares the origin, each triangle's
-        // corners are taken relative to it once rather than once per group.
+        // worked out four at a time.
         let perm = rays
             .first()
-            .map_or(Perm::Xyz, |r| Shear::new(r.direction).perm);
-        let origin = origins.first().copied().unwrap_or(Vec3::ZERO);
-        let same_origin = origins.iter().all(|o| *o == origin);
-        let z = [R::ZERO; 4];
-        let mut groups = [Shear4 {
-            perm,
-            sx: z,
-            sy: z,
-            sz: z,
-            ox: z,
-            oy: z,
-            oz: z,
-        }; 8];
-        // A packet walk follows at most 32 rays (a `u32` mask), so eight groups suffice.
+            .map_or(triangle::Perm::Xyz, |r| Shear::new(r.direction).perm);
+        let mut groups = [None; 8];
         let mut shared = N % 4 == 0 && N <= 32;
         if shared {
             for (group, four) in groups.iter_mut().zip(rays.chunks_exact(4)) {
-                match four
-                    .try_into()
-                    .ok()
-                    .and_then(|four| shear4(perm, four, direction_lanes(four)))
-                {
-                    Some(s) => *group = s,
-                    None => {
-                        shared = false;
-                        break;
-                    }
-                }
+                *group = four.try_into().ok().and_then(|four| Shear4::new(perm, four));
+                shared &= group.is_some();
             }
         }
         // The ray-by-ray test's shears, only where some group does not share the permutation.
-        let mut shears = [Shear {
-            perm: Perm::Xyz,
-            sx: R::ZERO,
-            sy: R::ZERO,
-            sz: R::ZERO,
-        }; N];
+        let mut shears = [Shear::new(Vec3::Y); N];
         if !shared {
             for (s, r) in shears.iter_mut().zip(rays) {
                 *s = Shear::new(r.direction);
             }
         }
-        wide::traverse_packet(
+        traverse_packet(
             self.nodes,
             self.order,
             &origins,
             &inv,
-            t_max,
+            PacketHits::new(t_max),
             u32::MAX,
-            |prim, mask, t_best, best| {
+            |prim, mask, hits| {
                 let Some(p) = self.triangle_corners(prim) else {
                     return;
                 };
                 if shared {
-                    let rel = relative_corners(p, perm, origin);
                     for (g, group) in groups.iter().enumerate().take(N / 4) {
                         let lanes = (mask >> (4 * g)) & 0xF;
-                        if lanes == 0 {
-                            continue;
+                        if let (Some(s), true) = (group, lanes != 0) {
+                            let found = triangle::intersect4(s.shears(), s.relative(p), hits.limits4(g, prim));
+                            take_group_hits(g, lanes, found, prim, hits);
                         }
-                        let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
-                        let found = if same_origin {
-                            R::triangle4_relative(rel, [group.sx, group.sy, group.sz], t_max)
-                        } else {
-                            intersect_triangle4(group, p, t_max)
-                        };
-                        take_group_hits(g, lanes, found, prim, t_best, best);
                     }
                     return;
                 }
                 for i in 0..N {
                     if mask & (1 << i) != 0 {
-                        if let Some((t, _)) =
-                            intersect_triangle(&shears[i], origins[i], p, t_best[i])
-                        {
-                            t_best[i] = t;
-                            best[i] = Some((t, prim));
+                        let limit = hits.limit(i, prim);
+                        if let Some((t, _)) = triangle::intersect(&shears[i], origins[i], p, limit) {
+                            hits.set(i, t, prim, (t, prim));
                         }
                     }
                 }
             },
         )
+        .found
     }
 
-    /// [`Mesh::closest_hits`] for primary rays: up to four whole groups of four from one
-    /// origin, each group sharing the first ray's permutation. Their shears and reciprocal
-    /// directions are worked out four rays at a time and handed to the walk as lanes
-    /// ([`wide::traverse_packet_lanes`]), and each triangle is tested relative to the origin
-    /// four rays at a time. `None` for any other packet, which takes the general set-up.
+    /// [`Mesh::closest_hits`] for rays from one origin (primary rays): up to four whole
+    /// groups of four, each group sharing the first ray's permutation. Their shears and
+    /// reciprocal directions are worked out four rays at a time and handed to the walk as
+    /// lanes, and each triangle is taken relative to the origin once for every group. `None`
+    /// for any other packet, which takes the general set-up.
     #[inline(always)]
     fn closest_hits_from_one_origin<const N: usize>(
         &self,
@@ -560,56 +283,61 @@ impl<'a, R: Real> Mesh<'a, R> {
             return None;
         }
         let (origin, perm) = (first.origin, Shear::new(first.direction).perm);
-        let mut shears = [[[R::ZERO; 4]; 3]; 4];
+        let mut shears = [None; 4];
         let mut inv = [[R::Lanes::splat(R::ZERO); 3]; 4];
         for ((s, v), four) in shears.iter_mut().zip(&mut inv).zip(rays.chunks_exact(4)) {
             let d = direction_lanes(four.try_into().ok()?);
-            *s = shears4::<R>(perm, d)?;
+            *s = Some(Shear4::from_origin(perm, origin, d)?);
             *v = inverse_lanes::<R>(d);
         }
         let mut t_max = [R::ZERO; N];
         for (t, r) in t_max.iter_mut().zip(rays) {
             *t = r.t_max;
         }
-        let found = wide::traverse_packet_lanes(
-            self.nodes,
-            self.order,
-            origin,
-            &inv,
-            t_max,
-            |prim, mask, t_best, best| {
-                let Some(p) = self.triangle_corners(prim) else {
-                    return;
-                };
-                let rel = relative_corners(p, perm, origin);
-                for (g, s) in shears.iter().enumerate().take(N / 4) {
-                    let lanes = (mask >> (4 * g)) & 0xF;
-                    if lanes == 0 {
-                        continue;
-                    }
-                    let t_max = core::array::from_fn(|l| t_best[4 * g + l]);
-                    let found = R::triangle4_relative(rel, *s, t_max);
-                    take_group_hits(g, lanes, found, prim, t_best, best);
+        let hits = PacketHits::new(t_max);
+        let found = traverse_packet_lanes(self.nodes, self.order, origin, &inv, hits, |prim, mask, hits| {
+            let Some(p) = self.triangle_corners(prim) else {
+                return;
+            };
+            let rel = relative_to(perm, origin, p);
+            for (g, s) in shears.iter().enumerate().take(N / 4) {
+                let lanes = (mask >> (4 * g)) & 0xF;
+                if let (Some(s), true) = (s, lanes != 0) {
+                    let found = triangle::intersect4(s.shears(), rel, hits.limits4(g, prim));
+                    take_group_hits(g, lanes, found, prim, hits);
                 }
-            },
-        );
-        Some(found)
+            }
+        });
+        Some(found.found)
+    }
+
+    /// The candidate of a hit a packet found on `ray` at `t` on triangle `prim`: the single
+    /// test's barycentrics for it (the same test, so the same `t`).
+    #[inline]
+    pub(crate) fn candidate(&self, ray: &Ray<R>, t: R, prim: u32) -> Option<Candidate<R>> {
+        let p = self.triangle_corners(prim)?;
+        let (t, bary) = triangle::intersect(&Shear::new(ray.direction), ray.origin, p, t.next_up())?;
+        Some(Candidate {
+            t,
+            part: prim,
+            coords: bary,
+        })
     }
 
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
-        wide::traverse(
+        traverse(
             self.nodes,
             self.order,
             ray.origin,
             inv,
-            ray.t_max,
+            (ray.t_max, u32::MAX),
             any,
             |prim, t_max| {
                 let tri = self.triangles.get(prim as usize)?;
                 let p = self.corners(tri)?;
-                let (t, bary) = intersect_triangle(&shear, ray.origin, p, t_max)?;
+                let (t, bary) = triangle::intersect(&shear, ray.origin, p, t_max)?;
                 Some((t, (t, prim, bary)))
             },
         )
@@ -821,58 +549,6 @@ mod tests {
                         }
                     }
                     assert!(hits > rays_total / 2, "{hits} of {rays_total}");
-                }
-
-                /// Four rays' shears worked out together are each ray's own, bit for bit, and
-                /// come only when all four take the first one's permutation; so are their
-                /// reciprocal directions ([`inverse_lanes`]). The directions
-                /// include ties between axes and zeros of both signs, where the permutation's
-                /// choice is decided by the order of the comparisons.
-                #[test]
-                fn four_shears_at_once_are_each_rays_own() {
-                    let mut rng = crate::shape::test_support::Rng(0x5EED_0404);
-                    let pick = |rng: &mut crate::shape::test_support::Rng| {
-                        let v = [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 0.3];
-                        let k = (rng.next_f64() * 9.0) as usize;
-                        v.get(k).map_or_else(|| rng.range(-1.0, 1.0), |&v| v)
-                    };
-                    let (mut some, mut none) = (0, 0);
-                    for _ in 0..if cfg!(miri) { 200 } else { 20_000 } {
-                        let rays: [Ray<R>; 4] = core::array::from_fn(|_| {
-                            let d =
-                                Vec3::<R>::from_f64(pick(&mut rng), pick(&mut rng), pick(&mut rng));
-                            Ray::new(Vec3::from_f64(0.1, -0.2, 0.3), d)
-                        });
-                        let each = rays.each_ref().map(|r| Shear::new(r.direction));
-                        let perm = each[0].perm;
-                        let inv = inverse_lanes::<R>(direction_lanes(&rays));
-                        for (l, r) in rays.iter().enumerate() {
-                            let want = inverse_direction(r.direction);
-                            for (a, lanes) in inv.iter().enumerate() {
-                                let got = lanes.to_array()[l].to_f64().to_bits();
-                                assert_eq!(got, want.axis(a).to_f64().to_bits(), "{r:?}");
-                            }
-                        }
-                        match shear4(perm, &rays, direction_lanes(&rays)) {
-                            Some(s) => {
-                                some += 1;
-                                assert!(each.iter().all(|e| e.perm == perm), "{rays:?}");
-                                for (l, e) in each.iter().enumerate() {
-                                    let bits = |v: R| v.to_f64().to_bits();
-                                    assert_eq!(bits(s.sx[l]), bits(e.sx), "{rays:?}");
-                                    assert_eq!(bits(s.sy[l]), bits(e.sy), "{rays:?}");
-                                    assert_eq!(bits(s.sz[l]), bits(e.sz), "{rays:?}");
-                                    let o = perm.apply(rays[l].origin);
-                                    assert_eq!((s.ox[l], s.oy[l], s.oz[l]), o);
-                                }
-                            }
-                            None => {
-                                none += 1;
-                                assert!(each.iter().any(|e| e.perm != perm), "{rays:?}");
-                            }
-                        }
-                    }
-                    assert!(some > 100 && none > 100, "{some} {none}");
                 }
 
                 #[test]

@@ -1,7 +1,8 @@
 //! Shapes: each intersects itself in its own (object) space.
 //!
-//! Directions handed to [`Intersect`] are unit length; [`crate::scene::Object`] transforms a
-//! world ray into object space, normalises it, and maps the hit back.
+//! Directions handed to [`Intersect`] are unit length; [`crate::object::Object`] transforms a
+//! world ray into object space, normalises it, and maps the hit back. [`SceneShape`] is the
+//! one place the built-in shapes are told apart: a shape with the meshes of its scene.
 
 mod aabb_box;
 mod cylinder;
@@ -10,6 +11,7 @@ mod ellipsoid;
 pub mod mesh;
 mod plane;
 mod sphere;
+pub mod triangle;
 
 pub use aabb_box::AxisBox;
 pub use cylinder::Cylinder;
@@ -17,82 +19,12 @@ pub use disk::Disk;
 pub use ellipsoid::Ellipsoid;
 pub use mesh::{Mesh, Triangle};
 pub use plane::Plane;
-pub(crate) use sphere::roots4;
-#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-pub(crate) use sphere::roots_lanes;
 pub use sphere::Sphere;
 
-use crate::math;
-use crate::ray::{detail, Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
-
-/// An axis-aligned bounding box.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb<R> {
-    /// The lowest corner.
-    pub min: Vec3<R>,
-    /// The highest corner.
-    pub max: Vec3<R>,
-}
-
-impl<R: Real> Aabb<R> {
-    /// The box that contains nothing; growing it by a point gives that point.
-    pub const EMPTY: Self = Aabb {
-        min: Vec3::splat(R::MAX),
-        max: Vec3::splat(R::LOWEST),
-    };
-    /// The smallest box containing both (the kernel validates that coordinates are finite,
-    /// so the NaN-free minimum and maximum serve).
-    #[inline]
-    pub fn union(self, o: Self) -> Self {
-        Aabb {
-            min: self.min.min_fast(o.min),
-            max: self.max.max_fast(o.max),
-        }
-    }
-    /// The smallest box containing this one and `p`.
-    #[inline]
-    pub fn grow(self, p: Vec3<R>) -> Self {
-        Aabb {
-            min: self.min.min_fast(p),
-            max: self.max.max_fast(p),
-        }
-    }
-    /// The centre.
-    #[inline]
-    pub fn centre(self) -> Vec3<R> {
-        (self.min + self.max) * R::HALF
-    }
-    /// Whether `p` lies in the box, faces included (NaN does not).
-    #[inline]
-    pub fn contains(self, p: Vec3<R>) -> bool {
-        self.min.x <= p.x
-            && p.x <= self.max.x
-            && self.min.y <= p.y
-            && p.y <= self.max.y
-            && self.min.z <= p.z
-            && p.z <= self.max.z
-    }
-    /// Whether `min <= max` on every axis.
-    #[inline]
-    pub fn is_valid(self) -> bool {
-        self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z
-    }
-}
-
-/// Component-wise reciprocal of a direction, saturating where a component is zero.
-#[inline]
-pub fn inverse_direction<R: Real>(d: Vec3<R>) -> Vec3<R> {
-    let inv = |v: R| {
-        if v == R::ZERO {
-            R::MAX
-        } else {
-            R::ONE / v
-        }
-    };
-    Vec3::new(inv(d.x), inv(d.y), inv(d.z))
-}
+use crate::geom::ray::{detail, Hit, Ray, Rays4};
+use crate::geom::{Aabb, Vec3};
+use crate::num::trig::atan2;
+use crate::num::Real;
 
 /// Where a ray first meets a shape: the parameter, and what the shape needs to finish the hit
 /// record ([`Intersect::surface`]). A search carries this small record from candidate to
@@ -119,15 +51,25 @@ impl<R: Real> Candidate<R> {
     }
 }
 
-/// The seam a shape fills: closest hit, any hit, and bounds, in the shape's own space.
+/// The seam a shape fills: closest hit (of one ray and of four), any hit, bounds, and whether a
+/// ray leaving it can meet it again, in the shape's own space.
 pub trait Intersect<R: Real> {
     /// The closest crossing with `t` in (0, `ray.t_max`), if any, without the hit record.
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>>;
+    /// [`Intersect::nearest`] for four rays at once, ray `l` over (0, `t_max[l]`): each
+    /// lane's answer must be the one `nearest` gives for that ray, bit for bit, so that a
+    /// packet of rays sees what each ray sees alone. The default asks lane by lane; the
+    /// shapes that four lanes serve well (spheres, planes, boxes, disks) test four rays per
+    /// SIMD instruction.
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        core::array::from_fn(|l| self.nearest(&rays.ray(l, t_max[l])))
+    }
     /// The hit record of a candidate `nearest` returned for the same ray (`t_max` aside).
     /// `DETAIL` (a [`detail`] level) says which fields the caller reads; below
     /// [`detail::SPAWN`] the error bound, below [`detail::FULL`] the surface coordinates and
-    /// tangent are left zero: a
-    /// renderer that reads no maps and spawns no rays skips computing them.
+    /// tangent are left zero: a renderer that reads no maps and spawns no rays skips
+    /// computing them.
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>>;
     /// The closest hit with `t` in (0, `ray.t_max`), if any; `DETAIL` as in [`Self::surface`].
     #[inline]
@@ -145,9 +87,19 @@ pub trait Intersect<R: Real> {
     }
     /// A box around the shape, or `None` when it is unbounded (the plane).
     fn bounds(&self) -> Option<Aabb<R>>;
+    /// Whether a ray that leaves a hit on the shape with outward geometric normal `normal`
+    /// along `direction` can never meet the shape again, so that its search may leave the
+    /// shape out. A line crosses a plane or a disk at most once; a convex solid lies within
+    /// the supporting plane at the point, and a ray with `normal · direction > 0` leaves that
+    /// half-space for good. The default, false, is always safe.
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        let _ = (normal, direction);
+        false
+    }
 }
 
-/// The built-in shapes, dispatched by one `match` per query (pbrt-v4's tagged dispatch).
+/// The built-in shapes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Shape<R> {
@@ -165,6 +117,67 @@ pub enum Shape<R> {
     Disk(Disk<R>),
     /// An instance of the scene's mesh with this index.
     Mesh(u32),
+}
+
+/// A shape with the meshes of its scene, which a [`Shape::Mesh`] refers to: the one
+/// dispatch over the built-in shapes (pbrt-v4's tagged dispatch), a `match` per query. A mesh
+/// index past the scene's meshes (which [`crate::Scene::new`] refuses) is never hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneShape<'s, 'a, R> {
+    /// The shape.
+    pub shape: &'s Shape<R>,
+    /// The scene's meshes.
+    pub meshes: &'s [Mesh<'a, R>],
+}
+
+/// The one `match`: `$s.$call` for whichever shape `$shape` holds, `$none` for a mesh index
+/// past the meshes.
+macro_rules! dispatch {
+    ($this:expr, |$s:ident| $call:expr, $none:expr) => {
+        match $this.shape {
+            Shape::Plane($s) => $call,
+            Shape::Sphere($s) => $call,
+            Shape::Cylinder($s) => $call,
+            Shape::Ellipsoid($s) => $call,
+            Shape::Box($s) => $call,
+            Shape::Disk($s) => $call,
+            Shape::Mesh(i) => match $this.meshes.get(*i as usize) {
+                Some($s) => $call,
+                None => $none,
+            },
+        }
+    };
+}
+
+impl<R: Real> Intersect<R> for SceneShape<'_, '_, R> {
+    // Forced inline on wide-SIMD targets: passed through memory, rays are written in pieces
+    // and read back whole, which defeats store-to-load forwarding (perf annotate: about a
+    // third of a plain render's search). Other targets keep one copy, for size.
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
+    fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
+        dispatch!(self, |s| s.nearest(ray), None)
+    }
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        dispatch!(self, |s| s.nearest4(rays, t_max), [None; 4])
+    }
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
+    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        dispatch!(self, |s| s.surface::<DETAIL>(ray, c), None)
+    }
+    #[inline]
+    fn occluded(&self, ray: &Ray<R>) -> bool {
+        dispatch!(self, |s| s.occluded(ray), false)
+    }
+    fn bounds(&self) -> Option<Aabb<R>> {
+        dispatch!(self, |s| s.bounds(), None)
+    }
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        dispatch!(self, |s| s.leaves_for_good(normal, direction), false)
+    }
 }
 
 /// The error bound of a hit point `origin + t * direction` (or an interpolation of corners
@@ -218,12 +231,12 @@ pub(crate) fn surface_hit<R: Real, const DETAIL: u8>(
 pub(crate) fn spherical_uv<R: Real>(n: Vec3<R>) -> [R; 2] {
     let tau = R::from_f64(core::f64::consts::TAU);
     let pi = R::from_f64(core::f64::consts::PI);
-    let mut phi = math::atan2(n.z, n.x);
+    let mut phi = atan2(n.z, n.x);
     if phi < R::ZERO {
         phi += tau;
     }
     let horizontal = (n.x * n.x + n.z * n.z).sqrt();
-    let theta = math::atan2(horizontal, -n.y);
+    let theta = atan2(horizontal, -n.y);
     [phi / tau, theta / pi]
 }
 
@@ -346,6 +359,59 @@ pub(crate) mod test_support {
                     hit.point
                 );
                 assert!(shape.occluded(&ray));
+            }
+        }
+        hits
+    }
+
+    /// Whether two candidates are the same bit for bit (floats' signs of zero included).
+    pub fn same_candidate<R: Real>(a: &Option<Candidate<R>>, b: &Option<Candidate<R>>) -> bool {
+        let bits = |v: R| v.to_f64().to_bits();
+        match (a, b) {
+            (None, None) => true,
+            (Some(a), Some(b)) => {
+                bits(a.t) == bits(b.t)
+                    && a.part == b.part
+                    && (0..3).all(|k| bits(a.coords[k]) == bits(b.coords[k]))
+            }
+            _ => false,
+        }
+    }
+
+    /// Sends `n` sets of four rays at a shape, from one origin (as primary rays) or four,
+    /// aimed at points near the origin (grazing the shape or not) or anywhere, open or cut
+    /// short, and checks that [`Intersect::nearest4`] gives each lane what
+    /// [`Intersect::nearest`] gives its ray, bit for bit. Returns the lanes that hit.
+    pub fn check_four<R: Real, S: Intersect<R>>(shape: &S, n: usize, reach: f64, seed: u64) -> usize {
+        let mut rng = Rng(seed);
+        let mut hits = 0;
+        for i in 0..n {
+            let shared: Vec3<R> = rng.unit::<R>() * R::from_f64(reach);
+            let rays: [Ray<R>; 4] = core::array::from_fn(|_| {
+                let origin = if i % 2 == 0 {
+                    shared
+                } else {
+                    rng.unit::<R>() * R::from_f64(reach * rng.range(0.0, 1.2))
+                };
+                let target = if i % 3 == 0 {
+                    rng.unit::<R>() * R::from_f64(reach)
+                } else {
+                    Vec3::from_f64(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                };
+                let d = (target - origin).normalize().unwrap_or(Vec3::Y);
+                let t_max = if i % 5 == 0 { R::MAX } else { R::from_f64(rng.range(0.0, 3.0 * reach)) };
+                Ray::segment(origin, d, t_max)
+            });
+            let four = Rays4::from_rays(&rays);
+            let got = shape.nearest4(&four, rays.map(|r| r.t_max));
+            for (l, r) in rays.iter().enumerate() {
+                let want = shape.nearest(r);
+                assert!(
+                    same_candidate(&got[l], &want),
+                    "set {i} lane {l}: {:?} against {want:?} for {r:?}",
+                    got[l]
+                );
+                hits += usize::from(want.is_some());
             }
         }
         hits

@@ -1,9 +1,10 @@
 //! The infinite plane n . x + d = 0 (the study's eq. 2.2 and 2.3).
 
 use super::{surface_hit, Aabb, Candidate, Intersect};
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use crate::geom::ray::{Hit, Ray, Rays4};
+use crate::geom::vec::Vec3;
+use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// An infinite plane through `normal * -offset` with unit `normal`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,6 +49,25 @@ impl<R: Real> Intersect<R> for Plane<R> {
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
         self.root(ray).map(Candidate::at)
     }
+    /// [`Plane::root`]'s operations on four lanes, in its order.
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        type L<R> = <R as Real>::Lanes;
+        let n = [self.normal.x, self.normal.y, self.normal.z].map(L::<R>::splat);
+        let dot = |v: &[L<R>; 3]| n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+        let denom = dot(&rays.direction);
+        // Negation as a product by -1: exact, zeros' signs included.
+        let t = (dot(&rays.origin) + L::<R>::splat(self.offset)) * L::<R>::splat(-R::ONE) / denom;
+        let (zero, max, end) = (L::<R>::splat(R::ZERO), L::<R>::splat(R::MAX), L::<R>::from_array(t_max));
+        let reaches = t.lt(end) | (t.eq(max) & end.eq(max));
+        let hit = L::<R>::bits(!denom.eq(zero) & zero.lt(t) & reaches);
+        let t = t.to_array();
+        core::array::from_fn(|l| (hit & (1 << l) != 0).then(|| Candidate::at(t[l])))
+    }
+    #[inline]
+    fn leaves_for_good(&self, _normal: Vec3<R>, _direction: Vec3<R>) -> bool {
+        true
+    }
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
@@ -82,6 +102,15 @@ mod tests {
                     let n = p.normal;
                     let hits = check_hits(&p, 1000, 4.0, |x| (n.dot(x) + p.offset).abs().to_f64());
                     assert!(hits > 300, "{hits}");
+                }
+
+                #[test]
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let p = Plane::new(Vec3::<R>::from_f64(0.3, 1.0, -0.2), R::from_f64(0.25))
+                        .expect("plane");
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&p, n, 3.0, 0x91a9_e404);
+                    assert!(hits > n, "{hits}");
                 }
 
                 #[test]

@@ -1,12 +1,14 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Aabb, Candidate,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate,
     Intersect,
 };
-use crate::ray::{Hit, Ray};
-use crate::real::Real;
-use crate::vec::Vec3;
+use crate::geom::ray::{Hit, Ray, Rays4};
+use crate::geom::vec::Vec3;
+use crate::geom::Aabb;
+use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// A sphere given by centre and radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,7 +27,7 @@ impl<R: Real> Sphere<R> {
 
     // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
+    #[cfg_attr(wide_simd, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         let f = ray.origin - self.centre;
         // b: the distance along the ray to the point nearest the centre.
@@ -43,30 +45,11 @@ impl<R: Real> Sphere<R> {
     }
 }
 
-/// [`Sphere::root`] for four spheres (radii `radius`, lane by lane) against one ray with
-/// direction `direction` and interval end `t_max`, given each lane's `f`, the ray's origin
-/// minus the centre as that sphere's test computes it: the same operations in the same order
-/// on [`Real::Lanes`], so each lane's root has the bits that sphere's own test gives (see
-/// [`crate::lanes`]). Returns the roots and the bits of the lanes that have one; only the
-/// lanes set in `lanes` are asked for (none of the others' roots is then computed where no
-/// lane asked for passes near enough).
-#[inline(always)]
-pub(crate) fn roots4<R: Real>(
-    f: [R::Lanes; 3],
-    radius: R::Lanes,
-    direction: Vec3<R>,
-    t_max: R,
-    lanes: u8,
-) -> (R::Lanes, u8) {
-    use crate::lanes::Lanes4;
-    let splat = <R::Lanes as Lanes4<R>>::splat;
-    let d = [splat(direction.x), splat(direction.y), splat(direction.z)];
-    roots_lanes::<R>(f, radius, d, splat(t_max), lanes)
-}
-
-/// [`roots4`] with a direction and an interval end for each lane: lane by lane
-/// [`Sphere::root`]'s operations, whether the lanes hold four spheres against one ray or one
-/// sphere against four rays (`f`, `radius` and `direction` then broadcast or per ray).
+/// [`Sphere::root`] on lanes, lane by lane the same operations in the same order (so each
+/// lane's root has the bits its own test gives): `f` is each lane's origin minus the centre,
+/// `d` its direction, `t_max` its interval end. Returns the roots and the bits of the lanes
+/// that have one; only the lanes set in `lanes` are asked for (none of the others' roots is
+/// then computed where no lane asked for passes near enough).
 #[inline(always)]
 pub(crate) fn roots_lanes<R: Real>(
     f: [R::Lanes; 3],
@@ -75,7 +58,6 @@ pub(crate) fn roots_lanes<R: Real>(
     t_max: R::Lanes,
     lanes: u8,
 ) -> (R::Lanes, u8) {
-    use crate::lanes::Lanes4;
     type L<R> = <R as Real>::Lanes;
     let splat = L::<R>::splat;
     // Negation as a product by -1: exact, zeros' signs included.
@@ -115,6 +97,20 @@ impl<R: Real> Intersect<R> for Sphere<R> {
     #[inline]
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
         self.root(ray).map(Candidate::at)
+    }
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        type L<R> = <R as Real>::Lanes;
+        let c = [self.centre.x, self.centre.y, self.centre.z];
+        let f = [0, 1, 2].map(|a| rays.origin[a] - L::<R>::splat(c[a]));
+        let radius = L::<R>::splat(self.radius);
+        let (t, hit) = roots_lanes::<R>(f, radius, rays.direction, L::<R>::from_array(t_max), 0xF);
+        let t = t.to_array();
+        core::array::from_fn(|l| (hit & (1 << l) != 0).then(|| Candidate::at(t[l])))
+    }
+    #[inline]
+    fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {
+        normal.dot(direction) > R::ZERO
     }
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
@@ -180,77 +176,16 @@ mod tests {
                 }
 
                 #[test]
-                fn four_spheres_at_once_give_each_spheres_own_root() {
-                    use crate::lanes::Lanes4;
-                    type L = <R as Real>::Lanes;
-                    let mut rng = Rng(0x5be7_e404);
-                    let (mut roots, mut inside) = (0usize, 0usize);
-                    let n = if cfg!(miri) { 200 } else { 20_000 };
-                    for i in 0..n {
-                        let spheres: [Sphere<R>; 4] = core::array::from_fn(|_| {
-                            let c = Vec3::<R>::from_f64(
-                                rng.range(-3.0, 3.0),
-                                rng.range(-3.0, 3.0),
-                                rng.range(-3.0, 3.0),
-                            );
-                            Sphere::new(c, R::from_f64(rng.range(0.05, 2.0)))
-                        });
-                        // From anywhere, from on a sphere (as spawned rays start), aimed at a
-                        // sphere's edge (grazing) or anywhere; open or cut short.
-                        let on = &spheres[i % 4];
-                        let d = rng.unit::<R>();
-                        let o = match i % 3 {
-                            0 => on.centre + d * on.radius,
-                            _ => Vec3::from_f64(
-                                rng.range(-5.0, 5.0),
-                                rng.range(-5.0, 5.0),
-                                rng.range(-5.0, 5.0),
-                            ),
-                        };
-                        let aim = spheres[(i / 3) % 4].centre + rng.unit::<R>() * on.radius;
-                        let d = if i % 2 == 0 {
-                            (aim - o).normalize().unwrap_or(d)
-                        } else {
-                            rng.unit::<R>()
-                        };
-                        let t_max = if i % 5 == 0 {
-                            R::MAX
-                        } else {
-                            R::from_f64(rng.range(0.1, 6.0))
-                        };
-                        let ray = Ray::segment(o, d, t_max);
-                        let f = [
-                            L::from_array(spheres.map(|s| o.x - s.centre.x)),
-                            L::from_array(spheres.map(|s| o.y - s.centre.y)),
-                            L::from_array(spheres.map(|s| o.z - s.centre.z)),
-                        ];
-                        let radius = L::from_array(spheres.map(|s| s.radius));
-                        let lanes = (i % 16) as u8 | 1;
-                        let (t, hits) = roots4(f, radius, d, t_max, lanes);
-                        for (k, s) in spheres.iter().enumerate() {
-                            if lanes & (1 << k) == 0 {
-                                continue;
-                            }
-                            let own = s.root(&ray);
-                            assert_eq!(hits >> k & 1 == 1, own.is_some(), "ray {i} lane {k}");
-                            if let Some(own) = own {
-                                let lane = t.to_array()[k];
-                                assert_eq!(lane.to_f64().to_bits(), own.to_f64().to_bits());
-                                roots += 1;
-                                inside += usize::from((o - s.centre).length() < s.radius);
-                            }
-                        }
-                    }
-                    // Meaningful only if many lanes had roots, from inside and cut short too.
-                    assert!(
-                        roots > n / 5 && inside > n / 20,
-                        "{roots} roots, {inside} inside"
-                    );
+                fn four_rays_at_once_give_each_rays_own_hit() {
+                    let s = Sphere::new(Vec3::<R>::from_f64(0.2, -0.1, 0.3), R::from_f64(0.9));
+                    let n = if cfg!(miri) { 50 } else { 5_000 };
+                    let hits = check_four(&s, n, 3.0, 0x5be7_e404);
+                    assert!(hits > n, "{hits}");
                 }
 
                 #[test]
                 fn one_sphere_against_four_rays_gives_each_rays_own_root() {
-                    use crate::lanes::Lanes4;
+                    use crate::simd::Lanes4;
                     type L = <R as Real>::Lanes;
                     let mut rng = Rng(0x4a75_0001);
                     let (mut roots, mut cut) = (0usize, 0usize);

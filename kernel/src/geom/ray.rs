@@ -1,7 +1,8 @@
 //! Rays and the records of their hits.
 
-use crate::real::Real;
-use crate::vec::Vec3;
+use crate::num::Real;
+use crate::geom::vec::Vec3;
+use crate::simd::Lanes4;
 
 /// A half-line `origin + t * direction` for `t` in (`t_min`, `t_max`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,8 +107,8 @@ impl<R: Real> Hit<R> {
 /// rather than a copy of the record with the normal replaced (which went through memory, and
 /// the call was left outlined). Forced inline on desktop targets only: the web module's
 /// size budget takes one copy.
-#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), inline(always))]
-#[cfg_attr(not(any(target_arch = "x86_64", target_arch = "aarch64")), inline)]
+#[cfg_attr(wide_simd, inline(always))]
+#[cfg_attr(not(wide_simd), inline)]
 pub(crate) fn spawn_origin<R: Real>(
     point: Vec3<R>,
     n: Vec3<R>,
@@ -121,4 +122,37 @@ pub(crate) fn spawn_origin<R: Real>(
         n * d
     };
     point + offset
+}
+
+/// Four rays side by side, one per lane: origins and directions per axis. Each lane is a ray
+/// as [`Ray`] holds it; the interval ends travel beside, as a packet walk narrows them.
+#[derive(Clone, Copy, Debug)]
+pub struct Rays4<R: Real> {
+    /// Origins per axis.
+    pub origin: [R::Lanes; 3],
+    /// Directions per axis.
+    pub direction: [R::Lanes; 3],
+}
+
+impl<R: Real> Rays4<R> {
+    /// The four rays in lanes (their interval ends are left out).
+    #[inline]
+    pub fn from_rays(rays: &[Ray<R>; 4]) -> Self {
+        let lanes = |f: fn(&Ray<R>) -> Vec3<R>, a: usize| {
+            R::Lanes::from_array(core::array::from_fn(|l| f(&rays[l]).axis(a)))
+        };
+        Rays4 {
+            origin: [0, 1, 2].map(|a| lanes(|r| r.origin, a)),
+            direction: [0, 1, 2].map(|a| lanes(|r| r.direction, a)),
+        }
+    }
+    /// Ray `l` (0 to 3), ending at `t_max`.
+    #[inline]
+    pub fn ray(&self, l: usize, t_max: R) -> Ray<R> {
+        let at = |v: &[R::Lanes; 3]| {
+            let [x, y, z] = v.map(|a| a.to_array()[l & 3]);
+            Vec3::new(x, y, z)
+        };
+        Ray::segment(at(&self.origin), at(&self.direction), t_max)
+    }
 }

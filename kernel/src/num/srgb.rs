@@ -4,6 +4,18 @@
 //! half-step, so the byte is the correctly rounded `255 * encode(x)` for every type, and the
 //! fixed-point path needs no float arithmetic at all.
 
+/// Writing a linear intensity as an 8-bit sRGB byte and reading one back, in a number type.
+pub trait Srgb: Sized {
+    /// Encodes a linear intensity as an sRGB byte with exact rounding; clamps to [0, 1].
+    fn to_srgb8(self) -> u8;
+    /// Decodes an sRGB byte to a linear intensity.
+    fn from_srgb8(byte: u8) -> Self;
+}
+
+/// The raw value of 1 in the fixed-point type whose tables are built here (Q12.20: 2^20;
+/// `num::fixed` checks that it is its own).
+pub(crate) const FIXED_SCALE: f64 = (1u32 << 20) as f64;
+
 /// `a^(1/5)` for `a` in [0, 1] by Newton's method from above (monotone convergence).
 const fn fifth_root(a: f64) -> f64 {
     if a <= 0.0 {
@@ -63,7 +75,7 @@ const fn build_fixed_thresholds() -> [i32; 255] {
     let mut i = 0;
     while i < 255 {
         // Smallest raw fixed-point value at or above the threshold.
-        let v = THRESHOLDS[i] * crate::fixed::SCALE;
+        let v = THRESHOLDS[i] * FIXED_SCALE;
         let r = v as i32;
         t[i] = if (r as f64) < v { r + 1 } else { r };
         i += 1;
@@ -75,7 +87,7 @@ const fn build_fixed_decode() -> [i32; 256] {
     let mut t = [0; 256];
     let mut i = 0;
     while i < 256 {
-        let v = DECODE[i] * crate::fixed::SCALE + 0.5;
+        let v = DECODE[i] * FIXED_SCALE + 0.5;
         t[i] = v as i32;
         i += 1;
     }
@@ -246,7 +258,7 @@ const FIXED_FINE: u32 = 8;
 const FIXED_COARSE: u32 = 11;
 /// Buckets up to the raw value of 1.
 const FIXED_BUCKETS: usize =
-    (FIXED_SPLIT >> FIXED_FINE) as usize + (crate::fixed::SCALE as usize >> FIXED_COARSE) + 1;
+    (FIXED_SPLIT >> FIXED_FINE) as usize + (FIXED_SCALE as usize >> FIXED_COARSE) + 1;
 /// `FIXED_START[i]`: how many fixed-point thresholds lie at or below bucket `i`'s start.
 const FIXED_START: [u8; FIXED_BUCKETS] = build_fixed_start();
 
@@ -390,13 +402,13 @@ mod tests {
 
     #[test]
     fn fixed_encode_agrees_with_float_encode() {
-        let one = crate::fixed::SCALE as i32;
+        let one = FIXED_SCALE as i32;
         // Both sides of every threshold, and a sweep past 1.
         let edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t]);
         for raw in edges.chain((0..=one + one / 8).step_by(if cfg!(miri) { 4001 } else { 61 })) {
             assert_eq!(
                 encode_fixed(raw),
-                encode_f64(raw as f64 / crate::fixed::SCALE),
+                encode_f64(raw as f64 / FIXED_SCALE),
                 "raw {raw}"
             );
         }
@@ -424,7 +436,7 @@ mod tests {
         {
             assert_eq!(encode_f64(x), count_below(&THRESHOLDS, x), "x = {x:e}");
         }
-        let one = crate::fixed::SCALE as i32;
+        let one = FIXED_SCALE as i32;
         let fixed_edges = FIXED_THRESHOLDS.iter().flat_map(|&t| [t - 1, t, t + 1]);
         let raws = (-300..=one + 5000)
             .step_by(if cfg!(miri) { 1009 } else { 37 })

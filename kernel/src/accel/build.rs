@@ -4,8 +4,8 @@
 //! `n` primitives needs at most `2n - 1` nodes ([`nodes_needed`]) and no allocator.
 
 use crate::error::Error;
-use crate::real::Real;
-use crate::shape::Aabb;
+use crate::num::Real;
+use crate::geom::Aabb;
 
 /// The deepest tree the builder makes; traversal stacks are sized by it.
 pub const MAX_DEPTH: usize = 48;
@@ -298,7 +298,7 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vec::Vec3;
+    use crate::geom::vec::Vec3;
 
     macro_rules! bvh_tests {
         ($name:ident, $t:ty) => {

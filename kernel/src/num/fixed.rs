@@ -19,8 +19,9 @@ use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use fixed::types::I12F20;
 
-use crate::real::Real;
-use crate::srgb;
+use crate::num::real::{sealed, Real};
+use crate::num::srgb::{self, Srgb};
+use crate::simd::{Each, Lane};
 
 /// Fractional bits of [`Fixed`].
 pub(crate) const FRAC: u32 = 20;
@@ -30,6 +31,8 @@ const _: () = assert!(FRAC > 16 && FRAC < 31);
 const ONE_RAW: i32 = 1 << FRAC;
 /// The raw value of 1 as an `f64`, for conversions.
 pub(crate) const SCALE: f64 = ONE_RAW as f64;
+// The sRGB tables for fixed point are built for this format.
+const _: () = assert!(srgb::FIXED_SCALE == SCALE);
 
 /// A Q12.20 fixed-point number whose arithmetic saturates and never panics.
 #[derive(Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -206,8 +209,10 @@ fn saturate(v: i64) -> i32 {
     v.clamp(i32::MIN as i64 + 1, i32::MAX as i64) as i32
 }
 
+impl sealed::Sealed for Fixed {}
+
 impl Real for Fixed {
-    type Lanes = crate::real::Each<Fixed>;
+    type Lanes = Each<Fixed>;
     const ZERO: Self = Fixed::from_bits(0);
     const ONE: Self = Fixed::from_bits(ONE_RAW);
     const TWO: Self = Fixed::from_bits(2 * ONE_RAW);
@@ -261,16 +266,6 @@ impl Real for Fixed {
         Fixed::from_bits(saturate((value as i64) << FRAC))
     }
     #[inline]
-    fn sqrt(self) -> Self {
-        let raw = self.to_bits();
-        if raw <= 0 {
-            return Self::ZERO;
-        }
-        // sqrt(raw / 2^FRAC) * 2^FRAC = sqrt(raw * 2^FRAC): an integer square root of a
-        // (31 + FRAC)-bit value.
-        Fixed::from_bits(isqrt_wide((raw as u64) << FRAC) as i32)
-    }
-    #[inline]
     fn abs(self) -> Self {
         Fixed::from_bits(saturate((self.to_bits() as i64).abs()))
     }
@@ -279,12 +274,12 @@ impl Real for Fixed {
         Fixed::from_bits(self.to_bits() & !(ONE_RAW - 1))
     }
     #[inline]
-    fn floor_i32(self) -> i32 {
-        self.to_bits() >> FRAC
-    }
-    #[inline]
     fn min(self, other: Self) -> Self {
         Ord::min(self, other)
+    }
+    #[inline]
+    fn next_up(self) -> Self {
+        Fixed::from_bits(self.to_bits().saturating_add(1))
     }
     #[inline]
     fn max(self, other: Self) -> Self {
@@ -317,14 +312,6 @@ impl Real for Fixed {
     #[inline]
     fn is_finite(self) -> bool {
         true
-    }
-    #[inline]
-    fn to_srgb8(self) -> u8 {
-        srgb::encode_fixed(self.to_bits())
-    }
-    #[inline]
-    fn from_srgb8(byte: u8) -> Self {
-        Fixed::from_bits(srgb::decode_fixed(byte))
     }
     #[inline]
     fn ratio(num: i32, den: i32) -> Self {
@@ -382,6 +369,38 @@ impl Real for Fixed {
             (0, -1) => Fixed::from_bits(-1),
             _ => Fixed::from_bits(rounded),
         }
+    }
+}
+
+impl Lane for Fixed {
+    #[inline]
+    fn sqrt(self) -> Self {
+        let raw = self.to_bits();
+        if raw <= 0 {
+            return Self::ZERO;
+        }
+        // sqrt(raw / 2^FRAC) * 2^FRAC = sqrt(raw * 2^FRAC): an integer square root of a
+        // (31 + FRAC)-bit value.
+        Fixed::from_bits(isqrt_wide((raw as u64) << FRAC) as i32)
+    }
+    #[inline]
+    fn floor_i32(self) -> i32 {
+        self.to_bits() >> FRAC
+    }
+    #[inline]
+    fn length3(x: Self, y: Self, z: Self) -> Self {
+        (x * x + y * y + z * z).sqrt()
+    }
+}
+
+impl Srgb for Fixed {
+    #[inline]
+    fn to_srgb8(self) -> u8 {
+        srgb::encode_fixed(self.to_bits())
+    }
+    #[inline]
+    fn from_srgb8(byte: u8) -> Self {
+        Fixed::from_bits(srgb::decode_fixed(byte))
     }
 }
 

@@ -2,7 +2,7 @@
 
 use core::ops::{Add, AddAssign, Mul, Neg, Sub};
 
-use crate::real::Real;
+use crate::num::Real;
 
 /// A vector, point or linear RGB colour.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -1,4 +1,5 @@
-//! Four values of a number type side by side, for the kernel's four-pixel paths.
+//! Four values of a number type side by side: four rays, four boxes or four primitives at
+//! once.
 //!
 //! Every operation of [`Lanes4`] gives in each lane exactly what the number type's own
 //! operation gives for that lane's values (IEEE 754 operations are correctly rounded lane by
@@ -10,11 +11,29 @@
 
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
-use crate::math;
-use crate::real::Real;
+use crate::num::math;
+
+/// What lanes need of their number type beyond its operators: the kernel's number types
+/// ([`Real`](crate::Real)) all provide it, each exactly as its own arithmetic defines it.
+pub trait Lane:
+    Copy
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    /// Square root; zero for a value that is not above zero (NaN included).
+    fn sqrt(self) -> Self;
+    /// `floor(self)` as an `i32`, saturating; NaN gives 0.
+    fn floor_i32(self) -> i32;
+    /// `sqrt(x² + y² + z²)` with the sum taken left to right, for operands whose squares
+    /// neither overflow nor underflow.
+    fn length3(x: Self, y: Self, z: Self) -> Self;
+}
 
 /// Four lanes of `R`, each operated on as `R` itself would be (see the module docs).
-pub trait Lanes4<R: Real>:
+pub trait Lanes4<R: Lane>:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
 {
     /// The result of a lane-wise comparison.
@@ -31,13 +50,13 @@ pub trait Lanes4<R: Real>:
     fn from_array(a: [R; 4]) -> Self;
     /// The lanes as an array.
     fn to_array(self) -> [R; 4];
-    /// [`Real::length3`] lane by lane.
+    /// [`Lane::length3`] lane by lane.
     fn length3(x: Self, y: Self, z: Self) -> Self;
-    /// [`Real::sqrt`] lane by lane (zero where a lane is not above zero, NaN included).
+    /// [`Lane::sqrt`] lane by lane (zero where a lane is not above zero, NaN included).
     fn sqrt(self) -> Self;
-    /// [`Real::floor_i32`] lane by lane.
+    /// [`Lane::floor_i32`] lane by lane.
     fn floor_i32(self) -> [i32; 4];
-    /// Bit k set where `x`, `y` and `z`'s [`Real::floor_i32`] in lane k sum (wrapping) to an
+    /// Bit k set where `x`, `y` and `z`'s [`Lane::floor_i32`] in lane k sum (wrapping) to an
     /// odd number: a solid checker's cell parity.
     #[inline]
     fn floor_sum_odd(x: Self, y: Self, z: Self) -> u8 {
@@ -45,6 +64,18 @@ pub trait Lanes4<R: Real>:
     }
     /// Lanes where `self < other` (false where either is NaN).
     fn lt(self, other: Self) -> Self::Mask;
+    /// Lane by lane `if self > other { self } else { other }` (`other` for a NaN), as
+    /// [`Real::max_fast`](crate::Real::max_fast).
+    #[inline]
+    fn max_fast(self, other: Self) -> Self {
+        Self::select(other.lt(self), self, other)
+    }
+    /// Lane by lane `if self < other { self } else { other }` (`other` for a NaN), as
+    /// [`Real::min_fast`](crate::Real::min_fast).
+    #[inline]
+    fn min_fast(self, other: Self) -> Self {
+        Self::select(self.lt(other), self, other)
+    }
     /// Lanes where `self <= other` (false where either is NaN).
     fn le(self, other: Self) -> Self::Mask;
     /// Lanes where `self == other` (false where either is NaN).
@@ -101,7 +132,7 @@ impl Not for EachMask {
 
 macro_rules! each_op {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl<R: Real> $tr for Each<R> {
+        impl<R: Lane> $tr for Each<R> {
             type Output = Self;
             #[inline]
             fn $f(self, o: Self) -> Self {
@@ -127,7 +158,7 @@ fn each_bits<R: Copy>(a: [R; 4], b: [R; 4], f: impl Fn(R, R) -> bool) -> EachMas
     EachMask(m)
 }
 
-impl<R: Real> Lanes4<R> for Each<R> {
+impl<R: Lane> Lanes4<R> for Each<R> {
     type Mask = EachMask;
     const WIDE: bool = false;
     #[inline]
@@ -189,7 +220,7 @@ impl<R: Real> Lanes4<R> for Each<R> {
 impl Lanes4<f32> for glam::Vec4 {
     type Mask = glam::BVec4A;
     // glam's SSE2 and NEON paths; elsewhere its Vec4 is four scalars.
-    const WIDE: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
+    const WIDE: bool = cfg!(wide_simd);
     #[inline]
     fn splat(v: f32) -> Self {
         glam::Vec4::splat(v)
@@ -204,19 +235,19 @@ impl Lanes4<f32> for glam::Vec4 {
     }
     #[inline]
     fn length3(x: Self, y: Self, z: Self) -> Self {
-        // `Real::length3` for f32 is glam's `Vec3A::length`: the squares summed left to
+        // `Lane::length3` for f32 is glam's `Vec3A::length`: the squares summed left to
         // right, then a correctly rounded root (tested against it below).
         sqrt4(x * x + y * y + z * z)
     }
     #[inline]
     fn sqrt(self) -> Self {
-        // `Real::sqrt` for f32: the correctly rounded root above zero, zero elsewhere.
+        // `Lane::sqrt` for f32: the correctly rounded root above zero, zero elsewhere.
         let above = self.cmpgt(glam::Vec4::ZERO);
         glam::Vec4::select(above, sqrt4(self), glam::Vec4::ZERO)
     }
     #[inline]
     fn floor_i32(self) -> [i32; 4] {
-        self.to_array().map(f32::floor_i32)
+        self.to_array().map(<f32 as Lane>::floor_i32)
     }
     #[inline]
     fn floor_sum_odd(x: Self, y: Self, z: Self) -> u8 {
@@ -237,6 +268,19 @@ impl Lanes4<f32> for glam::Vec4 {
     #[inline]
     fn lt(self, o: Self) -> glam::BVec4A {
         self.cmplt(o)
+    }
+    // SSE's maxps and minps (and NEON's comparisons and selects, which glam uses there) take
+    // the second operand for a NaN, as max_fast does: one instruction. Elsewhere glam's
+    // Vec4::max is f32::max lane by lane, which treats NaN differently, so the default stays.
+    #[cfg(wide_simd)]
+    #[inline]
+    fn max_fast(self, o: Self) -> Self {
+        glam::Vec4::max(self, o)
+    }
+    #[cfg(wide_simd)]
+    #[inline]
+    fn min_fast(self, o: Self) -> Self {
+        glam::Vec4::min(self, o)
     }
     #[inline]
     fn le(self, o: Self) -> glam::BVec4A {
@@ -271,7 +315,7 @@ fn sqrt4(v: glam::Vec4) -> glam::Vec4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Fixed;
+    use crate::{Fixed, Real};
 
     /// Value `i` of a deterministic stream of awkward values: wide magnitudes, both signs,
     /// values near integers and near the ends of the i32 range, zeros, infinities and NaN.

@@ -1,0 +1,334 @@
+//! Objects: a shape placed in the world by a transform, with a material.
+//!
+//! An object takes a world ray into its shape's space (unit direction, interval scaled to
+//! match), asks the shape, and brings the hit back: the study's point that a shape intersects
+//! itself, whatever places it.
+
+use crate::accel::packet::PacketHits;
+use crate::error::Error;
+use crate::geom::ray::{detail, Hit, Ray, Rays4};
+use crate::geom::{Aabb, Transform, Vec3};
+use crate::num::Real;
+use crate::shape::{Candidate, Intersect, Mesh, SceneShape, Shape};
+use crate::simd::Lanes4;
+
+/// A shape placed in the world with a material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Object<R> {
+    /// The shape in object space.
+    pub shape: Shape<R>,
+    /// Index into the scene's materials.
+    pub material: u16,
+    /// `world_from_object`; `None` is the identity (and skips the transform).
+    pub transform: Option<Transform<R>>,
+    /// Whether a mesh's per-triangle materials win over `material` (true by default).
+    pub mesh_materials: bool,
+}
+
+/// A ray in an object's space: the ray with a unit direction, and the factor from world `t`
+/// to object `t`.
+#[inline(always)]
+fn to_object<R: Real>(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
+    let (len, dir) = t.object_direction(ray.direction)?;
+    let local_max = if ray.t_max >= R::MAX {
+        R::MAX
+    } else {
+        ray.t_max * len
+    };
+    Some((Ray::segment(t.inverse_point(ray.origin), dir, local_max), len))
+}
+
+impl<R: Real> Object<R> {
+    /// An object without a transform.
+    pub fn new(shape: Shape<R>, material: u16) -> Self {
+        Object {
+            shape,
+            material,
+            transform: None,
+            mesh_materials: true,
+        }
+    }
+    /// The same object placed by `world_from_object`.
+    pub fn with_transform(mut self, transform: Transform<R>) -> Self {
+        self.transform = Some(transform);
+        self
+    }
+
+    /// The shape with the meshes it may refer to.
+    #[inline(always)]
+    pub(crate) fn geometry<'s, 'a>(&'s self, meshes: &'s [Mesh<'a, R>]) -> SceneShape<'s, 'a, R> {
+        SceneShape {
+            shape: &self.shape,
+            meshes,
+        }
+    }
+
+    /// The closest crossing in world space: its world `t` and the shape's candidate (in object
+    /// space), without the hit record.
+    // Forced inline on wide-SIMD targets: passed through memory, rays are written in pieces
+    // and read back whole, which defeats store-to-load forwarding. Others keep one copy.
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
+    pub fn nearest(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<(R, Candidate<R>)> {
+        let shape = self.geometry(meshes);
+        let Some(t) = &self.transform else {
+            return shape.nearest(ray).map(|c| (c.t, c));
+        };
+        let (local, len) = to_object(t, ray)?;
+        let c = shape.nearest(&local)?;
+        // x / 1 is exact in every type: a translation keeps the object ray's t and interval.
+        if t.is_translation() {
+            return Some((c.t, c));
+        }
+        let hit_t = c.t / len;
+        (hit_t > R::ZERO && ray.reaches(hit_t)).then_some((hit_t, c))
+    }
+
+    /// [`Object::nearest`] for four rays, ray `l` ending at `t_max[l]`: each lane the answer
+    /// `nearest` gives its ray. Untransformed and translated objects ask their shape for the
+    /// four at once ([`Intersect::nearest4`]); others go ray by ray.
+    #[inline]
+    pub fn nearest4(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        rays: &Rays4<R>,
+        t_max: [R; 4],
+    ) -> [Option<(R, Candidate<R>)>; 4] {
+        let shape = self.geometry(meshes);
+        let moved;
+        let rays = match &self.transform {
+            None => rays,
+            Some(t) => match t.inverse_translation_offset() {
+                // A translation's inverse_point is p + offset, axis by axis.
+                Some(offset) => {
+                    let shift = [offset.x, offset.y, offset.z].map(R::Lanes::splat);
+                    moved = Rays4 {
+                        origin: [0, 1, 2].map(|a| rays.origin[a] + shift[a]),
+                        direction: rays.direction,
+                    };
+                    &moved
+                }
+                None => {
+                    return core::array::from_fn(|l| self.nearest(meshes, &rays.ray(l, t_max[l])));
+                }
+            },
+        };
+        shape.nearest4(rays, t_max).map(|c| c.map(|c| (c.t, c)))
+    }
+
+    /// [`Object::nearest`] of a mesh instance for the packet's rays set in `mask`, offered
+    /// to `hits` as hits on object `index`, through one packet walk of the mesh
+    /// ([`Mesh::closest_hits`]): the same hits, as a mesh walk's answer does not depend on the
+    /// rays beside it. Rays from one world origin keep one origin in object space.
+    pub(crate) fn mesh_packet<const N: usize>(
+        &self,
+        mesh: &Mesh<'_, R>,
+        rays: &[Ray<R>; N],
+        mask: u32,
+        index: u32,
+        hits: &mut PacketHits<R, (R, Candidate<R>, u32), N>,
+    ) {
+        let mut local = [Ray::segment(Vec3::ZERO, Vec3::Y, R::ZERO); N];
+        let mut world = local;
+        let mut len = [R::ONE; N];
+        for (i, ray) in rays.iter().enumerate() {
+            // A ray not in the mask searches the empty interval: it takes no part.
+            let end = if mask & (1 << i) != 0 {
+                hits.limit(i, index)
+            } else {
+                R::ZERO
+            };
+            world[i] = Ray::segment(ray.origin, ray.direction, end);
+            local[i] = match &self.transform {
+                None => world[i],
+                Some(t) => match to_object(t, &world[i]) {
+                    Some((r, l)) => {
+                        len[i] = l;
+                        r
+                    }
+                    None => Ray::segment(ray.origin, ray.direction, R::ZERO),
+                },
+            };
+        }
+        let scaled = self.transform.is_some_and(|t| !t.is_translation());
+        for (i, found) in mesh.closest_hits(&local).into_iter().enumerate() {
+            let Some(c) = found.and_then(|(t, prim)| mesh.candidate(&local[i], t, prim)) else {
+                continue;
+            };
+            let t = if scaled { c.t / len[i] } else { c.t };
+            if !scaled || (t > R::ZERO && world[i].reaches(t)) {
+                hits.set(i, t, index, (t, c, index));
+            }
+        }
+    }
+
+    /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
+    /// parameter `hit_t`; `DETAIL` as in [`Intersect::surface`].
+    // Forced inline on wide-SIMD targets: called, it returns the record through memory
+    // written in pieces and read back wider, and the stalled loads after the call were 13 % of
+    // a plain render (perf annotate).
+    #[cfg_attr(wide_simd, inline(always))]
+    pub fn surface<const DETAIL: u8>(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        ray: &Ray<R>,
+        hit_t: R,
+        c: &Candidate<R>,
+    ) -> Option<Hit<R>> {
+        let shape = self.geometry(meshes);
+        let Some(t) = &self.transform else {
+            return shape.surface::<DETAIL>(ray, c);
+        };
+        let (local_ray, _) = to_object(t, ray)?;
+        let h = shape.surface::<DETAIL>(&local_ray, c)?;
+        let point = t.point(h.point);
+        // Below SPAWN nothing reads the error bound (as in the shapes).
+        let error = if DETAIL >= detail::SPAWN {
+            t.point_error(h.point, h.error)
+        } else {
+            h.error
+        };
+        if t.is_translation() {
+            // A translation moves the point and nothing else: directions stay unit.
+            return Some(Hit { point, error, ..h });
+        }
+        let normal = t.normal(h.normal).normalize()?;
+        // Quadrics shade with their geometric normal: reuse it instead of transforming and
+        // normalising the same vector twice.
+        let shading_normal = if h.shading_normal == h.normal {
+            normal
+        } else {
+            t.normal(h.shading_normal).normalize_or(normal)
+        };
+        // Below FULL nothing reads the tangent.
+        let tangent = if DETAIL >= detail::FULL {
+            t.vector(h.tangent)
+                .normalize()
+                .unwrap_or_else(|| normal.orthonormal_basis().0)
+        } else {
+            h.tangent
+        };
+        Some(Hit {
+            t: hit_t,
+            point,
+            normal,
+            shading_normal,
+            tangent,
+            error,
+            ..h
+        })
+    }
+
+    /// The closest hit in world space with every field filled.
+    pub fn intersect(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> Option<Hit<R>> {
+        let (t, c) = self.nearest(meshes, ray)?;
+        self.surface::<{ detail::FULL }>(meshes, ray, t, &c)
+    }
+
+    /// Whether anything of the object lies on the ray's interval.
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
+    pub fn occluded(&self, meshes: &[Mesh<'_, R>], ray: &Ray<R>) -> bool {
+        let shape = self.geometry(meshes);
+        match &self.transform {
+            None => shape.occluded(ray),
+            Some(t) => to_object(t, ray).is_some_and(|(local, _)| shape.occluded(&local)),
+        }
+    }
+
+    /// Whether a ray spawned at a hit on this object with geometric normal `normal` (as the
+    /// hit record gives it, outward) and heading along `direction` can never meet the object
+    /// again ([`Intersect::leaves_for_good`]; an affine map keeps solids convex and the normal
+    /// outward).
+    #[inline]
+    pub(crate) fn leaves_for_good(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        normal: Vec3<R>,
+        direction: Vec3<R>,
+    ) -> bool {
+        self.geometry(meshes).leaves_for_good(normal, direction)
+    }
+
+    /// World-space bounds (`None` for planes).
+    pub fn bounds(&self, meshes: &[Mesh<'_, R>]) -> Option<Aabb<R>> {
+        let b = self.geometry(meshes).bounds()?;
+        let Some(t) = &self.transform else {
+            return Some(b);
+        };
+        let mut out = Aabb::EMPTY;
+        for i in 0..8 {
+            let pick = |bit: usize, lo: R, hi: R| if i & bit == 0 { lo } else { hi };
+            let c = Vec3::new(
+                pick(1, b.min.x, b.max.x),
+                pick(2, b.min.y, b.max.y),
+                pick(4, b.min.z, b.max.z),
+            );
+            out = out.grow(t.point(c));
+        }
+        Some(out)
+    }
+
+    /// Checks the shape's numbers and the object's indices.
+    pub(crate) fn validate(&self, meshes: usize, materials: usize) -> Result<(), Error> {
+        if self.material as usize >= materials {
+            return Err(Error::IndexOutOfRange);
+        }
+        let positive = |v: R| {
+            if !v.is_finite() {
+                Err(Error::NotFinite)
+            } else if v > R::ZERO {
+                Ok(())
+            } else {
+                Err(Error::NotPositive)
+            }
+        };
+        let finite = |v: Vec3<R>| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::NotFinite)
+            }
+        };
+        match &self.shape {
+            Shape::Plane(p) => {
+                finite(p.normal)?;
+                if !p.offset.is_finite() {
+                    return Err(Error::NotFinite);
+                }
+                if p.normal == Vec3::ZERO {
+                    return Err(Error::ZeroVector);
+                }
+            }
+            Shape::Sphere(s) => {
+                finite(s.centre)?;
+                positive(s.radius)?;
+            }
+            Shape::Cylinder(c) => {
+                positive(c.radius)?;
+                positive(c.height)?;
+            }
+            Shape::Ellipsoid(e) => {
+                positive(e.radii.x)?;
+                positive(e.radii.y)?;
+                positive(e.radii.z)?;
+            }
+            Shape::Box(b) => {
+                finite(b.min)?;
+                finite(b.max)?;
+                positive((b.max - b.min).abs().max_component())?;
+            }
+            Shape::Disk(d) => {
+                finite(d.centre)?;
+                finite(d.normal)?;
+                positive(d.radius)?;
+            }
+            Shape::Mesh(i) => {
+                if *i as usize >= meshes {
+                    return Err(Error::IndexOutOfRange);
+                }
+            }
+        }
+        Ok(())
+    }
+}

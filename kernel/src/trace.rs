@@ -1,0 +1,464 @@
+//! The tracer: the study's eq. 2.9 at each hit, its lights with their shadows, and the
+//! reflected and refracted rays it spawns.
+//!
+//! I = k_a I_a + Σ_L S_L I_L (k_d max(0, N·L) + k_s (R·V)^n) + k_r I_r + k_t I_t: the
+//! ambient, diffuse and specular terms of every light that reaches the point (S_L the share
+//! a shadow ray lets through), then mirror reflection and Snell refraction, recursively.
+
+use crate::geom::optics::{reflect, refract, schlick};
+use crate::geom::ray::{detail, spawn_origin, Hit, Ray};
+use crate::geom::{Color, Vec3};
+use crate::light::Illuminate;
+use crate::map::{self, MapContext};
+use crate::material::{Material, Model};
+use crate::num::Real;
+use crate::scene::{Nearest, Scene, NO_OBJECT};
+
+/// How many rays of each kind a render shot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Camera rays.
+    pub primary: u64,
+    /// Rays towards lights.
+    pub shadow: u64,
+    /// Mirror rays.
+    pub reflected: u64,
+    /// Refracted rays.
+    pub refracted: u64,
+}
+
+impl RayCounts {
+    /// Adds another count to this one.
+    pub fn add(&mut self, o: &RayCounts) {
+        self.primary += o.primary;
+        self.shadow += o.shadow;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+    }
+    /// Every ray.
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.reflected + self.refracted
+    }
+}
+
+/// Most transparent surfaces a shadow ray passes through before it counts as blocked.
+const MAX_SHADOW_LAYERS: usize = 16;
+
+/// Lights (the scene's first) whose last blocker the tracer remembers.
+const CACHED_LIGHTS: usize = 8;
+
+/// The tracer, specialised at compile time for what a scene uses (DESIGN §5): without
+/// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
+/// runs, and `DETAIL` (a [`detail`] level) says which parts of a hit record are filled:
+/// surface coordinates and tangents only for UV and bump maps, error bounds only for spawned
+/// rays. All flags on and [`detail::GENERAL`] is the general renderer.
+pub(crate) struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
+{
+    scene: &'s Scene<'a, R>,
+    /// The rays shot so far.
+    pub counts: RayCounts,
+    /// The object that last blocked a shadow ray towards each of the first lights: tested
+    /// first, as the shadow rays of neighbouring points are mostly blocked by the same one
+    /// (the last-occluder cache of Haines and Greenberg's light buffer). The answer is the
+    /// same either way.
+    blocker: [u32; CACHED_LIGHTS],
+}
+
+impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
+    Tracer<'s, 'a, R, SHADOWS, SECONDARY, DETAIL>
+{
+    /// A tracer for `scene` that has shot nothing yet.
+    pub fn new(scene: &'s Scene<'a, R>) -> Self {
+        Tracer {
+            scene,
+            counts: RayCounts::default(),
+            blocker: [NO_OBJECT; CACHED_LIGHTS],
+        }
+    }
+
+    /// The scene traced.
+    #[inline(always)]
+    pub fn scene(&self) -> &'s Scene<'a, R> {
+        self.scene
+    }
+
+    /// `object` where a ray spawned at its hit with geometric normal `normal` along `d` cannot
+    /// meet it again ([`crate::object::Object::leaves_for_good`]), so that the ray's search
+    /// leaves it out; otherwise [`NO_OBJECT`]. Builds without `specialize` (the web modules,
+    /// the firmware) test every object, for size.
+    #[inline]
+    fn leaving(&self, object: usize, normal: Vec3<R>, d: Vec3<R>) -> u32 {
+        if !cfg!(feature = "specialize") {
+            return NO_OBJECT;
+        }
+        match self.scene.objects.get(object) {
+            Some(o) if o.leaves_for_good(self.scene.meshes, normal, d) => object as u32,
+            _ => NO_OBJECT,
+        }
+    }
+
+    /// The fraction of the light that reaches through (1 where nothing blocks), along a
+    /// ray towards light `light` that leaves object `from` (see [`Tracer::leaving`]).
+    fn shadow(
+        &mut self,
+        origin: Vec3<R>,
+        direction: Vec3<R>,
+        distance: R,
+        mut from: u32,
+        light: usize,
+    ) -> Color<R> {
+        let scene = self.scene;
+        self.counts.shadow += 1;
+        // The segment ends just short of the light.
+        let t_max = if distance >= R::MAX {
+            R::MAX
+        } else {
+            distance * (R::ONE - R::EPSILON * R::from_i32(64))
+        };
+        let mut ray = Ray::segment(origin, direction, t_max);
+        if !scene.features.transparent_shadows {
+            if let Some(&b) = self.blocker.get(light) {
+                if b != NO_OBJECT && b != from && scene.blocks(b, &ray) {
+                    return Color::ZERO;
+                }
+            }
+            return match scene.blocker(&ray, from) {
+                Some(b) => {
+                    if let Some(slot) = self.blocker.get_mut(light) {
+                        *slot = b;
+                    }
+                    Color::ZERO
+                }
+                None => Color::ONE,
+            };
+        }
+        // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
+        let mut through = Color::ONE;
+        for _ in 0..MAX_SHADOW_LAYERS {
+            // The loop reads the material and spawns the next ray: no surface coordinates.
+            // Builds without `specialize` keep their one instantiation of the record (size).
+            let found = scene.nearest(&ray, from);
+            #[cfg(feature = "specialize")]
+            let found = scene.hit_of::<{ detail::SPAWN }>(&ray, found);
+            #[cfg(not(feature = "specialize"))]
+            let found = scene.hit_of::<DETAIL>(&ray, found);
+            let Some((hit, obj)) = found else {
+                return through;
+            };
+            let Some(m) = self.material_of(&hit, obj).filter(|m| m.is_transparent()) else {
+                return Color::ZERO;
+            };
+            through = through.hadamard(m.transmission);
+            if through.max_component() <= R::ZERO {
+                return Color::ZERO;
+            }
+            from = self.leaving(obj, hit.normal, direction);
+            // The next segment starts on the surface just passed, on the line to the light.
+            let next = hit.spawn_origin(direction);
+            let advanced = (next - ray.origin).dot(direction);
+            let end = if ray.t_max >= R::MAX {
+                R::MAX
+            } else {
+                ray.t_max - advanced
+            };
+            ray = Ray::segment(next, direction, end);
+        }
+        Color::ZERO
+    }
+
+    /// The material of a hit (`None` only for indices Scene::new would have rejected).
+    fn material_of(&self, hit: &Hit<R>, object: usize) -> Option<&'a Material<R>> {
+        let s: &'s Scene<'a, R> = self.scene;
+        let index = match s.objects.get(object) {
+            Some(o) if hit.material == u16::MAX || !o.mesh_materials => o.material,
+            Some(_) => hit.material,
+            None => 0,
+        };
+        s.materials.get(index as usize)
+    }
+
+    /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns its linear
+    /// colour.
+    fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: u32) -> Color<R> {
+        let found = self.scene.nearest(ray, from);
+        self.shade(ray, found, depth, weight)
+    }
+
+    /// The colour of what a search `found` on `ray` (the background where it found nothing):
+    /// eq. 2.9 at the hit.
+    pub fn shade(
+        &mut self,
+        ray: &Ray<R>,
+        found: Option<Nearest<R>>,
+        depth: u8,
+        weight: R,
+    ) -> Color<R> {
+        let scene = self.scene;
+        let Some((hit, object)) = scene.hit_of::<DETAIL>(ray, found) else {
+            return scene.settings.background;
+        };
+        let Some(m) = self.material_of(&hit, object) else {
+            return Color::ZERO;
+        };
+        let d = ray.direction;
+        let entering = hit.normal.dot(d) < R::ZERO;
+        // Face both normals towards the viewer; refraction needs `entering` to swap η.
+        let (ng, mut n) = if entering {
+            (hit.normal, hit.shading_normal)
+        } else {
+            (-hit.normal, -hit.shading_normal)
+        };
+        // At GEOMETRY the scene has no maps, every slot is a constant and nothing reads the
+        // context: zeros spare copying the hit's coordinates.
+        let ctx = if DETAIL >= detail::SPAWN {
+            MapContext {
+                local: hit.local,
+                uv: hit.uv,
+            }
+        } else {
+            MapContext {
+                local: Vec3::ZERO,
+                uv: [R::ZERO; 2],
+            }
+        };
+        let maps = scene.maps;
+        if let (true, Some(b)) = (DETAIL >= detail::FULL, m.bump) {
+            n = bump(maps, b.map, b.strength, &hit, &ctx, n);
+        }
+        let v = -d;
+        let mut color = m.emissive.eval(maps, &ctx);
+        let ka = m.ambient.eval(maps, &ctx);
+        color += ka.hadamard(scene.settings.ambient);
+        let kd = m.diffuse.eval(maps, &ctx);
+        let ks = if m.model == Model::Lambert || m.specular.is_black() {
+            None
+        } else {
+            Some(m.specular.eval(maps, &ctx))
+        };
+        let spawns = SECONDARY && depth < scene.settings.max_depth;
+        // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
+        // spawned rays first: the light loop needs their sum. The sum itself keeps its
+        // order: lights, then that. Elsewhere (the web modules' size budget, the unspecialised
+        // tracer) the plain order.
+        let first = absorbs(DETAIL) && R::FLOAT;
+        let surface = Surface {
+            hit: &hit,
+            object,
+            ng,
+            n,
+        };
+        let after = if first && spawns {
+            self.secondary(m, &surface, d, entering, depth, weight)
+        } else {
+            Color::ZERO
+        };
+        color = self.add_lights(color, m, &surface, v, (kd, ks), after);
+        if spawns {
+            color += if first {
+                after
+            } else {
+                self.secondary(m, &surface, d, entering, depth, weight)
+            };
+        }
+        color
+    }
+
+    /// Adds eq. 2.9's sum over the lights to `color`, light by light, for a hit seen along
+    /// `v`, with diffuse and specular colours `kd` and `ks`; `after` is what is added after
+    /// the lights (see [`absorbed`]).
+    #[inline(always)]
+    fn add_lights(
+        &mut self,
+        mut color: Color<R>,
+        m: &Material<R>,
+        s: &Surface<'_, R>,
+        v: Vec3<R>,
+        (kd, ks): (Color<R>, Option<Color<R>>),
+        after: Color<R>,
+    ) -> Color<R> {
+        let scene = self.scene;
+        let (hit, ng, n) = (s.hit, s.ng, s.n);
+        let last = scene.lights.len().saturating_sub(1);
+        for (k, light) in scene.lights.iter().enumerate() {
+            let Some(sample) = light.illuminate(hit.point) else {
+                continue;
+            };
+            let l = sample.direction;
+            let n_dot_l = n.dot(l);
+            // Skip lights behind the surface before any shadow work.
+            if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
+                continue;
+            }
+            let mut term = kd * n_dot_l;
+            if let Some(ks) = ks {
+                let lobe = match m.model {
+                    Model::Phong => reflect(-l, n).dot(v),
+                    _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
+                };
+                if lobe > R::ZERO {
+                    term += ks * lobe.pow_unit(m.shininess);
+                }
+            }
+            // A term that is exactly zero (no diffuse colour, the specular lobe facing away or
+            // underflowing, as on glass) adds nothing however much light arrives: its shadow
+            // ray is not needed.
+            if term == Color::ZERO {
+                continue;
+            }
+            let through = if SHADOWS && light.shadows {
+                if absorbs(DETAIL)
+                    && ks.is_some()
+                    && absorbed(color, term.hadamard(sample.intensity), after, k == last)
+                {
+                    // A specular lobe far from its peak (glass's, away from the highlight) may
+                    // leave a term so small that adding it cannot change the sum, however much
+                    // light arrives: then it needs no shadow ray either, and is left out.
+                    continue;
+                }
+                let from = self.leaving(s.object, hit.normal, l);
+                let o = spawn_origin(hit.point, ng, hit.error, l);
+                let dist = if sample.distance >= R::MAX {
+                    R::MAX
+                } else {
+                    (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
+                };
+                let through = self.shadow(o, l, dist, from, k);
+                if through == Color::ZERO {
+                    continue;
+                }
+                through
+            } else {
+                Color::ONE
+            };
+            color += term.hadamard(sample.intensity).hadamard(through);
+        }
+        color
+    }
+
+    /// The reflected and refracted light at a hit (k_r I_r + k_t I_t), seen along `d`.
+    fn secondary(
+        &mut self,
+        m: &Material<R>,
+        s: &Surface<'_, R>,
+        d: Vec3<R>,
+        entering: bool,
+        depth: u8,
+        weight: R,
+    ) -> Color<R> {
+        let (hit, ng, n) = (s.hit, s.ng, s.n);
+        let mut kr = m.reflection;
+        let mut kt = m.transmission;
+        if kr == Color::ZERO && kt == Color::ZERO {
+            return Color::ZERO;
+        }
+        let (n1, n2) = if entering {
+            (R::ONE, m.ior)
+        } else {
+            (m.ior, R::ONE)
+        };
+        let cos_i = (-d.dot(n)).clamp(R::ZERO, R::ONE);
+        if m.fresnel {
+            let f = schlick(cos_i, n1, n2);
+            kr = kr * f;
+            kt = kt * (R::ONE - f);
+        }
+        let mut color = Color::ZERO;
+        // A contribution below half a step of 8-bit output cannot change a pixel.
+        let cutoff = R::from_f64(0.5 / 255.0);
+        if kt != Color::ZERO {
+            match refract(d, n, n1 / n2) {
+                Some(t) => {
+                    let w = weight * kt.max_component();
+                    if w > cutoff {
+                        self.counts.refracted += 1;
+                        let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, t), t);
+                        let from = self.leaving(s.object, hit.normal, t);
+                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
+                    }
+                }
+                // Total internal reflection: the transmitted share is reflected.
+                None => kr += kt,
+            }
+        }
+        if kr != Color::ZERO {
+            let w = weight * kr.max_component();
+            if w > cutoff {
+                let r = reflect(d, n);
+                // A bumped normal may send the mirror ray under the surface; use the true one.
+                let r = if r.dot(ng) > R::ZERO {
+                    r
+                } else {
+                    reflect(d, ng)
+                };
+                self.counts.reflected += 1;
+                let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, r), r);
+                let from = self.leaving(s.object, hit.normal, r);
+                color += kr.hadamard(self.trace(&ray, depth + 1, w, from));
+            }
+        }
+        color
+    }
+}
+
+/// A hit as the shading reads it: the record, the object, and the geometric and shading
+/// normals facing the viewer.
+struct Surface<'h, R> {
+    hit: &'h Hit<R>,
+    object: usize,
+    ng: Vec3<R>,
+    n: Vec3<R>,
+}
+
+/// Tilts `n` by the gradient of the bump map's luminance, by central differences along the
+/// surface tangent frame (in both the solid point and UV).
+fn bump<R: Real>(
+    maps: &[crate::map::Map<'_, R>],
+    index: u16,
+    strength: R,
+    hit: &Hit<R>,
+    ctx: &MapContext<R>,
+    n: Vec3<R>,
+) -> Vec3<R> {
+    let t = (hit.tangent - n * n.dot(hit.tangent))
+        .normalize()
+        .unwrap_or_else(|| n.orthonormal_basis().0);
+    let b = n.cross(t);
+    let h = R::from_f64(1.0 / 512.0);
+    let at = |dp: Vec3<R>, du: R, dv: R| {
+        let c = MapContext {
+            local: ctx.local + dp,
+            uv: [ctx.uv[0] + du, ctx.uv[1] + dv],
+        };
+        map::eval(maps, index, &c).luminance()
+    };
+    let z = R::ZERO;
+    let du = (at(t * h, h, z) - at(-(t * h), -h, z)) / (h * R::TWO);
+    let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
+    (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
+}
+
+/// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): the specialised
+/// tracers of builds with `specialize`; the web modules' size budget leaves it out, and the
+/// unspecialised tracer ([`detail::GENERAL`]) keeps the plain order.
+const fn absorbs(detail: u8) -> bool {
+    cfg!(feature = "specialize") && detail != detail::GENERAL
+}
+
+/// Whether adding `x` times any factor in [0, 1] to `sum`, and then (where `last`: no light
+/// adds anything after) `after`, gives the same bits as adding nothing, component by
+/// component. In binary floating point with rounding to nearest, `y + v` is `y` whenever
+/// `|v|` is under half a unit in the last place of `y`, and `|y| ε / 8` is (ε the step at 1).
+/// A component of `sum` that is exactly zero takes `x` whole, and then `after` must absorb
+/// it: `0 + v` is `v`, and `v + a` is `a` by the same rule. Strict comparisons leave NaN and
+/// infinite parts to the ordinary path. Fixed point absorbs nothing (every raw step counts).
+#[inline(always)]
+fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) -> bool {
+    if !R::FLOAT {
+        return false;
+    }
+    let tiny = R::EPSILON / R::from_i32(8);
+    let one = |y: R, x: R, a: R| {
+        x.abs() < y.abs() * tiny || (last && y == R::ZERO && x.abs() < a.abs() * tiny)
+    };
+    one(sum.x, x.x, after.x) && one(sum.y, x.y, after.y) && one(sum.z, x.z, after.z)
+}
