@@ -2,8 +2,8 @@
 //! harness's camera rays (64 × 64 of them per iteration).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::shape::Intersect;
 use strahl::{Ray, Real, Vec3};

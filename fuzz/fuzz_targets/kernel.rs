@@ -103,7 +103,7 @@ fn run<R: Real>(input: &Input) {
     let (nb, nw, no) = strahl::accel_storage_needed(objects.len());
     let (mut binary, mut wide, mut order) =
         (vec![BvhNode::<R>::default(); nb], vec![Bvh4Node::<R>::default(); nw], vec![0u32; no]);
-    let Ok(fast) = scene.with_accel(&mut binary, &mut wide, &mut order, true) else { return };
+    let Ok(fast) = scene.with_accel(&mut binary, &mut wide, &mut order) else { return };
     let mut px = [0f32; 4 * 3 * 4];
     let Ok(mut frame) = FrameMut::from_f32(&mut px, 4, 3) else { return };
     if render_tile(&fast, tile, &mut frame).is_ok() {

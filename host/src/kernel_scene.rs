@@ -1,7 +1,7 @@
 //! From a loaded scene (owned, `f64`) to the kernel's borrowed scene in any number type.
 
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::light::Light;
 use strahl::map::Map;
 use strahl::pack::Pack;

@@ -5,8 +5,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::{Ray, Vec3};
 

@@ -2,10 +2,10 @@
 //! spans the view plane.
 
 use crate::error::Error;
-use crate::num::math;
 use crate::geom::ray::Ray;
-use crate::num::Real;
 use crate::geom::vec::Vec3;
+use crate::num::math;
+use crate::num::Real;
 
 /// A pinhole camera for an image of `width` × `height` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]

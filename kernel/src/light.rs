@@ -1,7 +1,7 @@
 //! Lights: each illuminates a point (the study's `ILight::Illuminate`).
 
-use crate::num::Real;
 use crate::geom::vec::{Color, Vec3};
+use crate::num::Real;
 
 /// What a light sends to a point.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,8 +4,8 @@
 //! ones), so maps of maps form a DAG that always terminates.
 
 use crate::error::Error;
-use crate::num::Real;
 use crate::geom::vec::{Color, Vec3};
+use crate::num::Real;
 
 /// Deepest nesting of maps that [`validate`] accepts (bounds the evaluation stack).
 pub const MAX_MAP_DEPTH: usize = 16;
@@ -251,10 +251,7 @@ pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapCon
 /// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
 /// (a call's entry and exit were a fifth of a checker's instructions, and its colour came back
 /// through memory); anything else goes to [`eval`]. Same colours.
-#[cfg_attr(
-    not(wide_simd),
-    allow(dead_code)
-)]
+#[cfg_attr(not(wide_simd), allow(dead_code))]
 #[inline(always)]
 pub(crate) fn eval_inline<R: Real>(
     maps: &[Map<'_, R>],
@@ -340,6 +337,7 @@ pub fn sample<R: Real>(b: &Bitmap<'_>, u: R, v: R) -> Color<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::num::Srgb;
 
     macro_rules! map_tests {
         ($name:ident, $t:ty) => {

@@ -1,9 +1,9 @@
 //! Materials: the coefficients of the study's eq. 2.9 and the maps in their slots.
 
 use crate::error::Error;
+use crate::geom::vec::Color;
 use crate::map::{self, Map, MapContext};
 use crate::num::Real;
-use crate::geom::vec::Color;
 
 /// A material slot: a constant colour or a map.
 #[derive(Clone, Copy, Debug, PartialEq)]

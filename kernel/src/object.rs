@@ -35,7 +35,10 @@ fn to_object<R: Real>(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
     } else {
         ray.t_max * len
     };
-    Some((Ray::segment(t.inverse_point(ray.origin), dir, local_max), len))
+    Some((
+        Ray::segment(t.inverse_point(ray.origin), dir, local_max),
+        len,
+    ))
 }
 
 impl<R: Real> Object<R> {
@@ -120,6 +123,7 @@ impl<R: Real> Object<R> {
     /// to `hits` as hits on object `index`, through one packet walk of the mesh
     /// ([`Mesh::closest_hits`]): the same hits, as a mesh walk's answer does not depend on the
     /// rays beside it. Rays from one world origin keep one origin in object space.
+    #[cfg(feature = "meshes")]
     pub(crate) fn mesh_packet<const N: usize>(
         &self,
         mesh: &Mesh<'_, R>,

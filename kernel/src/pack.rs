@@ -66,6 +66,8 @@ use crate::accel::build::BvhNode;
 use crate::accel::node::Bvh4Node;
 use crate::camera::Camera;
 use crate::error::Error;
+use crate::geom::transform::{Affine, Transform};
+use crate::geom::vec::Vec3;
 use crate::light::{Light, LightKind};
 use crate::map::{Bitmap, CheckerSpace, Filter, Map, Texels, Wrap};
 use crate::material::{Bump, Material, Model, Slot};
@@ -73,8 +75,6 @@ use crate::num::Real;
 use crate::object::Object;
 use crate::scene::{Scene, Settings};
 use crate::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Shape, Sphere, Triangle};
-use crate::geom::transform::{Affine, Transform};
-use crate::geom::vec::Vec3;
 
 /// The first bytes of every pack.
 pub const MAGIC: &[u8; 8] = b"STRAHLPK";

@@ -253,10 +253,17 @@ impl<'a, R: Real> Scene<'a, R> {
         let order = order.get_mut(..n).ok_or(Error::StorageTooSmall)?;
         // Bounded objects first, then the unbounded ones, each in index order.
         let (meshes, objects) = (self.meshes, self.objects);
-        let bounded_count = objects.iter().filter(|o| o.bounds(meshes).is_some()).count();
+        let bounded_count = objects
+            .iter()
+            .filter(|o| o.bounds(meshes).is_some())
+            .count();
         let (mut k, mut u) = (0usize, bounded_count);
         for (i, o) in objects.iter().enumerate() {
-            let slot = if o.bounds(meshes).is_some() { &mut k } else { &mut u };
+            let slot = if o.bounds(meshes).is_some() {
+                &mut k
+            } else {
+                &mut u
+            };
             if let Some(s) = order.get_mut(*slot) {
                 *s = i as u32;
             }
@@ -273,7 +280,10 @@ impl<'a, R: Real> Scene<'a, R> {
             0
         } else {
             let used = build::build_with_leaf_size(bounds, bounded, binary, 1)?;
-            node::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide_nodes)?
+            node::collapse(
+                binary.get(..used).ok_or(Error::StorageTooSmall)?,
+                wide_nodes,
+            )?
         };
         let nodes: &'a [Bvh4Node<R>] = wide_nodes;
         self.accel = Some(Accel {
@@ -354,9 +364,11 @@ impl<'a, R: Real> Scene<'a, R> {
             Some(list) => list.iter().filter(|&&i| i != from).for_each(|&i| {
                 test(i);
             }),
-            None => (0..self.objects.len() as u32).filter(|&i| i != from).for_each(|i| {
-                test(i);
-            }),
+            None => (0..self.objects.len() as u32)
+                .filter(|&i| i != from)
+                .for_each(|i| {
+                    test(i);
+                }),
         }
         best
     }
@@ -377,14 +389,22 @@ impl<'a, R: Real> Scene<'a, R> {
         let end = best.map_or((ray.t_max, NO_OBJECT), |b| (b.0, b.2));
         let (objects, meshes) = (self.objects, self.meshes);
         let inv = inverse_direction(ray.direction);
-        let found = traverse(accel.nodes, accel.bounded, ray.origin, inv, end, false, |i, t_max| {
-            if i == from {
-                return None;
-            }
-            let r = Ray::segment(ray.origin, ray.direction, t_max);
-            let (t, c) = objects.get(i as usize)?.nearest(meshes, &r)?;
-            Some((t, (t, c, i)))
-        });
+        let found = traverse(
+            accel.nodes,
+            accel.bounded,
+            ray.origin,
+            inv,
+            end,
+            false,
+            |i, t_max| {
+                if i == from {
+                    return None;
+                }
+                let r = Ray::segment(ray.origin, ray.direction, t_max);
+                let (t, c) = objects.get(i as usize)?.nearest(meshes, &r)?;
+                Some((t, (t, c, i)))
+            },
+        );
         found.or(best)
     }
 
@@ -411,9 +431,15 @@ impl<'a, R: Real> Scene<'a, R> {
         }
         let inv = inverse_direction(ray.direction);
         let end = (ray.t_max, NO_OBJECT);
-        traverse(accel.nodes, accel.bounded, ray.origin, inv, end, true, |i, _| {
-            blocks(i).then_some((R::ZERO, i))
-        })
+        traverse(
+            accel.nodes,
+            accel.bounded,
+            ray.origin,
+            inv,
+            end,
+            true,
+            |i, _| blocks(i).then_some((R::ZERO, i)),
+        )
     }
 
     /// Whether object `i` blocks `ray` (the shadow cache's first test).
@@ -431,18 +457,19 @@ impl<'a, R: Real> Scene<'a, R> {
     /// ([`Object::mesh_packet`]).
     pub(crate) fn nearest_packet(&self, rays: &[Ray<R>; PACKET]) -> [Option<Nearest<R>>; PACKET] {
         let (objects, meshes) = (self.objects, self.meshes);
-        let groups: [Rays4<R>; PACKET / 4] = core::array::from_fn(|g| {
-            Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l]))
-        });
+        let groups: [Rays4<R>; PACKET / 4] =
+            core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
         let mut hits = PacketHits::new(rays.map(|r| r.t_max));
         let test = |i: u32, mask: u32, hits: &mut PacketHits<R, Nearest<R>, PACKET>| {
             let Some(o) = objects.get(i as usize) else {
                 return;
             };
             if let Shape::Mesh(m) = o.shape {
+                #[cfg(feature = "meshes")]
                 if let Some(mesh) = meshes.get(m as usize) {
                     o.mesh_packet(mesh, rays, mask, i, hits);
                 }
+                let _ = m;
                 return;
             }
             for (g, four) in groups.iter().enumerate() {
@@ -450,7 +477,11 @@ impl<'a, R: Real> Scene<'a, R> {
                 if lanes == 0 {
                     continue;
                 }
-                for (l, found) in o.nearest4(meshes, four, hits.limits4(g, i)).into_iter().enumerate() {
+                for (l, found) in o
+                    .nearest4(meshes, four, hits.limits4(g, i))
+                    .into_iter()
+                    .enumerate()
+                {
                     if let (true, Some((t, c))) = (lanes & (1 << l) != 0, found) {
                         hits.set(4 * g + l, t, i, (t, c, i));
                     }
@@ -474,4 +505,356 @@ impl<'a, R: Real> Scene<'a, R> {
         let inv = rays.map(|r| inverse_direction(r.direction));
         traverse_packet(accel.nodes, accel.bounded, &origins, &inv, hits, all, test).found
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Affine;
+    use crate::geom::Transform;
+    use crate::shape::mesh::{build_bvh, storage_needed, Triangle};
+    use crate::shape::test_support::Rng;
+    use crate::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Plane, Sphere};
+
+    /// A height field of 2 G² triangles over [-1, 1]², for meshes in scenes.
+    const G: usize = 6;
+    type Field<R> = ([Vec3<R>; (G + 1) * (G + 1)], [Triangle; 2 * G * G]);
+
+    fn field<R: Real>() -> Field<R> {
+        let p = core::array::from_fn(|k| {
+            let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
+            let h = 0.3 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
+            Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
+        });
+        let t = core::array::from_fn(|k| {
+            let (q, second) = (k / 2, k % 2 == 1);
+            let (i, j) = ((q % G) as u32, (q / G) as u32);
+            let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
+            let vertices = if second {
+                [v(1, 0), v(1, 1), v(0, 1)]
+            } else {
+                [v(0, 0), v(1, 0), v(0, 1)]
+            };
+            Triangle {
+                vertices,
+                material: u16::MAX,
+            }
+        });
+        (p, t)
+    }
+
+    use crate::geom::Vec3;
+
+    macro_rules! scene_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                /// Forty objects of every kind, placed at random; some translated, some
+                /// rotated and scaled (so the search meets every object-space path), three
+                /// instances of the scene's one mesh, and, from 36 on, six copies of one
+                /// sphere, so that rays meet several objects at exactly one distance.
+                fn objects(rng: &mut Rng) -> [Object<R>; 42] {
+                    let mut v = |lo: f64, hi: f64| rng.range(lo, hi);
+                    let twin = Sphere::new(Vec3::from_f64(0.5, -0.5, 0.2), R::from_f64(0.7));
+                    core::array::from_fn(|i| {
+                        let c = [v(-4.0, 4.0), v(-4.0, 4.0), v(-4.0, 4.0)];
+                        let s = v(0.2, 0.8);
+                        let at = Vec3::<R>::from_f64(c[0], c[1], c[2]);
+                        let placed = Affine::translate(c[0], c[1], c[2])
+                            .then_after(&Affine::rotate_x(v(-90.0, 90.0)))
+                            .then_after(&Affine::scale(s, v(0.5, 1.5) * s, s));
+                        let moved = Affine::translate(c[0], c[1], c[2]);
+                        let t = |a: &Affine| Transform::new(a).expect("invertible");
+                        if i >= 36 {
+                            return Object::new(Shape::Sphere(twin), 0);
+                        }
+                        match i % 9 {
+                            0 => Object::new(Shape::Sphere(Sphere::new(at, R::from_f64(s))), 0),
+                            1 => Object::new(
+                                Shape::Box(AxisBox::new(at, at + Vec3::splat(R::from_f64(s)))),
+                                0,
+                            ),
+                            2 => Object::new(
+                                Shape::Cylinder(Cylinder::new(R::ONE, R::TWO, i % 2 == 0)),
+                                0,
+                            )
+                            .with_transform(t(&placed)),
+                            3 => Object::new(
+                                Shape::Ellipsoid(Ellipsoid::new(Vec3::from_f64(s, 0.5 * s, s))),
+                                0,
+                            )
+                            .with_transform(t(&moved)),
+                            4 => Object::new(
+                                Shape::Disk(
+                                    Disk::new(at, Vec3::from_f64(0.3, 1.0, -0.2), R::from_f64(s))
+                                        .expect("disk"),
+                                ),
+                                0,
+                            ),
+                            5 => Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)), 0)
+                                .with_transform(t(&placed)),
+                            6 if i == 6 => Object::new(
+                                Shape::Plane(
+                                    Plane::new(Vec3::from_f64(0.0, 1.0, 0.1), R::from_f64(2.0))
+                                        .expect("plane"),
+                                ),
+                                0,
+                            ),
+                            7 => {
+                                let m = Object::new(Shape::Mesh(0), 0);
+                                match i / 9 {
+                                    0 => m,
+                                    1 => m.with_transform(t(&moved)),
+                                    _ => m.with_transform(t(&placed)),
+                                }
+                            }
+                            _ => Object::new(Shape::Sphere(Sphere::new(at, R::from_f64(s))), 0)
+                                .with_transform(t(&moved)),
+                        }
+                    })
+                }
+
+                fn settings() -> Settings<R> {
+                    Settings {
+                        camera: Camera::look_at(
+                            [0.0, 0.0, 9.0],
+                            [0.0; 3],
+                            [0.0, 1.0, 0.0],
+                            50.0,
+                            8,
+                            8,
+                        )
+                        .expect("camera"),
+                        background: Color::ZERO,
+                        background_alpha: R::ONE,
+                        ambient: Color::ZERO,
+                        samples_per_axis: 1,
+                        max_depth: 1,
+                    }
+                }
+
+                /// `f` on the first `count` of the objects, searched object by object and
+                /// through a BVH.
+                fn with_scenes(count: usize, seed: u64, f: impl Fn(&Scene<'_, R>, &Scene<'_, R>, &mut Rng)) {
+                    let mut rng = Rng(seed);
+                    let all = objects(&mut rng);
+                    let objects = &all[..count];
+                    let (p, t) = field::<R>();
+                    let (nb, nw) = storage_needed(t.len());
+                    let mut mesh_binary = [BvhNode::default(); 2 * 2 * G * G];
+                    let mut mesh_nodes = [Bvh4Node::default(); 2 * 2 * G * G];
+                    let mut mesh_order = [0u32; 2 * G * G];
+                    let used = build_bvh(&p, &t, &mut mesh_binary[..nb], &mut mesh_nodes[..nw], &mut mesh_order)
+                        .expect("bvh");
+                    let meshes = [Mesh::new(&p, &[], &[], &t, &mesh_nodes[..used], &mesh_order).expect("mesh")];
+                    let m = [Material::matte(Color::ONE)];
+                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let (b, w, o) = accel_storage_needed(objects.len());
+                    let mut binary = [BvhNode::<R>::default(); 128];
+                    let mut wide = [Bvh4Node::<R>::default(); 128];
+                    let mut order = [0u32; 64];
+                    assert!(b <= 128 && w <= 128 && o <= 64);
+                    let fast = linear
+                        .with_accel(&mut binary, &mut wide, &mut order)
+                        .expect("accel");
+                    assert!(fast.features().accelerated);
+                    f(&linear, &fast, &mut rng);
+                }
+
+                /// A ray from `o` aimed near object `k`'s centre (every other one), or anywhere.
+                fn ray_at(scene: &Scene<'_, R>, rng: &mut Rng, o: Vec3<R>, k: usize, bounded: bool) -> Ray<R> {
+                    let count = scene.objects.len();
+                    let aim = scene.objects[k % count].bounds(scene.meshes).filter(|_| k % 4 < 2);
+                    let d = aim
+                        .and_then(|b| {
+                            let jitter = Vec3::splat(R::from_f64(rng.range(-0.3, 0.3)));
+                            ((b.min + b.max) * R::HALF + jitter - o).normalize()
+                        })
+                        .unwrap_or_else(|| rng.unit::<R>());
+                    if bounded {
+                        Ray::segment(o, d, R::from_f64(rng.range(0.5, 8.0)))
+                    } else {
+                        Ray::new(o, d)
+                    }
+                }
+
+                fn same(a: &Option<Nearest<R>>, b: &Option<Nearest<R>>) -> bool {
+                    use crate::shape::test_support::same_candidate;
+                    match (a, b) {
+                        (Some(a), Some(b)) => {
+                            a.0.to_f64().to_bits() == b.0.to_f64().to_bits()
+                                && a.2 == b.2
+                                && same_candidate(&Some(a.1), &Some(b.1))
+                        }
+                        (None, None) => true,
+                        _ => false,
+                    }
+                }
+
+                #[test]
+                fn the_bvh_search_finds_what_the_linear_search_finds() {
+                    for count in [42, 11, 5, 1] {
+                        with_scenes(count, 0x5eed_0b1e, |linear, fast, rng| {
+                            let (mut hits, mut blocked) = (0, 0);
+                            let n = if cfg!(miri) { 50 } else { 3000 };
+                            for k in 0..n {
+                                let o = Vec3::<R>::from_f64(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), rng.range(-6.0, 6.0));
+                                let ray = ray_at(linear, rng, o, k, k % 2 == 1);
+                                let a = linear.nearest(&ray, NO_OBJECT);
+                                let b = fast.nearest(&ray, NO_OBJECT);
+                                assert!(same(&a, &b), "{count} objects, ray {k}: {a:?} against {b:?}");
+                                hits += usize::from(a.is_some());
+                                let occluded = linear.occluded(&ray);
+                                assert_eq!(occluded, fast.occluded(&ray), "ray {k}");
+                                assert_eq!(occluded, a.is_some(), "ray {k}");
+                                blocked += usize::from(occluded);
+                                // Leaving the object hit out finds the next one, both ways.
+                                if let Some((_, _, i)) = a {
+                                    let (x, y) = (linear.nearest(&ray, i), fast.nearest(&ray, i));
+                                    assert!(same(&x, &y), "ray {k} past {i}");
+                                    assert!(x.is_none_or(|x| x.2 != i));
+                                }
+                            }
+                            // The test means something only if many rays hit.
+                            assert!(hits > n / 5 && blocked > n / 5, "{count} objects: {hits} hits, {blocked} blocked");
+                        });
+                    }
+                }
+
+                /// Packets of sixteen rays, from one origin (as the camera's) or from
+                /// sixteen, find what each ray finds alone, bit for bit and object for object
+                /// (the six twin spheres, met at exactly one distance, by the lowest index).
+                #[test]
+                fn packets_find_what_single_rays_find() {
+                    for count in [42, 9, 1] {
+                        with_scenes(count, 0x9ac4_e7e5, |linear, fast, rng| {
+                            let (mut hits, mut twins) = (0, 0);
+                            let n = if cfg!(miri) { 4 } else { 200 };
+                            for k in 0..n {
+                                let eye = Vec3::<R>::from_f64(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), 7.0);
+                                // Near an object's centre, or anywhere in the middle.
+                                let jitter = Vec3::<R>::from_f64(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), 0.0);
+                                let aim = match linear.objects[k % count].bounds(linear.meshes) {
+                                    Some(b) if k % 2 == 0 => (b.min + b.max) * R::HALF,
+                                    _ => jitter,
+                                };
+                                let spread = [0.01, 0.1, 0.5][k % 3];
+                                let rays: [Ray<R>; PACKET] = core::array::from_fn(|i| {
+                                    let o = if k % 4 == 3 {
+                                        eye + rng.unit::<R>()
+                                    } else {
+                                        eye
+                                    };
+                                    let j = Vec3::<R>::from_f64((i % 4) as f64 * spread, (i / 4) as f64 * spread, 0.0);
+                                    let d = (aim + j - o).normalize().unwrap_or(Vec3::Y);
+                                    if k % 5 == 4 {
+                                        Ray::segment(o, d, R::from_f64(rng.range(1.0, 12.0)))
+                                    } else {
+                                        Ray::new(o, d)
+                                    }
+                                });
+                                for scene in [linear, fast] {
+                                    let packet = scene.nearest_packet(&rays);
+                                    for (i, ray) in rays.iter().enumerate() {
+                                        let single = scene.nearest(ray, NO_OBJECT);
+                                        assert!(same(&packet[i], &single), "{count} objects, packet {k} ray {i}: {:?} against {single:?}", packet[i]);
+                                        hits += usize::from(single.is_some());
+                                        twins += usize::from(single.is_some_and(|s| s.2 == 36));
+                                    }
+                                }
+                            }
+                            assert!(hits > n * 4, "{count} objects: {hits} hits");
+                            assert!(count < 42 || twins > 0, "no ray met the twins");
+                        });
+                    }
+                }
+
+                #[test]
+                fn a_ray_that_leaves_a_plane_or_a_convex_solid_never_meets_it_again() {
+                    // The law behind leaving the object a ray is spawned from out of its
+                    // search: every kind of shape, placed, rotated and scaled, hit from random
+                    // points.
+                    with_scenes(36, 0x1eaf_0001, |scene, _, rng| {
+                        let all = scene.objects;
+                        let (mut left, mut kept, mut back) = (0u32, 0u32, 0u32);
+                        let n = if cfg!(miri) { 20 } else { 4000 };
+                        for k in 0..n {
+                            let o = &all[k % all.len()];
+                            let from = Vec3::<R>::from_f64(rng.range(-7.0, 7.0), rng.range(-7.0, 7.0), rng.range(-7.0, 7.0));
+                            let aim = o.bounds(scene.meshes).map_or(Vec3::ZERO, |b| {
+                                let jitter = Vec3::splat(R::from_f64(rng.range(-0.4, 0.4)));
+                                (b.min + b.max) * R::HALF + jitter
+                            });
+                            let Some(d) = (aim - from).normalize() else {
+                                continue;
+                            };
+                            let Some(hit) = o.intersect(scene.meshes, &Ray::new(from, d)) else {
+                                continue;
+                            };
+                            for _ in 0..4 {
+                                let out = rng.unit::<R>();
+                                let again = o.nearest(scene.meshes, &Ray::new(hit.spawn_origin(out), out));
+                                if o.leaves_for_good(scene.meshes, hit.normal, out) {
+                                    assert!(again.is_none(), "object {}: {hit:?} {out:?}", k % all.len());
+                                    left += 1;
+                                } else {
+                                    kept += 1;
+                                    back += again.is_some() as u32;
+                                }
+                            }
+                        }
+                        // Meaningful only if many rays left, and rays into a solid met it again.
+                        assert!(left > 2000 && kept > 1000, "{left} left, {kept} kept");
+                        assert!(back * 3 > kept, "{back} of {kept} met their solid again");
+                    });
+                }
+
+                #[test]
+                #[cfg(feature = "specialize")]
+                fn only_uv_and_bump_maps_ask_for_surface_coordinates() {
+                    use crate::map::CheckerSpace;
+                    use crate::material::{Bump, Slot};
+                    let objects = [Object::new(Shape::Sphere(Sphere::new(Vec3::<R>::ZERO, R::ONE)), 0)];
+                    let checker = |space| Map::Checker {
+                        even: 0,
+                        odd: 1,
+                        scale: R::ONE,
+                        space,
+                    };
+                    let maps = [
+                        Map::Solid(Vec3::<R>::ONE),
+                        Map::Solid(Vec3::ZERO),
+                        checker(CheckerSpace::Solid),
+                        checker(CheckerSpace::Uv),
+                        Map::Mix { a: 2, b: 0, amount: 1 },
+                        // A solid checker of a UV checker reads UV through its cells.
+                        Map::Checker { even: 3, odd: 0, scale: R::ONE, space: CheckerSpace::Solid },
+                    ];
+                    let features = |slot: Option<u16>, bump: Option<u16>| {
+                        let mut m = Material::matte(Vec3::ONE);
+                        if let Some(i) = slot {
+                            m.specular = Slot::Map(i);
+                        }
+                        m.bump = bump.map(|map| Bump { map, strength: R::ONE });
+                        let ms = [m];
+                        let f = Scene::new(&objects, &[], &ms, &maps, &[], settings()).expect("scene").features();
+                        (f.maps, f.surface_coords)
+                    };
+                    assert_eq!(features(None, None), (false, false));
+                    assert_eq!(features(Some(0), None), (true, false));
+                    assert_eq!(features(Some(2), None), (true, false));
+                    assert_eq!(features(Some(3), None), (true, true));
+                    assert_eq!(features(Some(4), None), (true, false));
+                    assert_eq!(features(Some(5), None), (true, true));
+                    assert_eq!(features(None, Some(2)), (true, true));
+                }
+            }
+        };
+    }
+
+    scene_tests!(tests_f32, f32);
+    scene_tests!(tests_f64, f64);
+    scene_tests!(tests_fixed, crate::Fixed);
 }

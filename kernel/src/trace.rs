@@ -52,8 +52,7 @@ const CACHED_LIGHTS: usize = 8;
 /// runs, and `DETAIL` (a [`detail`] level) says which parts of a hit record are filled:
 /// surface coordinates and tangents only for UV and bump maps, error bounds only for spawned
 /// rays. All flags on and [`detail::GENERAL`] is the general renderer.
-pub(crate) struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8>
-{
+pub(crate) struct Tracer<'s, 'a, R, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: u8> {
     scene: &'s Scene<'a, R>,
     /// The rays shot so far.
     pub counts: RayCounts,
@@ -440,7 +439,7 @@ fn bump<R: Real>(
 /// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): the specialised
 /// tracers of builds with `specialize`; the web modules' size budget leaves it out, and the
 /// unspecialised tracer ([`detail::GENERAL`]) keeps the plain order.
-const fn absorbs(detail: u8) -> bool {
+pub(crate) const fn absorbs(detail: u8) -> bool {
     cfg!(feature = "specialize") && detail != detail::GENERAL
 }
 
@@ -461,4 +460,214 @@ fn absorbed<R: Real>(sum: Color<R>, x: Color<R>, after: Color<R>, last: bool) ->
         x.abs() < y.abs() * tiny || (last && y == R::ZERO && x.abs() < a.abs() * tiny)
     };
     one(sum.x, x.x, after.x) && one(sum.y, x.y, after.y) && one(sum.z, x.z, after.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::light::{Light, LightKind};
+    use crate::object::Object;
+    use crate::scene::Settings;
+    use crate::shape::{AxisBox, Plane, Shape, Sphere};
+
+    macro_rules! trace_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                /// Shadow rays through a scene searched object by object and through its
+                /// BVH, each tracer with its last-blocker cache, towards a light above glass
+                /// and opaque balls: the same colours bit for bit, with and without glass
+                /// (the cache serves opaque scenes, the layers transparent ones).
+                #[test]
+                fn shadows_find_what_the_linear_search_finds() {
+                    use crate::accel::{Bvh4Node, BvhNode};
+                    use crate::shape::test_support::Rng;
+                    for glassy in [true, false] {
+                        let g = if glassy { 1 } else { 0 };
+                        let ball = |x: f64, y: f64, z: f64, r: f64, m: u16| {
+                            Object::new(
+                                Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, z), R::from_f64(r))),
+                                m,
+                            )
+                        };
+                        let floor =
+                            Object::new(Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap()), 0);
+                        // Under a light straight above: glass, then an opaque ball above it, so
+                        // that shadow rays from the floor pass the glass and then meet the ball;
+                        // a second glass ball alone, an opaque ball aside, and a box.
+                        let objects = [
+                            floor,
+                            ball(0.0, 1.5, 0.0, 0.6, g),
+                            ball(0.3, 3.2, 0.1, 0.45, 0),
+                            ball(-2.0, 1.0, 1.0, 0.5, g),
+                            ball(2.0, 0.8, -1.0, 0.5, 0),
+                            Object::new(
+                                Shape::Box(AxisBox::new(
+                                    Vec3::from_f64(1.0, 0.0, 1.0),
+                                    Vec3::from_f64(1.6, 0.6, 1.6),
+                                )),
+                                0,
+                            ),
+                        ];
+                        let mut glass = Material::matte(Vec3::ZERO);
+                        glass.transmission = Vec3::from_f64(0.9, 0.8, 0.7);
+                        glass.ior = R::from_f64(1.5);
+                        let m = [Material::matte(Vec3::splat(R::HALF)), glass];
+                        let position = Vec3::from_f64(0.2, 8.0, 0.1);
+                        let lights = [Light {
+                            kind: LightKind::Point { position },
+                            intensity: Vec3::ONE,
+                            inverse_square: false,
+                            shadows: true,
+                        }];
+                        let settings = Settings {
+                            camera: Camera::look_at(
+                                [0.0, 1.0, 4.0],
+                                [0.0; 3],
+                                [0.0, 1.0, 0.0],
+                                50.0,
+                                12,
+                                9,
+                            )
+                            .unwrap(),
+                            background: Color::ZERO,
+                            background_alpha: R::ONE,
+                            ambient: Color::ZERO,
+                            samples_per_axis: 1,
+                            max_depth: 6,
+                        };
+                        let linear = Scene::new(&objects, &[], &m, &[], &lights, settings).unwrap();
+                        assert_eq!(linear.features().transparent_shadows, glassy);
+                        let mut binary = [BvhNode::<R>::default(); 32];
+                        let mut wide = [Bvh4Node::<R>::default(); 16];
+                        let mut order = [0u32; 12];
+                        let fast = linear
+                            .with_accel(&mut binary, &mut wide, &mut order)
+                            .unwrap();
+                        let mut slow =
+                            Tracer::<'_, '_, R, true, true, { detail::FULL }>::new(&linear);
+                        let mut quick =
+                            Tracer::<'_, '_, R, true, true, { detail::FULL }>::new(&fast);
+                        let mut rng = Rng(0x9_1a55);
+                        let (mut through, mut blocked, mut lit) = (0usize, 0usize, 0usize);
+                        let n = if cfg!(miri) { 40 } else { 4000 };
+                        for k in 0..n {
+                            // From the floor under the objects (leaving it), or from a point on
+                            // an object towards the light.
+                            let (origin, from) = if k % 3 != 0 {
+                                (
+                                    Vec3::from_f64(rng.range(-2.5, 2.5), 0.0, rng.range(-2.0, 2.0)),
+                                    0,
+                                )
+                            } else {
+                                let i = 1 + k % 5;
+                                let c = objects[i].bounds(&[]).unwrap();
+                                let d = rng.unit::<R>();
+                                let r =
+                                    Ray::new((c.min + c.max) * R::HALF - d * R::from_f64(9.0), d);
+                                let Some(h) = objects[i].intersect(&[], &r) else {
+                                    continue;
+                                };
+                                let o = spawn_origin(
+                                    h.point,
+                                    h.normal,
+                                    h.error,
+                                    (position - h.point).normalize().unwrap(),
+                                );
+                                (
+                                    o,
+                                    quick.leaving(i, h.normal, (position - o).normalize().unwrap()),
+                                )
+                            };
+                            let Some((distance, l)) = (position - origin).length_and_unit() else {
+                                continue;
+                            };
+                            let a = slow.shadow(origin, l, distance, from, 0);
+                            let b = quick.shadow(origin, l, distance, from, 0);
+                            let bits = |c: Color<R>| [c.x, c.y, c.z].map(|v| v.to_f64().to_bits());
+                            assert_eq!(bits(a), bits(b), "{} ray {k} from {origin:?}", R::NAME);
+                            through += usize::from(a != Color::ZERO && a != Color::ONE);
+                            blocked += usize::from(a == Color::ZERO);
+                            lit += usize::from(a == Color::ONE);
+                        }
+                        // Meaningful only where many rays pass glass, are blocked and are lit.
+                        assert!(
+                            !glassy || through * 20 > n,
+                            "{through} of {n} through glass"
+                        );
+                        assert!(
+                            blocked * 20 > n && lit * 20 > n,
+                            "{blocked} blocked, {lit} lit of {n}"
+                        );
+                    }
+                }
+            }
+        };
+    }
+
+    trace_tests!(tests_f32, f32);
+    trace_tests!(tests_f64, f64);
+    trace_tests!(tests_fixed, crate::Fixed);
+
+    /// `absorbed`'s promise, for one float type: wherever it holds, adding the term times
+    /// any shadow factor in [0, 1] and then `after` gives the bits of adding `after` alone.
+    /// Sums and terms are drawn over many binades with random mantissas, and half the terms
+    /// sit just under the bound, where a looser bound (ε / 2) fails.
+    macro_rules! absorbed_law {
+        ($name:ident, $t:ty) => {
+            #[test]
+            fn $name() {
+                type R = $t;
+                let mut rng = crate::shape::test_support::Rng(0x5eed_ab50_12be_d000);
+                let value = |rng: &mut crate::shape::test_support::Rng| {
+                    let e = (rng.next_f64() * 40.0) as i32 - 30;
+                    (1.0 + rng.next_f64()) * libm::pow(2.0, e as f64)
+                };
+                let (mut held, mut near) = (0, 0);
+                for case in 0..200_000 {
+                    let y = if case % 5 == 0 { 0.0 } else { value(&mut rng) };
+                    let a = value(&mut rng);
+                    let bound = (if y == 0.0 { a } else { y }) * <R>::EPSILON as f64 / 8.0;
+                    let x = if case % 2 == 0 {
+                        bound * (1.0 - 1e-3 * rng.next_f64())
+                    } else {
+                        value(&mut rng) * 1e-7
+                    };
+                    let (y, x, a) = (y as R, x as R, a as R);
+                    let c = |v: R| Vec3::new(v, v, v);
+                    if !absorbed(c(y), c(x), c(a), true) {
+                        continue;
+                    }
+                    held += 1;
+                    near += usize::from(case % 2 == 0);
+                    for s in [0.0, 0.25, 0.5, 1.0, rng.next_f64() as R] {
+                        let with = (y + x * s) + a;
+                        assert_eq!(with.to_bits(), (y + a).to_bits(), "y {y} x {x} a {a} s {s}");
+                        if y != 0.0 {
+                            assert_eq!((y + x * s).to_bits(), y.to_bits(), "y {y} x {x}");
+                        }
+                    }
+                }
+                assert!(held > 50_000 && near > 40_000, "{held} {near}");
+                // Without `after` a zero sum absorbs nothing, and neither does fixed point.
+                assert!(!absorbed(
+                    Vec3::<R>::ZERO,
+                    Vec3::splat(1e-30),
+                    Vec3::ONE,
+                    false
+                ));
+                assert!(!absorbed(
+                    Vec3::<crate::Fixed>::ONE,
+                    Vec3::ZERO,
+                    Vec3::ONE,
+                    true
+                ));
+            }
+        };
+    }
+    absorbed_law!(absorbed_terms_change_no_bit_f32, f32);
+    absorbed_law!(absorbed_terms_change_no_bit_f64, f64);
 }

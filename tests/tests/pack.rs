@@ -2,8 +2,8 @@
 //! embedded targets (`strahl::pack::Storage` and `build_scene` into fixed arrays, as the web page and the
 //! firmware do) gives the host's bytes exactly.
 
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::pack::{Pack, Storage};
 use strahl::{render_tile_general, FrameMut, Real, Tile};
 use strahl_host::kernel_scene::Overrides;

@@ -2,8 +2,8 @@
 //! input, seeded, in f32, f64 and (within its documented range) fixed point. Each test counts
 //! failures and asserts the count, so each can fail; the counts are printed (`--nocapture`).
 
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
 use strahl::shape::{AxisBox, Cylinder, Disk, Ellipsoid, Intersect, Plane, Shape, Sphere};
 use strahl::{Affine, Object, Ray, Real, Transform, Vec3};

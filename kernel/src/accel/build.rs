@@ -4,8 +4,8 @@
 //! `n` primitives needs at most `2n - 1` nodes ([`nodes_needed`]) and no allocator.
 
 use crate::error::Error;
-use crate::num::Real;
 use crate::geom::Aabb;
+use crate::num::Real;
 
 /// The deepest tree the builder makes; traversal stacks are sized by it.
 pub const MAX_DEPTH: usize = 48;

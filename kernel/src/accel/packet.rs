@@ -54,9 +54,11 @@ impl<R: Real, T: Copy, const N: usize> PacketHits<R, T, N> {
     /// Records a hit of ray `i` on `prim` at `t`, below the ray's [`PacketHits::limit`].
     #[inline(always)]
     pub fn set(&mut self, i: usize, t: R, prim: u32, payload: T) {
-        if let (Some(ti), Some(pi), Some(fi)) =
-            (self.t.get_mut(i), self.prim.get_mut(i), self.found.get_mut(i))
-        {
+        if let (Some(ti), Some(pi), Some(fi)) = (
+            self.t.get_mut(i),
+            self.prim.get_mut(i),
+            self.found.get_mut(i),
+        ) {
             (*ti, *pi, *fi) = (t, prim, Some(payload));
         }
     }

@@ -114,8 +114,10 @@ impl<R: Real> RaySlab<R> {
 }
 
 /// One ray against a node's four boxes: lower bounds of the entry distances and a bit mask of
-/// the boxes the ray meets within [0, `t_max`].
-#[inline(always)]
+/// the boxes the ray meets within [0, `t_max`]. Inlined into every walk on wide-SIMD targets;
+/// elsewhere the walks share one copy (the web modules' size budget).
+#[cfg_attr(wide_simd, inline(always))]
+#[cfg_attr(not(wide_simd), inline(never))]
 pub(crate) fn boxes4<R: Real>(node: &Bvh4Node<R>, ray: &RaySlab<R>, t_max: R) -> ([R; 4], u8) {
     let (near, far) = node.planes(ray.neg);
     if R::FLOAT {
@@ -322,7 +324,11 @@ mod tests {
             let lane = case % 4;
             let ray = RaySlab::new(Vec3::new(o[0], o[1], o[2]), inverse_direction(d));
             let (enter, mask) = boxes4(&node_with::<f32>(lane, lo, hi), &ray, f32::MAX);
-            assert_eq!(mask, 1 << lane, "case {case}: o {o:?} d {d:?} {lo:?} {hi:?}");
+            assert_eq!(
+                mask,
+                1 << lane,
+                "case {case}: o {o:?} d {d:?} {lo:?} {hi:?}"
+            );
             // The entry bound lies below the exact entry by at least the primitives' slack.
             let slack = 8.0 * f32::EPSILON as f64 * t0;
             assert!(
@@ -331,7 +337,10 @@ mod tests {
                 enter[lane]
             );
         }
-        assert!(met > 40_000 && grazing > 10_000, "{met} met, {grazing} grazing");
+        assert!(
+            met > 40_000 && grazing > 10_000,
+            "{met} met, {grazing} grazing"
+        );
     }
 
     /// `rays4` (one box, four rays from one origin) against `boxes4` ray by ray, bit for bit,
@@ -391,12 +400,18 @@ mod tests {
                 let n = near_inverse4::<R>(lanes(|r| r.inv, a)).to_array();
                 let f = far_inverse4::<R>(lanes(|r| r.inv, a)).to_array();
                 for l in 0..4 {
-                    assert!(n[l] == rays[l].near[a] && f[l] == rays[l].far[a], "case {case}");
+                    assert!(
+                        n[l] == rays[l].near[a] && f[l] == rays[l].far[a],
+                        "case {case}"
+                    );
                 }
             }
         }
         if R::FLOAT {
-            assert!(entered > 5_000 && missed > 5_000, "{entered} entered, {missed} missed");
+            assert!(
+                entered > 5_000 && missed > 5_000,
+                "{entered} entered, {missed} missed"
+            );
         }
     }
 
@@ -448,8 +463,14 @@ mod tests {
                 let (t0, mask) = boxes4(&node, r, f32::MAX);
                 if mask & (1 << lane) != 0 {
                     entered += 1;
-                    assert!(maybe & (1 << lane) != 0, "case {case}: a ray enters, the bundle not");
-                    assert!(enter[lane] <= t0[lane], "case {case}: entry bound above a ray's");
+                    assert!(
+                        maybe & (1 << lane) != 0,
+                        "case {case}: a ray enters, the bundle not"
+                    );
+                    assert!(
+                        enter[lane] <= t0[lane],
+                        "case {case}: entry bound above a ray's"
+                    );
                 }
             }
         }

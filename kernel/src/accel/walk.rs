@@ -255,14 +255,17 @@ mod tests {
                 let ray = RaySlab::new(o, inv);
                 let mut big = [(0u32, 0.0); STACK];
                 let end = (1e9, u32::MAX, false);
-                let full = walk(nodes, &order, &ray, end, &mut big, false, &mut test)
-                    .unwrap_or(None);
+                let full =
+                    walk(nodes, &order, &ray, end, &mut big, false, &mut test).unwrap_or(None);
                 let mut one = [(0u32, 0.0); 1];
                 match walk(nodes, &order, &ray, end, &mut one, true, &mut test) {
                     Ok(short) => assert_eq!(short, full),
                     Err(Overflow) => overflowed += 1,
                 }
-                assert_eq!(traverse(nodes, &order, o, inv, (1e9, u32::MAX), false, test), full);
+                assert_eq!(
+                    traverse(nodes, &order, o, inv, (1e9, u32::MAX), false, test),
+                    full
+                );
                 // Brute force agrees too.
                 let brute = (0..200u32)
                     .filter_map(|p| entry(&boxes[p as usize], o, inv, 1e9).map(|t| (t, p)))
@@ -290,8 +293,8 @@ mod tests {
             let mut order: [u32; 64] = core::array::from_fn(|i| (i * 37 % 64) as u32);
             let order = &mut order[..n];
             let mut binary = [BvhNode::<f64>::default(); 127];
-            let used = build_with_leaf_size(|p| boxes[p as usize], order, &mut binary, 2)
-                .expect("build");
+            let used =
+                build_with_leaf_size(|p| boxes[p as usize], order, &mut binary, 2).expect("build");
             let mut wide = [Bvh4Node::<f64>::default(); 127];
             let w = collapse(&binary[..used], &mut wide).expect("collapse");
             let o = Vec3::new(0.0, 0.0, 0.0);

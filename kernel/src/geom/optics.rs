@@ -1,7 +1,7 @@
 //! Reflection, refraction and Fresnel as pure functions of unit vectors.
 
-use crate::num::Real;
 use crate::geom::vec::Vec3;
+use crate::num::Real;
 
 /// Mirror `d` about the unit normal `n`: d - 2 (d . n) n.
 #[inline]

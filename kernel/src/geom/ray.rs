@@ -1,7 +1,7 @@
 //! Rays and the records of their hits.
 
-use crate::num::Real;
 use crate::geom::vec::Vec3;
+use crate::num::Real;
 use crate::simd::Lanes4;
 
 /// A half-line `origin + t * direction` for `t` in (`t_min`, `t_max`).

@@ -1,9 +1,9 @@
 //! Affine transforms: `world_from_object` and its inverse, built and inverted in `f64`.
 
 use crate::error::Error;
+use crate::geom::vec::Vec3;
 use crate::num::math;
 use crate::num::Real;
-use crate::geom::vec::Vec3;
 
 /// A 3×4 affine matrix in `f64` rows, for composing transforms exactly before conversion.
 #[derive(Clone, Copy, Debug, PartialEq)]

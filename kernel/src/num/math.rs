@@ -90,6 +90,7 @@ pub fn tan(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Lane;
 
     fn patterns(n: usize) -> impl Iterator<Item = u64> {
         let mut s = 0x9e37_79b9_7f4a_7c15u64;
@@ -197,11 +198,10 @@ mod tests {
         }
     }
 
-    /// `Real::floor_i32` of both float types is `floor(x) as i32` bit for bit: random bit
+    /// `Lane::floor_i32` of both float types is `floor(x) as i32` bit for bit: random bit
     /// patterns, small values with fractions, and the edges of i32 and of exact integers.
     #[test]
     fn floor_i32_is_floor_then_saturating_cast() {
-        use crate::Real;
         let n = if cfg!(miri) { 2_000 } else { 1_000_000 };
         let edges = [
             0.0f64,

@@ -188,7 +188,10 @@ mod tests {
 
                 #[test]
                 fn four_rays_at_once_give_each_rays_own_hit() {
-                    let s = AxisBox::new(Vec3::<R>::from_f64(-0.5, -0.3, -0.8), Vec3::<R>::from_f64(0.7, 0.4, 0.6));
+                    let s = AxisBox::new(
+                        Vec3::<R>::from_f64(-0.5, -0.3, -0.8),
+                        Vec3::<R>::from_f64(0.7, 0.4, 0.6),
+                    );
                     let n = if cfg!(miri) { 50 } else { 5_000 };
                     let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
                     assert!(hits > n / 2, "{hits}");

@@ -1,11 +1,11 @@
 //! A finite cylinder around +y from y = 0 to y = height, capped or open.
 
 use super::{around_y_tangent, stable_roots, surface_hit, Candidate, Intersect};
-use crate::num::trig::atan2;
 use crate::geom::ray::{Hit, Ray};
-use crate::num::Real;
 use crate::geom::vec::Vec3;
 use crate::geom::Aabb;
+use crate::num::trig::atan2;
+use crate::num::Real;
 
 /// A cylinder of `radius` around the y axis from 0 to `height`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -135,7 +135,12 @@ mod tests {
 
                 #[test]
                 fn four_rays_at_once_give_each_rays_own_hit() {
-                    let s = Disk::new(Vec3::<R>::from_f64(0.1, 0.2, -0.1), Vec3::<R>::from_f64(0.3, 1.0, 0.2), R::from_f64(0.9)).expect("disk");
+                    let s = Disk::new(
+                        Vec3::<R>::from_f64(0.1, 0.2, -0.1),
+                        Vec3::<R>::from_f64(0.3, 1.0, 0.2),
+                        R::from_f64(0.9),
+                    )
+                    .expect("disk");
                     let n = if cfg!(miri) { 50 } else { 5_000 };
                     let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
                     assert!(hits > n / 2, "{hits}");

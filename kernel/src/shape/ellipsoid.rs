@@ -1,13 +1,12 @@
 //! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate,
-    Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate, Intersect,
 };
 use crate::geom::ray::{Hit, Ray};
-use crate::num::Real;
 use crate::geom::vec::Vec3;
 use crate::geom::Aabb;
+use crate::num::Real;
 
 /// An ellipsoid centred on the origin with the given semi-axes.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -223,7 +223,10 @@ impl<'a, R: Real> Mesh<'a, R> {
         let mut shared = N % 4 == 0 && N <= 32;
         if shared {
             for (group, four) in groups.iter_mut().zip(rays.chunks_exact(4)) {
-                *group = four.try_into().ok().and_then(|four| Shear4::new(perm, four));
+                *group = four
+                    .try_into()
+                    .ok()
+                    .and_then(|four| Shear4::new(perm, four));
                 shared &= group.is_some();
             }
         }
@@ -249,7 +252,11 @@ impl<'a, R: Real> Mesh<'a, R> {
                     for (g, group) in groups.iter().enumerate().take(N / 4) {
                         let lanes = (mask >> (4 * g)) & 0xF;
                         if let (Some(s), true) = (group, lanes != 0) {
-                            let found = triangle::intersect4(s.shears(), s.relative(p), hits.limits4(g, prim));
+                            let found = triangle::intersect4(
+                                s.shears(),
+                                s.relative(p),
+                                hits.limits4(g, prim),
+                            );
                             take_group_hits(g, lanes, found, prim, hits);
                         }
                     }
@@ -258,7 +265,8 @@ impl<'a, R: Real> Mesh<'a, R> {
                 for i in 0..N {
                     if mask & (1 << i) != 0 {
                         let limit = hits.limit(i, prim);
-                        if let Some((t, _)) = triangle::intersect(&shears[i], origins[i], p, limit) {
+                        if let Some((t, _)) = triangle::intersect(&shears[i], origins[i], p, limit)
+                        {
                             hits.set(i, t, prim, (t, prim));
                         }
                     }
@@ -295,28 +303,37 @@ impl<'a, R: Real> Mesh<'a, R> {
             *t = r.t_max;
         }
         let hits = PacketHits::new(t_max);
-        let found = traverse_packet_lanes(self.nodes, self.order, origin, &inv, hits, |prim, mask, hits| {
-            let Some(p) = self.triangle_corners(prim) else {
-                return;
-            };
-            let rel = relative_to(perm, origin, p);
-            for (g, s) in shears.iter().enumerate().take(N / 4) {
-                let lanes = (mask >> (4 * g)) & 0xF;
-                if let (Some(s), true) = (s, lanes != 0) {
-                    let found = triangle::intersect4(s.shears(), rel, hits.limits4(g, prim));
-                    take_group_hits(g, lanes, found, prim, hits);
+        let found = traverse_packet_lanes(
+            self.nodes,
+            self.order,
+            origin,
+            &inv,
+            hits,
+            |prim, mask, hits| {
+                let Some(p) = self.triangle_corners(prim) else {
+                    return;
+                };
+                let rel = relative_to(perm, origin, p);
+                for (g, s) in shears.iter().enumerate().take(N / 4) {
+                    let lanes = (mask >> (4 * g)) & 0xF;
+                    if let (Some(s), true) = (s, lanes != 0) {
+                        let found = triangle::intersect4(s.shears(), rel, hits.limits4(g, prim));
+                        take_group_hits(g, lanes, found, prim, hits);
+                    }
                 }
-            }
-        });
+            },
+        );
         Some(found.found)
     }
 
     /// The candidate of a hit a packet found on `ray` at `t` on triangle `prim`: the single
     /// test's barycentrics for it (the same test, so the same `t`).
+    #[cfg(feature = "meshes")]
     #[inline]
     pub(crate) fn candidate(&self, ray: &Ray<R>, t: R, prim: u32) -> Option<Candidate<R>> {
         let p = self.triangle_corners(prim)?;
-        let (t, bary) = triangle::intersect(&Shear::new(ray.direction), ray.origin, p, t.next_up())?;
+        let (t, bary) =
+            triangle::intersect(&Shear::new(ray.direction), ray.origin, p, t.next_up())?;
         Some(Candidate {
             t,
             part: prim,

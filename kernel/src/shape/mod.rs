@@ -130,8 +130,9 @@ pub struct SceneShape<'s, 'a, R> {
     pub meshes: &'s [Mesh<'a, R>],
 }
 
-/// The one `match`: `$s.$call` for whichever shape `$shape` holds, `$none` for a mesh index
-/// past the meshes.
+/// The one `match`: `$call` with `$s` bound to whichever shape `$this` holds, `$none` for a
+/// mesh index past the meshes, and for every mesh in builds without the `meshes` feature
+/// (whose scenes hold none: [`crate::Scene::new`] refuses them), which then link no mesh code.
 macro_rules! dispatch {
     ($this:expr, |$s:ident| $call:expr, $none:expr) => {
         match $this.shape {
@@ -141,10 +142,13 @@ macro_rules! dispatch {
             Shape::Ellipsoid($s) => $call,
             Shape::Box($s) => $call,
             Shape::Disk($s) => $call,
+            #[cfg(feature = "meshes")]
             Shape::Mesh(i) => match $this.meshes.get(*i as usize) {
                 Some($s) => $call,
                 None => $none,
             },
+            #[cfg(not(feature = "meshes"))]
+            Shape::Mesh(_) => $none,
         }
     };
 }
@@ -382,7 +386,12 @@ pub(crate) mod test_support {
     /// aimed at points near the origin (grazing the shape or not) or anywhere, open or cut
     /// short, and checks that [`Intersect::nearest4`] gives each lane what
     /// [`Intersect::nearest`] gives its ray, bit for bit. Returns the lanes that hit.
-    pub fn check_four<R: Real, S: Intersect<R>>(shape: &S, n: usize, reach: f64, seed: u64) -> usize {
+    pub fn check_four<R: Real, S: Intersect<R>>(
+        shape: &S,
+        n: usize,
+        reach: f64,
+        seed: u64,
+    ) -> usize {
         let mut rng = Rng(seed);
         let mut hits = 0;
         for i in 0..n {
@@ -396,10 +405,18 @@ pub(crate) mod test_support {
                 let target = if i % 3 == 0 {
                     rng.unit::<R>() * R::from_f64(reach)
                 } else {
-                    Vec3::from_f64(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                    Vec3::from_f64(
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                    )
                 };
                 let d = (target - origin).normalize().unwrap_or(Vec3::Y);
-                let t_max = if i % 5 == 0 { R::MAX } else { R::from_f64(rng.range(0.0, 3.0 * reach)) };
+                let t_max = if i % 5 == 0 {
+                    R::MAX
+                } else {
+                    R::from_f64(rng.range(0.0, 3.0 * reach))
+                };
                 Ray::segment(origin, d, t_max)
             });
             let four = Rays4::from_rays(&rays);

@@ -58,7 +58,11 @@ impl<R: Real> Intersect<R> for Plane<R> {
         let denom = dot(&rays.direction);
         // Negation as a product by -1: exact, zeros' signs included.
         let t = (dot(&rays.origin) + L::<R>::splat(self.offset)) * L::<R>::splat(-R::ONE) / denom;
-        let (zero, max, end) = (L::<R>::splat(R::ZERO), L::<R>::splat(R::MAX), L::<R>::from_array(t_max));
+        let (zero, max, end) = (
+            L::<R>::splat(R::ZERO),
+            L::<R>::splat(R::MAX),
+            L::<R>::from_array(t_max),
+        );
         let reaches = t.lt(end) | (t.eq(max) & end.eq(max));
         let hit = L::<R>::bits(!denom.eq(zero) & zero.lt(t) & reaches);
         let t = t.to_array();

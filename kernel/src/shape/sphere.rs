@@ -1,8 +1,7 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate,
-    Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate, Intersect,
 };
 use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;

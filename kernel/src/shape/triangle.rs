@@ -204,7 +204,11 @@ pub(crate) fn inverse_lanes<R: Real>(d: [R::Lanes; 3]) -> [R::Lanes; 3] {
     d.map(|v| {
         let at_zero = v.eq(zero);
         // Divided by one, not zero, where the lane is replaced anyway.
-        R::Lanes::select(at_zero, R::Lanes::splat(R::MAX), one / R::Lanes::select(at_zero, one, v))
+        R::Lanes::select(
+            at_zero,
+            R::Lanes::splat(R::MAX),
+            one / R::Lanes::select(at_zero, one, v),
+        )
     })
 }
 
@@ -230,7 +234,11 @@ impl<R: Real> Shear4<R> {
 /// [`Shear4::relative`] for rays from one origin, the differences taken once instead of once
 /// a lane (`x - o` rounds the same either way).
 #[inline(always)]
-pub(crate) fn relative_to<R: Real>(perm: Perm, origin: Vec3<R>, p: [Vec3<R>; 3]) -> [[R::Lanes; 3]; 3] {
+pub(crate) fn relative_to<R: Real>(
+    perm: Perm,
+    origin: Vec3<R>,
+    p: [Vec3<R>; 3],
+) -> [[R::Lanes; 3]; 3] {
     p.map(|v| {
         let (x, y, z) = perm.apply(v - origin);
         [x, y, z].map(R::Lanes::splat)
@@ -295,7 +303,11 @@ pub(crate) fn intersect4<R: Real>(
                     R::edge_functions([axa[l], aya[l]], [bxa[l], bya[l]], [cxa[l], cya[l]]);
             }
         }
-        (u, v, w) = (L::<R>::from_array(ua), L::<R>::from_array(va), L::<R>::from_array(wa));
+        (u, v, w) = (
+            L::<R>::from_array(ua),
+            L::<R>::from_array(va),
+            L::<R>::from_array(wa),
+        );
     }
     let negative = u.lt(zero) | v.lt(zero) | w.lt(zero);
     let positive = zero.lt(u) | zero.lt(v) | zero.lt(w);
@@ -306,10 +318,7 @@ pub(crate) fn intersect4<R: Real>(
     }
     let det = u + v + w;
     let t = (u * (sz * a[2]) + v * (sz * b[2]) + w * (sz * c[2])) / det;
-    let ok = !(negative & positive)
-        & !det.eq(zero)
-        & zero.lt(t)
-        & t.lt(L::<R>::from_array(t_max));
+    let ok = !(negative & positive) & !det.eq(zero) & zero.lt(t) & t.lt(L::<R>::from_array(t_max));
     let (bits, t) = (L::<R>::bits(ok), t.to_array());
     core::array::from_fn(|l| (bits & (1 << l) != 0).then_some(t[l]))
 }
@@ -388,7 +397,8 @@ mod tests {
                     let bits = |v: Option<R>| v.map(|v| v.to_f64().to_bits());
                     for i in 0..if cfg!(miri) { 100 } else { 10_000 } {
                         let p: [Vec3<R>; 3] = core::array::from_fn(|_| rng.unit::<R>());
-                        let shared = Vec3::<R>::from_f64(rng.range(-3.0, 3.0), 3.0, rng.range(-3.0, 3.0));
+                        let shared =
+                            Vec3::<R>::from_f64(rng.range(-3.0, 3.0), 3.0, rng.range(-3.0, 3.0));
                         let aim = |rng: &mut Rng| {
                             let (a, b) = (rng.next_f64(), rng.next_f64());
                             let w = match i % 3 {
@@ -396,13 +406,20 @@ mod tests {
                                 1 => [1.0, 0.0, 0.0],
                                 _ => [(1.0 - a) * (1.0 - b), a * (1.0 - b), b],
                             };
-                            p[0] * R::from_f64(w[0]) + p[1] * R::from_f64(w[1]) + p[2] * R::from_f64(w[2])
+                            p[0] * R::from_f64(w[0])
+                                + p[1] * R::from_f64(w[1])
+                                + p[2] * R::from_f64(w[2])
                         };
                         let rays: [Ray<R>; 4] = core::array::from_fn(|_| {
                             let o = if i % 2 == 0 {
                                 shared
                             } else {
-                                shared + Vec3::from_f64(rng.range(-0.5, 0.5), 0.0, rng.range(-0.5, 0.5))
+                                shared
+                                    + Vec3::from_f64(
+                                        rng.range(-0.5, 0.5),
+                                        0.0,
+                                        rng.range(-0.5, 0.5),
+                                    )
                             };
                             let d = (aim(&mut rng) - o).normalize().unwrap_or(Vec3::Y);
                             Ray::segment(o, d, if i % 4 == 0 { R::from_f64(3.0) } else { R::MAX })
