@@ -22,7 +22,11 @@ trap cleanup EXIT
 echo "== wasm modules (one per precision)"
 for p in f32 fixed; do
   (cd "$here/wasm" && cargo build --release -q --no-default-features --features "$p")
-  cp "$here/wasm/target/wasm32-unknown-unknown/release/strahl_wasm.wasm" "$build/strahl-$p.wasm"
+  # Binaryen's size pass (semantics kept: no fast-math flags) takes the modules under the
+  # budget; the features named are those rustc's wasm32 target already emits.
+  wasm-opt -Oz --enable-bulk-memory --enable-sign-ext --enable-mutable-globals \
+    --enable-nontrapping-float-to-int \
+    "$here/wasm/target/wasm32-unknown-unknown/release/strahl_wasm.wasm" -o "$build/strahl-$p.wasm"
   size=$(stat -c %s "$build/strahl-$p.wasm")
   echo "strahl-$p.wasm: $size bytes"
   # The embedding target: each module within 64 KiB.

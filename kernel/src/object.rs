@@ -4,6 +4,7 @@
 //! match), asks the shape, and brings the hit back: the study's point that a shape intersects
 //! itself, whatever places it.
 
+#[cfg(feature = "meshes")]
 use crate::accel::packet::PacketHits;
 use crate::error::Error;
 use crate::geom::ray::{detail, Hit, Ray, Rays4};
@@ -237,6 +238,37 @@ impl<R: Real> Object<R> {
         match &self.transform {
             None => shape.occluded(ray),
             Some(t) => to_object(t, ray).is_some_and(|(local, _)| shape.occluded(&local)),
+        }
+    }
+
+    /// [`Object::occluded`] for the four rays of `rays` set in `lanes`, ray `l` ending at
+    /// `t_max[l]`: the mask of those blocked, each lane the answer `occluded` gives its ray.
+    /// Untransformed and translated shapes take four rays at a time ([`Object::nearest4`]:
+    /// a shape's `occluded` is its `nearest` found); meshes, whose any-hit walk stops at the
+    /// first triangle, and other transforms go ray by ray.
+    #[inline]
+    pub fn occluded4(
+        &self,
+        meshes: &[Mesh<'_, R>],
+        rays: &Rays4<R>,
+        t_max: [R; 4],
+        lanes: u32,
+    ) -> u32 {
+        let fours = !matches!(self.shape, Shape::Mesh(_))
+            && self
+                .transform
+                .as_ref()
+                .is_none_or(|t| t.inverse_translation_offset().is_some());
+        if fours {
+            let found = self.nearest4(meshes, rays, t_max);
+            (0..4).fold(0, |m, l| {
+                m | (u32::from(lanes & (1 << l) != 0 && found[l].is_some()) << l)
+            })
+        } else {
+            (0..4).fold(0, |m, l| {
+                let hit = lanes & (1 << l) != 0 && self.occluded(meshes, &rays.ray(l, t_max[l]));
+                m | (u32::from(hit) << l)
+            })
         }
     }
 

@@ -157,22 +157,45 @@ fn render_block<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
                 let rays: [Ray<R>; PACKET] = core::array::from_fn(ray);
                 (rays, scene.nearest_packet(&rays))
             });
-            for k in (0..PACKET).filter(|&k| inside(k)) {
-                let (ray, found) = match &packet {
-                    Some((rays, found)) => (rays[k], found[k]),
-                    None => {
-                        let r = ray(k);
-                        (r, scene.nearest(&r, NO_OBJECT))
+            let mut add = |k: usize, c: Color<R>, hit: bool| {
+                if let (Some(s), Some(a)) = (sum.get_mut(k), alpha.get_mut(k)) {
+                    if hit {
+                        *s += c;
+                        *a += R::ONE;
+                    } else {
+                        *s += c * settings.background_alpha;
+                        *a += settings.background_alpha;
                     }
-                };
-                tracer.counts.primary += 1;
-                let c = tracer.shade(&ray, found, 1, R::ONE);
-                if found.is_some() {
-                    sum[k] += c;
-                    alpha[k] += R::ONE;
-                } else {
-                    sum[k] += c * settings.background_alpha;
-                    alpha[k] += settings.background_alpha;
+                }
+            };
+            match &packet {
+                // The packet's hits shaded together where they may cast shadow rays, which
+                // then go as packets too.
+                Some((rays, found)) if SHADOWS && scene.features.shadows => {
+                    let active = (0..PACKET).fold(0, |m, k| m | (u32::from(inside(k)) << k));
+                    tracer.counts.primary += u64::from(active.count_ones());
+                    let colors = tracer.shade_packet(rays, found, active);
+                    for k in (0..PACKET).filter(|&k| inside(k)) {
+                        add(k, colors[k], found[k].is_some());
+                    }
+                }
+                Some((rays, found)) => {
+                    for k in (0..PACKET).filter(|&k| inside(k)) {
+                        tracer.counts.primary += 1;
+                        add(
+                            k,
+                            tracer.shade(&rays[k], found[k], 1, R::ONE),
+                            found[k].is_some(),
+                        );
+                    }
+                }
+                None => {
+                    for k in (0..PACKET).filter(|&k| inside(k)) {
+                        let r = ray(k);
+                        let found = scene.nearest(&r, NO_OBJECT);
+                        tracer.counts.primary += 1;
+                        add(k, tracer.shade(&r, found, 1, R::ONE), found.is_some());
+                    }
                 }
             }
         }
@@ -436,12 +459,21 @@ mod tests {
                 }
 
                 /// Tiles of every shape give the bytes of the whole image, and packets of
-                /// primary rays those of rays traced one by one: a scene of spheres, boxes
-                /// that touch face to face (rays meet two at exactly one distance) and a
-                /// floor, with shadows, a mirror and glass, at two samples per pixel.
+                /// primary rays those of rays traced one by one: a scene of spheres (one
+                /// translated, one rotated and stretched), boxes that touch face to face
+                /// (rays meet two at exactly one distance) and a floor, with shadows, a
+                /// mirror and glass (whose shadows go ray by ray) or without glass (the
+                /// shadow rays go as packets), at two samples per pixel.
                 #[test]
                 fn tilings_and_packets_give_the_same_bytes() {
+                    for glassy in [true, false] {
+                        tilings_and_packets(glassy);
+                    }
+                }
+
+                fn tilings_and_packets(glassy: bool) {
                     use crate::accel::{Bvh4Node, BvhNode};
+                    use crate::geom::{Affine, Transform};
                     let ball = |x: f64, y: f64, z: f64, r: f64, m: u16| {
                         Object::new(
                             Shape::Sphere(Sphere::new(Vec3::from_f64(x, y, z), R::from_f64(r))),
@@ -466,12 +498,26 @@ mod tests {
                         cube(-0.5, 3),
                         cube(0.0, 0),
                         cube(0.5, 3),
+                        ball(0.0, 0.0, 0.0, 0.2, 3).with_transform(
+                            Transform::new(&Affine::translate(0.1, 1.1, -0.4)).unwrap(),
+                        ),
+                        ball(0.0, 0.0, 0.0, 0.2, 0).with_transform(
+                            Transform::new(
+                                &Affine::translate(-0.3, 0.9, 0.2)
+                                    .then_after(&Affine::rotate_z(30.0))
+                                    .then_after(&Affine::scale(1.0, 0.4, 1.0)),
+                            )
+                            .unwrap(),
+                        ),
                     ];
                     let mut mirror = Material::matte(Vec3::splat(R::from_f64(0.1)));
                     mirror.reflection = Vec3::splat(R::from_f64(0.8));
                     let mut glass = Material::matte(Vec3::ZERO);
                     glass.transmission = Vec3::from_f64(0.9, 0.85, 0.8);
                     glass.ior = R::from_f64(1.5);
+                    if !glassy {
+                        glass = Material::matte(Vec3::from_f64(0.2, 0.3, 0.7));
+                    }
                     let m = [
                         Material::matte(Vec3::splat(R::HALF)),
                         mirror,
@@ -482,9 +528,9 @@ mod tests {
                     let (w, h) = (23u32, 17u32);
                     let mut settings = view([0.3, 1.6, 3.5], [0.0, 0.3, -0.5], 50.0, (w, h));
                     settings.samples_per_axis = 2;
-                    let mut binary = [BvhNode::<R>::default(); 16];
+                    let mut binary = [BvhNode::<R>::default(); 32];
                     let mut wide = [Bvh4Node::<R>::default(); 16];
-                    let mut order = [0u32; 8];
+                    let mut order = [0u32; 12];
                     let s = Scene::new(&objects, &[], &m, &[], &lights, settings)
                         .unwrap()
                         .with_accel(&mut binary, &mut wide, &mut order)
@@ -494,9 +540,12 @@ mod tests {
                     let all = Tile::from_xywh(0, 0, w, h).unwrap();
                     let counts = render_tile(&s, all, &mut f).unwrap();
                     assert!(
-                        counts.shadow > 0 && counts.reflected > 0 && counts.refracted > 0,
+                        counts.shadow > 0
+                            && counts.reflected > 0
+                            && glassy == (counts.refracted > 0),
                         "{counts:?}"
                     );
+                    assert_eq!(s.features().transparent_shadows, glassy);
                     let mut single = [0u8; 23 * 17 * 4];
                     let mut f = FrameMut::from_bytes(&mut single, w, h).unwrap();
                     render_with::<R, true, true, { detail::GENERAL }>(&s, all, &mut f, false)

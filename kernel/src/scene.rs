@@ -450,6 +450,91 @@ impl<'a, R: Real> Scene<'a, R> {
             .is_some_and(|o| o.occluded(self.meshes, ray))
     }
 
+    /// [`Scene::blocker`] for the packet's rays set in `active`, ray `i` leaving object
+    /// `from[i]`: the mask of the rays something blocks, and one blocker found (for the
+    /// tracer's last-blocker cache). The rays walk the BVH together ([`traverse_packet`]:
+    /// shadow rays towards one light leave neighbouring points in similar directions); each
+    /// object reached is tested against four rays at a time ([`Object::occluded4`]), and a
+    /// blocked ray leaves the walk. Each ray's answer is the one `blocker` gives it alone,
+    /// as whether anything lies on a segment does not depend on the order of the search.
+    pub(crate) fn blocked_packet(
+        &self,
+        rays: &[Ray<R>; PACKET],
+        from: &[u32; PACKET],
+        active: u32,
+        first: u32,
+    ) -> (u32, Option<u32>) {
+        let (objects, meshes) = (self.objects, self.meshes);
+        let groups: [Rays4<R>; PACKET / 4] =
+            core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
+        let t_max = rays.map(|r| r.t_max);
+        // A blocked ray's interval end goes below zero, so that no box lets it in again;
+        // `found` keeps which object blocked it.
+        let mut hits = PacketHits::<R, u32, PACKET>::new(t_max);
+        let test = |i: u32, mask: u32, hits: &mut PacketHits<R, u32, PACKET>| {
+            let Some(o) = objects.get(i as usize) else {
+                return;
+            };
+            for (g, four) in groups.iter().enumerate() {
+                let lanes = (0..4).fold(0, |m, l| {
+                    let k = 4 * g + l;
+                    let open = mask & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
+                    m | (u32::from(open) << l)
+                });
+                if lanes == 0 {
+                    continue;
+                }
+                let ends = core::array::from_fn(|l| t_max[4 * g + l]);
+                let blocked = o.occluded4(meshes, four, ends, lanes);
+                for l in (0..4).filter(|l| blocked & (1 << l) != 0) {
+                    hits.set(4 * g + l, -R::ONE, i, i);
+                }
+            }
+        };
+        // The object that blocked a neighbour's ray first: most rays end there.
+        if first != NO_OBJECT {
+            test(first, active, &mut hits);
+        }
+        let Some(accel) = &self.accel else {
+            for i in 0..objects.len() as u32 {
+                test(i, active, &mut hits);
+            }
+            return Self::blocked_of(&hits, active);
+        };
+        for &i in accel.unbounded {
+            test(i, active, &mut hits);
+        }
+        let open = (0..PACKET).fold(0, |m, k| m | (u32::from(hits.found[k].is_none()) << k));
+        if accel.nodes.is_empty() || active & open == 0 {
+            return Self::blocked_of(&hits, active);
+        }
+        let origins = rays.map(|r| r.origin);
+        let inv = rays.map(|r| inverse_direction(r.direction));
+        traverse_packet(
+            accel.nodes,
+            accel.bounded,
+            &origins,
+            &inv,
+            &mut hits,
+            active & open,
+            test,
+        );
+        Self::blocked_of(&hits, active)
+    }
+
+    /// The mask of `active` rays with a blocker in `hits`, and the first such blocker.
+    fn blocked_of(hits: &PacketHits<R, u32, PACKET>, active: u32) -> (u32, Option<u32>) {
+        let mut mask = 0;
+        let mut any = None;
+        for (k, found) in hits.found.iter().enumerate() {
+            if let (true, Some(b)) = (active & (1 << k) != 0, found) {
+                mask |= 1 << k;
+                any = any.or(Some(*b));
+            }
+        }
+        (mask, any)
+    }
+
     /// [`Scene::nearest`] for a packet of rays, each ray's answer its own: the rays walk the
     /// BVH together ([`traverse_packet`]: rays from one origin, the camera's, take the bundle
     /// walk), each object reached is tested against four rays at a time
@@ -503,7 +588,16 @@ impl<'a, R: Real> Scene<'a, R> {
         }
         let origins = rays.map(|r| r.origin);
         let inv = rays.map(|r| inverse_direction(r.direction));
-        traverse_packet(accel.nodes, accel.bounded, &origins, &inv, hits, all, test).found
+        traverse_packet(
+            accel.nodes,
+            accel.bounded,
+            &origins,
+            &inv,
+            &mut hits,
+            all,
+            test,
+        );
+        hits.found
     }
 }
 

@@ -12,7 +12,7 @@ use crate::light::Illuminate;
 use crate::map::{self, MapContext};
 use crate::material::{Material, Model};
 use crate::num::Real;
-use crate::scene::{Nearest, Scene, NO_OBJECT};
+use crate::scene::{Nearest, Scene, NO_OBJECT, PACKET};
 
 /// How many rays of each kind a render shot.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -97,24 +97,12 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     }
 
     /// The fraction of the light that reaches through (1 where nothing blocks), along a
-    /// ray towards light `light` that leaves object `from` (see [`Tracer::leaving`]).
-    fn shadow(
-        &mut self,
-        origin: Vec3<R>,
-        direction: Vec3<R>,
-        distance: R,
-        mut from: u32,
-        light: usize,
-    ) -> Color<R> {
+    /// shadow ray towards light `light` that leaves object `from` (see [`Tracer::leaving`]).
+    fn shadow(&mut self, ray: &Ray<R>, mut from: u32, light: usize) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
-        // The segment ends just short of the light.
-        let t_max = if distance >= R::MAX {
-            R::MAX
-        } else {
-            distance * (R::ONE - R::EPSILON * R::from_i32(64))
-        };
-        let mut ray = Ray::segment(origin, direction, t_max);
+        let mut ray = *ray;
+        let direction = ray.direction;
         if !scene.features.transparent_shadows {
             if let Some(&b) = self.blocker.get(light) {
                 if b != NO_OBJECT && b != from && scene.blocks(b, &ray) {
@@ -192,12 +180,116 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         depth: u8,
         weight: R,
     ) -> Color<R> {
+        let mut s = match self.begin(ray, found, depth, weight) {
+            Ok(s) => s,
+            Err(c) => return c,
+        };
+        for k in 0..self.scene.lights.len() {
+            match self.light_step(&s, k) {
+                Step::Skip => {}
+                Step::Lit(term) => s.color += term,
+                Step::Shadow(term, ray, from) => {
+                    let through = self.shadow(&ray, from, k);
+                    if through != Color::ZERO {
+                        s.color += term.hadamard(through);
+                    }
+                }
+            }
+        }
+        self.finish(&s, depth, weight)
+    }
+
+    /// [`Tracer::shade`] for the camera rays of a packet set in `active`, ray by ray, except
+    /// that the shadow rays of all its hits towards one light are searched together first
+    /// ([`Scene::blocked_packet`]); in scenes with transparent shadows, those it finds
+    /// something on then take the layered walk one by one. Each ray's colour is the one
+    /// `shade` gives it: the sums run in the same order, light by light.
+    pub fn shade_packet(
+        &mut self,
+        rays: &[Ray<R>; PACKET],
+        found: &[Option<Nearest<R>>; PACKET],
+        active: u32,
+    ) -> [Color<R>; PACKET] {
+        let mut colors = [Color::ZERO; PACKET];
+        let mut shading: [Option<Shading<'a, R>>; PACKET] = [None; PACKET];
+        for k in (0..PACKET).filter(|&k| active & (1 << k) != 0) {
+            match self.begin(&rays[k], found[k], 1, R::ONE) {
+                Ok(s) => shading[k] = Some(s),
+                Err(c) => colors[k] = c,
+            }
+        }
+        let opaque = !self.scene.features.transparent_shadows;
+        for light in 0..self.scene.lights.len() {
+            let mut shadow_rays = [Ray::segment(Vec3::ZERO, Vec3::Y, R::ZERO); PACKET];
+            let mut from = [NO_OBJECT; PACKET];
+            let mut terms = [Color::ZERO; PACKET];
+            let mut wanted = 0u32;
+            for (k, s) in shading.iter_mut().enumerate() {
+                let Some(s) = s else { continue };
+                match self.light_step(s, light) {
+                    Step::Skip => {}
+                    Step::Lit(term) => s.color += term,
+                    Step::Shadow(term, ray, f) => {
+                        (shadow_rays[k], from[k], terms[k]) = (ray, f, term);
+                        wanted |= 1 << k;
+                    }
+                }
+            }
+            if wanted == 0 {
+                continue;
+            }
+            let cached = self.blocker.get(light).copied().unwrap_or(NO_OBJECT);
+            let (blocked, blocker) = self
+                .scene
+                .blocked_packet(&shadow_rays, &from, wanted, cached);
+            if let (Some(b), Some(slot)) = (blocker, self.blocker.get_mut(light)) {
+                *slot = b;
+            }
+            // Rays the packet found nothing on are lit; where shadows are opaque the others
+            // are dark, and where they are not, the others take the layered walk of
+            // `shadow` (a ray nothing blocks finds nothing there either: `occluded` holds
+            // wherever `nearest` finds a hit).
+            self.counts.shadow += u64::from((wanted & !blocked).count_ones());
+            if opaque {
+                self.counts.shadow += u64::from(blocked.count_ones());
+            }
+            for (k, s) in shading.iter_mut().enumerate() {
+                let Some(s) = s else { continue };
+                if wanted & !blocked & (1 << k) != 0 {
+                    s.color += terms[k].hadamard(Color::ONE);
+                } else if !opaque && blocked & (1 << k) != 0 {
+                    let through = self.shadow(&shadow_rays[k], from[k], light);
+                    if through != Color::ZERO {
+                        s.color += terms[k].hadamard(through);
+                    }
+                }
+            }
+        }
+        for (k, s) in shading.iter().enumerate() {
+            if let Some(s) = s {
+                colors[k] = self.finish(s, 1, R::ONE);
+            }
+        }
+        colors
+    }
+
+    /// The first part of shading a hit: its record, material and normals, the emitted and
+    /// ambient light, and (where the light loop needs their sum, see [`absorbed`]) the
+    /// spawned rays' light. `Err` holds the final colour where there is no hit to shade.
+    #[inline(always)]
+    fn begin(
+        &mut self,
+        ray: &Ray<R>,
+        found: Option<Nearest<R>>,
+        depth: u8,
+        weight: R,
+    ) -> Result<Shading<'a, R>, Color<R>> {
         let scene = self.scene;
         let Some((hit, object)) = scene.hit_of::<DETAIL>(ray, found) else {
-            return scene.settings.background;
+            return Err(scene.settings.background);
         };
         let Some(m) = self.material_of(&hit, object) else {
-            return Color::ZERO;
+            return Err(Color::ZERO);
         };
         let d = ray.direction;
         let entering = hit.normal.dot(d) < R::ZERO;
@@ -224,7 +316,6 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         if let (true, Some(b)) = (DETAIL >= detail::FULL, m.bump) {
             n = bump(maps, b.map, b.strength, &hit, &ctx, n);
         }
-        let v = -d;
         let mut color = m.emissive.eval(maps, &ctx);
         let ka = m.ambient.eval(maps, &ctx);
         color += ka.hadamard(scene.settings.ambient);
@@ -235,116 +326,115 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             Some(m.specular.eval(maps, &ctx))
         };
         let spawns = SECONDARY && depth < scene.settings.max_depth;
+        let mut s = Shading {
+            hit,
+            object,
+            m,
+            ng,
+            n,
+            d,
+            entering,
+            kd,
+            ks,
+            color,
+            after: Color::ZERO,
+            spawns,
+        };
         // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
         // order: lights, then that. Elsewhere (the web modules' size budget, the unspecialised
         // tracer) the plain order.
-        let first = absorbs(DETAIL) && R::FLOAT;
-        let surface = Surface {
-            hit: &hit,
-            object,
-            ng,
-            n,
-        };
-        let after = if first && spawns {
-            self.secondary(m, &surface, d, entering, depth, weight)
-        } else {
-            Color::ZERO
-        };
-        color = self.add_lights(color, m, &surface, v, (kd, ks), after);
-        if spawns {
-            color += if first {
-                after
-            } else {
-                self.secondary(m, &surface, d, entering, depth, weight)
-            };
+        if Self::first() && spawns {
+            s.after = self.secondary(&s, depth, weight);
         }
-        color
+        Ok(s)
     }
 
-    /// Adds eq. 2.9's sum over the lights to `color`, light by light, for a hit seen along
-    /// `v`, with diffuse and specular colours `kd` and `ks`; `after` is what is added after
-    /// the lights (see [`absorbed`]).
+    /// Whether the spawned rays are traced before the lights (see [`Tracer::begin`]).
     #[inline(always)]
-    fn add_lights(
-        &mut self,
-        mut color: Color<R>,
-        m: &Material<R>,
-        s: &Surface<'_, R>,
-        v: Vec3<R>,
-        (kd, ks): (Color<R>, Option<Color<R>>),
-        after: Color<R>,
-    ) -> Color<R> {
+    fn first() -> bool {
+        absorbs(DETAIL) && R::FLOAT
+    }
+
+    /// What light `k` adds to a hit (eq. 2.9's term for it): nothing, a term that needs no
+    /// shadow ray, or a term and the shadow ray that decides it.
+    #[inline(always)]
+    fn light_step(&self, s: &Shading<'a, R>, k: usize) -> Step<R> {
         let scene = self.scene;
-        let (hit, ng, n) = (s.hit, s.ng, s.n);
-        let last = scene.lights.len().saturating_sub(1);
-        for (k, light) in scene.lights.iter().enumerate() {
-            let Some(sample) = light.illuminate(hit.point) else {
-                continue;
+        let Some(light) = scene.lights.get(k) else {
+            return Step::Skip;
+        };
+        let (hit, ng, n, m) = (&s.hit, s.ng, s.n, s.m);
+        let Some(sample) = light.illuminate(hit.point) else {
+            return Step::Skip;
+        };
+        let l = sample.direction;
+        let n_dot_l = n.dot(l);
+        // Skip lights behind the surface before any shadow work.
+        if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
+            return Step::Skip;
+        }
+        let mut term = s.kd * n_dot_l;
+        if let Some(ks) = s.ks {
+            let v = -s.d;
+            let lobe = match m.model {
+                Model::Phong => reflect(-l, n).dot(v),
+                _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
             };
-            let l = sample.direction;
-            let n_dot_l = n.dot(l);
-            // Skip lights behind the surface before any shadow work.
-            if n_dot_l <= R::ZERO || ng.dot(l) <= R::ZERO {
-                continue;
+            if lobe > R::ZERO {
+                term += ks * lobe.pow_unit(m.shininess);
             }
-            let mut term = kd * n_dot_l;
-            if let Some(ks) = ks {
-                let lobe = match m.model {
-                    Model::Phong => reflect(-l, n).dot(v),
-                    _ => (l + v).normalize().map_or(R::ZERO, |h| n.dot(h)),
-                };
-                if lobe > R::ZERO {
-                    term += ks * lobe.pow_unit(m.shininess);
-                }
-            }
-            // A term that is exactly zero (no diffuse colour, the specular lobe facing away or
-            // underflowing, as on glass) adds nothing however much light arrives: its shadow
-            // ray is not needed.
-            if term == Color::ZERO {
-                continue;
-            }
-            let through = if SHADOWS && light.shadows {
-                if absorbs(DETAIL)
-                    && ks.is_some()
-                    && absorbed(color, term.hadamard(sample.intensity), after, k == last)
-                {
-                    // A specular lobe far from its peak (glass's, away from the highlight) may
-                    // leave a term so small that adding it cannot change the sum, however much
-                    // light arrives: then it needs no shadow ray either, and is left out.
-                    continue;
-                }
-                let from = self.leaving(s.object, hit.normal, l);
-                let o = spawn_origin(hit.point, ng, hit.error, l);
-                let dist = if sample.distance >= R::MAX {
-                    R::MAX
-                } else {
-                    (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
-                };
-                let through = self.shadow(o, l, dist, from, k);
-                if through == Color::ZERO {
-                    continue;
-                }
-                through
+        }
+        // A term that is exactly zero (no diffuse colour, the specular lobe facing away or
+        // underflowing, as on glass) adds nothing however much light arrives: its shadow
+        // ray is not needed.
+        if term == Color::ZERO {
+            return Step::Skip;
+        }
+        let term = term.hadamard(sample.intensity);
+        if !(SHADOWS && light.shadows) {
+            return Step::Lit(term.hadamard(Color::ONE));
+        }
+        let last = k + 1 == scene.lights.len();
+        if absorbs(DETAIL) && s.ks.is_some() && absorbed(s.color, term, s.after, last) {
+            // A specular lobe far from its peak (glass's, away from the highlight) may
+            // leave a term so small that adding it cannot change the sum, however much
+            // light arrives: then it needs no shadow ray either, and is left out.
+            return Step::Skip;
+        }
+        let from = self.leaving(s.object, hit.normal, l);
+        let o = spawn_origin(hit.point, ng, hit.error, l);
+        let dist = if sample.distance >= R::MAX {
+            R::MAX
+        } else {
+            (sample.distance - (o - hit.point).dot(l)).max(R::ZERO)
+        };
+        // The segment ends just short of the light.
+        let t_max = if dist >= R::MAX {
+            R::MAX
+        } else {
+            dist * (R::ONE - R::EPSILON * R::from_i32(64))
+        };
+        Step::Shadow(term, Ray::segment(o, l, t_max), from)
+    }
+
+    /// The last part of shading a hit: the spawned rays' light added after the lights'.
+    #[inline(always)]
+    fn finish(&mut self, s: &Shading<'a, R>, depth: u8, weight: R) -> Color<R> {
+        let mut color = s.color;
+        if s.spawns {
+            color += if Self::first() {
+                s.after
             } else {
-                Color::ONE
+                self.secondary(s, depth, weight)
             };
-            color += term.hadamard(sample.intensity).hadamard(through);
         }
         color
     }
 
     /// The reflected and refracted light at a hit (k_r I_r + k_t I_t), seen along `d`.
-    fn secondary(
-        &mut self,
-        m: &Material<R>,
-        s: &Surface<'_, R>,
-        d: Vec3<R>,
-        entering: bool,
-        depth: u8,
-        weight: R,
-    ) -> Color<R> {
-        let (hit, ng, n) = (s.hit, s.ng, s.n);
+    fn secondary(&mut self, s: &Shading<'a, R>, depth: u8, weight: R) -> Color<R> {
+        let (hit, ng, n, m, d, entering) = (&s.hit, s.ng, s.n, s.m, s.d, s.entering);
         let mut kr = m.reflection;
         let mut kt = m.transmission;
         if kr == Color::ZERO && kt == Color::ZERO {
@@ -399,13 +489,36 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
     }
 }
 
-/// A hit as the shading reads it: the record, the object, and the geometric and shading
-/// normals facing the viewer.
-struct Surface<'h, R> {
-    hit: &'h Hit<R>,
+/// A hit as the shading reads it between [`Tracer::begin`] and [`Tracer::finish`]: the
+/// record, the object and its material, the geometric and shading normals facing the viewer,
+/// the ray's direction, the material's colours there, and the sums so far.
+#[derive(Clone, Copy)]
+struct Shading<'a, R: Real> {
+    hit: Hit<R>,
     object: usize,
+    m: &'a Material<R>,
     ng: Vec3<R>,
     n: Vec3<R>,
+    d: Vec3<R>,
+    entering: bool,
+    kd: Color<R>,
+    ks: Option<Color<R>>,
+    /// The light summed so far.
+    color: Color<R>,
+    /// The spawned rays' light, where it is traced first (see [`absorbed`]).
+    after: Color<R>,
+    /// Whether the hit spawns reflected and refracted rays.
+    spawns: bool,
+}
+
+/// What one light adds to a hit ([`Tracer::light_step`]).
+enum Step<R: Real> {
+    /// Nothing.
+    Skip,
+    /// This term, unshadowed.
+    Lit(Color<R>),
+    /// This term times what the shadow ray (leaving the object given) lets through.
+    Shadow(Color<R>, Ray<R>, u32),
 }
 
 /// Tilts `n` by the gradient of the bump map's luminance, by central differences along the
@@ -585,8 +698,9 @@ mod tests {
                             let Some((distance, l)) = (position - origin).length_and_unit() else {
                                 continue;
                             };
-                            let a = slow.shadow(origin, l, distance, from, 0);
-                            let b = quick.shadow(origin, l, distance, from, 0);
+                            let ray = Ray::segment(origin, l, distance * R::from_f64(0.999));
+                            let a = slow.shadow(&ray, from, 0);
+                            let b = quick.shadow(&ray, from, 0);
                             let bits = |c: Color<R>| [c.x, c.y, c.z].map(|v| v.to_f64().to_bits());
                             assert_eq!(bits(a), bits(b), "{} ray {k} from {origin:?}", R::NAME);
                             through += usize::from(a != Color::ZERO && a != Color::ONE);

@@ -16,8 +16,8 @@ use core::panic::PanicInfo;
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio, nr};
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::pack::{Overrides, Pack, Storage};
 use strahl::{
     accel_storage_needed, render_tile, Error, Fixed, FrameMut, Material, Object, Real, Tile,

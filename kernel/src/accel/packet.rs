@@ -79,11 +79,10 @@ pub fn traverse_packet<R: Real, T: Copy, const N: usize, F>(
     order: &[u32],
     origins: &[Vec3<R>; N],
     inv_dirs: &[Vec3<R>; N],
-    hits: PacketHits<R, T, N>,
+    hits: &mut PacketHits<R, T, N>,
     active: u32,
     mut test: F,
-) -> PacketHits<R, T, N>
-where
+) where
     F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
 {
     let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
@@ -97,8 +96,8 @@ where
                 }
             }
             if let Some(bundle) = Bundle::new(*o0, &lanes, N / 4) {
-                if let Some(found) = traverse_bundle(nodes, order, &bundle, hits, &mut test) {
-                    return found;
+                if traverse_bundle(nodes, order, &bundle, hits, &mut test) {
+                    return;
                 }
             }
         }
@@ -114,15 +113,14 @@ pub fn traverse_packet_lanes<R: Real, T: Copy, const N: usize, F>(
     order: &[u32],
     origin: Vec3<R>,
     inv: &[[R::Lanes; 3]; 4],
-    hits: PacketHits<R, T, N>,
+    hits: &mut PacketHits<R, T, N>,
     mut test: F,
-) -> PacketHits<R, T, N>
-where
+) where
     F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
 {
     if let Some(bundle) = Bundle::new(origin, inv, N / 4) {
-        if let Some(found) = traverse_bundle(nodes, order, &bundle, hits, &mut test) {
-            return found;
+        if traverse_bundle(nodes, order, &bundle, hits, &mut test) {
+            return;
         }
     }
     let mut inv_dirs = [Vec3::ZERO; N];
@@ -145,11 +143,10 @@ fn walk_packet<R: Real, T: Copy, const N: usize, F>(
     order: &[u32],
     origins: &[Vec3<R>; N],
     inv_dirs: &[Vec3<R>; N],
-    mut hits: PacketHits<R, T, N>,
+    hits: &mut PacketHits<R, T, N>,
     active: u32,
     mut test: F,
-) -> PacketHits<R, T, N>
-where
+) where
     F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
 {
     let all = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
@@ -184,7 +181,7 @@ where
             for k in ranked.iter() {
                 if node.count[k] > 0 {
                     for &p in order.get(node.leaf_range(k)).unwrap_or(&[]) {
-                        test(p, child_rays[k], &mut hits);
+                        test(p, child_rays[k], hits);
                     }
                 } else if nearest.is_none() {
                     nearest = Some(k);
@@ -217,7 +214,6 @@ where
             }
         }
     }
-    hits
 }
 
 /// Up to sixteen float rays from one origin in one octant, in groups of four: what the
@@ -306,13 +302,13 @@ impl<R: Real> Bundle<R> {
     }
 }
 
-/// [`traverse_packet`] for a [`Bundle`] of `N` = 4 × its groups rays, all taking part; `None`
-/// where `N` is not that. A child is entered when the bundle's first ray enters it;
-/// otherwise an interval test over the reciprocal directions rules it out for all rays at
-/// once, or the groups are tried in turn until a ray of one enters it. Entered nodes are
-/// walked by the whole bundle, so most nodes cost one box test instead of one per ray; a ray
-/// that meets a leaf's primitives without entering its box misses them or finds a real hit,
-/// so every ray still ends with its own closest hit.
+/// [`traverse_packet`] for a [`Bundle`] of `N` = 4 × its groups rays, all taking part; `false`
+/// (and `hits` untouched) where `N` is not that. A child is entered when the bundle's first
+/// ray enters it; otherwise an interval test over the reciprocal directions rules it out for
+/// all rays at once, or the groups are tried in turn until a ray of one enters it. Entered
+/// nodes are walked by the whole bundle, so most nodes cost one box test instead of one per
+/// ray; a ray that meets a leaf's primitives without entering its box misses them or finds a
+/// real hit, so every ray still ends with its own closest hit.
 // Forced inline on wide-SIMD targets, where two walks call it (a call per packet, 2 % of the
 // coherent path's instructions).
 #[cfg_attr(wide_simd, inline(always))]
@@ -321,14 +317,14 @@ pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
     bundle: &Bundle<R>,
-    mut hits: PacketHits<R, T, N>,
+    hits: &mut PacketHits<R, T, N>,
     mut test: F,
-) -> Option<PacketHits<R, T, N>>
+) -> bool
 where
     F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
 {
     if N != 4 * bundle.groups {
-        return None;
+        return false;
     }
     let origin = bundle.origin;
     let active = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
@@ -376,7 +372,7 @@ where
             for k in ranked.iter() {
                 if node.count[k] > 0 {
                     for &p in order.get(node.leaf_range(k)).unwrap_or(&[]) {
-                        test(p, active, &mut hits);
+                        test(p, active, hits);
                     }
                     limit = far_limit(&hits.t);
                 } else if nearest.is_none() {
@@ -411,7 +407,7 @@ where
             None => break,
         }
     }
-    Some(hits)
+    true
 }
 
 /// The lanes set in `mask`, near to far by `t` (ties in lane order), without a branch on the

@@ -237,12 +237,13 @@ impl<'a, R: Real> Mesh<'a, R> {
                 *s = Shear::new(r.direction);
             }
         }
+        let mut hits = PacketHits::new(t_max);
         traverse_packet(
             self.nodes,
             self.order,
             &origins,
             &inv,
-            PacketHits::new(t_max),
+            &mut hits,
             u32::MAX,
             |prim, mask, hits| {
                 let Some(p) = self.triangle_corners(prim) else {
@@ -272,8 +273,8 @@ impl<'a, R: Real> Mesh<'a, R> {
                     }
                 }
             },
-        )
-        .found
+        );
+        hits.found
     }
 
     /// [`Mesh::closest_hits`] for rays from one origin (primary rays): up to four whole
@@ -302,13 +303,13 @@ impl<'a, R: Real> Mesh<'a, R> {
         for (t, r) in t_max.iter_mut().zip(rays) {
             *t = r.t_max;
         }
-        let hits = PacketHits::new(t_max);
-        let found = traverse_packet_lanes(
+        let mut hits = PacketHits::new(t_max);
+        traverse_packet_lanes(
             self.nodes,
             self.order,
             origin,
             &inv,
-            hits,
+            &mut hits,
             |prim, mask, hits| {
                 let Some(p) = self.triangle_corners(prim) else {
                     return;
@@ -323,7 +324,7 @@ impl<'a, R: Real> Mesh<'a, R> {
                 }
             },
         );
-        Some(found.found)
+        Some(hits.found)
     }
 
     /// The candidate of a hit a packet found on `ray` at `t` on triangle `prim`: the single

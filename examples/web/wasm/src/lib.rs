@@ -15,8 +15,8 @@
 
 use core::sync::atomic::{AtomicU32, AtomicU8, Ordering::Relaxed};
 
-use strahl::accel::BvhNode;
 use strahl::accel::Bvh4Node;
+use strahl::accel::BvhNode;
 use strahl::pack::{self, Overrides, Pack};
 use strahl::{accel_storage_needed, render_tile_general, Error, FrameMut, Real, Tile};
 
