@@ -117,7 +117,10 @@ impl<R: Real> Object<R> {
                 }
             },
         };
-        shape.nearest4(rays, t_max).map(|c| c.map(|c| (c.t, c)))
+        // Written out rather than through `array::map`, which copied (callgrind).
+        let [a, b, c, d] = shape.nearest4(rays, t_max);
+        let with_t = |c: Option<Candidate<R>>| c.map(|c| (c.t, c));
+        [with_t(a), with_t(b), with_t(c), with_t(d)]
     }
 
     /// [`Object::nearest`] of a mesh instance for the packet's rays set in `mask`, offered

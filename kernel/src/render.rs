@@ -4,7 +4,7 @@
 use crate::error::Error;
 use crate::frame::{FrameMut, Tile};
 use crate::geom::ray::{detail, Ray};
-use crate::geom::Color;
+use crate::geom::{Color, Vec3};
 use crate::num::Real;
 use crate::scene::{Scene, NO_OBJECT, PACKET};
 use crate::trace::Tracer;
@@ -145,11 +145,17 @@ fn render_block<R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAI
     for sy in 0..n {
         for sx in 0..n {
             // Sample centres of an n × n grid: (x + (sx + 1/2) / n) = (2 n x + 2 sx + 1) / 2n.
+            // The block's four columns and rows are worked out once for its sixteen rays
+            // (`Camera::ray` forms the same sum).
+            let column: [Vec3<R>; BLOCK as usize] = core::array::from_fn(|x| {
+                cam.column(2 * n * (bx + x as u32) as i32 + 2 * sx + 1, 2 * n)
+            });
+            let row: [Vec3<R>; BLOCK as usize] = core::array::from_fn(|y| {
+                cam.row(2 * n * (by + y as u32) as i32 + 2 * sy + 1, 2 * n)
+            });
             let ray = |k: usize| {
                 let (x, y) = lane_pixel(k);
-                let xn = 2 * n * (bx + x) as i32 + 2 * sx + 1;
-                let yn = 2 * n * (by + y) as i32 + 2 * sy + 1;
-                cam.ray(xn, yn, 2 * n)
+                cam.ray_through(column[x as usize & 3], row[y as usize & 3])
             };
             // The packet's rays and what they found; builds without packets compile it out
             // (`packets_for` first) and trace each ray alone.

@@ -9,7 +9,7 @@ use crate::accel::walk::{limit_for, traverse};
 use crate::camera::Camera;
 use crate::error::Error;
 use crate::geom::ray::{detail, Hit, Ray, Rays4};
-use crate::geom::{inverse_direction, Aabb, Color};
+use crate::geom::{inverse_direction, Aabb, Color, Vec3};
 use crate::light::{Light, LightKind};
 use crate::map::{self, Map};
 use crate::material::Material;
@@ -96,8 +96,14 @@ pub struct Scene<'a, R> {
     pub(crate) lights: &'a [Light<R>],
     pub(crate) settings: Settings<R>,
     pub(crate) features: Features,
+    /// Bit `i` set where material `i` reads surface coordinates (UV maps, bump maps); the
+    /// first [`COORD_MATERIALS`] materials, the others count as reading them.
+    coord_materials: [u32; COORD_MATERIALS / 32],
     accel: Option<Accel<'a, R>>,
 }
+
+/// How many materials [`Scene`] records as reading surface coordinates or not.
+const COORD_MATERIALS: usize = 256;
 
 impl<'a, R: Real> Scene<'a, R> {
     /// Validates everything and computes the feature set. An empty scene (no objects) is valid
@@ -197,8 +203,17 @@ impl<'a, R: Real> Scene<'a, R> {
             crate::material::Slot::Map(i) => map::reads_coords(&uv_maps, *i),
             crate::material::Slot::Color(_) => false,
         };
+        let mut coord_materials = [0u32; COORD_MATERIALS / 32];
         let mut mark = |index: u16| {
             if let Some(m) = materials.get(index as usize) {
+                let coords = reads_uv(&m.ambient)
+                    || reads_uv(&m.diffuse)
+                    || reads_uv(&m.specular)
+                    || reads_uv(&m.emissive)
+                    || m.bump.is_some();
+                if let Some(word) = coord_materials.get_mut(index as usize / 32) {
+                    *word |= u32::from(coords) << (index % 32);
+                }
                 f.reflection |= m.reflection != Color::ZERO;
                 f.refraction |= m.is_transparent();
                 f.maps |= m.ambient.is_map()
@@ -206,11 +221,7 @@ impl<'a, R: Real> Scene<'a, R> {
                     || m.specular.is_map()
                     || m.emissive.is_map()
                     || m.bump.is_some();
-                f.surface_coords |= reads_uv(&m.ambient)
-                    || reads_uv(&m.diffuse)
-                    || reads_uv(&m.specular)
-                    || reads_uv(&m.emissive)
-                    || m.bump.is_some();
+                f.surface_coords |= coords;
                 f.specular |= m.model != crate::material::Model::Lambert && !m.specular.is_black();
             }
         };
@@ -233,6 +244,7 @@ impl<'a, R: Real> Scene<'a, R> {
             lights,
             settings,
             features: f,
+            coord_materials,
             accel: None,
         })
     }
@@ -338,7 +350,26 @@ impl<'a, R: Real> Scene<'a, R> {
     ) -> Option<(Hit<R>, usize)> {
         let (t, c, i) = found?;
         let o = self.objects.get(i as usize)?;
+        // A specialised tracer that reads surface coordinates needs them only on objects
+        // whose material does: elsewhere (a mirror ball beside a textured floor) the hit
+        // skips them, and their inverse trigonometry on curved shapes. Meshes may carry
+        // materials of their own per triangle and keep them.
+        if DETAIL == detail::FULL
+            && !matches!(o.shape, Shape::Mesh(_))
+            && !self.reads_coords(o.material)
+        {
+            let hit = o.surface::<{ detail::SPAWN }>(self.meshes, ray, t, &c)?;
+            return Some((hit, i as usize));
+        }
         Some((o.surface::<DETAIL>(self.meshes, ray, t, &c)?, i as usize))
+    }
+
+    /// Whether material `index` reads surface coordinates (those past the record do).
+    #[inline(always)]
+    fn reads_coords(&self, index: u16) -> bool {
+        self.coord_materials
+            .get(index as usize / 32)
+            .is_none_or(|w| w & (1 << (index % 32)) != 0)
     }
 
     /// Objects `indices` (all of them for `None`) tested one by one against `ray` but for
@@ -467,7 +498,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let (objects, meshes) = (self.objects, self.meshes);
         let groups: [Rays4<R>; PACKET / 4] =
             core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
-        let t_max = rays.map(|r| r.t_max);
+        let t_max: [R; PACKET] = core::array::from_fn(|k| rays[k].t_max);
         // A blocked ray's interval end goes below zero, so that no box lets it in again;
         // `found` keeps which object blocked it.
         let mut hits = PacketHits::<R, u32, PACKET>::new(t_max);
@@ -508,8 +539,9 @@ impl<'a, R: Real> Scene<'a, R> {
         if accel.nodes.is_empty() || active & open == 0 {
             return Self::blocked_of(&hits, active);
         }
-        let origins = rays.map(|r| r.origin);
-        let inv = rays.map(|r| inverse_direction(r.direction));
+        let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
+        let inv: [Vec3<R>; PACKET] =
+            core::array::from_fn(|k| inverse_direction(rays[k].direction));
         traverse_packet(
             accel.nodes,
             accel.bounded,
@@ -544,7 +576,7 @@ impl<'a, R: Real> Scene<'a, R> {
         let (objects, meshes) = (self.objects, self.meshes);
         let groups: [Rays4<R>; PACKET / 4] =
             core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
-        let mut hits = PacketHits::new(rays.map(|r| r.t_max));
+        let mut hits = PacketHits::new(core::array::from_fn(|k| rays[k].t_max));
         let test = |i: u32, mask: u32, hits: &mut PacketHits<R, Nearest<R>, PACKET>| {
             let Some(o) = objects.get(i as usize) else {
                 return;
@@ -586,8 +618,9 @@ impl<'a, R: Real> Scene<'a, R> {
         if accel.nodes.is_empty() {
             return hits.found;
         }
-        let origins = rays.map(|r| r.origin);
-        let inv = rays.map(|r| inverse_direction(r.direction));
+        let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
+        let inv: [Vec3<R>; PACKET] =
+            core::array::from_fn(|k| inverse_direction(rays[k].direction));
         traverse_packet(
             accel.nodes,
             accel.bounded,

@@ -138,12 +138,23 @@ impl<R: Real> Rays4<R> {
     /// The four rays in lanes (their interval ends are left out).
     #[inline]
     pub fn from_rays(rays: &[Ray<R>; 4]) -> Self {
-        let lanes = |f: fn(&Ray<R>) -> Vec3<R>, a: usize| {
-            R::Lanes::from_array(core::array::from_fn(|l| f(&rays[l]).axis(a)))
+        // Written out: through `array::map` the lanes were gathered by way of a copy
+        // (callgrind).
+        let [a, b, c, d] = rays;
+        let o = |f: fn(&Vec3<R>) -> R| {
+            R::Lanes::from_array([f(&a.origin), f(&b.origin), f(&c.origin), f(&d.origin)])
+        };
+        let v = |f: fn(&Vec3<R>) -> R| {
+            R::Lanes::from_array([
+                f(&a.direction),
+                f(&b.direction),
+                f(&c.direction),
+                f(&d.direction),
+            ])
         };
         Rays4 {
-            origin: [0, 1, 2].map(|a| lanes(|r| r.origin, a)),
-            direction: [0, 1, 2].map(|a| lanes(|r| r.direction, a)),
+            origin: [o(|p| p.x), o(|p| p.y), o(|p| p.z)],
+            direction: [v(|p| p.x), v(|p| p.y), v(|p| p.z)],
         }
     }
     /// Ray `l` (0 to 3), ending at `t_max`.
