@@ -1,7 +1,9 @@
 //! From a loaded scene (owned, `f64`) to the kernel's borrowed scene in any number type.
 
+use rayon::prelude::*;
 use strahl::accel::Bvh4Node;
 use strahl::accel::BvhNode;
+use strahl::geom::Aabb;
 use strahl::light::Light;
 use strahl::map::Map;
 use strahl::pack::Pack;
@@ -46,27 +48,31 @@ impl<R: Real> KernelData<R> {
     pub fn from_pack(bytes: Vec<u8>, o: &Overrides) -> Result<Self, Error> {
         let p = Pack::parse(&bytes)?;
         let settings = p.settings(o)?;
-        let mut meshes = Vec::with_capacity(p.counts().meshes);
-        for m in p.meshes() {
-            let m = m?;
-            let positions: Vec<Vec3<R>> = m.positions().collect();
-            let triangles: Vec<Triangle> = m.triangles().collect();
-            let (binary_len, wide_len) = mesh::storage_needed(triangles.len());
-            let mut binary = vec![BvhNode::default(); binary_len];
-            let mut nodes = vec![Bvh4Node::default(); wide_len];
-            let mut order = vec![0u32; triangles.len()];
-            let used =
-                mesh::build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
-            nodes.truncate(used);
-            meshes.push(MeshArrays {
-                positions,
-                normals: m.normals().collect(),
-                uvs: m.uvs().collect(),
-                triangles,
-                nodes,
-                order,
-            });
-        }
+        // Each mesh's BVH on a thread of its own (rayon's pool: the render's, when called
+        // from it).
+        let views = p.meshes().collect::<Result<Vec<_>, _>>()?;
+        let meshes = views
+            .par_iter()
+            .map(|m| {
+                let positions: Vec<Vec3<R>> = m.positions().collect();
+                let triangles: Vec<Triangle> = m.triangles().collect();
+                let (binary_len, wide_len) = mesh::storage_needed(triangles.len());
+                let mut binary = vec![BvhNode::default(); binary_len];
+                let mut nodes = vec![Bvh4Node::default(); wide_len];
+                let mut order = vec![0u32; triangles.len()];
+                let used =
+                    mesh::build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
+                nodes.truncate(used);
+                Ok(MeshArrays {
+                    positions,
+                    normals: m.normals().collect(),
+                    uvs: m.uvs().collect(),
+                    triangles,
+                    nodes,
+                    order,
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
         let objects = p.objects().collect::<Result<_, _>>()?;
         let materials = p.materials().collect::<Result<_, _>>()?;
         let lights = p.lights().collect::<Result<_, _>>()?;
@@ -107,6 +113,12 @@ impl<R: Real> KernelData<R> {
         let mut binary = vec![BvhNode::default(); binary_len];
         let mut wide = vec![Bvh4Node::default(); wide_len];
         let mut order = vec![0u32; order_len];
+        // The objects' boxes across the threads; the BVH build reads each many times.
+        let bounds: Vec<Aabb<R>> = self
+            .objects
+            .par_iter()
+            .map(|o| o.bounds(&meshes).unwrap_or(Aabb::EMPTY))
+            .collect();
         let scene = Scene::new(
             &self.objects,
             &meshes,
@@ -115,7 +127,7 @@ impl<R: Real> KernelData<R> {
             &self.lights,
             self.settings,
         )?
-        .with_accel(&mut binary, &mut wide, &mut order)?;
+        .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &bounds)?;
         Ok(f(&scene))
     }
 }

@@ -87,14 +87,15 @@ fn render_as<R: Real>(
     opts: &RenderOptions,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
-    let t0 = Instant::now();
-    let data = KernelData::<R>::new(scene, &opts.overrides)?;
-    let (width, height) = data.size();
-    let prepare_time = t0.elapsed();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
         .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", opts.threads)))?;
+    // Preparation runs on the render's threads too (mesh BVHs, object boxes).
+    let t0 = Instant::now();
+    let data = pool.install(|| KernelData::<R>::new(scene, &opts.overrides))?;
+    let (width, height) = data.size();
+    let prepare_time = t0.elapsed();
     // Each band of BAND rows is one tile that the kernel writes straight into the image:
     // no buffer per tile, no copy. The image's pages are touched before the clock starts,
     // as an image buffer is set up before tracing, so that no thread waits on the kernel
@@ -110,10 +111,15 @@ fn render_as<R: Real>(
     let total = height.div_ceil(BAND) as u64;
     let done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
-    let t1 = Instant::now();
-    let result = data.with_scene(|s| {
-        pool.install(|| {
-            rgba.par_chunks_mut((row * BAND as usize).max(1))
+    // The scene and its BVH are built inside `with_scene` (they borrow its storage): that
+    // counts as preparation, the clock for rendering starts in the closure.
+    let built = Instant::now();
+    let (result, render_time, build_time) = pool.install(|| {
+        data.with_scene(|s| {
+            let t1 = Instant::now();
+            let build_time = t1 - built;
+            let result = rgba
+                .par_chunks_mut((row * BAND as usize).max(1))
                 .enumerate()
                 .map(|(i, band)| {
                     let y = i as u32 * BAND;
@@ -130,10 +136,12 @@ fn render_as<R: Real>(
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total, rays);
                     Ok::<_, strahl::Error>(counts)
                 })
-                .collect::<Result<Vec<_>, _>>()
+                .collect::<Result<Vec<_>, _>>();
+            (result, t1.elapsed(), build_time)
         })
-    })??;
-    let render_time = t1.elapsed();
+    })?;
+    let result = result?;
+    let prepare_time = prepare_time + build_time;
     let mut rays = RayCounts::default();
     for counts in &result {
         rays.add(counts);

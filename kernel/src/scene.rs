@@ -253,7 +253,43 @@ impl<'a, R: Real> Scene<'a, R> {
     /// [`accel_storage_needed`]: `binary` is scratch, `wide_nodes` and `order` are kept. The
     /// unbounded objects (planes) stay outside it and every ray tests them.
     pub fn with_accel(
+        self,
+        binary: &mut [BvhNode<R>],
+        wide_nodes: &'a mut [Bvh4Node<R>],
+        order: &'a mut [u32],
+    ) -> Result<Self, Error> {
+        let (objects, meshes) = (self.objects, self.meshes);
+        let bounds = |i: u32| {
+            objects
+                .get(i as usize)
+                .and_then(|o| o.bounds(meshes))
+                .filter(|b| b.is_valid())
+        };
+        self.build_accel(bounds, binary, wide_nodes, order)
+    }
+
+    /// [`Scene::with_accel`] with each object's box worked out by the caller: `bounds[i]` is
+    /// what [`Object::bounds`] gives object `i` (`Aabb::EMPTY` for `None`), as a host
+    /// computes them across its threads. The build reads each box many times; a wrong box
+    /// makes rays miss the object, never more.
+    pub fn with_accel_and_bounds(
+        self,
+        binary: &mut [BvhNode<R>],
+        wide_nodes: &'a mut [Bvh4Node<R>],
+        order: &'a mut [u32],
+        bounds: &[Aabb<R>],
+    ) -> Result<Self, Error> {
+        if bounds.len() != self.objects.len() {
+            return Err(Error::StorageTooSmall);
+        }
+        let bounds = |i: u32| bounds.get(i as usize).copied().filter(|b| b.is_valid());
+        self.build_accel(bounds, binary, wide_nodes, order)
+    }
+
+    /// The BVH over the objects whose box `bounds` gives (`None`: unbounded).
+    fn build_accel(
         mut self,
+        bounds: impl Fn(u32) -> Option<Aabb<R>>,
         binary: &mut [BvhNode<R>],
         wide_nodes: &'a mut [Bvh4Node<R>],
         order: &'a mut [u32],
@@ -264,34 +300,21 @@ impl<'a, R: Real> Scene<'a, R> {
         }
         let order = order.get_mut(..n).ok_or(Error::StorageTooSmall)?;
         // Bounded objects first, then the unbounded ones, each in index order.
-        let (meshes, objects) = (self.meshes, self.objects);
-        let bounded_count = objects
-            .iter()
-            .filter(|o| o.bounds(meshes).is_some())
-            .count();
+        let bounded_count = (0..n as u32).filter(|&i| bounds(i).is_some()).count();
         let (mut k, mut u) = (0usize, bounded_count);
-        for (i, o) in objects.iter().enumerate() {
-            let slot = if o.bounds(meshes).is_some() {
-                &mut k
-            } else {
-                &mut u
-            };
+        for i in 0..n as u32 {
+            let slot = if bounds(i).is_some() { &mut k } else { &mut u };
             if let Some(s) = order.get_mut(*slot) {
-                *s = i as u32;
+                *s = i;
             }
             *slot += 1;
         }
         let (bounded, unbounded) = order.split_at_mut(bounded_count);
-        let bounds = |i: u32| {
-            objects
-                .get(i as usize)
-                .and_then(|o| o.bounds(meshes))
-                .unwrap_or(Aabb::EMPTY)
-        };
+        let boxes = |i: u32| bounds(i).unwrap_or(Aabb::EMPTY);
         let used = if bounded.is_empty() {
             0
         } else {
-            let used = build::build_with_leaf_size(bounds, bounded, binary, 1)?;
+            let used = build::build_with_leaf_size(boxes, bounded, binary, 1)?;
             node::collapse(
                 binary.get(..used).ok_or(Error::StorageTooSmall)?,
                 wide_nodes,
@@ -540,8 +563,7 @@ impl<'a, R: Real> Scene<'a, R> {
             return Self::blocked_of(&hits, active);
         }
         let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
-        let inv: [Vec3<R>; PACKET] =
-            core::array::from_fn(|k| inverse_direction(rays[k].direction));
+        let inv: [Vec3<R>; PACKET] = core::array::from_fn(|k| inverse_direction(rays[k].direction));
         traverse_packet(
             accel.nodes,
             accel.bounded,
@@ -619,8 +641,7 @@ impl<'a, R: Real> Scene<'a, R> {
             return hits.found;
         }
         let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
-        let inv: [Vec3<R>; PACKET] =
-            core::array::from_fn(|k| inverse_direction(rays[k].direction));
+        let inv: [Vec3<R>; PACKET] = core::array::from_fn(|k| inverse_direction(rays[k].direction));
         traverse_packet(
             accel.nodes,
             accel.bounded,
@@ -788,6 +809,19 @@ mod tests {
                         .expect("accel");
                     assert!(fast.features().accelerated);
                     f(&linear, &fast, &mut rng);
+                    // The same BVH from boxes the caller worked out.
+                    let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
+                        objects.get(i).and_then(|o| o.bounds(&meshes)).unwrap_or(Aabb::EMPTY)
+                    });
+                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let short = linear.with_accel_and_bounds(&mut binary, &mut wide, &mut order, &boxes[..count - 1]);
+                    assert!(matches!(short, Err(Error::StorageTooSmall)));
+                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let given = linear
+                        .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &boxes[..count])
+                        .expect("accel");
+                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    f(&linear, &given, &mut rng);
                 }
 
                 /// A ray from `o` aimed near object `k`'s centre (every other one), or anywhere.
@@ -852,12 +886,14 @@ mod tests {
 
                 /// Packets of sixteen rays, from one origin (as the camera's) or from
                 /// sixteen, find what each ray finds alone, bit for bit and object for object
-                /// (the six twin spheres, met at exactly one distance, by the lowest index).
+                /// (the six twin spheres, met at exactly one distance, by the lowest index),
+                /// and as shadow rays (some leaving an object, some not taking part, a cached
+                /// blocker first or none) are blocked where each is alone.
                 #[test]
                 fn packets_find_what_single_rays_find() {
                     for count in [42, 9, 1] {
                         with_scenes(count, 0x9ac4_e7e5, |linear, fast, rng| {
-                            let (mut hits, mut twins) = (0, 0);
+                            let (mut hits, mut twins, mut blocked) = (0, 0, 0);
                             let n = if cfg!(miri) { 4 } else { 200 };
                             for k in 0..n {
                                 let eye = Vec3::<R>::from_f64(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), 7.0);
@@ -882,17 +918,34 @@ mod tests {
                                         Ray::new(o, d)
                                     }
                                 });
+                                // Shadow rays: some leave an object, some take part.
+                                let from: [u32; PACKET] =
+                                    core::array::from_fn(|i| if i % 3 == 0 { (k + i) as u32 % count as u32 } else { NO_OBJECT });
+                                let active = if k % 2 == 0 { u32::MAX >> 16 } else { 0x5a3c };
+                                let cached = if k % 3 == 0 { (k % count) as u32 } else { NO_OBJECT };
                                 for scene in [linear, fast] {
                                     let packet = scene.nearest_packet(&rays);
+                                    let (mask, blocker) = scene.blocked_packet(&rays, &from, active, cached);
+                                    let mut want = 0u32;
                                     for (i, ray) in rays.iter().enumerate() {
                                         let single = scene.nearest(ray, NO_OBJECT);
                                         assert!(same(&packet[i], &single), "{count} objects, packet {k} ray {i}: {:?} against {single:?}", packet[i]);
                                         hits += usize::from(single.is_some());
                                         twins += usize::from(single.is_some_and(|s| s.2 == 36));
+                                        let alone = scene.blocker(ray, from[i]);
+                                        want |= u32::from(active & (1 << i) != 0 && alone.is_some()) << i;
                                     }
+                                    assert_eq!(mask, want, "{count} objects, packet {k}: blocked rays");
+                                    // The blocker named blocks some ray of the packet.
+                                    assert_eq!(blocker.is_some(), mask != 0);
+                                    if let Some(b) = blocker {
+                                        assert!((0..PACKET).any(|i| mask & (1 << i) != 0 && from[i] != b && scene.blocks(b, &rays[i])));
+                                    }
+                                    blocked += mask.count_ones() as usize;
                                 }
                             }
                             assert!(hits > n * 4, "{count} objects: {hits} hits");
+                            assert!(blocked > n * 2, "{count} objects: {blocked} blocked");
                             assert!(count < 42 || twins > 0, "no ray met the twins");
                         });
                     }
