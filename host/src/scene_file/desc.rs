@@ -1,0 +1,296 @@
+//! The scene file as its TOML says it: the description serde reads, before any name is
+//! looked up.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A colour (`[r, g, b]`, linear) or the name of a map.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum SlotDesc {
+    /// A constant colour.
+    Color([f64; 3]),
+    /// A grey level.
+    Grey(f64),
+    /// A map by name.
+    Map(String),
+}
+
+/// `[image]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageDesc {
+    /// Width in pixels.
+    #[serde(default = "default_width")]
+    pub width: u32,
+    /// Height in pixels.
+    #[serde(default = "default_height")]
+    pub height: u32,
+    /// Samples per pixel: a square number (1, 4, 9, 16, ...).
+    #[serde(default = "one")]
+    pub spp: u32,
+    /// Maximum recursion depth (1 = primary rays only).
+    #[serde(default = "default_depth")]
+    pub max_depth: u32,
+    /// Colour of rays that escape.
+    #[serde(default)]
+    pub background: [f64; 3],
+    /// Alpha of escaping rays (0 makes the background transparent).
+    #[serde(default = "one_f")]
+    pub background_alpha: f64,
+}
+
+fn default_width() -> u32 {
+    640
+}
+fn default_height() -> u32 {
+    480
+}
+fn one() -> u32 {
+    1
+}
+fn one_f() -> f64 {
+    1.0
+}
+fn default_depth() -> u32 {
+    5
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for ImageDesc {
+    fn default() -> Self {
+        ImageDesc {
+            width: default_width(),
+            height: default_height(),
+            spp: 1,
+            max_depth: default_depth(),
+            background: [0.0; 3],
+            background_alpha: 1.0,
+        }
+    }
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye position.
+    pub position: [f64; 3],
+    /// Point looked at.
+    pub look_at: [f64; 3],
+    /// Up direction.
+    #[serde(default = "up")]
+    pub up: [f64; 3],
+    /// Vertical field of view in degrees.
+    pub fov: Option<Spanned<f64>>,
+    /// Horizontal field of view in degrees (POV-Ray's `angle`); converted with the aspect.
+    pub hfov: Option<Spanned<f64>>,
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// `[ambient]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmbientDesc {
+    /// Colour.
+    #[serde(default = "white")]
+    pub color: [f64; 3],
+    /// Multiplier.
+    #[serde(default = "one_f")]
+    pub intensity: f64,
+}
+
+fn white() -> [f64; 3] {
+    [1.0; 3]
+}
+
+/// One `[[lights]]` entry.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    /// `point`, `spot` or `directional`.
+    #[serde(rename = "type")]
+    pub kind: Spanned<String>,
+    /// Position (point, spot).
+    pub position: Option<[f64; 3]>,
+    /// Direction the light travels (spot, directional).
+    pub direction: Option<[f64; 3]>,
+    /// A point the spot aims at, instead of `direction`.
+    pub look_at: Option<[f64; 3]>,
+    /// Colour.
+    #[serde(default = "white")]
+    pub color: [f64; 3],
+    /// Multiplier.
+    #[serde(default = "one_f")]
+    pub intensity: f64,
+    /// Whether intensity falls off with the square of the distance.
+    #[serde(default)]
+    pub inverse_square: bool,
+    /// Whether it casts shadows.
+    #[serde(default = "yes")]
+    pub shadows: bool,
+    /// Spot: half-angle of full light, degrees.
+    pub inner_angle: Option<f64>,
+    /// Spot: half-angle where the light ends, degrees.
+    pub outer_angle: Option<f64>,
+}
+
+/// One entry of `[maps]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapDesc {
+    /// `solid`, `checker`, `bitmap` or `mix`.
+    #[serde(rename = "type")]
+    pub kind: Spanned<String>,
+    /// Solid: the colour.
+    pub color: Option<[f64; 3]>,
+    /// Checker: even cells.
+    pub even: Option<Spanned<SlotDesc>>,
+    /// Checker: odd cells.
+    pub odd: Option<Spanned<SlotDesc>>,
+    /// Checker: cells per unit; bitmap: repetitions `[u, v]` (a number for both).
+    pub scale: Option<ScaleDesc>,
+    /// Checker: `solid` (3D, default) or `uv`.
+    pub space: Option<Spanned<String>>,
+    /// Bitmap: image file, relative to the scene file.
+    pub file: Option<Spanned<String>>,
+    /// Bitmap: `nearest` or `bilinear` (default).
+    pub filter: Option<Spanned<String>>,
+    /// Bitmap: `repeat` (default) or `clamp`.
+    pub wrap: Option<Spanned<String>>,
+    /// Mix: first map.
+    pub a: Option<Spanned<SlotDesc>>,
+    /// Mix: second map.
+    pub b: Option<Spanned<SlotDesc>>,
+    /// Mix: the blend (luminance of a map, or a number).
+    pub amount: Option<Spanned<SlotDesc>>,
+}
+
+/// One number, or one per axis.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    /// The same on every axis.
+    Uniform(f64),
+    /// Two components (UV).
+    Uv([f64; 2]),
+    /// Three components.
+    Xyz([f64; 3]),
+}
+
+/// One entry of `[materials]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    /// `lambert`, `phong` (default) or `blinn`.
+    pub model: Option<Spanned<String>>,
+    /// k_a (defaults to the diffuse colour).
+    pub ambient: Option<Spanned<SlotDesc>>,
+    /// k_d.
+    pub diffuse: Option<Spanned<SlotDesc>>,
+    /// k_s.
+    pub specular: Option<Spanned<SlotDesc>>,
+    /// Emitted colour.
+    pub emissive: Option<Spanned<SlotDesc>>,
+    /// Highlight exponent.
+    pub shininess: Option<f64>,
+    /// k_r (a number or a colour).
+    pub reflection: Option<SlotDesc>,
+    /// k_t (a number or a colour).
+    pub transmission: Option<SlotDesc>,
+    /// Index of refraction.
+    pub ior: Option<Spanned<f64>>,
+    /// Schlick Fresnel weighting of reflection and transmission.
+    #[serde(default)]
+    pub fresnel: bool,
+    /// A map whose luminance bumps the normal.
+    pub bump: Option<Spanned<String>>,
+    /// Bump strength.
+    pub bump_strength: Option<f64>,
+}
+
+/// One entry of `[meshes]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    /// OBJ file, relative to the scene file.
+    pub file: Spanned<String>,
+}
+
+/// One object, or a group of objects (`type = "group"` with `children`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// `plane`, `sphere`, `cylinder`, `ellipsoid`, `box`, `disk`, `mesh` or `group`.
+    #[serde(rename = "type")]
+    pub kind: Spanned<String>,
+    /// Material name.
+    pub material: Option<Spanned<String>>,
+    /// Sphere, disk: centre.
+    pub centre: Option<[f64; 3]>,
+    /// Sphere, cylinder, disk: radius.
+    pub radius: Option<Spanned<f64>>,
+    /// Plane, disk: normal.
+    pub normal: Option<[f64; 3]>,
+    /// Plane: distance along the normal from the origin.
+    pub distance: Option<f64>,
+    /// Cylinder: bottom and top centres (instead of a height along +y).
+    pub from: Option<[f64; 3]>,
+    /// Cylinder: top centre.
+    pub to: Option<[f64; 3]>,
+    /// Cylinder: height along +y (with `from` or the origin as the base).
+    pub height: Option<Spanned<f64>>,
+    /// Cylinder: whether the ends are closed.
+    pub capped: Option<bool>,
+    /// Ellipsoid: semi-axes.
+    pub radii: Option<Spanned<[f64; 3]>>,
+    /// Box: lowest corner.
+    pub min: Option<[f64; 3]>,
+    /// Box: highest corner.
+    pub max: Option<[f64; 3]>,
+    /// Mesh: name in `[meshes]`.
+    pub mesh: Option<Spanned<String>>,
+    /// Transform, applied as scale, then rotate (x, y, z in degrees), then translate.
+    pub scale: Option<ScaleDesc>,
+    /// Rotation in degrees about x, then y, then z.
+    pub rotate: Option<[f64; 3]>,
+    /// Translation.
+    pub translate: Option<[f64; 3]>,
+    /// Group: the children, placed by this object's transform.
+    pub children: Option<Vec<Spanned<ObjectDesc>>>,
+}
+
+/// The whole file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// Image settings.
+    #[serde(default)]
+    pub image: ImageDesc,
+    /// The camera.
+    pub camera: CameraDesc,
+    /// The ambient light.
+    pub ambient: Option<AmbientDesc>,
+    /// Lights.
+    #[serde(default)]
+    pub lights: Vec<Spanned<LightDesc>>,
+    /// Named maps.
+    #[serde(default)]
+    pub maps: BTreeMap<String, Spanned<MapDesc>>,
+    /// Named materials.
+    #[serde(default)]
+    pub materials: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// Named meshes.
+    #[serde(default)]
+    pub meshes: BTreeMap<String, Spanned<MeshDesc>>,
+    /// Objects and groups.
+    #[serde(default)]
+    pub objects: Vec<Spanned<ObjectDesc>>,
+}

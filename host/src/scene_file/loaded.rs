@@ -1,0 +1,245 @@
+//! A scene loaded and resolved: what the kernel's scene is built from, owned and in `f64`.
+
+use std::path::PathBuf;
+
+use strahl::Affine;
+
+use super::desc::ImageDesc;
+
+use crate::mesh::MeshData;
+use crate::texture::Texture;
+
+/// A light in world space, resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightSpec {
+    /// A point light.
+    Point {
+        /// Position.
+        position: [f64; 3],
+    },
+    /// A spot light.
+    Spot {
+        /// Position.
+        position: [f64; 3],
+        /// Unit axis.
+        direction: [f64; 3],
+        /// Full-light half-angle, degrees.
+        inner: f64,
+        /// Dark half-angle, degrees.
+        outer: f64,
+    },
+    /// A directional light.
+    Directional {
+        /// Unit direction of travel.
+        direction: [f64; 3],
+    },
+}
+
+/// A resolved light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Kind and placement.
+    pub spec: LightSpec,
+    /// Colour times intensity.
+    pub intensity: [f64; 3],
+    /// Inverse-square falloff.
+    pub inverse_square: bool,
+    /// Casts shadows.
+    pub shadows: bool,
+}
+
+/// A slot resolved: a colour or a map index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Slot {
+    /// Constant colour.
+    Color([f64; 3]),
+    /// Map index.
+    Map(u16),
+}
+
+/// A resolved map.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Map {
+    /// Constant colour.
+    Solid([f64; 3]),
+    /// Checker of two maps.
+    Checker {
+        /// Even cells' map.
+        even: u16,
+        /// Odd cells' map.
+        odd: u16,
+        /// Cells per unit.
+        scale: f64,
+        /// Whether the checker is in UV space.
+        uv: bool,
+    },
+    /// A bitmap.
+    Bitmap {
+        /// Index into the scene's textures.
+        texture: usize,
+        /// UV repetitions.
+        scale: [f64; 2],
+        /// Bilinear filtering.
+        bilinear: bool,
+        /// Clamp instead of repeat.
+        clamp: bool,
+    },
+    /// Mix of two maps by a third.
+    Mix {
+        /// First map.
+        a: u16,
+        /// Second map.
+        b: u16,
+        /// Blend map.
+        amount: u16,
+    },
+}
+
+/// A resolved material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name (for messages and `info`).
+    pub name: String,
+    /// Illumination model.
+    pub model: strahl::Model,
+    /// k_a.
+    pub ambient: Slot,
+    /// k_d.
+    pub diffuse: Slot,
+    /// k_s.
+    pub specular: Slot,
+    /// Emission.
+    pub emissive: Slot,
+    /// Exponent.
+    pub shininess: f64,
+    /// k_r.
+    pub reflection: [f64; 3],
+    /// k_t.
+    pub transmission: [f64; 3],
+    /// Index of refraction.
+    pub ior: f64,
+    /// Fresnel weighting.
+    pub fresnel: bool,
+    /// Bump map and strength.
+    pub bump: Option<(u16, f64)>,
+}
+
+/// A resolved shape (object space).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// Plane n . x = distance.
+    Plane {
+        /// Unit normal.
+        normal: [f64; 3],
+        /// Offset along it.
+        distance: f64,
+    },
+    /// Sphere.
+    Sphere {
+        /// Centre.
+        centre: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+    /// Cylinder along +y from 0 to height.
+    Cylinder {
+        /// Radius.
+        radius: f64,
+        /// Height.
+        height: f64,
+        /// Closed ends.
+        capped: bool,
+    },
+    /// Ellipsoid at the origin.
+    Ellipsoid {
+        /// Semi-axes.
+        radii: [f64; 3],
+    },
+    /// Axis-aligned box.
+    Box {
+        /// Low corner.
+        min: [f64; 3],
+        /// High corner.
+        max: [f64; 3],
+    },
+    /// Disk.
+    Disk {
+        /// Centre.
+        centre: [f64; 3],
+        /// Normal.
+        normal: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+    /// Instance of a mesh.
+    Mesh(usize),
+}
+
+/// A resolved object: shape, material, world transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// The shape.
+    pub shape: Shape,
+    /// Material index, or `None` for a mesh's own (MTL) materials.
+    pub material: Option<u16>,
+    /// `world_from_object`.
+    pub transform: Affine,
+}
+
+/// Eye, target, up and vertical field of view in degrees.
+pub type CameraSpec = ([f64; 3], [f64; 3], [f64; 3], f64);
+
+/// A scene loaded and resolved: everything the kernel needs, in `f64`, owned.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// Where it came from (for messages).
+    pub path: PathBuf,
+    /// Image settings.
+    pub image: ImageDesc,
+    /// Eye, target, up and vertical fov.
+    pub camera: CameraSpec,
+    /// Ambient light colour times intensity.
+    pub ambient: [f64; 3],
+    /// Lights.
+    pub lights: Vec<Light>,
+    /// Maps.
+    pub maps: Vec<Map>,
+    /// Materials (scene materials first, then those from MTL files).
+    pub materials: Vec<Material>,
+    /// Meshes.
+    pub meshes: Vec<MeshData>,
+    /// Textures.
+    pub textures: Vec<Texture>,
+    /// Objects, flattened from the scene graph.
+    pub objects: Vec<Object>,
+}
+
+impl LoadedScene {
+    /// The same scene scaled by `scale` about the origin and then moved by `translate`:
+    /// objects, lights and camera alike (inverse-square lights are brightened by scale² so the
+    /// image stays the same). The stress suite renders scenes far from the origin and at
+    /// extreme sizes with it.
+    pub fn transformed(&self, scale: f64, translate: [f64; 3]) -> LoadedScene {
+        let t = Affine::translate(translate[0], translate[1], translate[2])
+            .then_after(&Affine::scale(scale, scale, scale));
+        let p = |v: [f64; 3]| t.point(v);
+        let mut s = self.clone();
+        for o in &mut s.objects {
+            o.transform = t.then_after(&o.transform);
+        }
+        for l in &mut s.lights {
+            match &mut l.spec {
+                LightSpec::Point { position } | LightSpec::Spot { position, .. } => {
+                    *position = p(*position)
+                }
+                LightSpec::Directional { .. } => {}
+            }
+            if l.inverse_square {
+                l.intensity = l.intensity.map(|c| c * scale * scale);
+            }
+        }
+        let (eye, look, up, fov) = s.camera;
+        s.camera = (p(eye), p(look), up, fov);
+        s
+    }
+}

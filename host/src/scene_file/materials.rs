@@ -1,0 +1,307 @@
+//! Resolving maps (sorted so that each uses only maps before it) and materials.
+
+use std::collections::BTreeMap;
+
+use toml::Spanned;
+
+use super::desc::*;
+use super::loaded::*;
+use super::resolve::{finite3, Resolver};
+use crate::error::Error;
+use crate::texture::{self, Texture};
+
+impl Resolver<'_> {
+    /// Maps in name order; a map may use only maps before it in that order or constants, so
+    /// maps referring to later maps are sorted topologically first.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn maps<'n>(
+        &self,
+        descs: &'n BTreeMap<String, Spanned<MapDesc>>,
+        textures: &mut Vec<Texture>,
+    ) -> Result<(Vec<Map>, BTreeMap<&'n str, u16>), Error> {
+        // Resolve in dependency order; the kernel wants children before parents.
+        let names: Vec<&String> = descs.keys().collect();
+        let mut order: Vec<usize> = Vec::new();
+        let mut state = vec![0u8; names.len()];
+        fn visit(
+            r: &Resolver<'_>,
+            i: usize,
+            names: &[&String],
+            descs: &BTreeMap<String, Spanned<MapDesc>>,
+            state: &mut [u8],
+            order: &mut Vec<usize>,
+        ) -> Result<(), Error> {
+            match state[i] {
+                2 => return Ok(()),
+                1 => {
+                    let d = &descs[names[i]];
+                    return Err(r.invalid(
+                        d.span().start,
+                        &format!("maps.{}", names[i]),
+                        "maps that do not refer to themselves in a cycle",
+                    ));
+                }
+                _ => {}
+            }
+            state[i] = 1;
+            let d = descs[names[i]].get_ref();
+            for child in [&d.even, &d.odd, &d.a, &d.b, &d.amount]
+                .into_iter()
+                .flatten()
+            {
+                if let SlotDesc::Map(name) = child.get_ref() {
+                    match names.iter().position(|n| *n == name) {
+                        Some(j) => visit(r, j, names, descs, state, order)?,
+                        None => return Err(r.unknown(child.span().start, "map", name)),
+                    }
+                }
+            }
+            state[i] = 2;
+            order.push(i);
+            Ok(())
+        }
+        for i in 0..names.len() {
+            visit(self, i, &names, descs, &mut state, &mut order)?;
+        }
+        // Constants used by checkers and mixes become solid maps placed before their users.
+        let mut maps: Vec<Map> = Vec::new();
+        let mut index_of = vec![0u16; names.len()];
+        for &i in &order {
+            let d = descs[names[i]].get_ref();
+            let span = descs[names[i]].span().start;
+            let field = |f: &str| format!("maps.{}.{f}", names[i]);
+            let slot = |s: &Option<Spanned<SlotDesc>>,
+                        f: &str,
+                        maps: &mut Vec<Map>|
+             -> Result<u16, Error> {
+                let Some(s) = s else {
+                    return Err(self.invalid(span, &field(f), "a colour or a map name"));
+                };
+                let c = match s.get_ref() {
+                    SlotDesc::Map(name) => {
+                        let j = names.iter().position(|n| *n == name).unwrap_or(0);
+                        return Ok(index_of[j]);
+                    }
+                    SlotDesc::Color(c) => *c,
+                    SlotDesc::Grey(g) => [*g; 3],
+                };
+                if !finite3(&c) {
+                    return Err(self.invalid(s.span().start, &field(f), "finite numbers"));
+                }
+                maps.push(Map::Solid(c));
+                Ok((maps.len() - 1) as u16)
+            };
+            let map = match d.kind.get_ref().as_str() {
+                "solid" => {
+                    let c = d
+                        .color
+                        .ok_or_else(|| self.invalid(span, &field("color"), "[r, g, b]"))?;
+                    if !finite3(&c) {
+                        return Err(self.invalid(span, &field("color"), "finite numbers"));
+                    }
+                    Map::Solid(c)
+                }
+                "checker" => {
+                    let even = slot(&d.even, "even", &mut maps)?;
+                    let odd = slot(&d.odd, "odd", &mut maps)?;
+                    let scale = match d.scale {
+                        None => 1.0,
+                        Some(ScaleDesc::Uniform(s)) => s,
+                        Some(_) => {
+                            return Err(self.invalid(
+                                span,
+                                &field("scale"),
+                                "one number of cells per unit",
+                            ))
+                        }
+                    };
+                    if !(scale.is_finite() && scale > 0.0) {
+                        return Err(self.invalid(span, &field("scale"), "a number greater than 0"));
+                    }
+                    let uv = match d.space.as_ref().map(|s| s.get_ref().as_str()) {
+                        None | Some("solid") => false,
+                        Some("uv") => true,
+                        Some(_) => {
+                            return Err(self.invalid(span, &field("space"), "`solid` or `uv`"))
+                        }
+                    };
+                    Map::Checker {
+                        even,
+                        odd,
+                        scale,
+                        uv,
+                    }
+                }
+                "bitmap" => {
+                    let file = d
+                        .file
+                        .as_ref()
+                        .ok_or_else(|| self.invalid(span, &field("file"), "an image file"))?;
+                    let tex = texture::load(&self.dir.join(file.get_ref()))
+                        .map_err(|e| e.with_location(self.at(file.span().start)))?;
+                    textures.push(tex);
+                    let scale = match d.scale {
+                        None => [1.0, 1.0],
+                        Some(ScaleDesc::Uniform(s)) => [s, s],
+                        Some(ScaleDesc::Uv(s)) => s,
+                        Some(ScaleDesc::Xyz(_)) => {
+                            return Err(self.invalid(span, &field("scale"), "a number or [u, v]"))
+                        }
+                    };
+                    if !(scale[0].is_finite() && scale[1].is_finite()) {
+                        return Err(self.invalid(span, &field("scale"), "finite numbers"));
+                    }
+                    let bilinear = match d.filter.as_ref().map(|s| s.get_ref().as_str()) {
+                        None | Some("bilinear") => true,
+                        Some("nearest") => false,
+                        Some(_) => {
+                            return Err(self.invalid(
+                                span,
+                                &field("filter"),
+                                "`nearest` or `bilinear`",
+                            ))
+                        }
+                    };
+                    let clamp = match d.wrap.as_ref().map(|s| s.get_ref().as_str()) {
+                        None | Some("repeat") => false,
+                        Some("clamp") => true,
+                        Some(_) => {
+                            return Err(self.invalid(span, &field("wrap"), "`repeat` or `clamp`"))
+                        }
+                    };
+                    Map::Bitmap {
+                        texture: textures.len() - 1,
+                        scale,
+                        bilinear,
+                        clamp,
+                    }
+                }
+                "mix" => Map::Mix {
+                    a: slot(&d.a, "a", &mut maps)?,
+                    b: slot(&d.b, "b", &mut maps)?,
+                    amount: slot(&d.amount, "amount", &mut maps)?,
+                },
+                other => {
+                    return Err(self.invalid(
+                        d.kind.span().start,
+                        &field("type"),
+                        &format!("solid, checker, bitmap or mix (not `{other}`)"),
+                    ))
+                }
+            };
+            maps.push(map);
+            index_of[i] = (maps.len() - 1) as u16;
+        }
+        if maps.len() > strahl::map::MAX_MAPS {
+            return Err(self.invalid(0, "maps", "at most 1024 maps including constants"));
+        }
+        let named = names
+            .iter()
+            .zip(&index_of)
+            .map(|(n, &i)| (n.as_str(), i))
+            .collect();
+        Ok((maps, named))
+    }
+
+    pub(super) fn material(
+        &self,
+        name: &str,
+        m: &Spanned<MaterialDesc>,
+        map_index: &BTreeMap<&str, u16>,
+    ) -> Result<Material, Error> {
+        let span = m.span().start;
+        let d = m.get_ref();
+        let field = |f: &str| format!("materials.{name}.{f}");
+        let slot = |s: &Option<Spanned<SlotDesc>>, f: &str, default: Slot| -> Result<Slot, Error> {
+            let Some(s) = s else {
+                return Ok(default);
+            };
+            let c = match s.get_ref() {
+                SlotDesc::Map(n) => {
+                    return map_index
+                        .get(n.as_str())
+                        .map(|&i| Slot::Map(i))
+                        .ok_or_else(|| self.unknown(s.span().start, "map", n));
+                }
+                SlotDesc::Color(c) => *c,
+                SlotDesc::Grey(g) => [*g; 3],
+            };
+            if !finite3(&c) {
+                return Err(self.invalid(s.span().start, &field(f), "finite numbers"));
+            }
+            Ok(Slot::Color(c))
+        };
+        let coef = |s: &Option<SlotDesc>, f: &str| -> Result<[f64; 3], Error> {
+            let c = match s {
+                None => [0.0; 3],
+                Some(SlotDesc::Grey(g)) => [*g; 3],
+                Some(SlotDesc::Color(c)) => *c,
+                Some(SlotDesc::Map(_)) => {
+                    return Err(self.invalid(span, &field(f), "a number or [r, g, b]"))
+                }
+            };
+            if !finite3(&c) || c.iter().any(|v| *v < 0.0) {
+                return Err(self.invalid(span, &field(f), "finite numbers of at least 0"));
+            }
+            Ok(c)
+        };
+        let model = match d.model.as_ref().map(|s| s.get_ref().as_str()) {
+            None | Some("phong") => strahl::Model::Phong,
+            Some("lambert") => strahl::Model::Lambert,
+            Some("blinn") | Some("blinn-phong") => strahl::Model::BlinnPhong,
+            Some(other) => {
+                return Err(self.invalid(
+                    d.model.as_ref().map_or(span, |s| s.span().start),
+                    &field("model"),
+                    &format!("lambert, phong or blinn (not `{other}`)"),
+                ))
+            }
+        };
+        let diffuse = slot(&d.diffuse, "diffuse", Slot::Color([0.8; 3]))?;
+        let ior = match &d.ior {
+            None => 1.0,
+            Some(v) => {
+                let v = *v.get_ref();
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(self.invalid(
+                        d.ior.as_ref().map_or(span, |s| s.span().start),
+                        &field("ior"),
+                        "a number greater than 0",
+                    ));
+                }
+                v
+            }
+        };
+        let shininess = d.shininess.unwrap_or(32.0);
+        if !(shininess.is_finite() && (0.0..=10_000.0).contains(&shininess)) {
+            return Err(self.invalid(span, &field("shininess"), "a number from 0 to 10000"));
+        }
+        let bump = match &d.bump {
+            None => None,
+            Some(b) => {
+                let i = map_index
+                    .get(b.get_ref().as_str())
+                    .ok_or_else(|| self.unknown(b.span().start, "map", b.get_ref()))?;
+                let s = d.bump_strength.unwrap_or(1.0);
+                if !s.is_finite() {
+                    return Err(self.invalid(span, &field("bump_strength"), "a finite number"));
+                }
+                Some((*i, s))
+            }
+        };
+        Ok(Material {
+            name: name.to_string(),
+            model,
+            ambient: slot(&d.ambient, "ambient", diffuse)?,
+            diffuse,
+            specular: slot(&d.specular, "specular", Slot::Color([0.0; 3]))?,
+            emissive: slot(&d.emissive, "emissive", Slot::Color([0.0; 3]))?,
+            shininess,
+            reflection: coef(&d.reflection, "reflection")?,
+            transmission: coef(&d.transmission, "transmission")?,
+            ior,
+            fresnel: d.fresnel,
+            bump,
+        })
+    }
+}

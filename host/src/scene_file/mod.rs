@@ -1,0 +1,85 @@
+//! The TOML scene format (documented in `docs/scene-format.md`): parsing, validation and
+//! loading of the meshes and textures it names, with errors that say file, line and column.
+//!
+//! The file's text is read into its description ([`desc`], what the TOML says), which the
+//! resolver ([`resolve`]: lights and camera; [`materials`]: maps and materials; [`objects`]:
+//! shapes, groups and transforms) turns into a [`LoadedScene`] ([`loaded`]): owned, in
+//! `f64`, every name looked up and every mesh and texture read.
+
+use std::path::Path;
+
+use crate::error::{Error, Location};
+
+pub mod desc;
+pub mod loaded;
+mod materials;
+mod objects;
+mod resolve;
+
+pub use desc::*;
+pub use loaded::*;
+use resolve::Resolver;
+
+/// Limits on what a scene may ask for; each has a CLI flag that raises it.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Most pixels in the image (`--max-pixels`).
+    pub max_pixels: u64,
+    /// Most samples per pixel (`--max-spp`).
+    pub max_spp: u32,
+    /// Most triangles over all meshes (`--max-triangles`).
+    pub max_triangles: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_pixels: 1 << 28,
+            max_spp: 4096,
+            max_triangles: 20_000_000,
+        }
+    }
+}
+
+/// The built-in showcase scene, rendered when no file is given.
+pub const SHOWCASE: &str = include_str!("../../../scenes/showcase.toml");
+
+/// Reads and resolves a scene file.
+pub fn load(path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        what: "read the scene file",
+        source: e,
+    })?;
+    parse(&text, path, limits)
+}
+
+/// Parses and resolves scene text; `path` names it in messages and anchors relative files.
+pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+    let desc: SceneDesc = toml::from_str(text).map_err(|e| {
+        let loc = e.span().map(|s| Location::from_offset(path, text, s.start));
+        Error::Syntax {
+            location: loc.unwrap_or_else(|| Location::file(path)),
+            message: e.message().to_string(),
+        }
+    })?;
+    Resolver::new(path, text, limits).resolve(desc)
+}
+
+/// Checks that `spp` is a square within the limit.
+pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
+    if spp > limits.max_spp {
+        return Err(Error::Limit {
+            what: format!("{spp} samples per pixel"),
+            limit: format!("{} samples per pixel", limits.max_spp),
+            flag: "--max-spp",
+        });
+    }
+    let n = (spp as f64).sqrt().round() as u32;
+    if spp == 0 || n * n != spp || n > 16 {
+        return Err(Error::Usage(format!(
+            "samples per pixel must be a square from 1 to 256 (1, 4, 9, 16, ...), not {spp}"
+        )));
+    }
+    Ok(n as u8)
+}

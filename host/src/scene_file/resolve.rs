@@ -1,0 +1,294 @@
+//! The resolver: from a scene file's description to a loaded scene (lights, camera, and the
+//! walk over everything else), with errors that name file, line and column.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use strahl::Affine;
+use toml::Spanned;
+
+use super::desc::*;
+use super::loaded::*;
+use super::{check_spp, Limits};
+use crate::error::{Error, Location};
+use crate::mesh;
+
+pub(super) struct Resolver<'a> {
+    pub(super) path: &'a Path,
+    pub(super) text: &'a str,
+    pub(super) limits: &'a Limits,
+    pub(super) dir: PathBuf,
+}
+
+pub(super) fn finite3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+pub(super) fn is_zero(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| *x == 0.0)
+}
+
+pub(super) fn normalize(v: [f64; 3]) -> [f64; 3] {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / l, v[1] / l, v[2] / l]
+}
+
+impl<'a> Resolver<'a> {
+    /// A resolver for the text of the scene file at `path`.
+    pub(super) fn new(path: &'a Path, text: &'a str, limits: &'a Limits) -> Self {
+        Resolver {
+            path,
+            text,
+            limits,
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        }
+    }
+}
+
+impl Resolver<'_> {
+    pub(super) fn at(&self, offset: usize) -> Location {
+        Location::from_offset(self.path, self.text, offset)
+    }
+
+    pub(super) fn invalid(&self, offset: usize, field: &str, expected: &str) -> Error {
+        Error::Invalid {
+            location: self.at(offset),
+            field: field.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
+    pub(super) fn resolve(&self, desc: SceneDesc) -> Result<LoadedScene, Error> {
+        let img = desc.image.clone();
+        let top = 0;
+        if img.width == 0 || img.height == 0 {
+            return Err(self.invalid(top, "image.width/height", "at least 1 pixel each"));
+        }
+        let pixels = img.width as u64 * img.height as u64;
+        if pixels > self.limits.max_pixels {
+            return Err(Error::Limit {
+                what: format!("{} x {} = {pixels} pixels", img.width, img.height),
+                limit: format!("{} pixels", self.limits.max_pixels),
+                flag: "--max-pixels",
+            });
+        }
+        if img.width > 65_536 || img.height > 65_536 {
+            return Err(self.invalid(top, "image.width/height", "at most 65536 each"));
+        }
+        check_spp(img.spp, self.limits)?;
+        if !(1..=16).contains(&img.max_depth) {
+            return Err(self.invalid(top, "image.max_depth", "1 to 16"));
+        }
+        if !finite3(&img.background) || !img.background_alpha.is_finite() {
+            return Err(self.invalid(top, "image.background", "finite numbers"));
+        }
+        let camera = self.camera(&desc.camera, &img)?;
+        let ambient = desc
+            .ambient
+            .as_ref()
+            .map(|a| a.color.map(|c| c * a.intensity))
+            .unwrap_or([0.0; 3]);
+        if !finite3(&ambient) {
+            return Err(self.invalid(top, "ambient", "finite numbers"));
+        }
+        let lights = desc
+            .lights
+            .iter()
+            .map(|l| self.light(l))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut textures = Vec::new();
+        let (mut maps, map_index) = self.maps(&desc.maps, &mut textures)?;
+        let mut materials = Vec::new();
+        let mut material_index = BTreeMap::new();
+        for (name, m) in &desc.materials {
+            material_index.insert(name.clone(), materials.len() as u16);
+            materials.push(self.material(name, m, &map_index)?);
+        }
+        let mut meshes = Vec::new();
+        let mut mesh_index = BTreeMap::new();
+        let mut triangles = 0u64;
+        for (name, m) in &desc.meshes {
+            let file = self.dir.join(m.get_ref().file.get_ref());
+            let data = mesh::load_obj(&file, &mut materials, &mut maps, &mut textures, self.limits)
+                .map_err(|e| e.with_location(self.at(m.get_ref().file.span().start)))?;
+            triangles += data.triangles.len() as u64;
+            if triangles > self.limits.max_triangles {
+                return Err(Error::Limit {
+                    what: format!("{triangles} triangles (after mesh `{name}`)"),
+                    limit: format!("{} triangles", self.limits.max_triangles),
+                    flag: "--max-triangles",
+                });
+            }
+            mesh_index.insert(name.clone(), meshes.len());
+            meshes.push(data);
+        }
+        if maps.len() > strahl::map::MAX_MAPS {
+            return Err(self.invalid(
+                top,
+                "maps",
+                "at most 1024 maps, constants and MTL textures included",
+            ));
+        }
+        if materials.len() >= u16::MAX as usize {
+            return Err(self.invalid(top, "materials", "fewer than 65535 materials"));
+        }
+        let mut objects = Vec::new();
+        for o in &desc.objects {
+            self.object(
+                o,
+                &Affine::IDENTITY,
+                &material_index,
+                &mesh_index,
+                &mut objects,
+                0,
+            )?;
+        }
+        Ok(LoadedScene {
+            path: self.path.to_path_buf(),
+            image: img,
+            camera,
+            ambient,
+            lights,
+            maps,
+            materials,
+            meshes,
+            textures,
+            objects,
+        })
+    }
+
+    pub(super) fn camera(&self, c: &CameraDesc, img: &ImageDesc) -> Result<CameraSpec, Error> {
+        if !finite3(&c.position) || !finite3(&c.look_at) || !finite3(&c.up) {
+            return Err(self.invalid(0, "camera", "finite position, look_at and up"));
+        }
+        if c.position == c.look_at {
+            return Err(self.invalid(0, "camera.look_at", "a point other than camera.position"));
+        }
+        let aspect = img.width as f64 / img.height as f64;
+        let vfov = match (&c.fov, &c.hfov) {
+            (Some(_), Some(h)) => {
+                return Err(self.invalid(
+                    h.span().start,
+                    "camera.hfov",
+                    "either fov or hfov, not both",
+                ))
+            }
+            (Some(f), None) => {
+                let v = *f.get_ref();
+                if !(v > 0.0 && v < 180.0) {
+                    return Err(self.invalid(
+                        f.span().start,
+                        "camera.fov",
+                        "degrees inside (0, 180)",
+                    ));
+                }
+                v
+            }
+            (None, Some(h)) => {
+                let v = *h.get_ref();
+                if !(v > 0.0 && v < 180.0) {
+                    return Err(self.invalid(
+                        h.span().start,
+                        "camera.hfov",
+                        "degrees inside (0, 180)",
+                    ));
+                }
+                // tan(v/2) = tan(h/2) / aspect.
+                2.0 * ((v.to_radians() / 2.0).tan() / aspect).atan().to_degrees()
+            }
+            (None, None) => 45.0,
+        };
+        let f = [
+            c.look_at[0] - c.position[0],
+            c.look_at[1] - c.position[1],
+            c.look_at[2] - c.position[2],
+        ];
+        let cr = [
+            f[1] * c.up[2] - f[2] * c.up[1],
+            f[2] * c.up[0] - f[0] * c.up[2],
+            f[0] * c.up[1] - f[1] * c.up[0],
+        ];
+        if is_zero(&cr) {
+            return Err(self.invalid(
+                0,
+                "camera.up",
+                "a direction not parallel to the view direction",
+            ));
+        }
+        Ok((c.position, c.look_at, c.up, vfov))
+    }
+
+    pub(super) fn light(&self, l: &Spanned<LightDesc>) -> Result<Light, Error> {
+        let at = l.span().start;
+        let d = l.get_ref();
+        let intensity = d.color.map(|c| c * d.intensity);
+        if !finite3(&intensity) {
+            return Err(self.invalid(at, "lights.color/intensity", "finite numbers"));
+        }
+        let need = |v: Option<[f64; 3]>, field: &str| -> Result<[f64; 3], Error> {
+            match v {
+                Some(v) if finite3(&v) => Ok(v),
+                Some(_) => Err(self.invalid(at, field, "finite numbers")),
+                None => Err(self.invalid(at, field, "a value for this kind of light")),
+            }
+        };
+        let direction = |d: &LightDesc, position: Option<[f64; 3]>| -> Result<[f64; 3], Error> {
+            let v = match (d.direction, d.look_at, position) {
+                (Some(v), _, _) => v,
+                (None, Some(t), Some(p)) => [t[0] - p[0], t[1] - p[1], t[2] - p[2]],
+                _ => return Err(self.invalid(at, "lights.direction", "a direction (or look_at)")),
+            };
+            if !finite3(&v) || is_zero(&v) {
+                return Err(self.invalid(at, "lights.direction", "a finite, non-zero vector"));
+            }
+            Ok(normalize(v))
+        };
+        let spec = match d.kind.get_ref().as_str() {
+            "point" => LightSpec::Point {
+                position: need(d.position, "lights.position")?,
+            },
+            "spot" => {
+                let position = need(d.position, "lights.position")?;
+                let outer = d.outer_angle.unwrap_or(30.0);
+                let inner = d.inner_angle.unwrap_or(outer * 0.8);
+                if !(inner >= 0.0 && inner < outer && outer < 90.0) {
+                    return Err(self.invalid(
+                        at,
+                        "lights.inner_angle/outer_angle",
+                        "0 <= inner < outer < 90 degrees",
+                    ));
+                }
+                LightSpec::Spot {
+                    position,
+                    direction: direction(d, Some(position))?,
+                    inner,
+                    outer,
+                }
+            }
+            "directional" => LightSpec::Directional {
+                direction: direction(d, None)?,
+            },
+            other => {
+                return Err(self.invalid(
+                    d.kind.span().start,
+                    "lights.type",
+                    &format!("point, spot or directional (not `{other}`)"),
+                ))
+            }
+        };
+        Ok(Light {
+            spec,
+            intensity,
+            inverse_square: d.inverse_square,
+            shadows: d.shadows,
+        })
+    }
+
+    pub(super) fn unknown(&self, offset: usize, what: &str, name: &str) -> Error {
+        Error::UnknownName {
+            location: self.at(offset),
+            what: what.to_string(),
+            name: name.to_string(),
+        }
+    }
+}
