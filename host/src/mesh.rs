@@ -205,3 +205,194 @@ fn assemble(
     }
     Ok(data)
 }
+
+/// A triangle's unit normal and, per corner, its weight vector (area times angle).
+type Face = ([f64; 3], [[f64; 3]; 3]);
+
+/// Vertex normals for a mesh without them (`smooth = true`): each corner's normal is the sum
+/// of the normals of the triangles around its vertex, each weighted by its area and by its
+/// angle at the vertex (so that a vertex's normal does not depend on how its neighbourhood is
+/// split into triangles), over the triangles within `crease_degrees` of the corner's own
+/// triangle. Where a crease divides a vertex's triangles, the vertex is split, one copy per
+/// normal, so that the edge stays sharp. Degenerate triangles add nothing; a corner whose sum
+/// vanishes takes its triangle's normal (or +z).
+pub fn smooth_normals(data: &mut MeshData, crease_degrees: f64) {
+    let cos_crease = crease_degrees.clamp(0.0, 180.0).to_radians().cos();
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let unit = |v: [f64; 3]| {
+        let l = dot(v, v).sqrt();
+        (l > 0.0 && l.is_finite()).then(|| v.map(|c| c / l))
+    };
+    let corner = |t: &[u32; 3], k: usize| data.positions[t[k] as usize];
+    // Per triangle: its unit normal and, per corner, its weight vector (area × angle).
+    let faces: Vec<Option<Face>> = data
+        .triangles
+        .iter()
+        .map(|t| {
+            let c = [corner(t, 0), corner(t, 1), corner(t, 2)];
+            let area2 = cross(sub(c[1], c[0]), sub(c[2], c[0]));
+            let n = unit(area2)?;
+            let weights = [0, 1, 2].map(|k| {
+                let (e1, e2) = (sub(c[(k + 1) % 3], c[k]), sub(c[(k + 2) % 3], c[k]));
+                let angle = match (unit(e1), unit(e2)) {
+                    (Some(a), Some(b)) => dot(a, b).clamp(-1.0, 1.0).acos(),
+                    _ => 0.0,
+                };
+                area2.map(|v| v * angle)
+            });
+            Some((n, weights))
+        })
+        .collect();
+    // The triangles around each vertex, as (triangle, corner).
+    let mut around: Vec<Vec<(usize, usize)>> = vec![Vec::new(); data.positions.len()];
+    for (f, t) in data.triangles.iter().enumerate() {
+        for (k, &v) in t.iter().enumerate() {
+            if let Some(list) = around.get_mut(v as usize) {
+                list.push((f, k));
+            }
+        }
+    }
+    let mut normals = vec![[0.0, 0.0, 1.0]; data.positions.len()];
+    // Per vertex, the normals given out so far and the vertex (or copy) holding each; sums
+    // over the same triangles in another order agree to rounding, and share.
+    let same = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() <= 1e-9);
+    for (v, list) in around.iter().enumerate() {
+        let mut given: Vec<([f64; 3], usize)> = Vec::new();
+        for &(f, k) in list {
+            let own = faces[f].map(|(n, _)| n);
+            let mut sum = [0.0; 3];
+            for &(g, j) in list {
+                if let (Some(n), Some((m, w))) = (own, faces[g]) {
+                    if dot(n, m) >= cos_crease - 1e-12 {
+                        sum = [0, 1, 2].map(|a| sum[a] + w[j][a]);
+                    }
+                }
+            }
+            let normal = unit(sum).or(own).unwrap_or([0.0, 0.0, 1.0]);
+            // The first normal at a vertex keeps it; a different one gets a copy.
+            let index = match given.iter().find(|(n, _)| same(*n, normal)) {
+                Some(&(_, i)) => i,
+                None if given.is_empty() => {
+                    normals[v] = normal;
+                    v
+                }
+                None => {
+                    let copy = data.positions.len();
+                    data.positions.push(data.positions[v]);
+                    if let Some(&uv) = data.uvs.get(v) {
+                        data.uvs.push(uv);
+                    }
+                    normals.push(normal);
+                    copy
+                }
+            };
+            given.push((normal, index));
+            data.triangles[f][k] = index as u32;
+        }
+    }
+    data.normals = normals;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> MeshData {
+        MeshData {
+            positions: positions.to_vec(),
+            normals: Vec::new(),
+            uvs: Vec::new(),
+            triangles: triangles.to_vec(),
+            materials: vec![u16::MAX; triangles.len()],
+        }
+    }
+
+    fn cube() -> MeshData {
+        let p: Vec<[f64; 3]> = (0..8)
+            .map(|i| {
+                [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]
+                    .map(|c| 2.0 * c - 1.0)
+            })
+            .collect();
+        // Two triangles per face, wound outward.
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let t: Vec<[u32; 3]> = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        mesh(&p, &t)
+    }
+
+    fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+        (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12)
+    }
+
+    /// Past the crease, every corner of a cube shares one normal, along the diagonal, whatever
+    /// the split of its faces (angle weighting); within it, the faces stay flat and each corner
+    /// is split three ways (24 vertices, each normal its face's).
+    #[test]
+    fn vertex_normals_follow_the_crease_angle() {
+        let mut round = cube();
+        smooth_normals(&mut round, 100.0);
+        assert_eq!(round.positions.len(), 8);
+        let d = 1.0 / 3f64.sqrt();
+        for (p, n) in round.positions.iter().zip(&round.normals) {
+            assert!(close(*n, p.map(|c| c * d)), "{p:?}: {n:?}");
+        }
+        let mut flat = cube();
+        smooth_normals(&mut flat, 60.0);
+        assert_eq!(flat.positions.len(), 24);
+        assert_eq!(flat.normals.len(), 24);
+        for t in &flat.triangles {
+            let [a, b, c] = t.map(|i| flat.positions[i as usize]);
+            let face = {
+                let (u, v) = (
+                    [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                    [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+                );
+                let n = [
+                    u[1] * v[2] - u[2] * v[1],
+                    u[2] * v[0] - u[0] * v[2],
+                    u[0] * v[1] - u[1] * v[0],
+                ];
+                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                n.map(|x| x / l)
+            };
+            for i in t {
+                assert!(close(flat.normals[*i as usize], face));
+            }
+        }
+    }
+
+    /// A degenerate triangle adds nothing and takes +z; its neighbours keep their normal.
+    #[test]
+    fn degenerate_triangles_do_not_spoil_their_neighbours() {
+        let mut m = mesh(
+            &[
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [2.0, 0.0, 0.0],
+            ],
+            &[[0, 1, 2], [0, 1, 3]],
+        );
+        smooth_normals(&mut m, 60.0);
+        assert!(m.normals.iter().all(|n| close(*n, [0.0, 0.0, 1.0])));
+        assert!(m.normals.iter().all(|n| n.iter().all(|c| c.is_finite())));
+    }
+}

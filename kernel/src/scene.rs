@@ -96,6 +96,9 @@ pub struct Scene<'a, R> {
     pub(crate) lights: &'a [Light<R>],
     pub(crate) settings: Settings<R>,
     pub(crate) features: Features,
+    /// How many surfaces a segment can cross at most: two for each solid or flat object
+    /// (convex, or crossed once), one per triangle for each mesh instance (saturating).
+    pub(crate) layers: u32,
     /// Bit `i` set where material `i` reads surface coordinates (UV maps, bump maps); the
     /// first [`COORD_MATERIALS`] materials, the others count as reading them.
     coord_materials: [u32; COORD_MATERIALS / 32],
@@ -236,6 +239,13 @@ impl<'a, R: Real> Scene<'a, R> {
             }
         }
         f.transparent_shadows = f.shadows && f.refraction;
+        let layers = objects.iter().fold(0u32, |n, o| {
+            let crossings = match o.shape {
+                Shape::Mesh(m) => meshes.get(m as usize).map_or(0, |m| m.triangles().len()),
+                _ => 2,
+            };
+            n.saturating_add(u32::try_from(crossings).unwrap_or(u32::MAX))
+        });
         Ok(Scene {
             objects,
             meshes,
@@ -244,6 +254,7 @@ impl<'a, R: Real> Scene<'a, R> {
             lights,
             settings,
             features: f,
+            layers,
             coord_materials,
             accel: None,
         })

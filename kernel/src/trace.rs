@@ -41,8 +41,9 @@ impl RayCounts {
     }
 }
 
-/// Most transparent surfaces a shadow ray passes through before it counts as blocked.
-const MAX_SHADOW_LAYERS: usize = 16;
+/// The least share of a light worth following through transparent layers: half a step of
+/// 8-bit sRGB output at its darkest, where a step is 1 / (255 · 12.92) in linear terms.
+const SHADOW_CUTOFF: f64 = 0.5 / (255.0 * 12.92);
 
 /// Lights (the scene's first) whose last blocker the tracer remembers.
 const CACHED_LIGHTS: usize = 8;
@@ -98,7 +99,10 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
 
     /// The fraction of the light that reaches through (1 where nothing blocks), along a
     /// shadow ray towards light `light` that leaves object `from` (see [`Tracer::leaving`]).
-    fn shadow(&mut self, ray: &Ray<R>, mut from: u32, light: usize) -> Color<R> {
+    /// `weight` is the most the light can add to the pixel unshadowed: through transparent
+    /// surfaces the ray attenuates layer by layer until what is left of that could no longer
+    /// change a byte, however many layers there are.
+    fn shadow(&mut self, ray: &Ray<R>, mut from: u32, light: usize, weight: R) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
         let mut ray = *ray;
@@ -120,8 +124,11 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             };
         }
         // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
+        // A segment crosses each surface of the scene at most once, so the loop ends within
+        // the scene's count of them (`Scene::layers`) even where nothing attenuates.
         let mut through = Color::ONE;
-        for _ in 0..MAX_SHADOW_LAYERS {
+        let cutoff = R::from_f64(SHADOW_CUTOFF);
+        for _ in 0..=scene.layers {
             // The loop reads the material and spawns the next ray: no surface coordinates.
             // Builds without `specialize` keep their one instantiation of the record (size).
             let found = scene.nearest(&ray, from);
@@ -136,7 +143,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 return Color::ZERO;
             };
             through = through.hadamard(m.transmission);
-            if through.max_component() <= R::ZERO {
+            if through.max_component() * weight < cutoff || through.max_component() <= R::ZERO {
                 return Color::ZERO;
             }
             from = self.leaving(obj, hit.normal, direction);
@@ -189,7 +196,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 Step::Skip => {}
                 Step::Lit(term) => s.color += term,
                 Step::Shadow(term, ray, from) => {
-                    let through = self.shadow(&ray, from, k);
+                    let through = self.shadow(&ray, from, k, weight * term.max_component());
                     if through != Color::ZERO {
                         s.color += term.hadamard(through);
                     }
@@ -258,7 +265,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                 if wanted & !blocked & (1 << k) != 0 {
                     s.color += terms[k].hadamard(Color::ONE);
                 } else if !opaque && blocked & (1 << k) != 0 {
-                    let through = self.shadow(&shadow_rays[k], from[k], light);
+                    let through =
+                        self.shadow(&shadow_rays[k], from[k], light, terms[k].max_component());
                     if through != Color::ZERO {
                         s.color += terms[k].hadamard(through);
                     }
@@ -699,8 +707,8 @@ mod tests {
                                 continue;
                             };
                             let ray = Ray::segment(origin, l, distance * R::from_f64(0.999));
-                            let a = slow.shadow(&ray, from, 0);
-                            let b = quick.shadow(&ray, from, 0);
+                            let a = slow.shadow(&ray, from, 0, R::ONE);
+                            let b = quick.shadow(&ray, from, 0, R::ONE);
                             let bits = |c: Color<R>| [c.x, c.y, c.z].map(|v| v.to_f64().to_bits());
                             assert_eq!(bits(a), bits(b), "{} ray {k} from {origin:?}", R::NAME);
                             through += usize::from(a != Color::ZERO && a != Color::ONE);
@@ -721,6 +729,101 @@ mod tests {
             }
         };
     }
+
+    macro_rules! layer_tests {
+        ($name:ident, $t:ty) => {
+            mod $name {
+                use super::*;
+                type R = $t;
+
+                /// A shadow ray up through `n` glass slabs of transmission `k` (2 n
+                /// surfaces), from the floor to a light above them.
+                fn through_slabs(n: usize, k: f64) -> Color<R> {
+                    use crate::shape::AxisBox;
+                    let slab = |i: usize| {
+                        let y = 1.0 + 0.2 * i as f64;
+                        let b = AxisBox::new(
+                            Vec3::from_f64(-1.0, y, -1.0),
+                            Vec3::from_f64(1.0, y + 0.05, 1.0),
+                        );
+                        Object::new(Shape::Box(b), 1)
+                    };
+                    let objects: [Object<R>; 30] = core::array::from_fn(|i| {
+                        if i < n {
+                            slab(i)
+                        } else {
+                            Object::new(
+                                Shape::Sphere(Sphere::new(Vec3::from_f64(9.0, 0.0, 9.0), R::HALF)),
+                                0,
+                            )
+                        }
+                    });
+                    let mut glass = Material::matte(Vec3::ZERO);
+                    glass.transmission = Vec3::splat(R::from_f64(k));
+                    let m = [Material::matte(Vec3::splat(R::HALF)), glass];
+                    let position = Vec3::from_f64(0.0, 9.0, 0.0);
+                    let lights = [Light {
+                        kind: LightKind::Point { position },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        shadows: true,
+                    }];
+                    let settings = Settings {
+                        camera: Camera::look_at(
+                            [0.0, 1.0, 4.0],
+                            [0.0; 3],
+                            [0.0, 1.0, 0.0],
+                            50.0,
+                            4,
+                            4,
+                        )
+                        .unwrap(),
+                        background: Color::ZERO,
+                        background_alpha: R::ONE,
+                        ambient: Color::ZERO,
+                        samples_per_axis: 1,
+                        max_depth: 4,
+                    };
+                    let scene = Scene::new(&objects, &[], &m, &[], &lights, settings).unwrap();
+                    assert!(scene.features().transparent_shadows);
+                    let mut tracer = Tracer::<'_, '_, R, true, true, { detail::FULL }>::new(&scene);
+                    let origin = Vec3::from_f64(0.1, 0.0, 0.1);
+                    let (distance, l) = (position - origin).length_and_unit().unwrap();
+                    tracer.shadow(
+                        &Ray::segment(origin, l, distance * R::from_f64(0.999)),
+                        NO_OBJECT,
+                        0,
+                        R::ONE,
+                    )
+                }
+
+                /// Twenty layers of transmission 0.95 let 0.95^20 = 0.358 through (POV-Ray:
+                /// 0.36), not the nothing a fixed cap on layers gave; and a light dimmed below
+                /// half an 8-bit step counts as blocked.
+                #[test]
+                fn shadows_attenuate_through_every_layer() {
+                    let tolerance = if R::FLOAT { 1e-5 } else { 1e-4 };
+                    for n in [1, 8, 10, 15] {
+                        let got = through_slabs(n, 0.95).x.to_f64();
+                        let want = 0.95f64.powi(2 * n as i32);
+                        assert!(
+                            (got - want).abs() < tolerance,
+                            "{n} slabs: {got} against {want}"
+                        );
+                    }
+                    // Clear glass: as many layers as there are, and all of the light.
+                    assert_eq!(through_slabs(15, 1.0), Color::ONE);
+                    // 0.5^20 is below the cutoff: blocked; 0.5^8 is not.
+                    assert_eq!(through_slabs(10, 0.5), Color::ZERO);
+                    assert!(through_slabs(4, 0.5).x > R::ZERO);
+                }
+            }
+        };
+    }
+
+    layer_tests!(layers_f32, f32);
+    layer_tests!(layers_f64, f64);
+    layer_tests!(layers_fixed, crate::Fixed);
 
     trace_tests!(tests_f32, f32);
     trace_tests!(tests_f64, f64);

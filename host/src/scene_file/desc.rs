@@ -222,7 +222,16 @@ pub struct MaterialDesc {
 pub struct MeshDesc {
     /// OBJ file, relative to the scene file.
     pub file: Spanned<String>,
+    /// Vertex normals for a file without `vn` lines (otherwise its triangles are flat).
+    #[serde(default)]
+    pub smooth: bool,
+    /// With `smooth`: neighbouring triangles further apart than this many degrees keep a
+    /// sharp edge between them.
+    pub crease_angle: Option<Spanned<f64>>,
 }
+
+/// The default crease angle of `smooth` meshes, in degrees.
+pub const DEFAULT_CREASE_ANGLE: f64 = 60.0;
 
 /// One object, or a group of objects (`type = "group"` with `children`).
 #[derive(Clone, Debug, Deserialize)]

@@ -83,3 +83,47 @@ pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
     }
     Ok(n as u8)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An OBJ without `vn` is flat unless its mesh says `smooth = true`; a crease angle out
+    /// of range is an error at its key.
+    #[test]
+    fn smooth_fills_in_vertex_normals() {
+        let dir = std::env::temp_dir().join(format!("strahl-smooth-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let obj = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n\
+                   f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+        std::fs::write(dir.join("octa.obj"), obj).unwrap();
+        let scene = |extra: &str| {
+            format!(
+                "[meshes.octa]\nfile = \"octa.obj\"\n{extra}\n\n[[objects]]\ntype = \"mesh\"\nmesh = \"octa\"\n\n\
+                 [camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n"
+            )
+        };
+        let path = dir.join("scene.toml");
+        let load = |text: &str| parse(text, &path, &Limits::default());
+        let flat = load(&scene("")).unwrap();
+        assert!(flat.meshes[0].normals.is_empty());
+        let round = load(&scene("smooth = true\ncrease_angle = 120")).unwrap();
+        let m = &round.meshes[0];
+        // By symmetry each vertex's normal points along its own axis.
+        assert_eq!(m.positions.len(), 6);
+        for (p, n) in m.positions.iter().zip(&m.normals) {
+            assert!((0..3).all(|i| (p[i] - n[i]).abs() < 1e-12), "{p:?}: {n:?}");
+        }
+        // At the default 60 degrees the octahedron's faces (109.5 degrees apart) stay flat.
+        let sharp = load(&scene("smooth = true")).unwrap();
+        assert_eq!(sharp.meshes[0].positions.len(), 24);
+        let err = load(&scene("smooth = true\ncrease_angle = 200"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(":4:") && err.contains("crease_angle") && err.contains("0 to 180"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

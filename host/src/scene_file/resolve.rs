@@ -109,8 +109,21 @@ impl Resolver<'_> {
         let mut triangles = 0u64;
         for (name, m) in &desc.meshes {
             let file = self.dir.join(m.get_ref().file.get_ref());
-            let data = mesh::load_obj(&file, &mut materials, &mut maps, &mut textures, self.limits)
-                .map_err(|e| e.with_location(self.at(m.get_ref().file.span().start)))?;
+            let mut data =
+                mesh::load_obj(&file, &mut materials, &mut maps, &mut textures, self.limits)
+                    .map_err(|e| e.with_location(self.at(m.get_ref().file.span().start)))?;
+            let crease = match &m.get_ref().crease_angle {
+                Some(a) if !(0.0..=180.0).contains(a.get_ref()) => {
+                    let field = format!("meshes.{name}.crease_angle");
+                    return Err(self.invalid(a.span().start, &field, "degrees from 0 to 180"));
+                }
+                Some(a) => *a.get_ref(),
+                None => DEFAULT_CREASE_ANGLE,
+            };
+            // A file's own normals win; `smooth` fills them in where it has none.
+            if m.get_ref().smooth && data.normals.is_empty() {
+                mesh::smooth_normals(&mut data, crease);
+            }
             triangles += data.triangles.len() as u64;
             if triangles > self.limits.max_triangles {
                 return Err(Error::Limit {
