@@ -3,8 +3,56 @@
 
 use std::collections::BTreeMap;
 
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
 use toml::Spanned;
+
+/// A colour as the file may write it: `[r, g, b]` (linear), or one number for a grey.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rgb(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Rgb;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a colour: [r, g, b] or one number for a grey")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Rgb, E> {
+                Ok(Rgb([v; 3]))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Rgb, E> {
+                Ok(Rgb([v as f64; 3]))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Rgb, E> {
+                Ok(Rgb([v as f64; 3]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Rgb, A::Error> {
+                let mut c = [0.0; 3];
+                for (i, slot) in c.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(serde::de::Error::invalid_length(4, &self));
+                }
+                Ok(Rgb(c))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+/// A colour field: `[r, g, b]` or a grey.
+fn rgb<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    Rgb::deserialize(d).map(|c| c.0)
+}
+
+/// An optional colour field: `[r, g, b]` or a grey.
+fn opt_rgb<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    Rgb::deserialize(d).map(|c| Some(c.0))
+}
 
 /// A colour (`[r, g, b]`, linear) or the name of a map.
 #[derive(Clone, Debug, Deserialize)]
@@ -35,7 +83,7 @@ pub struct ImageDesc {
     #[serde(default = "default_depth")]
     pub max_depth: u32,
     /// Colour of rays that escape.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "rgb")]
     pub background: [f64; 3],
     /// Alpha of escaping rays (0 makes the background transparent).
     #[serde(default = "one_f")]
@@ -100,7 +148,7 @@ fn up() -> [f64; 3] {
 #[serde(deny_unknown_fields)]
 pub struct AmbientDesc {
     /// Colour.
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "rgb")]
     pub color: [f64; 3],
     /// Multiplier.
     #[serde(default = "one_f")]
@@ -125,7 +173,7 @@ pub struct LightDesc {
     /// A point the spot aims at, instead of `direction`.
     pub look_at: Option<[f64; 3]>,
     /// Colour.
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "rgb")]
     pub color: [f64; 3],
     /// Multiplier.
     #[serde(default = "one_f")]
@@ -150,6 +198,7 @@ pub struct MapDesc {
     #[serde(rename = "type")]
     pub kind: Spanned<String>,
     /// Solid: the colour.
+    #[serde(default, deserialize_with = "opt_rgb")]
     pub color: Option<[f64; 3]>,
     /// Checker: even cells.
     pub even: Option<Spanned<SlotDesc>>,

@@ -88,6 +88,70 @@ pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
 mod tests {
     use super::*;
 
+    /// One number stands for a grey wherever a colour is asked for.
+    #[test]
+    fn a_number_is_a_grey_for_every_colour() {
+        let text = "[image]\nbackground = 0.25\n\n[camera]\nposition = [0.0, 0.0, 5.0]\n\
+                    look_at = [0.0, 0.0, 0.0]\n\n[ambient]\ncolor = 0.5\nintensity = 1.0\n\n\
+                    [[lights]]\ntype = \"point\"\nposition = [0.0, 5.0, 0.0]\ncolor = 2\n\n\
+                    [maps.grey]\ntype = \"solid\"\ncolor = 0.75\n\n\
+                    [materials.m]\ndiffuse = \"grey\"\n\n\
+                    [[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"m\"\n";
+        let path = Path::new("grey.toml");
+        let s = parse(text, path, &Limits::default()).unwrap();
+        assert_eq!(s.image.background, [0.25; 3]);
+        assert_eq!(s.ambient, [0.5; 3]);
+        assert_eq!(s.lights[0].intensity, [2.0; 3]);
+        assert!(
+            matches!(s.maps[0], Map::Solid([c, _, _]) if c == 0.75),
+            "{:?}",
+            s.maps[0]
+        );
+        // Two numbers are neither: the error says what a colour is, at its line.
+        let bad = text.replace("background = 0.25", "background = [1.0, 2.0]");
+        let err = parse(&bad, path, &Limits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("grey.toml:2:") && err.contains("[r, g, b] or one number"),
+            "{err}"
+        );
+    }
+
+    /// A key another type of light takes is an error, not ignored.
+    #[test]
+    fn a_light_refuses_keys_of_other_types() {
+        let scene = |light: &str| {
+            format!("[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\n[[lights]]\n{light}\n")
+        };
+        let path = Path::new("lights.toml");
+        let load = |light: &str| parse(&scene(light), path, &Limits::default());
+        assert!(load("type = \"point\"\nposition = [0.0, 5.0, 0.0]").is_ok());
+        assert!(
+            load("type = \"spot\"\nposition = [0.0, 5.0, 0.0]\nlook_at = [0.0, 0.0, 0.0]").is_ok()
+        );
+        for (light, key) in [
+            (
+                "type = \"point\"\nposition = [0.0, 5.0, 0.0]\nlook_at = [0.0, 0.0, 0.0]",
+                "look_at",
+            ),
+            (
+                "type = \"point\"\nposition = [0.0, 5.0, 0.0]\nouter_angle = 20.0",
+                "outer_angle",
+            ),
+            (
+                "type = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nposition = [0.0, 5.0, 0.0]",
+                "position",
+            ),
+        ] {
+            let err = load(light).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("lights.{key}")) && err.contains("lights.toml:5:"),
+                "{err}"
+            );
+        }
+    }
+
     /// An OBJ without `vn` is flat unless its mesh says `smooth = true`; a crease angle out
     /// of range is an error at its key.
     #[test]

@@ -256,7 +256,36 @@ impl Resolver<'_> {
             }
             Ok(normalize(v))
         };
-        let spec = match d.kind.get_ref().as_str() {
+        // Keys another type of light takes are refused rather than ignored.
+        let kind = d.kind.get_ref().as_str();
+        let given = [
+            (
+                "position",
+                d.position.is_some(),
+                ["point", "spot"].as_slice(),
+            ),
+            (
+                "direction",
+                d.direction.is_some(),
+                ["spot", "directional"].as_slice(),
+            ),
+            ("look_at", d.look_at.is_some(), ["spot"].as_slice()),
+            ("inner_angle", d.inner_angle.is_some(), ["spot"].as_slice()),
+            ("outer_angle", d.outer_angle.is_some(), ["spot"].as_slice()),
+        ];
+        for (key, set, takers) in given {
+            if set && ["point", "spot", "directional"].contains(&kind) && !takers.contains(&kind) {
+                return Err(self.invalid(
+                    at,
+                    &format!("lights.{key}"),
+                    &format!(
+                        "no `{key}` for a {kind} light (only {} lights take it)",
+                        takers.join(" and ")
+                    ),
+                ));
+            }
+        }
+        let spec = match kind {
             "point" => LightSpec::Point {
                 position: need(d.position, "lights.position")?,
             },
