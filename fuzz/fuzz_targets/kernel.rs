@@ -81,6 +81,7 @@ fn run<R: Real>(input: &Input) {
         kind: LightKind::Point { position: v(input.light) },
         intensity: Vec3::ONE,
         inverse_square: false,
+        highlights: true,
         shadows: input.shadows,
     }];
     let Ok(camera) = Camera::<R>::look_at(input.eye, [0.0; 3], [0.0, 1.0, 0.0], 50.0, 4, 3) else { return };

@@ -137,6 +137,9 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
         if l.shadows {
             flags |= tag::SHADOWS;
         }
+        if !l.highlights {
+            flags |= tag::NO_HIGHLIGHTS;
+        }
         o.u8(flags);
     }
     let mut sections = vec![std::mem::take(&mut o.0)];

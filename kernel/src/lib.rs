@@ -20,6 +20,7 @@
 //!     kind: LightKind::Point { position: Vec3::new(3.0, 3.0, 3.0) },
 //!     intensity: Vec3::ONE,
 //!     inverse_square: false,
+//!     highlights: true,
 //!     shadows: true,
 //! }];
 //! let settings = Settings {

@@ -52,6 +52,9 @@ pub struct Light<R> {
     pub inverse_square: bool,
     /// Whether the light casts shadows.
     pub shadows: bool,
+    /// Whether the light makes highlights (the specular term); without them it lights
+    /// diffusely only, as a fill light (POV-Ray's `shadowless` lights, with `shadows` off).
+    pub highlights: bool,
 }
 
 /// The seam a light fills.
@@ -127,6 +130,7 @@ mod tests {
                         },
                         intensity: Vec3::ONE,
                         inverse_square: false,
+                        highlights: true,
                         shadows: true,
                     }
                 }
@@ -150,6 +154,7 @@ mod tests {
                         },
                         intensity: Vec3::splat(R::from_f64(8.0)),
                         inverse_square: true,
+                        highlights: true,
                         shadows: false,
                     };
                     let s = l.illuminate(Vec3::ZERO).expect("lit");

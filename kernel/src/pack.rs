@@ -93,6 +93,8 @@ pub mod tag {
     pub const INVERSE_SQUARE: u8 = 1;
     /// Light flag: casts shadows.
     pub const SHADOWS: u8 = 2;
+    /// Light flag: no highlights (packs without the flag keep them).
+    pub const NO_HIGHLIGHTS: u8 = 4;
     /// Solid map.
     pub const SOLID: u8 = 0;
     /// Checker map.
@@ -474,6 +476,7 @@ impl<R: Real, const N: usize> Default for Storage<'_, R, N> {
                 },
                 intensity: Vec3::ZERO,
                 inverse_square: false,
+                highlights: true,
                 shadows: false,
             }; N],
         }
@@ -620,7 +623,7 @@ fn read_light<R: Real>(r: &mut Reader<'_>) -> Result<Light<R>, Error> {
     };
     let intensity = r.v3()?;
     let flags = r.u8()?;
-    if flags & !(tag::INVERSE_SQUARE | tag::SHADOWS) != 0 {
+    if flags & !(tag::INVERSE_SQUARE | tag::SHADOWS | tag::NO_HIGHLIGHTS) != 0 {
         return Err(Error::BadPack);
     }
     Ok(Light {
@@ -628,6 +631,7 @@ fn read_light<R: Real>(r: &mut Reader<'_>) -> Result<Light<R>, Error> {
         intensity,
         inverse_square: flags & tag::INVERSE_SQUARE != 0,
         shadows: flags & tag::SHADOWS != 0,
+        highlights: flags & tag::NO_HIGHLIGHTS == 0,
     })
 }
 

@@ -277,6 +277,7 @@ mod tests {
                         },
                         intensity: Vec3::ONE,
                         inverse_square: false,
+                        highlights: true,
                         shadows: true,
                     }
                 }
@@ -286,6 +287,39 @@ mod tests {
                     let mut f = FrameMut::from_f32(&mut px, 12, 9).unwrap();
                     render_tile(scene, Tile::from_xywh(0, 0, 12, 9).unwrap(), &mut f).unwrap();
                     px
+                }
+
+                /// A light without highlights (a fill light) lights a shiny ball as it
+                /// lights a dull one: its specular term is left out, nothing else.
+                #[test]
+                fn a_fill_light_makes_no_highlights() {
+                    let ball = [Object::new(
+                        Shape::Sphere(Sphere::new(Vec3::ZERO, R::ONE)),
+                        0,
+                    )];
+                    let mut shiny = Material::matte(Vec3::from_f64(0.5, 0.2, 0.1));
+                    shiny.model = crate::material::Model::Phong;
+                    shiny.specular = Slot::Color(Vec3::splat(R::from_f64(0.8)));
+                    shiny.shininess = R::from_f64(20.0);
+                    let mut dull = shiny;
+                    dull.specular = Slot::Color(Vec3::ZERO);
+                    let image = |m: Material<R>, highlights: bool| {
+                        let lights = [Light {
+                            highlights,
+                            ..light()
+                        }];
+                        let m = [m];
+                        let s = Scene::new(&ball, &[], &m, &[], &lights, settings()).unwrap();
+                        render_f32(&s)
+                    };
+                    let fill = image(shiny, false);
+                    assert_eq!(fill, image(dull, true));
+                    assert_eq!(fill, image(dull, false));
+                    let lit = image(shiny, true);
+                    assert!(
+                        lit.iter().zip(&fill).any(|(a, b)| a > b),
+                        "no highlight at all"
+                    );
                 }
 
                 #[test]
@@ -643,6 +677,7 @@ mod tests {
             },
             intensity: Vec3::ONE,
             inverse_square: false,
+            highlights: true,
             shadows: false,
         }];
         let settings = Settings {

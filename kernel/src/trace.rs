@@ -383,7 +383,8 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             return Step::Skip;
         }
         let mut term = s.kd * n_dot_l;
-        if let Some(ks) = s.ks {
+        let ks = s.ks.filter(|_| light.highlights);
+        if let Some(ks) = ks {
             let v = -s.d;
             let lobe = match m.model {
                 Model::Phong => reflect(-l, n).dot(v),
@@ -404,7 +405,7 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             return Step::Lit(term.hadamard(Color::ONE));
         }
         let last = k + 1 == scene.lights.len();
-        if absorbs(DETAIL) && s.ks.is_some() && absorbed(s.color, term, s.after, last) {
+        if absorbs(DETAIL) && ks.is_some() && absorbed(s.color, term, s.after, last) {
             // A specular lobe far from its peak (glass's, away from the highlight) may
             // leave a term so small that adding it cannot change the sum, however much
             // light arrives: then it needs no shadow ray either, and is left out.
@@ -642,6 +643,7 @@ mod tests {
                             kind: LightKind::Point { position },
                             intensity: Vec3::ONE,
                             inverse_square: false,
+                            highlights: true,
                             shadows: true,
                         }];
                         let settings = Settings {
@@ -766,6 +768,7 @@ mod tests {
                         kind: LightKind::Point { position },
                         intensity: Vec3::ONE,
                         inverse_square: false,
+                        highlights: true,
                         shadows: true,
                     }];
                     let settings = Settings {

@@ -184,6 +184,9 @@ pub struct LightDesc {
     /// Whether it casts shadows.
     #[serde(default = "yes")]
     pub shadows: bool,
+    /// Whether it makes highlights (off: a fill light, diffuse only).
+    #[serde(default = "yes")]
+    pub highlights: bool,
     /// Spot: half-angle of full light, degrees.
     pub inner_angle: Option<f64>,
     /// Spot: half-angle where the light ends, degrees.

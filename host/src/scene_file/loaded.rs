@@ -46,6 +46,8 @@ pub struct Light {
     pub inverse_square: bool,
     /// Casts shadows.
     pub shadows: bool,
+    /// Whether it makes highlights.
+    pub highlights: bool,
 }
 
 /// A slot resolved: a colour or a map index.

@@ -118,6 +118,25 @@ mod tests {
         );
     }
 
+    /// `highlights = false` reaches the kernel's light through the scene pack.
+    #[test]
+    fn a_fill_light_goes_through_the_pack() {
+        let text = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\n\
+                    [[lights]]\ntype = \"point\"\nposition = [0.0, 5.0, 0.0]\nhighlights = false\n\
+                    shadows = false\n\n[[lights]]\ntype = \"point\"\nposition = [1.0, 5.0, 0.0]\n";
+        let s = parse(text, Path::new("fill.toml"), &Limits::default()).unwrap();
+        assert_eq!(
+            (s.lights[0].highlights, s.lights[1].highlights),
+            (false, true)
+        );
+        let bytes = crate::pack::encode(&s).unwrap();
+        let pack = strahl::pack::Pack::parse(&bytes).unwrap();
+        let lights: Vec<strahl::light::Light<f64>> =
+            pack.lights().collect::<Result<_, _>>().unwrap();
+        assert_eq!((lights[0].highlights, lights[0].shadows), (false, false));
+        assert!(lights[1].highlights && lights[1].shadows);
+    }
+
     /// A key another type of light takes is an error, not ignored.
     #[test]
     fn a_light_refuses_keys_of_other_types() {

@@ -323,6 +323,7 @@ impl Resolver<'_> {
             intensity,
             inverse_square: d.inverse_square,
             shadows: d.shadows,
+            highlights: d.highlights,
         })
     }
 
