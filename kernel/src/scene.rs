@@ -86,6 +86,30 @@ struct Accel<'a, R> {
     unbounded: &'a [u32],
 }
 
+impl<R: Real> Accel<'_, R> {
+    /// Walks the BVH with the packet's rays set in `active` ([`traverse_packet`]).
+    #[inline(always)]
+    fn walk<T: Copy, F>(
+        &self,
+        rays: &[Ray<R>; PACKET],
+        hits: &mut PacketHits<R, T, PACKET>,
+        active: u32,
+        test: F,
+    ) where
+        F: FnMut(u32, u32, &mut PacketHits<R, T, PACKET>),
+    {
+        let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
+        let inv: [Vec3<R>; PACKET] = core::array::from_fn(|k| inverse_direction(rays[k].direction));
+        traverse_packet(self.nodes, self.bounded, &origins, &inv, hits, active, test);
+    }
+}
+
+/// A packet's rays in groups of four, as the four-ray object tests read them.
+#[inline(always)]
+fn groups_of<R: Real>(rays: &[Ray<R>; PACKET]) -> [Rays4<R>; PACKET / 4] {
+    core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])))
+}
+
 /// A validated scene over borrowed data.
 #[derive(Clone, Copy, Debug)]
 pub struct Scene<'a, R> {
@@ -530,8 +554,7 @@ impl<'a, R: Real> Scene<'a, R> {
         first: u32,
     ) -> (u32, Option<u32>) {
         let (objects, meshes) = (self.objects, self.meshes);
-        let groups: [Rays4<R>; PACKET / 4] =
-            core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
+        let groups = groups_of(rays);
         let t_max: [R; PACKET] = core::array::from_fn(|k| rays[k].t_max);
         // A blocked ray's interval end goes below zero, so that no box lets it in again;
         // `found` keeps which object blocked it.
@@ -573,17 +596,7 @@ impl<'a, R: Real> Scene<'a, R> {
         if accel.nodes.is_empty() || active & open == 0 {
             return Self::blocked_of(&hits, active);
         }
-        let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
-        let inv: [Vec3<R>; PACKET] = core::array::from_fn(|k| inverse_direction(rays[k].direction));
-        traverse_packet(
-            accel.nodes,
-            accel.bounded,
-            &origins,
-            &inv,
-            &mut hits,
-            active & open,
-            test,
-        );
+        accel.walk(rays, &mut hits, active & open, test);
         Self::blocked_of(&hits, active)
     }
 
@@ -607,8 +620,7 @@ impl<'a, R: Real> Scene<'a, R> {
     /// ([`Object::mesh_packet`]).
     pub(crate) fn nearest_packet(&self, rays: &[Ray<R>; PACKET]) -> [Option<Nearest<R>>; PACKET] {
         let (objects, meshes) = (self.objects, self.meshes);
-        let groups: [Rays4<R>; PACKET / 4] =
-            core::array::from_fn(|g| Rays4::from_rays(&core::array::from_fn(|l| rays[4 * g + l])));
+        let groups = groups_of(rays);
         let mut hits = PacketHits::new(core::array::from_fn(|k| rays[k].t_max));
         let test = |i: u32, mask: u32, hits: &mut PacketHits<R, Nearest<R>, PACKET>| {
             let Some(o) = objects.get(i as usize) else {
@@ -651,17 +663,7 @@ impl<'a, R: Real> Scene<'a, R> {
         if accel.nodes.is_empty() {
             return hits.found;
         }
-        let origins: [Vec3<R>; PACKET] = core::array::from_fn(|k| rays[k].origin);
-        let inv: [Vec3<R>; PACKET] = core::array::from_fn(|k| inverse_direction(rays[k].direction));
-        traverse_packet(
-            accel.nodes,
-            accel.bounded,
-            &origins,
-            &inv,
-            &mut hits,
-            all,
-            test,
-        );
+        accel.walk(rays, &mut hits, all, test);
         hits.found
     }
 }

@@ -593,6 +593,30 @@ mod tests {
     use crate::scene::Settings;
     use crate::shape::{AxisBox, Plane, Shape, Sphere};
 
+    /// A point light at `position`, white, casting shadows.
+    fn point_light<R: Real>(position: Vec3<R>) -> Light<R> {
+        Light {
+            kind: LightKind::Point { position },
+            intensity: Vec3::ONE,
+            inverse_square: false,
+            highlights: true,
+            shadows: true,
+        }
+    }
+
+    /// A `w` × `h` view of the origin on black, without ambient light, 1 spp.
+    fn dark_view<R: Real>(w: u32, h: u32, max_depth: u8) -> Settings<R> {
+        Settings {
+            camera: Camera::look_at([0.0, 1.0, 4.0], [0.0; 3], [0.0, 1.0, 0.0], 50.0, w, h)
+                .unwrap(),
+            background: Color::ZERO,
+            background_alpha: R::ONE,
+            ambient: Color::ZERO,
+            samples_per_axis: 1,
+            max_depth,
+        }
+    }
+
     macro_rules! trace_tests {
         ($name:ident, $t:ty) => {
             mod $name {
@@ -639,29 +663,8 @@ mod tests {
                         glass.ior = R::from_f64(1.5);
                         let m = [Material::matte(Vec3::splat(R::HALF)), glass];
                         let position = Vec3::from_f64(0.2, 8.0, 0.1);
-                        let lights = [Light {
-                            kind: LightKind::Point { position },
-                            intensity: Vec3::ONE,
-                            inverse_square: false,
-                            highlights: true,
-                            shadows: true,
-                        }];
-                        let settings = Settings {
-                            camera: Camera::look_at(
-                                [0.0, 1.0, 4.0],
-                                [0.0; 3],
-                                [0.0, 1.0, 0.0],
-                                50.0,
-                                12,
-                                9,
-                            )
-                            .unwrap(),
-                            background: Color::ZERO,
-                            background_alpha: R::ONE,
-                            ambient: Color::ZERO,
-                            samples_per_axis: 1,
-                            max_depth: 6,
-                        };
+                        let lights = [point_light(position)];
+                        let settings = dark_view(12, 9, 6);
                         let linear = Scene::new(&objects, &[], &m, &[], &lights, settings).unwrap();
                         assert_eq!(linear.features().transparent_shadows, glassy);
                         let mut binary = [BvhNode::<R>::default(); 32];
@@ -764,29 +767,8 @@ mod tests {
                     glass.transmission = Vec3::splat(R::from_f64(k));
                     let m = [Material::matte(Vec3::splat(R::HALF)), glass];
                     let position = Vec3::from_f64(0.0, 9.0, 0.0);
-                    let lights = [Light {
-                        kind: LightKind::Point { position },
-                        intensity: Vec3::ONE,
-                        inverse_square: false,
-                        highlights: true,
-                        shadows: true,
-                    }];
-                    let settings = Settings {
-                        camera: Camera::look_at(
-                            [0.0, 1.0, 4.0],
-                            [0.0; 3],
-                            [0.0, 1.0, 0.0],
-                            50.0,
-                            4,
-                            4,
-                        )
-                        .unwrap(),
-                        background: Color::ZERO,
-                        background_alpha: R::ONE,
-                        ambient: Color::ZERO,
-                        samples_per_axis: 1,
-                        max_depth: 4,
-                    };
+                    let lights = [point_light(position)];
+                    let settings = dark_view(4, 4, 4);
                     let scene = Scene::new(&objects, &[], &m, &[], &lights, settings).unwrap();
                     assert!(scene.features().transparent_shadows);
                     let mut tracer = Tracer::<'_, '_, R, true, true, { detail::FULL }>::new(&scene);
