@@ -208,13 +208,18 @@ impl<R: Real> Object<R> {
         } else {
             t.normal(h.shading_normal).normalize_or(normal)
         };
-        // Below FULL nothing reads the tangent.
-        let tangent = if DETAIL >= detail::FULL {
-            t.vector(h.tangent)
-                .normalize()
-                .unwrap_or_else(|| normal.orthonormal_basis().0)
+        // Below FULL nothing reads the tangents. They move as the surface does, so a
+        // mirroring transform turns the frame's handedness with the surface.
+        let (tangent, bitangent) = if DETAIL >= detail::FULL {
+            let basis = || normal.orthonormal_basis();
+            (
+                t.vector(h.tangent).normalize().unwrap_or_else(|| basis().0),
+                t.vector(h.bitangent)
+                    .normalize()
+                    .unwrap_or_else(|| basis().1),
+            )
         } else {
-            h.tangent
+            (h.tangent, h.bitangent)
         };
         Some(Hit {
             t: hit_t,
@@ -222,6 +227,7 @@ impl<R: Real> Object<R> {
             normal,
             shading_normal,
             tangent,
+            bitangent,
             error,
             ..h
         })

@@ -530,9 +530,12 @@ enum Step<R: Real> {
     Shadow(Color<R>, Ray<R>, u32),
 }
 
-/// Tilts `n` by the gradient of the bump map's luminance, by central differences along the
-/// surface tangent frame (in both the solid point and UV).
-fn bump<R: Real>(
+/// Tilts `n` by the gradient of the bump map's luminance (Blinn 1978), by central
+/// differences along the surface's own frame: `t` along dP/du and `b` along dP/dv, both made
+/// perpendicular to `n`, in both the solid point and UV. A height that rises toward +u tilts
+/// the normal toward −u, so the slope facing a light brightens; `strength` scales the
+/// luminance gradient per unit of u, v (UV maps) or of object space (solid maps).
+pub(crate) fn bump<R: Real>(
     maps: &[crate::map::Map<'_, R>],
     index: u16,
     strength: R,
@@ -543,7 +546,13 @@ fn bump<R: Real>(
     let t = (hit.tangent - n * n.dot(hit.tangent))
         .normalize()
         .unwrap_or_else(|| n.orthonormal_basis().0);
+    // b is n × t or its opposite, whichever side dP/dv lies on (mirrored mesh coordinates).
     let b = n.cross(t);
+    let b = if b.dot(hit.bitangent) < R::ZERO {
+        -b
+    } else {
+        b
+    };
     let h = R::from_f64(1.0 / 512.0);
     let at = |dp: Vec3<R>, du: R, dv: R| {
         let c = MapContext {

@@ -83,6 +83,10 @@ pub struct Hit<R> {
     pub uv: [R; 2],
     /// Unit tangent along increasing u (for bump mapping).
     pub tangent: Vec3<R>,
+    /// Unit tangent along increasing v. With `tangent` and the outward normal it forms the
+    /// surface's own frame, right-handed where an image reads correctly from outside and
+    /// left-handed where a mesh's coordinates mirror it.
+    pub bitangent: Vec3<R>,
     /// The point in the shape's own space (solid textures move with the object).
     pub local: Vec3<R>,
     /// A per-triangle material override (`u16::MAX` for none).

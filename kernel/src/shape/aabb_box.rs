@@ -159,10 +159,13 @@ impl<R: Real> Intersect<R> for AxisBox<R> {
                     R::ZERO
                 }
             };
+            // Each face reads correctly from outside: u runs along the tangent, v along
+            // normal × tangent (up the side faces, toward −z on the top).
+            let flip = |f: R, forward: bool| if forward { f } else { R::ONE - f };
             let uv = match axis {
-                0 => [frac(2), frac(1)],
-                1 => [frac(0), frac(2)],
-                _ => [frac(0), frac(1)],
+                0 => [flip(frac(2), !positive), frac(1)],
+                1 => [frac(0), flip(frac(2), !positive)],
+                _ => [flip(frac(0), positive), frac(1)],
             };
             (uv, tangent)
         }))

@@ -1,10 +1,9 @@
 //! A finite cylinder around +y from y = 0 to y = height, capped or open.
 
-use super::{around_y_tangent, stable_roots, surface_hit, Candidate, Intersect};
+use super::{around_y_tangent, longitude_u, stable_roots, surface_hit, Candidate, Intersect};
 use crate::geom::ray::{Hit, Ray};
 use crate::geom::vec::Vec3;
 use crate::geom::Aabb;
-use crate::num::trig::atan2;
 use crate::num::Real;
 
 /// A cylinder of `radius` around the y axis from 0 to `height`.
@@ -113,19 +112,22 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
             normal,
             point,
             || match part {
-                Part::Side => {
-                    let tau = R::from_f64(core::f64::consts::TAU);
-                    let mut phi = atan2(normal.z, normal.x);
-                    if phi < R::ZERO {
-                        phi += tau;
-                    }
-                    ([phi / tau, point.y / self.height], around_y_tangent(normal))
-                }
+                Part::Side => (
+                    [longitude_u(normal.x, normal.z), point.y / self.height],
+                    around_y_tangent(normal),
+                ),
                 Part::Bottom | Part::Top => {
+                    // u along +x; v along −z on the top and +z on the bottom, so that both
+                    // caps read correctly from outside.
                     let inv_r = R::ONE / self.radius;
+                    let z = if matches!(part, Part::Top) {
+                        -point.z
+                    } else {
+                        point.z
+                    };
                     let uv = [
                         (point.x * inv_r + R::ONE) * R::HALF,
-                        (point.z * inv_r + R::ONE) * R::HALF,
+                        (z * inv_r + R::ONE) * R::HALF,
                     ];
                     (uv, Vec3::new(R::ONE, R::ZERO, R::ZERO))
                 }

@@ -61,7 +61,10 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
         let normal = unit.hadamard(self.inv_radii).normalize_or(Vec3::Y);
         let sphere_dir = unit.normalize_or(Vec3::Y);
         Some(surface_hit::<R, DETAIL>(ray, t, normal, point, || {
-            (spherical_uv(sphere_dir), around_y_tangent(point))
+            // dP/du of (a sin u', y, c cos u') is (a cos u', 0, -c sin u').
+            let d = sphere_dir;
+            let along = Vec3::new(self.radii.z * d.x, R::ZERO, self.radii.x * d.z);
+            (spherical_uv(d), around_y_tangent(along))
         }))
     }
     #[inline]

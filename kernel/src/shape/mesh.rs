@@ -83,6 +83,14 @@ fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Erro
     Ok(())
 }
 
+/// The frame of barycentric coordinates (u along the first edge `e1`, v along the second
+/// `e2`), or any frame around `normal` for a degenerate triangle.
+fn edge_frame<R: Real>(e1: Vec3<R>, e2: Vec3<R>, normal: Vec3<R>) -> (Vec3<R>, Vec3<R>) {
+    e1.normalize()
+        .zip(e2.normalize())
+        .unwrap_or_else(|| normal.orthonormal_basis())
+}
+
 fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
     let mut b = Aabb::EMPTY;
     for &v in &t.vertices {
@@ -393,35 +401,33 @@ impl<'a, R: Real> Mesh<'a, R> {
             _ => normal,
         };
         let uvs = (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2));
-        let (uv, tangent) = match uvs {
-            _ if DETAIL < detail::FULL => ([R::ZERO; 2], Vec3::ZERO),
+        let (uv, tangent, bitangent) = match uvs {
+            _ if DETAIL < detail::FULL => ([R::ZERO; 2], Vec3::ZERO, Vec3::ZERO),
             (Some(&t0), Some(&t1), Some(&t2)) => {
                 let uv = [
                     t0[0] * bary[0] + t1[0] * bary[1] + t2[0] * bary[2],
                     t0[1] * bary[0] + t1[1] * bary[1] + t2[1] * bary[2],
                 ];
-                // dp/du from the UV parametrisation (pbrt-v4 §6.5.3).
+                // dP/du and dP/dv from the UV parametrisation (pbrt-v4 §6.5.3): where the
+                // coordinates mirror the triangle, dP/dv keeps its own side.
                 let (du1, dv1) = (t1[0] - t0[0], t1[1] - t0[1]);
                 let (du2, dv2) = (t2[0] - t0[0], t2[1] - t0[1]);
                 let det = du1 * dv2 - dv1 * du2;
-                let tangent = if det != R::ZERO {
-                    ((e1 * dv2 - e2 * dv1) * (R::ONE / det)).normalize()
+                let frame = if det != R::ZERO {
+                    let inv = R::ONE / det;
+                    ((e1 * dv2 - e2 * dv1) * inv)
+                        .normalize()
+                        .zip(((e2 * du1 - e1 * du2) * inv).normalize())
                 } else {
                     None
                 };
-                (
-                    uv,
-                    tangent.unwrap_or_else(|| {
-                        e1.normalize()
-                            .unwrap_or_else(|| normal.orthonormal_basis().0)
-                    }),
-                )
+                let (tangent, bitangent) = frame.unwrap_or_else(|| edge_frame(e1, e2, normal));
+                (uv, tangent, bitangent)
             }
-            _ => (
-                [bary[1], bary[2]],
-                e1.normalize()
-                    .unwrap_or_else(|| normal.orthonormal_basis().0),
-            ),
+            _ => {
+                let (tangent, bitangent) = edge_frame(e1, e2, normal);
+                ([bary[1], bary[2]], tangent, bitangent)
+            }
         };
         Some(Hit {
             t,
@@ -430,6 +436,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             shading_normal,
             uv,
             tangent,
+            bitangent,
             local: point,
             material: tri.material,
             error: if DETAIL >= detail::SPAWN {

@@ -13,6 +13,9 @@ mod plane;
 mod sphere;
 pub mod triangle;
 
+#[cfg(test)]
+mod orientation;
+
 pub use aabb_box::AxisBox;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
@@ -207,10 +210,13 @@ pub(crate) fn surface_hit<R: Real, const DETAIL: u8>(
     surface: impl FnOnce() -> ([R; 2], Vec3<R>),
 ) -> Hit<R> {
     let point = ray.at(t);
-    let (uv, tangent) = if DETAIL >= detail::FULL {
-        surface()
+    let (uv, tangent, bitangent) = if DETAIL >= detail::FULL {
+        let (uv, tangent) = surface();
+        // Every analytic shape's coordinates are orthogonal and right-handed seen from
+        // outside (u to the right, v up), so dP/dv points along n × dP/du.
+        (uv, tangent, normal.cross(tangent))
     } else {
-        ([R::ZERO; 2], Vec3::ZERO)
+        ([R::ZERO; 2], Vec3::ZERO, Vec3::ZERO)
     };
     let error = if DETAIL >= detail::SPAWN {
         point_error(point, ray.origin)
@@ -224,30 +230,37 @@ pub(crate) fn surface_hit<R: Real, const DETAIL: u8>(
         shading_normal: normal,
         uv,
         tangent,
+        bitangent,
         local,
         material: u16::MAX,
         error,
     }
 }
 
-/// Spherical coordinates of a unit-ish direction: u around +y in [0, 1), v from the bottom.
+/// The longitude around +y of a direction as u in [0, 1]: 0 (and 1) toward −z, 1/2 toward
+/// +z, increasing from +z toward +x (counter-clockwise seen from above), so that an image
+/// wrapped around the axis reads left to right from outside.
 #[inline]
-pub(crate) fn spherical_uv<R: Real>(n: Vec3<R>) -> [R; 2] {
+pub(crate) fn longitude_u<R: Real>(x: R, z: R) -> R {
     let tau = R::from_f64(core::f64::consts::TAU);
-    let pi = R::from_f64(core::f64::consts::PI);
-    let mut phi = atan2(n.z, n.x);
-    if phi < R::ZERO {
-        phi += tau;
-    }
-    let horizontal = (n.x * n.x + n.z * n.z).sqrt();
-    let theta = atan2(horizontal, -n.y);
-    [phi / tau, theta / pi]
+    (atan2(x, z) / tau + R::HALF).clamp(R::ZERO, R::ONE)
 }
 
-/// The tangent of increasing u around +y at `p`; a fixed direction on the axis.
+/// Spherical coordinates of a unit-ish direction: u the longitude ([`longitude_u`]), v from
+/// 0 at the bottom (−y) to 1 at the top.
+#[inline]
+pub(crate) fn spherical_uv<R: Real>(n: Vec3<R>) -> [R; 2] {
+    let pi = R::from_f64(core::f64::consts::PI);
+    let horizontal = (n.x * n.x + n.z * n.z).sqrt();
+    let theta = atan2(horizontal, -n.y);
+    [longitude_u(n.x, n.z), theta / pi]
+}
+
+/// The tangent of increasing [`longitude_u`] around +y at `p` (dP/du's direction); a fixed
+/// direction on the axis.
 #[inline]
 pub(crate) fn around_y_tangent<R: Real>(p: Vec3<R>) -> Vec3<R> {
-    Vec3::new(-p.z, R::ZERO, p.x).normalize_or(Vec3::new(R::ONE, R::ZERO, R::ZERO))
+    Vec3::new(p.z, R::ZERO, -p.x).normalize_or(Vec3::new(R::ONE, R::ZERO, R::ZERO))
 }
 
 /// Picks the nearer root in (0, t_max) of a pair.
