@@ -474,8 +474,9 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
                         color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
                     }
                 }
-                // Total internal reflection: the transmitted share is reflected.
-                None => kr += kt,
+                // Total internal reflection: nothing passes the surface, so the mirror ray
+                // takes all of the light, neither lost nor tinted (POV-Ray 3.7's rule).
+                None => kr = Color::ONE,
             }
         }
         if kr != Color::ZERO {
@@ -631,6 +632,53 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                /// Total internal reflection passes all of the light on, untinted: inside a
+                /// glass bar a ray meets the top face beyond the critical angle, then leaves by
+                /// the end face into a white background. What it brings back is the end face's
+                /// transmission alone (POV-Ray 3.7's rule), neither tinted twice nor raised by
+                /// the reflection weight (previously (k_r + k_t) k_t, and 1.08 for clear glass
+                /// with k_r = 0.08). Depth 2 stops the end face's own mirror ray.
+                #[test]
+                fn total_internal_reflection_keeps_all_the_light() {
+                    let bar = Object::new(
+                        Shape::Box(AxisBox::new(
+                            Vec3::from_f64(-1.0, -0.5, -1.0),
+                            Vec3::from_f64(1.0, 0.5, 1.0),
+                        )),
+                        0,
+                    );
+                    let tolerance = if R::FLOAT { 1e-5 } else { 1e-4 };
+                    for (kt, kr) in [
+                        ([0.6, 0.9, 0.7], 0.08),
+                        ([1.0; 3], 0.08),
+                        ([0.6, 0.9, 0.7], 0.0),
+                    ] {
+                        let mut glass = Material::matte(Vec3::ZERO);
+                        glass.transmission = Vec3::from_f64(kt[0], kt[1], kt[2]);
+                        glass.reflection = Vec3::splat(R::from_f64(kr));
+                        glass.ior = R::from_f64(1.5);
+                        let mut settings = dark_view(4, 4, 2);
+                        settings.background = Color::ONE;
+                        let objects = [bar];
+                        let m = [glass];
+                        let scene = Scene::new(&objects, &[], &m, &[], &[], settings).unwrap();
+                        let mut tracer =
+                            Tracer::<'_, '_, R, true, true, { detail::FULL }>::new(&scene);
+                        let ray = Ray::new(Vec3::ZERO, Vec3::from_f64(0.8, 0.6, 0.0));
+                        let got = tracer.trace(&ray, 0, R::ONE, NO_OBJECT);
+                        // The internal reflection, and the end face's mirror ray if any.
+                        let mirrors = if kr > 0.0 { 2 } else { 1 };
+                        assert_eq!(tracer.counts.reflected, mirrors);
+                        assert_eq!(tracer.counts.refracted, 1);
+                        for (c, want) in [got.x, got.y, got.z].into_iter().zip(kt) {
+                            assert!(
+                                (c.to_f64() - want).abs() < tolerance,
+                                "k_t {kt:?}, k_r {kr}: {got:?}"
+                            );
+                        }
+                    }
+                }
 
                 /// Shadow rays through a scene searched object by object and through its
                 /// BVH, each tracer with its last-blocker cache, towards a light above glass
