@@ -228,6 +228,7 @@ impl<R: Real> Object<R> {
             shading_normal,
             tangent,
             bitangent,
+            lift: t.vector(h.lift),
             error,
             ..h
         })

@@ -87,6 +87,11 @@ pub struct Hit<R> {
     /// surface's own frame, right-handed where an image reads correctly from outside and
     /// left-handed where a mesh's coordinates mirror it.
     pub bitangent: Vec3<R>,
+    /// From `point` to the point on the curved surface that a mesh's vertex normals describe
+    /// (Hanika 2021, "Hacking the shadow terminator"), where shadow rays start so that the
+    /// flat triangles do not cut the light off in steps; zero on analytic shapes, flat
+    /// meshes and below [`detail::SPAWN`].
+    pub lift: Vec3<R>,
     /// The point in the shape's own space (solid textures move with the object).
     pub local: Vec3<R>,
     /// A per-triangle material override (`u16::MAX` for none).

@@ -384,7 +384,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         let e2 = p[2] - p[0];
         let normal = e1.cross(e2).normalize()?;
         let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
-        let shading_normal = match (
+        let (shading_normal, lift) = match (
             self.normals.get(i0),
             self.normals.get(i1),
             self.normals.get(i2),
@@ -392,13 +392,25 @@ impl<'a, R: Real> Mesh<'a, R> {
             (Some(&n0), Some(&n1), Some(&n2)) => {
                 let n = (n0 * bary[0] + n1 * bary[1] + n2 * bary[2]).normalize_or(normal);
                 // Keep the shading normal on the geometric side.
-                if n.dot(normal) < R::ZERO {
-                    -n
+                let n = if n.dot(normal) < R::ZERO { -n } else { n };
+                let lift = if DETAIL >= detail::SPAWN {
+                    // Hanika 2021: lift the point onto each vertex's tangent plane where it
+                    // lies below it, and blend the three by the barycentric coordinates; a
+                    // convex patch rises to the curved surface, a concave one stays flat.
+                    let corner = |v: u32, vn: Vec3<R>| {
+                        let p = self.positions.get(v as usize).copied().unwrap_or(point);
+                        let below = (point - p).dot(vn).min(R::ZERO);
+                        -(vn * below)
+                    };
+                    corner(tri.vertices[0], n0) * bary[0]
+                        + corner(tri.vertices[1], n1) * bary[1]
+                        + corner(tri.vertices[2], n2) * bary[2]
                 } else {
-                    n
-                }
+                    Vec3::ZERO
+                };
+                (n, lift)
             }
-            _ => normal,
+            _ => (normal, Vec3::ZERO),
         };
         let uvs = (self.uvs.get(i0), self.uvs.get(i1), self.uvs.get(i2));
         let (uv, tangent, bitangent) = match uvs {
@@ -437,6 +449,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             uv,
             tangent,
             bitangent,
+            lift,
             local: point,
             material: tri.material,
             error: if DETAIL >= detail::SPAWN {

@@ -231,6 +231,7 @@ pub(crate) fn surface_hit<R: Real, const DETAIL: u8>(
         uv,
         tangent,
         bitangent,
+        lift: Vec3::ZERO,
         local,
         material: u16::MAX,
         error,
