@@ -228,7 +228,12 @@ impl<R: Real> Object<R> {
             shading_normal,
             tangent,
             bitangent,
-            lift: t.vector(h.lift),
+            // Only smooth meshes lift their points.
+            lift: if h.lift == Vec3::ZERO {
+                h.lift
+            } else {
+                t.vector(h.lift)
+            },
             error,
             ..h
         })

@@ -378,14 +378,17 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
         };
         let l = sample.direction;
         let n_dot_l = n.dot(l);
-        // On the outside of a smooth mesh shadow rays start from the curved surface the
-        // vertex normals describe (`Hit::lift`), which the flat triangles lie under: a light
-        // the shading normal faces lights the point even where its triangle turns away.
-        // The lift points out of the curved surface, so only a viewer on that side uses it
+        // Skip lights behind the surface before any shadow work. Where the shading normal
+        // faces the light but the flat triangle of a smooth mesh turns away, the shadow ray
+        // starts from the curved surface the vertex normals describe (`Hit::lift`), which
+        // the triangles lie under, instead of cutting the light off along their edges. The
+        // lift points out of the curved surface, so only a viewer on that side uses it
         // (whichever way the file winds its triangles).
-        let curved = hit.lift.dot(ng) > R::ZERO;
-        // Skip lights behind the surface before any shadow work.
-        if n_dot_l <= R::ZERO || (ng.dot(l) <= R::ZERO && !curved) {
+        if n_dot_l <= R::ZERO {
+            return Step::Skip;
+        }
+        let curved = ng.dot(l) <= R::ZERO;
+        if curved && hit.lift.dot(ng) <= R::ZERO {
             return Step::Skip;
         }
         let mut term = s.kd * n_dot_l;
@@ -418,15 +421,18 @@ impl<'s, 'a, R: Real, const SHADOWS: bool, const SECONDARY: bool, const DETAIL: 
             return Step::Skip;
         }
         let from = self.leaving(s.object, hit.normal, l);
-        let o = if curved {
-            // Off the lifted point to the outside, whichever way the light lies; the lift
-            // adds its own rounding to the point's.
+        let (point, error) = if curved {
+            // The lift adds its own rounding to the point's.
             let point = hit.point + hit.lift;
-            let error = hit.error + crate::shape::point_error(point, hit.point);
-            spawn_origin(point, ng, error, ng)
+            (
+                point,
+                hit.error + crate::shape::point_error(point, hit.point),
+            )
         } else {
-            spawn_origin(hit.point, ng, hit.error, l)
+            (hit.point, hit.error)
         };
+        // Off the surface to the outside (the light's side wherever the triangle faces it).
+        let o = spawn_origin(point, ng, error, ng);
         let dist = if sample.distance >= R::MAX {
             R::MAX
         } else {
