@@ -351,12 +351,33 @@ impl Real for Fixed {
     }
     #[inline]
     fn edge_functions(a: [Self; 2], b: [Self; 2], c: [Self; 2]) -> (Self, Self, Self) {
-        // Rounded products could lose the sign of a small edge value: always exact.
-        (
-            Self::diff_of_products(c[0], b[1], c[1], b[0]),
-            Self::diff_of_products(a[0], c[1], a[1], c[0]),
-            Self::diff_of_products(b[0], a[1], b[1], a[0]),
-        )
+        // Rounded products could lose the sign of a small edge value: always exact, in i64
+        // (2^-2FRAC units). A large triangle's values (twice its projected area, 10^4 for a
+        // 100-unit floor) pass the format's 2048: then all three are scaled down alike, by
+        // the power of two that lets them and their sum fit, which keeps their signs, their
+        // ratios and so the hit's depth and barycentric weights.
+        let exact = |p: Self, q: Self, r: Self, t: Self| {
+            wide_mul(p.to_bits(), q.to_bits()) - wide_mul(r.to_bits(), t.to_bits())
+        };
+        let e = [
+            exact(c[0], b[1], c[1], b[0]),
+            exact(a[0], c[1], a[1], c[0]),
+            exact(b[0], a[1], b[1], a[0]),
+        ];
+        let largest = e.iter().map(|v| v.unsigned_abs()).max().unwrap_or(0);
+        let bits = 64 - largest.leading_zeros();
+        // Each below 2^29 raw, so that u + v + w cannot overflow.
+        let shift = FRAC.max(bits.saturating_sub(29));
+        let round = |v: i64| {
+            let r = ((v >> (shift - 1)) + 1) >> 1;
+            // Keep the sign of a value that rounds to zero.
+            match (r, v.signum()) {
+                (0, 1) => Fixed::from_bits(1),
+                (0, -1) => Fixed::from_bits(-1),
+                _ => Fixed::from_bits(r as i32),
+            }
+        };
+        (round(e[0]), round(e[1]), round(e[2]))
     }
     #[inline]
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {

@@ -143,7 +143,8 @@ pub trait Real:
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self;
 
     /// The three 2D edge functions of the watertight test for sheared vertices `a`, `b`, `c`:
-    /// (c × b, a × c, b × a). Floats compute them in their own precision and redo them exactly
+    /// (c × b, a × c, b × a), or all three times one positive factor where fixed point
+    /// scales large ones down to fit (the test reads only their signs and ratios). Floats compute them in their own precision and redo them exactly
     /// only when one is zero (Woop et al. 2013, §3): a nonzero value computed by the same
     /// formula for both triangles of a shared edge is exactly negated, so no ray slips through.
     #[inline]

@@ -382,7 +382,14 @@ impl<'a, R: Real> Mesh<'a, R> {
         let point = p[0] * bary[0] + p[1] * bary[1] + p[2] * bary[2];
         let e1 = p[1] - p[0];
         let e2 = p[2] - p[0];
-        let normal = e1.cross(e2).normalize()?;
+        // Fixed point's products vanish under 0.001 and saturate past 45: a triangle's
+        // normal comes from its unit edges there (a sliver's then goes through the scaled
+        // normalisation).
+        let normal = if R::FLOAT {
+            e1.cross(e2).normalize()?
+        } else {
+            e1.normalize()?.cross(e2.normalize()?).normalize()?
+        };
         let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
         let (shading_normal, lift) = match (
             self.normals.get(i0),

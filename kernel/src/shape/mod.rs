@@ -287,7 +287,13 @@ pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_max: R) -> Option<R> {
 /// fixed point always has. Float squares never come near MAX / 2, so floats always take `c / q`.
 #[inline]
 pub(crate) fn stable_roots<R: Real>(a: R, b: R, c: R, disc: R) -> (R, R) {
-    let s = disc.sqrt();
+    stable_roots_of(a, b, c, disc.sqrt())
+}
+
+/// [`stable_roots`] given the discriminant's square root `s` (a shape may find it more
+/// exactly than by rooting a rounded discriminant).
+#[inline]
+pub(crate) fn stable_roots_of<R: Real>(a: R, b: R, c: R, s: R) -> (R, R) {
     let q = if b >= R::ZERO { b + s } else { b - s };
     if q == R::ZERO {
         return (R::ZERO, R::ZERO);

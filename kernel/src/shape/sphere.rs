@@ -1,7 +1,8 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate, Intersect,
+    around_y_tangent, nearest_root, spherical_uv, stable_roots_of, surface_hit, Candidate,
+    Intersect,
 };
 use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;
@@ -28,20 +29,49 @@ impl<R: Real> Sphere<R> {
     // ray through memory, written in pieces and read back wider (stalled loads).
     #[cfg_attr(wide_simd, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
-        let f = ray.origin - self.centre;
-        // b: the distance along the ray to the point nearest the centre.
-        let b = -f.dot(ray.direction);
-        // Haines eq. 7.5: r^2 - |f - (f.d) d|^2 avoids the cancellation in b^2 - c.
-        let l = f + ray.direction * b;
-        let r = self.radius;
+        root_from(
+            ray.origin - self.centre,
+            ray.direction,
+            self.radius,
+            ray.t_max,
+        )
+    }
+}
+
+/// The sphere test of a ray from `f` (its origin less the centre) along `d` against radius
+/// `r`, on (0, `t_max`).
+#[inline(always)]
+fn root_from<R: Real>(f: Vec3<R>, d: Vec3<R>, r: R, t_max: R) -> Option<R> {
+    // b: the distance along the ray to the point nearest the centre.
+    let b = -f.dot(d);
+    // Haines eq. 7.5: r^2 - |f - (f.d) d|^2 avoids the cancellation in b^2 - c.
+    let l = f + d * b;
+    let s = if R::FLOAT || r * R::from_i32(16) >= R::ONE {
         let disc = r * r - l.dot(l);
         if disc < R::ZERO {
             return None;
         }
-        let c = f.dot(f) - r * r;
-        let (t0, t1) = stable_roots(R::ONE, b, c, disc);
-        nearest_root(t0, t1, ray.t_max)
-    }
+        disc.sqrt()
+    } else {
+        // Fixed point squares a small radius into a few steps (0.002^2 is four): scale the
+        // radius and the miss vector alike by the power of two k that brings the radius to
+        // [1/2, 1) (exact), and the half chord back.
+        let (mut k, mut rk) = (R::ONE, r);
+        let most = R::from_i32(1024);
+        while rk < R::HALF && k < most {
+            rk = rk + rk;
+            k = k + k;
+        }
+        let lk = l * k;
+        let disc = rk * rk - lk.dot(lk);
+        if disc < R::ZERO {
+            return None;
+        }
+        disc.sqrt() / k
+    };
+    let c = f.dot(f) - r * r;
+    let (t0, t1) = stable_roots_of(R::ONE, b, c, s);
+    nearest_root(t0, t1, t_max)
 }
 
 /// [`Sphere::root`] on lanes, lane by lane the same operations in the same order (so each
@@ -59,6 +89,23 @@ pub(crate) fn roots_lanes<R: Real>(
 ) -> (R::Lanes, u8) {
     type L<R> = <R as Real>::Lanes;
     let splat = L::<R>::splat;
+    if !R::FLOAT {
+        // Fixed point has no vector lanes: each lane is the single test.
+        let (fa, da) = (f.map(|v| v.to_array()), d.map(|v| v.to_array()));
+        let (r, t_max) = (radius.to_array(), t_max.to_array());
+        let mut bits = 0;
+        let t: [R; 4] = core::array::from_fn(|k| {
+            let at = |v: &[[R; 4]; 3]| Vec3::new(v[0][k], v[1][k], v[2][k]);
+            match (lanes >> k & 1 == 1).then(|| root_from(at(&fa), at(&da), r[k], t_max[k])) {
+                Some(Some(t)) => {
+                    bits |= 1 << k;
+                    t
+                }
+                _ => R::ZERO,
+            }
+        });
+        return (L::<R>::from_array(t), bits);
+    }
     // Negation as a product by -1: exact, zeros' signs included.
     let b = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) * splat(-R::ONE);
     let l = [f[0] + d[0] * b, f[1] + d[1] * b, f[2] + d[2] * b];
@@ -140,6 +187,41 @@ mod tests {
             mod $name {
                 use super::*;
                 type R = $t;
+
+                /// A sphere of radius 0.002 seen from 5 units away: rays across it find its
+                /// outline where it is (within 2 % of the radius) and hit points that lie on
+                /// it. Fixed point squared the radius into four steps and the miss distance
+                /// alike before, and saw the sphere a quarter too small or large.
+                #[test]
+                fn small_spheres_keep_their_size() {
+                    let r = 0.002;
+                    let centre = Vec3::<R>::from_f64(0.3, -0.2, -5.0);
+                    let s = Sphere::new(centre, R::from_f64(r));
+                    let origin = Vec3::<R>::ZERO;
+                    let n = 200;
+                    let mut widest = 0.0f64;
+                    for i in 0..=n {
+                        // Aim across the outline: offsets from -1.2 r to 1.2 r.
+                        let off = r * (2.4 * i as f64 / n as f64 - 1.2);
+                        let aim = centre + Vec3::from_f64(off, 0.0, 0.0);
+                        let d = aim.normalize().unwrap();
+                        let ray = Ray::new(origin, d);
+                        // The exact miss distance of the aimed ray is |off| cos(angle) to
+                        // first order; the ray hits where it is under the radius.
+                        if let Some(t) = s.root(&ray) {
+                            let p = ray.at(t);
+                            let from_centre = (p - centre).length().to_f64();
+                            assert!(
+                                (from_centre - r).abs() < 0.02 * r,
+                                "offset {off}: {from_centre}"
+                            );
+                            widest = widest.max(off.abs());
+                        } else {
+                            assert!(off.abs() > 0.98 * r, "offset {off} under the radius misses");
+                        }
+                    }
+                    assert!(widest > 0.97 * r, "the outline lies at {widest}, not {r}");
+                }
 
                 #[test]
                 fn hit_lies_at_radius_from_centre() {

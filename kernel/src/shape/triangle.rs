@@ -116,6 +116,11 @@ pub(crate) fn intersect<R: Real>(
     if !(t > z && t < t_max) {
         return None;
     }
+    if !R::FLOAT {
+        // A sliver's det is a few steps of fixed point: its reciprocal would saturate, and
+        // each quotient is rounded once instead.
+        return Some((t, [u / det, v / det, w / det]));
+    }
     let inv = R::ONE / det;
     Some((t, [u * inv, v * inv, w * inv]))
 }
@@ -340,6 +345,69 @@ mod tests {
                 /// reciprocal directions ([`inverse_lanes`]). The directions include ties
                 /// between axes and zeros of both signs, where the permutation's choice is
                 /// decided by the order of the comparisons.
+                /// A sliver (0.0004 wide at its base, as at a tessellated pole) and a floor
+                /// triangle 100 units across: the depth and the barycentric weights agree with
+                /// the exact ones, so the point interpolated from the corners lies on the ray.
+                /// Fixed point saturated both before: the sliver's 1 / det (its weights went
+                /// wild and the point landed 0.3 away) and the floor's edge functions (10^4
+                /// against a range of 2048).
+                #[test]
+                fn slivers_and_large_triangles_keep_their_weights() {
+                    let v = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
+                    let cases = [
+                        (
+                            [
+                                v(0.3, 0.0, -2.0),
+                                v(0.3004, 0.0, -2.0),
+                                v(0.3002, 0.6, -2.0),
+                            ],
+                            v(0.3002, 0.3, 0.0),
+                        ),
+                        (
+                            [
+                                v(-50.0, -1.0, -60.0),
+                                v(50.0, -1.0, -60.0),
+                                v(50.0, -1.0, 40.0),
+                            ],
+                            v(30.0, -1.0, -20.0),
+                        ),
+                    ];
+                    for (k, (corners, target)) in cases.into_iter().enumerate() {
+                        // The floor seen from high above, so that its sheared corners lie
+                        // 50 units out on both axes.
+                        let origin = if k == 0 {
+                            v(0.0, 0.5, 1.0)
+                        } else {
+                            v(0.0, 60.0, 0.0)
+                        };
+                        let aim = if target.z.to_f64() == 0.0 {
+                            Vec3::new(target.x, target.y, corners[0].z)
+                        } else {
+                            target
+                        };
+                        let (dist, d) = (aim - origin).length_and_unit().unwrap();
+                        let shear = Shear::new(d);
+                        let (t, b) = intersect(&shear, origin, corners, R::MAX).expect("a hit");
+                        let on_ray = origin + d * t;
+                        let from_corners =
+                            corners[0] * b[0] + corners[1] * b[1] + corners[2] * b[2];
+                        let off = (on_ray - from_corners).length().to_f64();
+                        let depth = (t - dist).abs().to_f64();
+                        let sum = (b[0] + b[1] + b[2]).to_f64();
+                        assert!(
+                            off < 1e-3,
+                            "{corners:?}: the corners' point is {off} off the ray"
+                        );
+                        assert!(
+                            depth < 1e-3,
+                            "{corners:?}: depth {:?} against {:?}",
+                            t,
+                            dist
+                        );
+                        assert!((sum - 1.0).abs() < 1e-3, "{corners:?}: weights {b:?}");
+                    }
+                }
+
                 #[test]
                 fn four_shears_at_once_are_each_rays_own() {
                     let mut rng = Rng(0x5EED_0404);
