@@ -75,6 +75,15 @@ pub enum Error {
         /// What would have been accepted.
         expected: String,
     },
+    /// A required key that is not given.
+    Missing {
+        /// Where: the table that lacks it.
+        location: Location,
+        /// The field.
+        field: String,
+        /// What it takes.
+        expected: String,
+    },
     /// A name that is not defined.
     UnknownName {
         /// Where it is used.
@@ -139,6 +148,11 @@ impl fmt::Display for Error {
                 field,
                 expected,
             } => write!(f, "{location}: invalid `{field}`: expected {expected}"),
+            Error::Missing {
+                location,
+                field,
+                expected,
+            } => write!(f, "{location}: missing `{field}`: expected {expected}"),
             Error::UnknownName {
                 location,
                 what,

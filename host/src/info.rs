@@ -43,10 +43,18 @@ pub fn summary(s: &LoadedScene) -> Result<String, Error> {
     );
     match bounds {
         Some(b) => {
+            // The kernel scene is centred on the camera (`pack::encode`): move the box back
+            // into the scene's own coordinates.
+            let e = s.camera.0;
             let _ = writeln!(
                 out,
                 "bounds     [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}] (planes excluded)",
-                b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+                b.min.x + e[0],
+                b.min.y + e[1],
+                b.min.z + e[2],
+                b.max.x + e[0],
+                b.max.y + e[1],
+                b.max.z + e[2]
             );
         }
         None => {
@@ -80,4 +88,24 @@ pub fn summary(s: &LoadedScene) -> Result<String, Error> {
         }
     );
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene_file::{self, Limits};
+
+    /// The bounds are the scene's own, wherever the camera stands (the kernel's copy is
+    /// centred on the camera).
+    #[test]
+    fn bounds_are_in_the_scene_coordinates() {
+        let text = "[camera]\nposition = [3.0, 4.0, 20.0]\nlook_at = [10.0, 2.0, -5.0]\n\n\
+                    [materials.m]\n\n[[objects]]\ntype = \"sphere\"\ncentre = [10.0, 2.0, -5.0]\nradius = 1.0\nmaterial = \"m\"\n";
+        let path = std::path::Path::new("info-test.toml");
+        let scene = scene_file::parse(text, path, &Limits::default()).unwrap();
+        let out = super::summary(&scene).unwrap();
+        assert!(
+            out.contains("bounds     [9.0000, 1.0000, -6.0000] .. [11.0000, 3.0000, -4.0000]"),
+            "{out}"
+        );
+    }
 }

@@ -138,6 +138,35 @@ fn wrong_types_are_errors_with_a_place() {
     assert_fails("type", &text, &[], &["scene.toml:3:"]);
 }
 
+/// Image and camera values out of range point at their key's line and column, and a
+/// missing key is called missing, with the table that lacks it.
+#[test]
+fn range_errors_point_at_the_key_and_missing_keys_say_so() {
+    let cases = [
+        ("width = 16", "width = 0", "scene.toml:3:9: invalid `image.width/height`"),
+        (
+            "height = 12",
+            "height = 12\nmax_depth = 40",
+            "scene.toml:5:13: invalid `image.max_depth`: expected 1 to 16",
+        ),
+        ("height = 12", "height = 12\nspp = 3", "scene.toml:5:7: invalid `image.spp`"),
+        (
+            "look_at = [0.0, 0.0, 0.0]",
+            "look_at = [0.0, 1.0, 5.0]",
+            "scene.toml:8:11: invalid `camera.look_at`",
+        ),
+        (
+            "radius = 1.0\n",
+            "",
+            "scene.toml:18:1: missing `objects.radius (a sphere)`: expected a number greater than 0",
+        ),
+    ];
+    for (i, (from, to, want)) in cases.into_iter().enumerate() {
+        let text = GOOD.replace(from, to);
+        assert_fails(&format!("range-{i}"), &text, &[], &[want]);
+    }
+}
+
 #[test]
 fn unknown_material_and_mesh_are_named() {
     let text = GOOD.replace("material = \"red\"", "material = \"blue\"");

@@ -355,3 +355,46 @@ pub struct SceneDesc {
     #[serde(default)]
     pub objects: Vec<Spanned<ObjectDesc>>,
 }
+
+/// Where the keys of `[image]` and `[camera]` sit in the text, for messages: those sections
+/// are read as plain values, and an error about one of them reads the text again for this.
+#[derive(Deserialize, Default)]
+pub struct KeySpans {
+    /// Keys of `[image]`.
+    #[serde(default)]
+    pub image: SectionSpans,
+    /// Keys of `[camera]`.
+    #[serde(default)]
+    pub camera: SectionSpans,
+}
+
+/// The keys of one section that messages point at.
+#[derive(Deserialize, Default)]
+pub struct SectionSpans {
+    width: Option<Spanned<serde::de::IgnoredAny>>,
+    height: Option<Spanned<serde::de::IgnoredAny>>,
+    spp: Option<Spanned<serde::de::IgnoredAny>>,
+    max_depth: Option<Spanned<serde::de::IgnoredAny>>,
+    background: Option<Spanned<serde::de::IgnoredAny>>,
+    position: Option<Spanned<serde::de::IgnoredAny>>,
+    look_at: Option<Spanned<serde::de::IgnoredAny>>,
+    up: Option<Spanned<serde::de::IgnoredAny>>,
+}
+
+impl SectionSpans {
+    /// The offset of `key`'s value, if the section gives it.
+    pub fn offset(&self, key: &str) -> Option<usize> {
+        let s = match key {
+            "width" => &self.width,
+            "height" => &self.height,
+            "spp" => &self.spp,
+            "max_depth" => &self.max_depth,
+            "background" => &self.background,
+            "position" => &self.position,
+            "look_at" => &self.look_at,
+            "up" => &self.up,
+            _ => &None,
+        };
+        s.as_ref().map(|s| s.span().start)
+    }
+}

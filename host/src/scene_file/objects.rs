@@ -82,7 +82,7 @@ impl Resolver<'_> {
         }
         let positive = |v: &Option<Spanned<f64>>, f: &str| -> Result<f64, Error> {
             match v {
-                None => Err(self.invalid(span, &field(f), "a number greater than 0")),
+                None => Err(self.missing(span, &field(f), "a number greater than 0")),
                 Some(s) => {
                     let x = *s.get_ref();
                     if x.is_finite() && x > 0.0 {
@@ -98,7 +98,7 @@ impl Resolver<'_> {
                 match v.or(default) {
                     Some(v) if finite3(&v) => Ok(v),
                     Some(_) => Err(self.invalid(span, &field(f), "finite numbers")),
-                    None => Err(self.invalid(span, &field(f), "[x, y, z]")),
+                    None => Err(self.missing(span, &field(f), "[x, y, z]")),
                 }
             };
         let unit = |v: [f64; 3], f: &str| -> Result<[f64; 3], Error> {
@@ -236,7 +236,7 @@ impl Resolver<'_> {
         let material = match (&shape, material) {
             (_, Some(m)) => Some(m),
             (Shape::Mesh(_), None) => None,
-            _ => return Err(self.invalid(span, &field("material"), "a material name")),
+            _ => return Err(self.missing(span, &field("material"), "a material name")),
         };
         out.push(Object {
             shape,

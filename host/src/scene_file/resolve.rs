@@ -58,11 +58,40 @@ impl Resolver<'_> {
         }
     }
 
+    /// The offset of `[section].key`'s value in the text (the section's values are read
+    /// without spans; an error about one looks it up), or the start of the file.
+    fn key(&self, section: &str, keys: &[&str]) -> usize {
+        let spans: KeySpans = toml::from_str(self.text).unwrap_or_default();
+        let s = if section == "image" {
+            &spans.image
+        } else {
+            &spans.camera
+        };
+        keys.iter().find_map(|k| s.offset(k)).unwrap_or(0)
+    }
+
+    /// A required key that the table at `offset` lacks.
+    pub(super) fn missing(&self, offset: usize, field: &str, expected: &str) -> Error {
+        Error::Missing {
+            location: self.at(offset),
+            field: field.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
     pub(super) fn resolve(&self, desc: SceneDesc) -> Result<LoadedScene, Error> {
         let img = desc.image.clone();
         let top = 0;
         if img.width == 0 || img.height == 0 {
-            return Err(self.invalid(top, "image.width/height", "at least 1 pixel each"));
+            let at = self.key(
+                "image",
+                if img.width == 0 {
+                    &["width"]
+                } else {
+                    &["height"]
+                },
+            );
+            return Err(self.invalid(at, "image.width/height", "at least 1 pixel each"));
         }
         let pixels = img.width as u64 * img.height as u64;
         if pixels > self.limits.max_pixels {
@@ -73,14 +102,37 @@ impl Resolver<'_> {
             });
         }
         if img.width > 65_536 || img.height > 65_536 {
-            return Err(self.invalid(top, "image.width/height", "at most 65536 each"));
+            let at = self.key(
+                "image",
+                if img.width > 65_536 {
+                    &["width"]
+                } else {
+                    &["height"]
+                },
+            );
+            return Err(self.invalid(at, "image.width/height", "at most 65536 each"));
         }
-        check_spp(img.spp, self.limits)?;
+        check_spp(img.spp, self.limits).map_err(|e| match e {
+            Error::Usage(_) => self.invalid(
+                self.key("image", &["spp"]),
+                "image.spp",
+                "a square from 1 to 256 (1, 4, 9, 16, ...)",
+            ),
+            other => other,
+        })?;
         if !(1..=16).contains(&img.max_depth) {
-            return Err(self.invalid(top, "image.max_depth", "1 to 16"));
+            return Err(self.invalid(
+                self.key("image", &["max_depth"]),
+                "image.max_depth",
+                "1 to 16",
+            ));
         }
         if !finite3(&img.background) || !img.background_alpha.is_finite() {
-            return Err(self.invalid(top, "image.background", "finite numbers"));
+            return Err(self.invalid(
+                self.key("image", &["background"]),
+                "image.background",
+                "finite numbers",
+            ));
         }
         let camera = self.camera(&desc.camera, &img)?;
         let ambient = desc
@@ -171,11 +223,22 @@ impl Resolver<'_> {
     }
 
     pub(super) fn camera(&self, c: &CameraDesc, img: &ImageDesc) -> Result<CameraSpec, Error> {
-        if !finite3(&c.position) || !finite3(&c.look_at) || !finite3(&c.up) {
-            return Err(self.invalid(0, "camera", "finite position, look_at and up"));
+        for (key, v) in [
+            ("position", &c.position),
+            ("look_at", &c.look_at),
+            ("up", &c.up),
+        ] {
+            if !finite3(v) {
+                let field = format!("camera.{key}");
+                return Err(self.invalid(self.key("camera", &[key]), &field, "finite numbers"));
+            }
         }
         if c.position == c.look_at {
-            return Err(self.invalid(0, "camera.look_at", "a point other than camera.position"));
+            return Err(self.invalid(
+                self.key("camera", &["look_at"]),
+                "camera.look_at",
+                "a point other than camera.position",
+            ));
         }
         let aspect = img.width as f64 / img.height as f64;
         let vfov = match (&c.fov, &c.hfov) {
