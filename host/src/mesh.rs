@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use crate::error::Error;
-use crate::scene_file::{Limits, Map, Material, Slot};
+use crate::scene_file::{default_ambient, Limits, Map, Material, Slot};
 use crate::texture::{self, Texture};
 
 /// A mesh in `f64`, one index per corner shared by position, normal and UV.
@@ -113,10 +113,14 @@ fn assemble(
             };
             let ks = m.specular.map(|c| c.map(f64::from)).unwrap_or([0.0; 3]);
             let d = m.dissolve.map(f64::from).unwrap_or(1.0).clamp(0.0, 1.0);
+            let ambient = match m.ambient {
+                Some(ka) => Slot::Color(ka.map(f64::from)),
+                None => default_ambient(diffuse, maps),
+            };
             materials.push(Material {
                 name: m.name.clone(),
                 model: strahl::Model::Phong,
-                ambient: diffuse,
+                ambient,
                 diffuse,
                 specular: Slot::Color(ks),
                 emissive: Slot::Color([0.0; 3]),

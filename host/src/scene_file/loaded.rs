@@ -59,6 +59,33 @@ pub enum Slot {
     Map(u16),
 }
 
+/// The share of a material's diffuse colour that its ambient slot takes when none is given
+/// (POV-Ray's default `ambient 0.1`): lit by an ambient light of 1, a surface in shadow shows
+/// a tenth of its colour.
+pub const DEFAULT_AMBIENT: f64 = 0.1;
+
+/// The ambient slot a material without one takes: [`DEFAULT_AMBIENT`] times its diffuse
+/// slot. A colour is scaled; a map is mixed with black by a constant, so `maps` gains
+/// what that takes.
+pub fn default_ambient(diffuse: Slot, maps: &mut Vec<Map>) -> Slot {
+    match diffuse {
+        Slot::Color(c) => Slot::Color(c.map(|v| v * DEFAULT_AMBIENT)),
+        Slot::Map(i) => {
+            // black (1 - t) + map t, with t the luminance of a constant grey: exactly t times
+            // the map (Rec. 709's weights sum to 1).
+            maps.push(Map::Solid([0.0; 3]));
+            maps.push(Map::Solid([DEFAULT_AMBIENT; 3]));
+            let n = maps.len();
+            maps.push(Map::Mix {
+                a: (n - 2) as u16,
+                b: i,
+                amount: (n - 1) as u16,
+            });
+            Slot::Map(n as u16)
+        }
+    }
+}
+
 /// A resolved map.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Map {

@@ -208,6 +208,7 @@ impl Resolver<'_> {
         name: &str,
         m: &Spanned<MaterialDesc>,
         map_index: &BTreeMap<&str, u16>,
+        maps: &mut Vec<Map>,
     ) -> Result<Material, Error> {
         let span = m.span().start;
         let d = m.get_ref();
@@ -292,7 +293,10 @@ impl Resolver<'_> {
         Ok(Material {
             name: name.to_string(),
             model,
-            ambient: slot(&d.ambient, "ambient", diffuse)?,
+            ambient: match d.ambient {
+                Some(_) => slot(&d.ambient, "ambient", diffuse)?,
+                None => default_ambient(diffuse, maps),
+            },
             diffuse,
             specular: slot(&d.specular, "specular", Slot::Color([0.0; 3]))?,
             emissive: slot(&d.emissive, "emissive", Slot::Color([0.0; 3]))?,

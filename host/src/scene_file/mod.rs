@@ -118,6 +118,40 @@ mod tests {
         );
     }
 
+    /// A material without an ambient slot takes a tenth of its diffuse one (POV-Ray's default
+    /// `ambient 0.1`): a colour scaled, a map mixed with black by 0.1. One that gives its
+    /// own keeps it.
+    #[test]
+    fn the_default_ambient_is_a_tenth_of_the_diffuse() {
+        let text = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\n\
+                    [maps.c]\ntype = \"checker\"\neven = 0.8\nodd = 0.4\n\n\
+                    [materials.plain]\ndiffuse = [0.5, 0.2, 0.1]\n\n\
+                    [materials.mapped]\ndiffuse = \"c\"\n\n\
+                    [materials.own]\ndiffuse = 0.5\nambient = 0.3\n\n\
+                    [[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"plain\"\n";
+        let s = parse(text, Path::new("ambient.toml"), &Limits::default()).unwrap();
+        let by_name = |n: &str| s.materials.iter().find(|m| m.name == n).unwrap();
+        let Slot::Color(a) = by_name("plain").ambient else {
+            panic!("a colour")
+        };
+        assert!(
+            a.iter()
+                .zip([0.05, 0.02, 0.01])
+                .all(|(x, y)| (x - y).abs() < 1e-12),
+            "{a:?}"
+        );
+        assert!(matches!(by_name("own").ambient, Slot::Color([a, _, _]) if a == 0.3));
+        let Slot::Map(m) = by_name("mapped").ambient else {
+            panic!("a map")
+        };
+        let Map::Mix { a, b, amount } = s.maps[m as usize] else {
+            panic!("{:?}", s.maps[m as usize])
+        };
+        assert_eq!(s.maps[a as usize], Map::Solid([0.0; 3]));
+        assert!(matches!(s.maps[b as usize], Map::Checker { .. }));
+        assert_eq!(s.maps[amount as usize], Map::Solid([DEFAULT_AMBIENT; 3]));
+    }
+
     /// `highlights = false` reaches the kernel's light through the scene pack.
     #[test]
     fn a_fill_light_goes_through_the_pack() {

@@ -154,7 +154,7 @@ impl Resolver<'_> {
         let mut material_index = BTreeMap::new();
         for (name, m) in &desc.materials {
             material_index.insert(name.clone(), materials.len() as u16);
-            materials.push(self.material(name, m, &map_index)?);
+            materials.push(self.material(name, m, &map_index, &mut maps)?);
         }
         let mut meshes = Vec::new();
         let mut mesh_index = BTreeMap::new();
