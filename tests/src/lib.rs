@@ -26,6 +26,20 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// Renders scene `text` as if it were the file `path` (relative files resolve beside it) at
+/// its own size, on one thread; panics with the message and the text if it is refused.
+pub fn render_text(text: &str, path: &Path, precision: Precision) -> Rendered {
+    let scene =
+        scene_file::parse(text, path, &Limits::default()).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let opts = RenderOptions {
+        precision,
+        threads: 1,
+        overrides: Overrides::default(),
+        general: false,
+    };
+    render(&scene, &opts, &|_, _, _| {}).expect("renders")
+}
+
 /// Renders `scenes/NAME.toml` at `width` × `height` with the scene's spp (capped at 4).
 pub fn render_scene(
     name: &str,

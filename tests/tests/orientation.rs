@@ -5,8 +5,7 @@
 //! check the same (and the bump frame) numerically for every shape; this checks the whole
 //! path from scene file to pixels.
 
-use strahl_host::render::{render, Precision, RenderOptions};
-use strahl_host::scene_file::{self, Limits};
+use strahl_host::render::Precision;
 
 /// The image's quadrants in reading order.
 const QUADRANTS: [[u8; 3]; 4] = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
@@ -44,15 +43,7 @@ fn quadrant_colours(
          [materials.q]\nmodel = \"lambert\"\ndiffuse = 0.0\nambient = \"q\"\n\n\
          [[objects]]\nmaterial = \"q\"\n{object}\n"
     );
-    let scene = scene_file::parse(&text, &dir.join("orientation.toml"), &Limits::default())
-        .unwrap_or_else(|e| panic!("{e}\n{text}"));
-    let opts = RenderOptions {
-        precision,
-        threads: 1,
-        overrides: Default::default(),
-        general: false,
-    };
-    let r = render(&scene, &opts, &|_, _, _| {}).expect("renders");
+    let r = strahl_tests::render_text(&text, &dir.join("orientation.toml"), precision);
     let at_px = |x: u32, y: u32| {
         let i = 4 * (y * r.width + x) as usize;
         [r.rgba[i], r.rgba[i + 1], r.rgba[i + 2]]

@@ -5,8 +5,7 @@
 //! lies within 8/255 of the analytic sphere's, in all three number types. Without the
 //! mitigation (`Hit::lift`) the steps reach 87/255.
 
-use strahl_host::render::{render, Precision, RenderOptions, Rendered};
-use strahl_host::scene_file::{self, Limits};
+use strahl_host::render::{Precision, Rendered};
 
 const SIZE: u32 = 240;
 
@@ -51,15 +50,7 @@ fn render_sphere(dir: &std::path::Path, object: &str, precision: Precision) -> R
          [meshes.s]\nfile = \"uvsphere.obj\"\n\n\
          [[objects]]\nmaterial = \"m\"\n{object}\n"
     );
-    let scene = scene_file::parse(&text, &dir.join("terminator.toml"), &Limits::default())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let opts = RenderOptions {
-        precision,
-        threads: 1,
-        overrides: Default::default(),
-        general: false,
-    };
-    render(&scene, &opts, &|_, _, _| {}).expect("renders")
+    strahl_tests::render_text(&text, &dir.join("terminator.toml"), precision)
 }
 
 #[test]

@@ -41,6 +41,20 @@ fn ramp(along_u: bool, texels: &mut [f32; 256]) -> Bitmap<'_> {
     }
 }
 
+/// The normal at `hit` tilted by a ramp that rises along u (`along_u`) or along v.
+fn bumped<R: Real>(hit: &Hit<R>, along_u: bool) -> Vec3<R> {
+    let mut texels = [0f32; 256];
+    let maps = [Map::Bitmap {
+        bitmap: ramp(along_u, &mut texels),
+        scale: [R::ONE, R::ONE],
+    }];
+    let ctx = MapContext {
+        local: hit.local,
+        uv: hit.uv,
+    };
+    crate::trace::bump(&maps, 0, R::from_f64(0.5), hit, &ctx, hit.normal)
+}
+
 /// u's step from `a` to `b`, across the seam where u wraps from 1 to 0 if need be.
 fn u_step(a: f64, b: f64) -> f64 {
     let d = b - a;
@@ -108,17 +122,7 @@ fn check_view<R: Real, S: Intersect<R>>(shape: &S, v: &View, frame_handed: bool,
     // tilt the normal away from the rise, so the slope that faces a light on the low side
     // brightens.
     for (along_u, toward, axis) in [(true, right, "u"), (false, up, "v")] {
-        let mut texels = [0f32; 256];
-        let maps = [Map::Bitmap {
-            bitmap: ramp(along_u, &mut texels),
-            scale: [R::ONE, R::ONE],
-        }];
-        let ctx = MapContext {
-            local: centre.local,
-            uv: centre.uv,
-        };
-        let n = centre.normal;
-        let tilted = crate::trace::bump(&maps, 0, R::from_f64(0.5), &centre, &ctx, n);
+        let tilted = bumped(&centre, along_u);
         let lean = tilted.dot(toward).to_f64();
         assert!(
             lean < -0.01,
@@ -239,16 +243,7 @@ macro_rules! orientation_tests {
                 let h = mesh.intersect(&m).unwrap();
                 assert!(h.tangent.dot(Vec3::from_f64(-1.0, 0.0, 0.0)).to_f64() > 0.9);
                 assert!(h.bitangent.dot(Vec3::Y).to_f64() > 0.9);
-                let mut texels = [0f32; 256];
-                let maps = [Map::Bitmap {
-                    bitmap: ramp(false, &mut texels),
-                    scale: [R::ONE, R::ONE],
-                }];
-                let ctx = MapContext {
-                    local: h.local,
-                    uv: h.uv,
-                };
-                let tilted = crate::trace::bump(&maps, 0, R::from_f64(0.5), &h, &ctx, h.normal);
+                let tilted = bumped(&h, false);
                 assert!(
                     tilted.y.to_f64() < -0.01,
                     "mirrored mesh: v bump leans {tilted:?}"
