@@ -657,7 +657,7 @@ mod tests {
                 /// glass bar a ray meets the top face beyond the critical angle, then leaves by
                 /// the end face into a white background. What it brings back is the end face's
                 /// transmission alone (POV-Ray 3.7's rule), neither tinted twice nor raised by
-                /// the reflection weight (previously (k_r + k_t) k_t, and 1.08 for clear glass
+                /// the reflection weight (as (k_r + k_t) k_t would be: 1.08 for clear glass
                 /// with k_r = 0.08). Depth 2 stops the end face's own mirror ray.
                 #[test]
                 fn total_internal_reflection_keeps_all_the_light() {

@@ -2,8 +2,8 @@
 //! normals, lit from the side, against the analytic sphere. Where the flat triangles face
 //! away from the light but the interpolated normals do not, the light must not be cut off in
 //! steps along the triangle edges: in the lit region away from the silhouette every pixel
-//! lies within 8/255 of the analytic sphere's, in all three number types. Without the
-//! mitigation (`Hit::lift`) the steps reach 87/255.
+//! lies within 8/255 of the analytic sphere's, in all three number types (shadow rays from
+//! the flat triangles instead of `Hit::lift` make steps of 87/255).
 
 use strahl_host::render::{Precision, Rendered};
 

@@ -190,8 +190,8 @@ mod tests {
 
                 /// A sphere of radius 0.002 seen from 5 units away: rays across it find its
                 /// outline where it is (within 2 % of the radius) and hit points that lie on
-                /// it. Fixed point squared the radius into four steps and the miss distance
-                /// alike before, and saw the sphere a quarter too small or large.
+                /// it. Squared directly, the radius is four steps of fixed point and the miss
+                /// distance alike, which sees the sphere up to a quarter too small or large.
                 #[test]
                 fn small_spheres_keep_their_size() {
                     let r = 0.002;

@@ -348,9 +348,9 @@ mod tests {
                 /// A sliver (0.0004 wide at its base, as at a tessellated pole) and a floor
                 /// triangle 100 units across: the depth and the barycentric weights agree with
                 /// the exact ones, so the point interpolated from the corners lies on the ray.
-                /// Fixed point saturated both before: the sliver's 1 / det (its weights went
-                /// wild and the point landed 0.3 away) and the floor's edge functions (10^4
-                /// against a range of 2048).
+                /// Both saturate fixed point when taken directly: the sliver's 1 / det (the
+                /// point then lands a unit away) and the floor's edge functions (10^4 against
+                /// a range of 2048).
                 #[test]
                 fn slivers_and_large_triangles_keep_their_weights() {
                     let v = |x: f64, y: f64, z: f64| Vec3::<R>::from_f64(x, y, z);
