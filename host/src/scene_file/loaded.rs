@@ -66,24 +66,27 @@ pub const DEFAULT_AMBIENT: f64 = 0.1;
 
 /// The ambient slot a material without one takes: [`DEFAULT_AMBIENT`] times its diffuse
 /// slot. A colour is scaled; a map is mixed with black by a constant, so `maps` gains
-/// what that takes.
+/// what that takes (once: materials on the same map share it).
 pub fn default_ambient(diffuse: Slot, maps: &mut Vec<Map>) -> Slot {
     match diffuse {
         Slot::Color(c) => Slot::Color(c.map(|v| v * DEFAULT_AMBIENT)),
         Slot::Map(i) => {
             // black (1 - t) + map t, with t the luminance of a constant grey: exactly t times
             // the map (Rec. 709's weights sum to 1).
-            maps.push(Map::Solid([0.0; 3]));
-            maps.push(Map::Solid([DEFAULT_AMBIENT; 3]));
-            let n = maps.len();
-            maps.push(Map::Mix {
-                a: (n - 2) as u16,
-                b: i,
-                amount: (n - 1) as u16,
-            });
-            Slot::Map(n as u16)
+            let a = find_or_push(maps, Map::Solid([0.0; 3]));
+            let amount = find_or_push(maps, Map::Solid([DEFAULT_AMBIENT; 3]));
+            Slot::Map(find_or_push(maps, Map::Mix { a, b: i, amount }))
         }
     }
+}
+
+/// The index of a map equal to `m`, pushed if there is none.
+fn find_or_push(maps: &mut Vec<Map>, m: Map) -> u16 {
+    let i = maps.iter().position(|x| *x == m).unwrap_or_else(|| {
+        maps.push(m);
+        maps.len() - 1
+    });
+    i as u16
 }
 
 /// A resolved map.

@@ -356,40 +356,42 @@ impl Real for Fixed {
         // 100-unit floor) pass the format's 2048: then all three are scaled down alike, by
         // the power of two that lets them and their sum fit, which keeps their signs, their
         // ratios and so the hit's depth and barycentric weights.
-        let exact = |p: Self, q: Self, r: Self, t: Self| {
-            wide_mul(p.to_bits(), q.to_bits()) - wide_mul(r.to_bits(), t.to_bits())
-        };
         let e = [
-            exact(c[0], b[1], c[1], b[0]),
-            exact(a[0], c[1], a[1], c[0]),
-            exact(b[0], a[1], b[1], a[0]),
+            exact_diff(c[0], b[1], c[1], b[0]),
+            exact_diff(a[0], c[1], a[1], c[0]),
+            exact_diff(b[0], a[1], b[1], a[0]),
         ];
         let largest = e.iter().map(|v| v.unsigned_abs()).max().unwrap_or(0);
         let bits = 64 - largest.leading_zeros();
         // Each below 2^29 raw, so that u + v + w cannot overflow.
         let shift = FRAC.max(bits.saturating_sub(29));
-        let round = |v: i64| {
-            let r = ((v >> (shift - 1)) + 1) >> 1;
-            // Keep the sign of a value that rounds to zero.
-            match (r, v.signum()) {
-                (0, 1) => Fixed::from_bits(1),
-                (0, -1) => Fixed::from_bits(-1),
-                _ => Fixed::from_bits(r as i32),
-            }
-        };
-        (round(e[0]), round(e[1]), round(e[2]))
+        let [u, v, w] = e.map(|x| round_keeping_sign(x, shift));
+        (u, v, w)
     }
     #[inline]
     fn diff_of_products(a: Self, b: Self, c: Self, d: Self) -> Self {
-        // Both products are exact in i64 (|raw| < 2^31, so each is below 2^62).
-        let exact = wide_mul(a.to_bits(), b.to_bits()) - wide_mul(c.to_bits(), d.to_bits());
-        let rounded = saturate((exact + (1 << (FRAC - 1))) >> FRAC);
-        // Keep the sign of a difference that rounds to zero.
-        match (rounded, exact.signum()) {
-            (0, 1) => Fixed::from_bits(1),
-            (0, -1) => Fixed::from_bits(-1),
-            _ => Fixed::from_bits(rounded),
-        }
+        round_keeping_sign(exact_diff(a, b, c, d), FRAC)
+    }
+}
+
+/// `a b - c d` exactly, in units of 2^-2FRAC: both products are exact in i64 (|raw| < 2^31,
+/// so each is below 2^62).
+#[inline]
+fn exact_diff(a: Fixed, b: Fixed, c: Fixed, d: Fixed) -> i64 {
+    wide_mul(a.to_bits(), b.to_bits()) - wide_mul(c.to_bits(), d.to_bits())
+}
+
+/// `v` (in units of 2^-2FRAC) divided by 2^`shift` and rounded half up to raw steps,
+/// saturating; a value that rounds to zero keeps its sign as one step.
+#[inline]
+fn round_keeping_sign(v: i64, shift: u32) -> Fixed {
+    // (v >> (shift - 1) + 1) >> 1 rounds as (v + 2^(shift - 1)) >> shift does, without the
+    // sum's overflow.
+    let rounded = saturate(((v >> (shift - 1)) + 1) >> 1);
+    match (rounded, v.signum()) {
+        (0, 1) => Fixed::from_bits(1),
+        (0, -1) => Fixed::from_bits(-1),
+        _ => Fixed::from_bits(rounded),
     }
 }
 

@@ -404,14 +404,13 @@ impl<'a, R: Real> Mesh<'a, R> {
                     // Hanika 2021: lift the point onto each vertex's tangent plane where it
                     // lies below it, and blend the three by the barycentric coordinates; a
                     // convex patch rises to the curved surface, a concave one stays flat.
-                    let corner = |v: u32, vn: Vec3<R>| {
-                        let p = self.positions.get(v as usize).copied().unwrap_or(point);
-                        let below = (point - p).dot(vn).min(R::ZERO);
+                    let corner = |c: Vec3<R>, vn: Vec3<R>| {
+                        let below = (point - c).dot(vn).min(R::ZERO);
                         -(vn * below)
                     };
-                    corner(tri.vertices[0], n0) * bary[0]
-                        + corner(tri.vertices[1], n1) * bary[1]
-                        + corner(tri.vertices[2], n2) * bary[2]
+                    corner(p[0], n0) * bary[0]
+                        + corner(p[1], n1) * bary[1]
+                        + corner(p[2], n2) * bary[2]
                 } else {
                     Vec3::ZERO
                 };
