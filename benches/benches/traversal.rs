@@ -11,17 +11,8 @@ use strahl::{Ray, Real, Vec3};
 fn bunny() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/meshes/bunny.obj");
     let opts = strahl_host::scene_file::Limits::default();
-    let mut materials = Vec::new();
-    let mut maps = Vec::new();
-    let mut textures = Vec::new();
-    let m = strahl_host::mesh::load_obj(
-        path.as_ref(),
-        &mut materials,
-        &mut maps,
-        &mut textures,
-        &opts,
-    )
-    .expect("bunny");
+    let mut shared = strahl_host::mesh::Shared::new(&opts);
+    let m = strahl_host::mesh::load_obj(path.as_ref(), &mut shared, &opts).expect("bunny");
     (m.positions, m.triangles)
 }
 

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::chart::{time_error_chart, Point};
 use crate::compare::compare;
@@ -152,17 +152,6 @@ pub fn run(scenes: &[PathBuf], opts: &BenchOptions, limits: &Limits) -> Result<S
         b.finish_and_clear();
     }
     let csv_path = opts.out_dir.join("results.csv");
-    write_atomic(&csv_path, &csv)?;
+    crate::output::write_one(&csv_path, "the results", &[], csv.as_bytes())?;
     Ok(csv)
-}
-
-fn write_atomic(path: &Path, text: &str) -> Result<(), Error> {
-    let tmp = path.with_extension("csv.tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            what: "write the results",
-            source,
-        })
 }

@@ -7,9 +7,14 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 
 use crate::error::Error;
+use crate::input::Input;
 use crate::kernel_scene::Overrides;
+use crate::output::{self, Commit, ImageFormat};
 use crate::render::{self, Precision, RenderOptions};
 use crate::scene_file::{self, Limits};
+
+/// Most threads a render may ask for: beyond a few per core they only add start-up time.
+pub const MAX_THREADS: usize = 256;
 
 /// Strahl: a small, exact, fast Whitted ray tracer.
 #[derive(Debug, Parser)]
@@ -32,6 +37,15 @@ pub struct LimitArgs {
     /// Most triangles over all meshes.
     #[arg(long, default_value_t = 20_000_000)]
     pub max_triangles: u64,
+    /// Most pixels one texture may decode to.
+    #[arg(long, default_value_t = 1 << 26)]
+    pub max_texture_pixels: u64,
+    /// Most pixels all textures together may decode to.
+    #[arg(long, default_value_t = 1 << 28)]
+    pub max_total_texture_pixels: u64,
+    /// Most bytes a scene file may have.
+    #[arg(long, default_value_t = 1 << 26)]
+    pub max_scene_bytes: u64,
 }
 
 impl LimitArgs {
@@ -40,6 +54,9 @@ impl LimitArgs {
             max_pixels: self.max_pixels,
             max_spp: self.max_spp,
             max_triangles: self.max_triangles,
+            max_texture_pixels: self.max_texture_pixels,
+            max_total_texture_pixels: self.max_total_texture_pixels,
+            max_scene_bytes: self.max_scene_bytes,
         }
     }
 }
@@ -252,15 +269,26 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             output,
             limits,
         } => {
-            let loaded = load_or_showcase(scene.as_deref(), &limits.limits())?;
-            let bytes = crate::pack::encode(&loaded)?;
-            crate::png::write_atomic(&output, "write the pack", |tmp| std::fs::write(tmp, &bytes))?;
-            eprintln!("{}: {} bytes", output.display(), bytes.len());
+            let input = Input::read(scene.as_deref(), &limits.limits())?;
+            let target = output::check(&output, "the pack", &input.inputs())?;
+            warn(&input, false);
+            let bytes = input.to_pack()?;
+            let mut commit = Commit::new();
+            commit.stage(&target, "the pack", &bytes)?;
+            commit.finish()?;
+            eprintln!("{}: {} bytes", target.name(), bytes.len());
             Ok(())
         }
         Command::Info { scene, limits } => {
-            let s = scene_file::load(&scene, &limits.limits())?;
-            print!("{}", crate::info::summary(&s)?);
+            let input = Input::read(Some(&scene), &limits.limits())?;
+            warn(&input, false);
+            let text = match &input {
+                Input::Scene(s) => crate::info::summary(s)?,
+                Input::Pack { path, bytes } => {
+                    crate::info::summary_of_pack(path, bytes, None, None)?
+                }
+            };
+            print!("{text}");
             Ok(())
         }
         Command::Render {
@@ -278,10 +306,40 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             limits,
         } => {
             let limits = limits.limits();
+            if threads > MAX_THREADS {
+                return Err(Error::Usage(format!(
+                    "--threads must be 0 (every core) to {MAX_THREADS}, not {threads}"
+                )));
+            }
             let t0 = Instant::now();
-            let loaded = load_or_showcase(scene.as_deref(), &limits)?;
-            let w = width.unwrap_or(loaded.image.width);
-            let h = height.unwrap_or(loaded.image.height);
+            let input = Input::read(scene.as_deref(), &limits)?;
+            // Every output is checked before the render, so that none of its time is lost to
+            // an output that cannot be written.
+            let inputs = input.inputs();
+            let image_target = output::check(&output, "the image", &inputs)?;
+            let format = ImageFormat::of(&image_target)?;
+            let stats_target = stats_json
+                .as_deref()
+                .map(|p| output::check(p, "the stats", &inputs))
+                .transpose()?;
+            if let Some(t) = &stats_target {
+                if t.same(&image_target) {
+                    return Err(Error::Usage(format!(
+                        "--stats-json and -o both name {}: give them different files",
+                        t.name()
+                    )));
+                }
+            }
+            warn(&input, quiet);
+            let pack = input.to_pack()?;
+            let (pack_width, pack_height, pack_spp) = {
+                let p = strahl::pack::Pack::parse(&pack)?;
+                let (w, h) = p.size();
+                let n = p.sampling().0 as u32;
+                (w, h, n * n)
+            };
+            let w = width.unwrap_or(pack_width);
+            let h = height.unwrap_or(pack_height);
             if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
                 return Err(Error::Usage(format!(
                     "--width and --height must be 1 to 65536, not {w} x {h}"
@@ -289,6 +347,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             }
             if w as u64 * h as u64 > limits.max_pixels {
                 return Err(Error::Limit {
+                    location: None,
                     what: format!("{w} x {h} = {} pixels", w as u64 * h as u64),
                     limit: format!("{} pixels", limits.max_pixels),
                     flag: "--max-pixels",
@@ -333,29 +392,25 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
                 }
             };
-            let image = render::render(&loaded, &opts, &progress)?;
+            let image = render::render_pack(pack, &opts, &progress)?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
-            if output.extension().is_some_and(|e| e == "rgba") {
-                crate::png::write_atomic(&output, "write the raw pixels", |tmp| {
-                    std::fs::write(tmp, &image.rgba)
-                })?;
-            } else {
-                crate::png::write_rgba(&output, image.width, image.height, &image.rgba)?;
-            }
+            let mut commit = Commit::new();
+            let encoded = format.encode(image.width, image.height, &image.rgba)?;
+            commit.stage(&image_target, "the image", &encoded)?;
             let secs = image.render_time.as_secs_f64();
             let threads_used = if threads == 0 {
                 rayon::current_num_threads()
             } else {
                 threads
             };
-            if let Some(path) = stats_json {
+            if let Some(target) = &stats_target {
                 let r = &image.rays;
                 let json = serde_json::json!({
                     "width": image.width,
                     "height": image.height,
-                    "spp": samples_per_axis.map_or(loaded.image.spp, |n| n as u32 * n as u32),
+                    "spp": samples_per_axis.map_or(pack_spp, |n| n as u32 * n as u32),
                     "precision": precision.name(),
                     "threads": threads_used,
                     "parse_seconds": parse_seconds,
@@ -363,17 +418,15 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     "render_seconds": secs,
                     "rays": {"primary": r.primary, "shadow": r.shadow, "reflected": r.reflected, "refracted": r.refracted},
                 });
-                std::fs::write(&path, format!("{json}\n")).map_err(|source| Error::Io {
-                    path: path.clone(),
-                    what: "write the stats",
-                    source,
-                })?;
+                commit.stage(target, "the stats", format!("{json}\n").as_bytes())?;
             }
+            // Both outputs, or neither.
+            commit.finish()?;
             if !quiet {
                 let r = &image.rays;
                 eprintln!(
                     "{}: {}x{} {} on {} threads in {:.3} s (prepare {:.3} s): {} primary, {} shadow, {} reflected, {} refracted rays, {:.2} Mrays/s",
-                    output.display(),
+                    image_target.name(),
                     image.width,
                     image.height,
                     precision.name(),
@@ -392,17 +445,12 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
-fn load_or_showcase(
-    scene: Option<&Path>,
-    limits: &Limits,
-) -> Result<scene_file::LoadedScene, Error> {
-    match scene {
-        Some(p) => scene_file::load(p, limits),
-        None => scene_file::parse(
-            scene_file::SHOWCASE,
-            Path::new("<built-in showcase>"),
-            limits,
-        ),
+/// Prints the scene's warnings to standard error, unless `quiet`.
+fn warn(input: &Input, quiet: bool) {
+    if let (Input::Scene(s), false) = (input, quiet) {
+        for w in &s.warnings {
+            eprintln!("warning: {w}");
+        }
     }
 }
 
@@ -413,6 +461,9 @@ fn compare(
     json: bool,
     heatmap: Option<&Path>,
 ) -> Result<(), Error> {
+    if let Some(out) = heatmap {
+        output::check(out, "the heatmap", &[a.to_path_buf(), b.to_path_buf()])?;
+    }
     let (wa, ha, pa) = crate::png::read_rgba(a)?;
     let (wb, hb, pb) = crate::png::read_rgba(b)?;
     if (wa, ha) != (wb, hb) {

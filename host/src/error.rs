@@ -104,6 +104,8 @@ pub enum Error {
     },
     /// Work or memory beyond a limit.
     Limit {
+        /// The line that asks for it, where one does.
+        location: Option<Location>,
         /// What was asked for.
         what: String,
         /// The limit.
@@ -130,6 +132,17 @@ impl Error {
                 location: Some(at),
                 path,
                 message: format!("cannot {what}: {source}"),
+            },
+            Error::Limit {
+                location: None,
+                what,
+                limit,
+                flag,
+            } => Error::Limit {
+                location: Some(at),
+                what,
+                limit,
+                flag,
             },
             other => other,
         }
@@ -168,7 +181,15 @@ impl fmt::Display for Error {
                 Some(l) => write!(f, "{l}: file {}: {message}", path.display()),
                 None => write!(f, "{}: {message}", path.display()),
             },
-            Error::Limit { what, limit, flag } => {
+            Error::Limit {
+                location,
+                what,
+                limit,
+                flag,
+            } => {
+                if let Some(l) = location {
+                    write!(f, "{l}: ")?;
+                }
                 write!(
                     f,
                     "{what} is beyond the limit of {limit}; raise it with {flag}"

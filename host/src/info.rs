@@ -4,57 +4,92 @@ use std::fmt::Write;
 
 use crate::error::Error;
 use crate::kernel_scene::{KernelData, Overrides};
-use crate::scene_file::{LoadedScene, Shape};
+use crate::scene_file::LoadedScene;
+use std::path::Path;
+use strahl::pack::Pack;
+use strahl::shape::Shape as KernelShape;
 
 /// A human-readable summary of a loaded scene.
 pub fn summary(s: &LoadedScene) -> Result<String, Error> {
-    let data = KernelData::<f64>::new(s, &Overrides::default())?;
+    // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
+    summary_of_pack(
+        &s.path,
+        &crate::pack::encode(s)?,
+        Some(s.camera.0),
+        Some(s.textures.len()),
+    )
+}
+
+/// A human-readable summary of a scene pack read from `path`; `eye`, where known, is added
+/// to its coordinates to give the scene's own (a pack alone is in a frame with the camera at
+/// the origin), and `textures` counts the texture files where known.
+pub fn summary_of_pack(
+    path: &Path,
+    bytes: &[u8],
+    eye: Option<[f64; 3]>,
+    textures: Option<usize>,
+) -> Result<String, Error> {
+    let p = Pack::parse(bytes)?;
+    let data = KernelData::<f64>::from_pack(bytes.to_vec(), &Overrides::default())?;
     let (features, bounds) = data.with_scene(|k| (k.features(), k.bounds()))?;
-    let triangles: usize = s
-        .objects
+    let meshes = p.meshes().collect::<Result<Vec<_>, _>>()?;
+    let objects = p.objects::<f64>().collect::<Result<Vec<_>, _>>()?;
+    let triangles: usize = objects
         .iter()
         .map(|o| match o.shape {
-            Shape::Mesh(i) => s.meshes[i].triangles.len(),
+            KernelShape::Mesh(i) => meshes.get(i as usize).map_or(0, |m| m.triangles),
             _ => 0,
         })
         .sum();
+    let maps = p.maps::<f64>().collect::<Result<Vec<_>, _>>()?;
+    let bitmaps = maps
+        .iter()
+        .filter(|m| matches!(m, strahl::map::Map::Bitmap { .. }))
+        .count();
+    let counts = p.counts();
+    let (width, height) = p.size();
+    let (samples_per_axis, max_depth) = p.sampling();
     let mut out = String::new();
-    let _ = writeln!(out, "scene      {}", s.path.display());
+    let _ = writeln!(out, "scene      {}", path.display());
     let _ = writeln!(
         out,
-        "image      {} x {}, {} spp, max depth {}",
-        s.image.width, s.image.height, s.image.spp, s.image.max_depth
+        "image      {width} x {height}, {} spp, max depth {max_depth}",
+        samples_per_axis as u32 * samples_per_axis as u32
     );
-    let _ = writeln!(out, "objects    {}", s.objects.len());
+    let _ = writeln!(out, "objects    {}", counts.objects);
     let _ = writeln!(
         out,
-        "meshes     {} ({} triangles instanced, {} stored)",
-        s.meshes.len(),
-        triangles,
-        s.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
+        "meshes     {} ({triangles} triangles instanced, {} stored)",
+        counts.meshes, counts.triangles
     );
-    let _ = writeln!(out, "lights     {}", s.lights.len());
-    let _ = writeln!(out, "materials  {}", s.materials.len());
-    let _ = writeln!(
-        out,
-        "maps       {} ({} textures)",
-        s.maps.len(),
-        s.textures.len()
-    );
+    let _ = writeln!(out, "lights     {}", counts.lights);
+    // The pack holds one more material: the default of meshes without their own.
+    let _ = writeln!(out, "materials  {}", counts.materials.saturating_sub(1));
+    let _ = match textures {
+        Some(t) => writeln!(
+            out,
+            "maps       {} ({bitmaps} bitmaps of {t} textures)",
+            counts.maps
+        ),
+        None => writeln!(out, "maps       {} ({bitmaps} bitmaps)", counts.maps),
+    };
     match bounds {
         Some(b) => {
-            // The kernel scene is centred on the camera (`pack::encode`): move the box back
-            // into the scene's own coordinates.
-            let e = s.camera.0;
+            let e = eye.unwrap_or([0.0; 3]);
             let _ = writeln!(
                 out,
-                "bounds     [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}] (planes excluded)",
+                "bounds     [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}] (planes excluded{})",
                 b.min.x + e[0],
                 b.min.y + e[1],
                 b.min.z + e[2],
                 b.max.x + e[0],
                 b.max.y + e[1],
-                b.max.z + e[2]
+                b.max.z + e[2],
+                if eye.is_none() {
+                    "; camera at the origin"
+                } else {
+                    ""
+                }
             );
         }
         None => {

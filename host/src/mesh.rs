@@ -1,10 +1,11 @@
 //! Wavefront OBJ meshes through tobj, with their MTL materials.
 
-use std::path::Path;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use crate::scene_file::{default_ambient, Limits, Map, Material, Slot};
-use crate::texture::{self, Texture};
+use crate::texture::Textures;
 
 /// A mesh in `f64`, one index per corner shared by position, normal and UV.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -21,71 +22,146 @@ pub struct MeshData {
     pub materials: Vec<u16>,
 }
 
-/// Loads an OBJ file; MTL materials are appended to `materials` (their `map_Kd` textures to
-/// `textures` and `maps`) and the triangles refer to them.
-pub fn load_obj(
-    path: &Path,
-    materials: &mut Vec<Material>,
-    maps: &mut Vec<Map>,
-    textures: &mut Vec<Texture>,
-    limits: &Limits,
-) -> Result<MeshData, Error> {
-    let opts = tobj::LoadOptions {
+/// What the meshes of a scene add to it beside themselves: MTL materials, their maps and
+/// textures, the files read, and warnings for the user.
+#[derive(Debug)]
+pub struct Shared {
+    /// The scene's materials; MTL materials are appended.
+    pub materials: Vec<Material>,
+    /// The scene's maps; MTL textures' maps are appended.
+    pub maps: Vec<Map>,
+    /// The scene's textures.
+    pub textures: Textures,
+    /// Every mesh and MTL file read.
+    pub files: Vec<PathBuf>,
+    /// What the user should hear about (a missing MTL file, for one).
+    pub warnings: Vec<String>,
+}
+
+impl Shared {
+    /// Nothing yet, under `limits`.
+    pub fn new(limits: &Limits) -> Self {
+        Shared {
+            materials: Vec::new(),
+            maps: Vec::new(),
+            textures: Textures::new(limits),
+            files: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
+}
+
+fn load_options() -> tobj::LoadOptions {
+    tobj::LoadOptions {
         single_index: true,
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
-    };
+    }
+}
+
+/// Triangles an OBJ text will make (a face of n corners makes n - 2), counted in one pass
+/// over its lines without keeping them, so that the triangle limit is checked before
+/// anything is built.
+fn count_triangles(reader: impl BufRead) -> std::io::Result<u64> {
+    let mut triangles = 0u64;
+    for line in reader.split(b'\n') {
+        let line = line?;
+        let mut words = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|w| !w.is_empty());
+        if words.next() == Some(b"f".as_slice()) {
+            triangles += (words.count() as u64).saturating_sub(2);
+        }
+    }
+    Ok(triangles)
+}
+
+/// Loads an OBJ file; MTL materials are appended to `shared` (their `map_Kd` textures to
+/// its textures and maps) and the triangles refer to them. The faces are counted before the
+/// file is parsed, so a file over `limits.max_triangles` is refused after one quick pass.
+pub fn load_obj(path: &Path, shared: &mut Shared, limits: &Limits) -> Result<MeshData, Error> {
     let refer = |message: String| Error::Referenced {
         location: None,
         path: path.to_path_buf(),
         message,
     };
-    let (models, mtl) =
-        tobj::load_obj(path, &opts).map_err(|e| refer(format!("cannot load the OBJ mesh: {e}")))?;
-    assemble(path, models, mtl, materials, maps, textures, limits)
+    let open = || {
+        std::fs::File::open(path)
+            .map(|f| BufReader::with_capacity(1 << 16, f))
+            .map_err(|e| refer(format!("cannot read the OBJ mesh: {e}")))
+    };
+    let triangles =
+        count_triangles(open()?).map_err(|e| refer(format!("cannot read the OBJ mesh: {e}")))?;
+    if triangles > limits.max_triangles {
+        return Err(Error::Limit {
+            location: None,
+            what: format!("{} with {triangles} triangles", path.display()),
+            limit: format!("{} triangles", limits.max_triangles),
+            flag: "--max-triangles",
+        });
+    }
+    shared.files.push(path.to_path_buf());
+    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let mtl_files = std::cell::RefCell::new(Vec::new());
+    let (models, mtl) = tobj::load_obj_buf(&mut open()?, &load_options(), |name| {
+        let file = dir.join(name);
+        mtl_files.borrow_mut().push(file.clone());
+        tobj::load_mtl(&file)
+    })
+    .map_err(|e| refer(format!("cannot load the OBJ mesh: {e}")))?;
+    let mtl_files = mtl_files.into_inner();
+    if let Err(e) = &mtl {
+        let names: Vec<String> = mtl_files.iter().map(|f| f.display().to_string()).collect();
+        shared.warnings.push(format!(
+            "{}: its materials file {} cannot be read ({e}); the mesh takes its object's \
+             material",
+            path.display(),
+            names.join(", ")
+        ));
+    }
+    shared.files.extend(mtl_files);
+    assemble(path, models, mtl, shared, limits)
 }
 
 /// Parses OBJ text from memory (no MTL files are read): what the fuzzer and tests feed.
 pub fn parse_obj_bytes(bytes: &[u8], limits: &Limits) -> Result<MeshData, Error> {
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
     let path = Path::new("<memory>");
-    let mut reader = std::io::BufReader::new(bytes);
-    let (models, mtl) =
-        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
-            |e| Error::Referenced {
-                location: None,
-                path: path.to_path_buf(),
-                message: format!("cannot load the OBJ mesh: {e}"),
-            },
-        )?;
-    let (mut materials, mut maps, mut textures) = (Vec::new(), Vec::new(), Vec::new());
-    assemble(
-        path,
-        models,
-        mtl,
-        &mut materials,
-        &mut maps,
-        &mut textures,
-        limits,
-    )
+    let refer = |e: tobj::LoadError| Error::Referenced {
+        location: None,
+        path: path.to_path_buf(),
+        message: format!("cannot load the OBJ mesh: {e}"),
+    };
+    let triangles = count_triangles(bytes).map_err(|_| refer(tobj::LoadError::ReadError))?;
+    if triangles > limits.max_triangles {
+        return Err(Error::Limit {
+            location: None,
+            what: format!("an OBJ text with {triangles} triangles"),
+            limit: format!("{} triangles", limits.max_triangles),
+            flag: "--max-triangles",
+        });
+    }
+    let mut reader = BufReader::new(bytes);
+    let (models, mtl) = tobj::load_obj_buf(&mut reader, &load_options(), |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(refer)?;
+    assemble(path, models, mtl, &mut Shared::new(limits), limits)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn assemble(
     path: &Path,
     models: Vec<tobj::Model>,
     mtl: Result<Vec<tobj::Material>, tobj::LoadError>,
-    materials: &mut Vec<Material>,
-    maps: &mut Vec<Map>,
-    textures: &mut Vec<Texture>,
+    shared: &mut Shared,
     limits: &Limits,
 ) -> Result<MeshData, Error> {
+    let Shared {
+        materials,
+        maps,
+        textures,
+        ..
+    } = shared;
     let refer = |message: String| Error::Referenced {
         location: None,
         path: path.to_path_buf(),
@@ -99,10 +175,9 @@ fn assemble(
             let kd = m.diffuse.map(|c| c.map(f64::from)).unwrap_or([0.8; 3]);
             let diffuse = match &m.diffuse_texture {
                 Some(file) => {
-                    let tex = texture::load(&dir.join(file))?;
-                    textures.push(tex);
+                    let texture = textures.load(&dir.join(file))?;
                     maps.push(Map::Bitmap {
-                        texture: textures.len() - 1,
+                        texture,
                         scale: [1.0, 1.0],
                         bilinear: true,
                         clamp: false,
@@ -193,6 +268,7 @@ fn assemble(
             data.materials.push(material);
             if data.triangles.len() as u64 > limits.max_triangles {
                 return Err(Error::Limit {
+                    location: None,
                     what: format!(
                         "{} with more than {} triangles",
                         path.display(),

@@ -1,42 +1,15 @@
-//! PNG output that never leaves a broken file: write a temporary file beside the target,
-//! then rename it into place.
+//! PNG files in and out, for tests, goldens and charts (the command line's outputs go
+//! through [`crate::output`], which checks them first).
 
 use std::path::Path;
 
 use crate::error::Error;
+use crate::output::{self, ImageFormat};
 
-/// Writes a file atomically: `write` fills a temporary file beside `path`, which is then
-/// renamed into place; on any failure the temporary file is removed and `path` is untouched.
-pub fn write_atomic(
-    path: &Path,
-    what: &'static str,
-    write: impl FnOnce(&Path) -> std::io::Result<()>,
-) -> Result<(), Error> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path));
-    result.map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::Io {
-            path: path.to_path_buf(),
-            what,
-            source,
-        }
-    })
-}
-
-/// Writes RGBA8 pixels as a PNG at `path`, atomically.
+/// Writes RGBA8 pixels as a PNG at `path`, atomically: a failure leaves the old file.
 pub fn write_rgba(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), Error> {
-    let img = image::RgbaImage::from_raw(width, height, rgba.to_vec())
-        .ok_or_else(|| Error::Usage("pixel buffer does not match the image size".into()))?;
-    write_atomic(path, "write the PNG", |tmp| {
-        img.save_with_format(tmp, image::ImageFormat::Png)
-            .map_err(|e| std::io::Error::other(e.to_string()))
-    })
+    let bytes = ImageFormat::Png.encode(width, height, rgba)?;
+    output::write_one(path, "the PNG", &[], &bytes)
 }
 
 /// Reads a PNG (or any format `image` knows) as RGBA8.

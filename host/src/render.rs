@@ -75,15 +75,24 @@ pub fn render(
     opts: &RenderOptions,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
+    render_pack(crate::pack::encode(scene)?, opts, progress)
+}
+
+/// Renders a scene pack (what [`crate::pack::encode`] writes and `strahl pack` saves).
+pub fn render_pack(
+    pack: Vec<u8>,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
+) -> Result<Rendered, Error> {
     match opts.precision {
-        Precision::F32 => render_as::<f32>(scene, opts, progress),
-        Precision::F64 => render_as::<f64>(scene, opts, progress),
-        Precision::Fixed => render_as::<strahl::Fixed>(scene, opts, progress),
+        Precision::F32 => render_as::<f32>(pack, opts, progress),
+        Precision::F64 => render_as::<f64>(pack, opts, progress),
+        Precision::Fixed => render_as::<strahl::Fixed>(pack, opts, progress),
     }
 }
 
 fn render_as<R: Real>(
-    scene: &LoadedScene,
+    pack: Vec<u8>,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
@@ -93,7 +102,7 @@ fn render_as<R: Real>(
         .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", opts.threads)))?;
     // Preparation runs on the render's threads too (mesh BVHs, object boxes).
     let t0 = Instant::now();
-    let data = pool.install(|| KernelData::<R>::new(scene, &opts.overrides))?;
+    let data = pool.install(|| KernelData::<R>::from_pack(pack, &opts.overrides))?;
     let (width, height) = data.size();
     let prepare_time = t0.elapsed();
     // Each band of BAND rows is one tile that the kernel writes straight into the image:

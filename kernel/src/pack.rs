@@ -342,6 +342,11 @@ impl<'a> Pack<'a> {
         (self.width, self.height)
     }
 
+    /// Samples per pixel along each axis and the recursion depth the pack asks for.
+    pub fn sampling(&self) -> (u8, u8) {
+        (self.samples_per_axis, self.max_depth)
+    }
+
     /// The camera and image settings, with `o` replacing the pack's own.
     pub fn settings<R: Real>(&self, o: &Overrides) -> Result<Settings<R>, Error> {
         let (eye, target, up, fov) = self.camera;

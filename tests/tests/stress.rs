@@ -157,15 +157,9 @@ fn skinny_tube() -> Closed {
 /// interior edges and vertices are guaranteed a hit.
 fn bunny() -> Closed {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/meshes/bunny.obj");
-    let (mut materials, mut maps, mut textures) = (Vec::new(), Vec::new(), Vec::new());
-    let m = strahl_host::mesh::load_obj(
-        path.as_ref(),
-        &mut materials,
-        &mut maps,
-        &mut textures,
-        &Default::default(),
-    )
-    .expect("bunny");
+    let limits = Default::default();
+    let mut shared = strahl_host::mesh::Shared::new(&limits);
+    let m = strahl_host::mesh::load_obj(path.as_ref(), &mut shared, &limits).expect("bunny");
     Closed {
         name: "bunny",
         positions: m.positions,

@@ -366,6 +366,9 @@ pub struct KeySpans {
     /// Keys of `[camera]`.
     #[serde(default)]
     pub camera: SectionSpans,
+    /// Keys of `[ambient]`.
+    #[serde(default)]
+    pub ambient: SectionSpans,
 }
 
 /// The keys of one section that messages point at.
@@ -379,6 +382,9 @@ pub struct SectionSpans {
     position: Option<Spanned<serde::de::IgnoredAny>>,
     look_at: Option<Spanned<serde::de::IgnoredAny>>,
     up: Option<Spanned<serde::de::IgnoredAny>>,
+    background_alpha: Option<Spanned<serde::de::IgnoredAny>>,
+    color: Option<Spanned<serde::de::IgnoredAny>>,
+    intensity: Option<Spanned<serde::de::IgnoredAny>>,
 }
 
 impl SectionSpans {
@@ -393,6 +399,9 @@ impl SectionSpans {
             "position" => &self.position,
             "look_at" => &self.look_at,
             "up" => &self.up,
+            "background_alpha" => &self.background_alpha,
+            "color" => &self.color,
+            "intensity" => &self.intensity,
             _ => &None,
         };
         s.as_ref().map(|s| s.span().start)

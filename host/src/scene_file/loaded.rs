@@ -80,6 +80,27 @@ pub fn default_ambient(diffuse: Slot, maps: &mut Vec<Map>) -> Slot {
     }
 }
 
+/// Each map's nesting as the kernel counts it (a map without children is 1 deep); children
+/// come before their parents, so one pass in order suffices.
+pub fn depths(maps: &[Map]) -> Vec<usize> {
+    let mut depth: Vec<usize> = Vec::with_capacity(maps.len());
+    for m in maps {
+        let children: &[u16] = match m {
+            Map::Solid(_) | Map::Bitmap { .. } => &[],
+            Map::Checker { even, odd, .. } => &[*even, *odd],
+            Map::Mix { a, b, amount } => &[*a, *b, *amount],
+        };
+        let below = children
+            .iter()
+            .filter_map(|&c| depth.get(c as usize))
+            .max()
+            .copied()
+            .unwrap_or(0);
+        depth.push(below + 1);
+    }
+    depth
+}
+
 /// The index of a map equal to `m`, pushed if there is none.
 fn find_or_push(maps: &mut Vec<Map>, m: Map) -> u16 {
     let i = maps.iter().position(|x| *x == m).unwrap_or_else(|| {
@@ -244,6 +265,10 @@ pub struct LoadedScene {
     pub textures: Vec<Texture>,
     /// Objects, flattened from the scene graph.
     pub objects: Vec<Object>,
+    /// The files it reads besides itself: meshes, MTL files and textures.
+    pub files: Vec<PathBuf>,
+    /// What the user should hear about though the scene loads (a missing MTL file).
+    pub warnings: Vec<String>,
 }
 
 impl LoadedScene {

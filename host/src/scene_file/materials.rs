@@ -8,7 +8,7 @@ use super::desc::*;
 use super::loaded::*;
 use super::resolve::{finite3, Resolver};
 use crate::error::Error;
-use crate::texture::{self, Texture};
+use crate::texture::Textures;
 
 impl Resolver<'_> {
     /// Maps in name order; a map may use only maps before it in that order or constants, so
@@ -17,51 +17,96 @@ impl Resolver<'_> {
     pub(super) fn maps<'n>(
         &self,
         descs: &'n BTreeMap<String, Spanned<MapDesc>>,
-        textures: &mut Vec<Texture>,
+        textures: &mut Textures,
     ) -> Result<(Vec<Map>, BTreeMap<&'n str, u16>), Error> {
-        // Resolve in dependency order; the kernel wants children before parents.
-        let names: Vec<&String> = descs.keys().collect();
-        let mut order: Vec<usize> = Vec::new();
-        let mut state = vec![0u8; names.len()];
-        fn visit(
-            r: &Resolver<'_>,
-            i: usize,
-            names: &[&String],
-            descs: &BTreeMap<String, Spanned<MapDesc>>,
-            state: &mut [u8],
-            order: &mut Vec<usize>,
-        ) -> Result<(), Error> {
-            match state[i] {
-                2 => return Ok(()),
-                1 => {
-                    let d = &descs[names[i]];
-                    return Err(r.invalid(
-                        d.span().start,
-                        &format!("maps.{}", names[i]),
-                        "maps that do not refer to themselves in a cycle",
-                    ));
-                }
-                _ => {}
-            }
-            state[i] = 1;
-            let d = descs[names[i]].get_ref();
-            for child in [&d.even, &d.odd, &d.a, &d.b, &d.amount]
-                .into_iter()
-                .flatten()
-            {
-                if let SlotDesc::Map(name) = child.get_ref() {
-                    match names.iter().position(|n| *n == name) {
-                        Some(j) => visit(r, j, names, descs, state, order)?,
-                        None => return Err(r.unknown(child.span().start, "map", name)),
-                    }
-                }
-            }
-            state[i] = 2;
-            order.push(i);
-            Ok(())
+        // Counts first: nothing below runs on more maps than the kernel takes.
+        if let Some((name, d)) = descs.iter().nth(strahl::map::MAX_MAPS) {
+            return Err(self.invalid(
+                d.span().start,
+                &format!("maps.{name}"),
+                &format!(
+                    "at most {} maps (the scene has {})",
+                    strahl::map::MAX_MAPS,
+                    descs.len()
+                ),
+            ));
         }
-        for i in 0..names.len() {
-            visit(self, i, &names, descs, &mut state, &mut order)?;
+        let names: Vec<&String> = descs.keys().collect();
+        let position: BTreeMap<&str, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        let children = |i: usize| {
+            let d = descs[names[i]].get_ref();
+            [&d.even, &d.odd, &d.a, &d.b, &d.amount]
+        };
+        // Resolve in dependency order (the kernel wants children before parents): a
+        // depth-first walk with its own stack, so a long chain of maps costs time linear in
+        // its length and no call stack. `depth` is the kernel's nesting count.
+        let mut order: Vec<usize> = Vec::with_capacity(names.len());
+        let mut state = vec![0u8; names.len()];
+        let mut depth = vec![1usize; names.len()];
+        let mut stack: Vec<(usize, usize)> = Vec::new();
+        for root in 0..names.len() {
+            if state[root] != 0 {
+                continue;
+            }
+            state[root] = 1;
+            stack.push((root, 0));
+            while let Some((i, next)) = stack.last_mut() {
+                let i = *i;
+                let Some(child) = children(i).get(*next).copied() else {
+                    state[i] = 2;
+                    order.push(i);
+                    stack.pop();
+                    if let Some(&(parent, _)) = stack.last() {
+                        depth[parent] = depth[parent].max(depth[i] + 1);
+                    }
+                    continue;
+                };
+                *next += 1;
+                let Some(child) = child else { continue };
+                let name = match child.get_ref() {
+                    SlotDesc::Map(name) => name,
+                    // A constant becomes a solid map one level down.
+                    _ => {
+                        depth[i] = depth[i].max(2);
+                        continue;
+                    }
+                };
+                let j = *position
+                    .get(name.as_str())
+                    .ok_or_else(|| self.unknown(child.span().start, "map", name))?;
+                match state[j] {
+                    0 => {
+                        if stack.len() >= strahl::map::MAX_MAP_DEPTH {
+                            return Err(self.invalid(
+                                child.span().start,
+                                &format!("maps.{}", names[i]),
+                                &format!("maps nested at most {} deep", strahl::map::MAX_MAP_DEPTH),
+                            ));
+                        }
+                        state[j] = 1;
+                        stack.push((j, 0));
+                    }
+                    1 => {
+                        return Err(self.invalid(
+                            child.span().start,
+                            &format!("maps.{}", names[i]),
+                            "maps that do not refer to themselves in a cycle",
+                        ))
+                    }
+                    _ => depth[i] = depth[i].max(depth[j] + 1),
+                }
+            }
+        }
+        if let Some(i) = (0..names.len()).find(|&i| depth[i] > strahl::map::MAX_MAP_DEPTH) {
+            return Err(self.invalid(
+                descs[names[i]].span().start,
+                &format!("maps.{}", names[i]),
+                &format!("maps nested at most {} deep", strahl::map::MAX_MAP_DEPTH),
+            ));
         }
         // Constants used by checkers and mixes become solid maps placed before their users.
         let mut maps: Vec<Map> = Vec::new();
@@ -79,7 +124,7 @@ impl Resolver<'_> {
                 };
                 let c = match s.get_ref() {
                     SlotDesc::Map(name) => {
-                        let j = names.iter().position(|n| *n == name).unwrap_or(0);
+                        let j = position.get(name.as_str()).copied().unwrap_or(0);
                         return Ok(index_of[j]);
                     }
                     SlotDesc::Color(c) => *c,
@@ -137,9 +182,9 @@ impl Resolver<'_> {
                         .file
                         .as_ref()
                         .ok_or_else(|| self.invalid(span, &field("file"), "an image file"))?;
-                    let tex = texture::load(&self.dir.join(file.get_ref()))
+                    let texture = textures
+                        .load(&self.dir.join(file.get_ref()))
                         .map_err(|e| e.with_location(self.at(file.span().start)))?;
-                    textures.push(tex);
                     let scale = match d.scale {
                         None => [1.0, 1.0],
                         Some(ScaleDesc::Uniform(s)) => [s, s],
@@ -170,7 +215,7 @@ impl Resolver<'_> {
                         }
                     };
                     Map::Bitmap {
-                        texture: textures.len() - 1,
+                        texture,
                         scale,
                         bilinear,
                         clamp,
@@ -209,6 +254,7 @@ impl Resolver<'_> {
         m: &Spanned<MaterialDesc>,
         map_index: &BTreeMap<&str, u16>,
         maps: &mut Vec<Map>,
+        depths: &[usize],
     ) -> Result<Material, Error> {
         let span = m.span().start;
         let d = m.get_ref();
@@ -295,7 +341,22 @@ impl Resolver<'_> {
             model,
             ambient: match d.ambient {
                 Some(_) => slot(&d.ambient, "ambient", diffuse)?,
-                None => default_ambient(diffuse, maps),
+                None => {
+                    // The default ambient mixes the diffuse map one level further down.
+                    let nested = match diffuse {
+                        Slot::Map(i) => depths.get(i as usize).copied().unwrap_or(0),
+                        Slot::Color(_) => 0,
+                    };
+                    if nested >= strahl::map::MAX_MAP_DEPTH {
+                        return Err(self.missing(
+                            d.diffuse.as_ref().map_or(span, |s| s.span().start),
+                            &field("ambient"),
+                            "an ambient slot of its own: the default one mixes the diffuse map \
+                             one level deeper than the kernel's limit of 16",
+                        ));
+                    }
+                    default_ambient(diffuse, maps)
+                }
             },
             diffuse,
             specular: slot(&d.specular, "specular", Slot::Color([0.0; 3]))?,

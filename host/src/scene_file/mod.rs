@@ -8,11 +8,14 @@
 
 use std::path::Path;
 
+use serde::Deserialize;
+
 use crate::error::{Error, Location};
 
 pub mod desc;
 pub mod loaded;
 mod materials;
+pub mod numbers;
 mod objects;
 mod resolve;
 
@@ -29,6 +32,12 @@ pub struct Limits {
     pub max_spp: u32,
     /// Most triangles over all meshes (`--max-triangles`).
     pub max_triangles: u64,
+    /// Most pixels of one decoded texture (`--max-texture-pixels`).
+    pub max_texture_pixels: u64,
+    /// Most pixels of all decoded textures together (`--max-total-texture-pixels`).
+    pub max_total_texture_pixels: u64,
+    /// Most bytes of a scene file (`--max-scene-bytes`).
+    pub max_scene_bytes: u64,
 }
 
 impl Default for Limits {
@@ -37,6 +46,9 @@ impl Default for Limits {
             max_pixels: 1 << 28,
             max_spp: 4096,
             max_triangles: 20_000_000,
+            max_texture_pixels: 1 << 26,
+            max_total_texture_pixels: 1 << 28,
+            max_scene_bytes: 1 << 26,
         }
     }
 }
@@ -46,23 +58,74 @@ pub const SHOWCASE: &str = include_str!("../../../scenes/showcase.toml");
 
 /// Reads and resolves a scene file.
 pub fn load(path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        what: "read the scene file",
-        source: e,
+    let bytes = read_bounded(
+        path,
+        limits.max_scene_bytes,
+        "the scene file",
+        "--max-scene-bytes",
+    )?;
+    from_bytes(bytes, path, limits)
+}
+
+/// Resolves the bytes of the scene file at `path`.
+pub fn from_bytes(bytes: Vec<u8>, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let valid = e.utf8_error().valid_up_to();
+        let text = String::from_utf8_lossy(&e.as_bytes()[..valid]);
+        Error::Syntax {
+            location: Location::from_offset(path, &text, valid),
+            message: "not UTF-8 text: a scene file is TOML (or a scene pack, which starts \
+                      with the bytes `STRAHLPK`)"
+                .to_string(),
+        }
     })?;
     parse(&text, path, limits)
 }
 
+/// Reads at most `max` bytes of `path`: a larger file, or an endless one such as a device, is
+/// refused after `max + 1` bytes, never read to its end.
+pub fn read_bounded(
+    path: &Path,
+    max: u64,
+    what: &'static str,
+    flag: &'static str,
+) -> Result<Vec<u8>, Error> {
+    use std::io::Read;
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        what: "read the file",
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(max.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > max {
+        return Err(Error::Limit {
+            location: None,
+            what: format!("{what} {} (more than {max} bytes)", path.display()),
+            limit: format!("{max} bytes"),
+            flag,
+        });
+    }
+    Ok(bytes)
+}
+
 /// Parses and resolves scene text; `path` names it in messages and anchors relative files.
 pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
-    let desc: SceneDesc = toml::from_str(text).map_err(|e| {
+    let syntax = |e: toml::de::Error| {
         let loc = e.span().map(|s| Location::from_offset(path, text, s.start));
         Error::Syntax {
             location: loc.unwrap_or_else(|| Location::file(path)),
             message: e.message().to_string(),
         }
-    })?;
+    };
+    // Parsed once: the numbers are checked on the document, which is then read into the
+    // description.
+    let document = toml::de::DeTable::parse(text).map_err(syntax)?;
+    numbers::check(document.get_ref(), path, text)?;
+    let desc = SceneDesc::deserialize(toml::de::Deserializer::from(document)).map_err(syntax)?;
     Resolver::new(path, text, limits).resolve(desc)
 }
 
@@ -70,6 +133,7 @@ pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Er
 pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
     if spp > limits.max_spp {
         return Err(Error::Limit {
+            location: None,
             what: format!("{spp} samples per pixel"),
             limit: format!("{} samples per pixel", limits.max_spp),
             flag: "--max-spp",

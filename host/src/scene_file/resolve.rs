@@ -13,6 +13,16 @@ use super::{check_spp, Limits};
 use crate::error::{Error, Location};
 use crate::mesh;
 
+/// Most lights a scene may have (the kernel indexes them with 16 bits).
+pub const MAX_LIGHTS: usize = u16::MAX as usize;
+
+/// Most materials a scene may have, MTL materials included (16-bit indices, one of them
+/// kept for the default material of meshes without one).
+pub const MAX_MATERIALS: usize = u16::MAX as usize - 1;
+
+/// Most meshes a scene may have (16-bit indices in the pack).
+pub const MAX_MESHES: usize = u16::MAX as usize;
+
 pub(super) struct Resolver<'a> {
     pub(super) path: &'a Path,
     pub(super) text: &'a str,
@@ -20,8 +30,11 @@ pub(super) struct Resolver<'a> {
     pub(super) dir: PathBuf,
 }
 
+/// Whether every component is finite and within the scene numbers' range (a product such
+/// as colour × intensity can leave it).
 pub(super) fn finite3(v: &[f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    v.iter()
+        .all(|x| x.is_finite() && x.abs() <= super::numbers::MAX_MAGNITUDE)
 }
 
 pub(super) fn is_zero(v: &[f64; 3]) -> bool {
@@ -62,10 +75,10 @@ impl Resolver<'_> {
     /// without spans; an error about one looks it up), or the start of the file.
     fn key(&self, section: &str, keys: &[&str]) -> usize {
         let spans: KeySpans = toml::from_str(self.text).unwrap_or_default();
-        let s = if section == "image" {
-            &spans.image
-        } else {
-            &spans.camera
+        let s = match section {
+            "image" => &spans.image,
+            "ambient" => &spans.ambient,
+            _ => &spans.camera,
         };
         keys.iter().find_map(|k| s.offset(k)).unwrap_or(0)
     }
@@ -96,6 +109,7 @@ impl Resolver<'_> {
         let pixels = img.width as u64 * img.height as u64;
         if pixels > self.limits.max_pixels {
             return Err(Error::Limit {
+                location: None,
                 what: format!("{} x {} = {pixels} pixels", img.width, img.height),
                 limit: format!("{} pixels", self.limits.max_pixels),
                 flag: "--max-pixels",
@@ -127,11 +141,18 @@ impl Resolver<'_> {
                 "1 to 16",
             ));
         }
-        if !finite3(&img.background) || !img.background_alpha.is_finite() {
+        if !finite3(&img.background) {
             return Err(self.invalid(
                 self.key("image", &["background"]),
                 "image.background",
                 "finite numbers",
+            ));
+        }
+        if !(0.0..=1.0).contains(&img.background_alpha) {
+            return Err(self.invalid(
+                self.key("image", &["background_alpha"]),
+                "image.background_alpha",
+                "a number from 0 to 1",
             ));
         }
         let camera = self.camera(&desc.camera, &img)?;
@@ -141,29 +162,66 @@ impl Resolver<'_> {
             .map(|a| a.color.map(|c| c * a.intensity))
             .unwrap_or([0.0; 3]);
         if !finite3(&ambient) {
-            return Err(self.invalid(top, "ambient", "finite numbers"));
+            return Err(self.invalid(
+                self.key("ambient", &["intensity", "color"]),
+                "ambient.color/intensity",
+                "a product of colour and intensity within 1e30",
+            ));
+        }
+        // Counts before contents: what the kernel's indices cannot hold is refused at the
+        // first entry past the limit.
+        if let Some(l) = desc.lights.get(MAX_LIGHTS) {
+            return Err(self.invalid(
+                l.span().start,
+                "lights",
+                &format!(
+                    "at most {MAX_LIGHTS} lights (the scene has {})",
+                    desc.lights.len()
+                ),
+            ));
+        }
+        if let Some((name, m)) = desc.materials.iter().nth(MAX_MATERIALS) {
+            return Err(self.invalid(
+                m.span().start,
+                &format!("materials.{name}"),
+                &format!(
+                    "at most {MAX_MATERIALS} materials (the scene has {})",
+                    desc.materials.len()
+                ),
+            ));
+        }
+        if let Some((name, m)) = desc.meshes.iter().nth(MAX_MESHES) {
+            return Err(self.invalid(
+                m.span().start,
+                &format!("meshes.{name}"),
+                &format!(
+                    "at most {MAX_MESHES} meshes (the scene has {})",
+                    desc.meshes.len()
+                ),
+            ));
         }
         let lights = desc
             .lights
             .iter()
             .map(|l| self.light(l))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut textures = Vec::new();
-        let (mut maps, map_index) = self.maps(&desc.maps, &mut textures)?;
-        let mut materials = Vec::new();
+        let mut shared = mesh::Shared::new(self.limits);
+        let (maps, map_index) = self.maps(&desc.maps, &mut shared.textures)?;
+        shared.maps = maps;
         let mut material_index = BTreeMap::new();
+        let depths = depths(&shared.maps);
         for (name, m) in &desc.materials {
-            material_index.insert(name.clone(), materials.len() as u16);
-            materials.push(self.material(name, m, &map_index, &mut maps)?);
+            material_index.insert(name.clone(), shared.materials.len() as u16);
+            let material = self.material(name, m, &map_index, &mut shared.maps, &depths)?;
+            shared.materials.push(material);
         }
         let mut meshes = Vec::new();
         let mut mesh_index = BTreeMap::new();
         let mut triangles = 0u64;
         for (name, m) in &desc.meshes {
             let file = self.dir.join(m.get_ref().file.get_ref());
-            let mut data =
-                mesh::load_obj(&file, &mut materials, &mut maps, &mut textures, self.limits)
-                    .map_err(|e| e.with_location(self.at(m.get_ref().file.span().start)))?;
+            let mut data = mesh::load_obj(&file, &mut shared, self.limits)
+                .map_err(|e| e.with_location(self.at(m.get_ref().file.span().start)))?;
             let crease = match &m.get_ref().crease_angle {
                 Some(a) if !(0.0..=180.0).contains(a.get_ref()) => {
                     let field = format!("meshes.{name}.crease_angle");
@@ -179,23 +237,43 @@ impl Resolver<'_> {
             triangles += data.triangles.len() as u64;
             if triangles > self.limits.max_triangles {
                 return Err(Error::Limit {
+                    location: None,
                     what: format!("{triangles} triangles (after mesh `{name}`)"),
                     limit: format!("{} triangles", self.limits.max_triangles),
                     flag: "--max-triangles",
                 });
             }
+            // MTL files add materials and maps: the mesh that passes a limit is named.
+            let at = m.get_ref().file.span().start;
+            if shared.maps.len() > strahl::map::MAX_MAPS {
+                return Err(self.invalid(
+                    at,
+                    &format!("meshes.{name}"),
+                    &format!(
+                        "at most {} maps in all, constants and MTL textures included",
+                        strahl::map::MAX_MAPS
+                    ),
+                ));
+            }
+            if shared.materials.len() > MAX_MATERIALS {
+                return Err(self.invalid(
+                    at,
+                    &format!("meshes.{name}"),
+                    &format!("at most {MAX_MATERIALS} materials in all, MTL materials included"),
+                ));
+            }
             mesh_index.insert(name.clone(), meshes.len());
             meshes.push(data);
         }
-        if maps.len() > strahl::map::MAX_MAPS {
+        if shared.maps.len() > strahl::map::MAX_MAPS {
             return Err(self.invalid(
                 top,
-                "maps",
-                "at most 1024 maps, constants and MTL textures included",
+                "materials",
+                &format!(
+                    "at most {} maps in all, the default ambient mixes included",
+                    strahl::map::MAX_MAPS
+                ),
             ));
-        }
-        if materials.len() >= u16::MAX as usize {
-            return Err(self.invalid(top, "materials", "fewer than 65535 materials"));
         }
         let mut objects = Vec::new();
         for o in &desc.objects {
@@ -208,16 +286,20 @@ impl Resolver<'_> {
                 0,
             )?;
         }
+        let mut files = std::mem::take(&mut shared.files);
+        files.extend(shared.textures.files().map(Path::to_path_buf));
         Ok(LoadedScene {
             path: self.path.to_path_buf(),
             image: img,
             camera,
             ambient,
             lights,
-            maps,
-            materials,
+            maps: shared.maps,
+            materials: shared.materials,
             meshes,
-            textures,
+            textures: shared.textures.into_vec(),
+            files,
+            warnings: shared.warnings,
             objects,
         })
     }
@@ -286,7 +368,7 @@ impl Resolver<'_> {
         ];
         if is_zero(&cr) {
             return Err(self.invalid(
-                0,
+                self.key("camera", &["up"]),
                 "camera.up",
                 "a direction not parallel to the view direction",
             ));

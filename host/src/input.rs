@@ -1,0 +1,95 @@
+//! What the command line renders: a TOML scene file, a scene pack (the flat binary form the
+//! embedded targets read, told apart by its magic bytes, not its name), or the built-in
+//! showcase.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::Error;
+use crate::scene_file::{self, Limits, LoadedScene};
+
+/// A scene read for rendering.
+pub enum Input {
+    /// A scene file (or the showcase), resolved.
+    Scene(Box<LoadedScene>),
+    /// A scene pack, checked.
+    Pack {
+        /// Where it was read from.
+        path: PathBuf,
+        /// Its bytes.
+        bytes: Vec<u8>,
+    },
+}
+
+impl Input {
+    /// Reads `path` (the showcase when `None`) within `limits`.
+    pub fn read(path: Option<&Path>, limits: &Limits) -> Result<Self, Error> {
+        let Some(path) = path else {
+            let showcase = Path::new("<built-in showcase>");
+            return scene_file::parse(scene_file::SHOWCASE, showcase, limits)
+                .map(|s| Input::Scene(Box::new(s)));
+        };
+        let bytes = scene_file::read_bounded(
+            path,
+            limits.max_scene_bytes,
+            "the scene file",
+            "--max-scene-bytes",
+        )?;
+        if !bytes.starts_with(strahl::pack::MAGIC) {
+            return scene_file::from_bytes(bytes, path, limits).map(|s| Input::Scene(Box::new(s)));
+        }
+        let p = strahl::pack::Pack::parse(&bytes).map_err(|e| Error::Referenced {
+            location: None,
+            path: path.to_path_buf(),
+            message: format!("cannot read the scene pack: {e}"),
+        })?;
+        let (w, h) = p.size();
+        let pixels = w as u64 * h as u64;
+        if pixels > limits.max_pixels {
+            return Err(Error::Limit {
+                location: None,
+                what: format!("the pack's {w} x {h} = {pixels} pixels"),
+                limit: format!("{} pixels", limits.max_pixels),
+                flag: "--max-pixels",
+            });
+        }
+        let triangles = p.counts().triangles as u64;
+        if triangles > limits.max_triangles {
+            return Err(Error::Limit {
+                location: None,
+                what: format!("the pack's {triangles} triangles"),
+                limit: format!("{} triangles", limits.max_triangles),
+                flag: "--max-triangles",
+            });
+        }
+        Ok(Input::Pack {
+            path: path.to_path_buf(),
+            bytes,
+        })
+    }
+
+    /// Where the scene came from.
+    pub fn path(&self) -> &Path {
+        match self {
+            Input::Scene(s) => &s.path,
+            Input::Pack { path, .. } => path,
+        }
+    }
+
+    /// The scene as a pack.
+    pub fn to_pack(&self) -> Result<Vec<u8>, Error> {
+        match self {
+            Input::Scene(s) => crate::pack::encode(s),
+            Input::Pack { bytes, .. } => Ok(bytes.clone()),
+        }
+    }
+
+    /// The files the scene reads besides itself (meshes and textures), which no output may
+    /// replace.
+    pub fn inputs(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path().to_path_buf()];
+        if let Input::Scene(s) = self {
+            files.extend(s.files.iter().cloned());
+        }
+        files
+    }
+}
