@@ -1,9 +1,15 @@
 #!/usr/bin/env python3
 """Strahl against its peers, every figure from this one run on this machine.
 
-1. Embree (../shared/peers/embree_bench.c) against `strahl raybench` on bunny, terrain_100k,
+The peers are not part of this repository: they are a folder (PEERS below; set the
+environment variable STRAHL_PEERS to another) holding an Embree harness, embree_bench.c,
+whose camera `strahl raybench` copies; a Makefile that builds it and generates the
+terrain and icosphere meshes; tools/bench_povray.py, which times POV-Ray 3.7; and the
+POV-Ray versions of the scenes.
+
+1. Embree (PEERS/embree_bench.c) against `strahl raybench` on bunny, terrain_100k,
    terrain_1m and ico_noisy_1m: build time, Mrays/s single and coherent, hit counts, memory.
-2. POV-Ray (../shared/peers/tools/bench_povray.py) against `strahl render` on whitted, bunny
+2. POV-Ray (PEERS/tools/bench_povray.py) against `strahl render` on whitted, bunny
    and terrain_1m at 640x480 (1 and 2 threads), and whitted at 2560x1920.
 3. A scaling table from 1k to 1M triangles (gen_mesh.py terrain): build time against n log n,
    time per ray against log n.
@@ -13,14 +19,14 @@
    threads), each ratio and their geometric mean.
 
 Needs: cargo build --release; apt-get install povray libembree-dev valgrind;
-make -C ../shared/peers && make -C ../shared/peers data.
+make -C $PEERS && make -C $PEERS data.
 Usage: python3 benches/peers.py [--quick] [--skip-callgrind] [--only embree,povray,scaling,skips,procedural]
        [--strahl BINARY]
 """
 import argparse, json, math, os, re, statistics, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PEERS = os.path.normpath(os.path.join(ROOT, '..', 'shared', 'peers'))
+PEERS = os.environ.get('STRAHL_PEERS') or os.path.normpath(os.path.join(ROOT, '..', 'shared', 'peers'))
 OUT = '/tmp/peers-out'
 STRAHL = os.path.join(ROOT, 'target', 'release', 'strahl')
 EMBREE = os.path.join(OUT, 'embree_bench')

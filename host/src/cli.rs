@@ -145,7 +145,7 @@ pub enum Command {
         #[command(flatten)]
         limits: LimitArgs,
     },
-    /// Shoot the primary rays of the Embree harness (../shared/peers/embree_bench.c) at a mesh
+    /// Shoot the primary rays of the Embree harness of `benches/peers.py` at a mesh
     /// on one thread: build time, memory, Mrays/s single and coherent, hit count.
     Raybench {
         /// A Wavefront OBJ mesh.

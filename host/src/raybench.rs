@@ -1,6 +1,7 @@
-//! `strahl raybench`: the primary rays of ../shared/peers/embree_bench.c (its camera formula,
-//! in `f32`, operation for operation) against one mesh on one thread, so Strahl's traversal
-//! can be compared with Embree's `rtcIntersect1` and packets in the same run.
+//! `strahl raybench`: the primary rays of the Embree harness that `benches/peers.py` runs
+//! (its camera formula, in `f32`, operation for operation) against one mesh on one thread,
+//! so Strahl's traversal can be compared with Embree's `rtcIntersect1` and packets in the
+//! same run.
 
 use std::path::Path;
 use std::time::Instant;
