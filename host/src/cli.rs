@@ -332,6 +332,9 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             }
             warn(&input, quiet);
             let pack = input.to_pack()?;
+            // The pack is all the render needs: the loaded scene's meshes go before the BVHs
+            // are built.
+            drop(input);
             let (pack_width, pack_height, pack_spp) = {
                 let p = strahl::pack::Pack::parse(&pack)?;
                 let (w, h) = p.size();

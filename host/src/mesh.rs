@@ -4,6 +4,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use crate::error::Error;
+use crate::obj;
 use crate::scene_file::{default_ambient, Limits, Map, Material, Slot};
 use crate::texture::Textures;
 
@@ -51,30 +52,35 @@ impl Shared {
     }
 }
 
-fn load_options() -> tobj::LoadOptions {
-    tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    }
-}
-
-/// Triangles an OBJ text will make (a face of n corners makes n - 2), counted in one pass
-/// over its lines without keeping them, so that the triangle limit is checked before
-/// anything is built.
-fn count_triangles(reader: impl BufRead) -> std::io::Result<u64> {
-    let mut triangles = 0u64;
+/// The positions an OBJ text lists and the triangles it will make (a face of n corners
+/// makes n - 2), counted in one pass over its lines without keeping them, so that the
+/// triangle limit is checked before anything is built and the arrays are allocated once.
+fn count(reader: impl BufRead) -> std::io::Result<obj::Counts> {
+    let mut c = obj::Counts::default();
     for line in reader.split(b'\n') {
         let line = line?;
         let mut words = line
             .split(|b| b.is_ascii_whitespace())
             .filter(|w| !w.is_empty());
-        if words.next() == Some(b"f".as_slice()) {
-            triangles += (words.count() as u64).saturating_sub(2);
+        match words.next() {
+            Some(b"f") => c.triangles += (words.count() as u64).saturating_sub(2),
+            Some(b"v") => c.positions += 1,
+            _ => {}
         }
     }
-    Ok(triangles)
+    Ok(c)
+}
+
+fn check_count(what: String, triangles: u64, limits: &Limits) -> Result<(), Error> {
+    if triangles > limits.max_triangles {
+        return Err(Error::Limit {
+            location: None,
+            what: format!("{what} with {triangles} triangles"),
+            limit: format!("{} triangles", limits.max_triangles),
+            flag: "--max-triangles",
+        });
+    }
+    Ok(())
 }
 
 /// Loads an OBJ file; MTL materials are appended to `shared` (their `map_Kd` textures to
@@ -91,70 +97,65 @@ pub fn load_obj(path: &Path, shared: &mut Shared, limits: &Limits) -> Result<Mes
             .map(|f| BufReader::with_capacity(1 << 16, f))
             .map_err(|e| refer(format!("cannot read the OBJ mesh: {e}")))
     };
-    let triangles =
-        count_triangles(open()?).map_err(|e| refer(format!("cannot read the OBJ mesh: {e}")))?;
-    if triangles > limits.max_triangles {
-        return Err(Error::Limit {
-            location: None,
-            what: format!("{} with {triangles} triangles", path.display()),
-            limit: format!("{} triangles", limits.max_triangles),
-            flag: "--max-triangles",
-        });
-    }
+    let counts = count(open()?).map_err(|e| refer(format!("cannot read the OBJ mesh: {e}")))?;
+    check_count(path.display().to_string(), counts.triangles, limits)?;
     shared.files.push(path.to_path_buf());
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let mtl_files = std::cell::RefCell::new(Vec::new());
-    let (models, mtl) = tobj::load_obj_buf(&mut open()?, &load_options(), |name| {
+    let mut mtl = Vec::new();
+    let mut unread = Vec::new();
+    let mut load = |name: &str| {
         let file = dir.join(name);
-        mtl_files.borrow_mut().push(file.clone());
-        tobj::load_mtl(&file)
-    })
-    .map_err(|e| refer(format!("cannot load the OBJ mesh: {e}")))?;
-    let mtl_files = mtl_files.into_inner();
-    if let Err(e) = &mtl {
-        let names: Vec<String> = mtl_files.iter().map(|f| f.display().to_string()).collect();
+        shared.files.push(file.clone());
+        match tobj::load_mtl(&file) {
+            Ok((found, _)) => {
+                let names = found.iter().map(|m| m.name.clone()).collect();
+                mtl.extend(found);
+                Some(names)
+            }
+            Err(e) => {
+                unread.push(format!("{} ({e})", file.display()));
+                None
+            }
+        }
+    };
+    let mesh = obj::read(open()?, counts, &mut load).map_err(|e| obj_error(&refer, e))?;
+    if !unread.is_empty() {
         shared.warnings.push(format!(
-            "{}: its materials file {} cannot be read ({e}); the mesh takes its object's \
-             material",
+            "{}: its materials file {} cannot be read; its faces take their object's material",
             path.display(),
-            names.join(", ")
+            unread.join(", ")
         ));
     }
-    shared.files.extend(mtl_files);
-    assemble(path, models, mtl, shared, limits)
+    assemble(path, mesh, &mtl, shared)
+}
+
+fn obj_error(refer: &dyn Fn(String) -> Error, e: obj::ObjError) -> Error {
+    if e.line == 0 {
+        refer(e.message)
+    } else {
+        refer(format!("line {}: {}", e.line, e.message))
+    }
 }
 
 /// Parses OBJ text from memory (no MTL files are read): what the fuzzer and tests feed.
 pub fn parse_obj_bytes(bytes: &[u8], limits: &Limits) -> Result<MeshData, Error> {
     let path = Path::new("<memory>");
-    let refer = |e: tobj::LoadError| Error::Referenced {
+    let refer = |message: String| Error::Referenced {
         location: None,
         path: path.to_path_buf(),
-        message: format!("cannot load the OBJ mesh: {e}"),
+        message,
     };
-    let triangles = count_triangles(bytes).map_err(|_| refer(tobj::LoadError::ReadError))?;
-    if triangles > limits.max_triangles {
-        return Err(Error::Limit {
-            location: None,
-            what: format!("an OBJ text with {triangles} triangles"),
-            limit: format!("{} triangles", limits.max_triangles),
-            flag: "--max-triangles",
-        });
-    }
-    let mut reader = BufReader::new(bytes);
-    let (models, mtl) = tobj::load_obj_buf(&mut reader, &load_options(), |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    })
-    .map_err(refer)?;
-    assemble(path, models, mtl, &mut Shared::new(limits), limits)
+    let counts = count(bytes).map_err(|e| refer(e.to_string()))?;
+    check_count("an OBJ text".into(), counts.triangles, limits)?;
+    let mesh = obj::read(bytes, counts, &mut |_| None).map_err(|e| obj_error(&refer, e))?;
+    assemble(path, mesh, &[], &mut Shared::new(limits))
 }
 
 fn assemble(
     path: &Path,
-    models: Vec<tobj::Model>,
-    mtl: Result<Vec<tobj::Material>, tobj::LoadError>,
+    mesh: obj::ObjMesh,
+    mtl: &[tobj::Material],
     shared: &mut Shared,
-    limits: &Limits,
 ) -> Result<MeshData, Error> {
     let Shared {
         materials,
@@ -169,9 +170,8 @@ fn assemble(
     };
     let dir = path.parent().unwrap_or(Path::new("."));
     let base = materials.len();
-    let mut data = MeshData::default();
-    if let Ok(mtl) = mtl {
-        for m in &mtl {
+    {
+        for m in mtl {
             let kd = m.diffuse.map(|c| c.map(f64::from)).unwrap_or([0.8; 3]);
             let diffuse = match &m.diffuse_texture {
                 Some(file) => {
@@ -216,70 +216,23 @@ fn assemble(
             });
         }
     }
-    for model in &models {
-        let m = &model.mesh;
-        let offset = data.positions.len() as u32;
-        let count = m.positions.len() / 3;
-        let has_n = m.normals.len() == m.positions.len();
-        let has_uv = m.texcoords.len() / 2 == count;
-        // Keep attribute arrays parallel: an attribute missing in one model drops it for all.
-        if !has_n {
-            data.normals.clear();
-        }
-        if !has_uv {
-            data.uvs.clear();
-        }
-        let keep_n = has_n && data.normals.len() == data.positions.len();
-        let keep_uv = has_uv && data.uvs.len() == data.positions.len();
-        for i in 0..count {
-            let p = [
-                m.positions[3 * i],
-                m.positions[3 * i + 1],
-                m.positions[3 * i + 2],
-            ]
-            .map(f64::from);
-            if !p.iter().all(|v| v.is_finite()) {
-                return Err(refer(format!(
-                    "vertex {} is not a finite number",
-                    offset as usize + i + 1
-                )));
-            }
-            data.positions.push(p);
-            if keep_n {
-                data.normals.push(
-                    [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]].map(f64::from),
-                );
-            }
-            if keep_uv {
-                data.uvs
-                    .push([m.texcoords[2 * i] as f64, m.texcoords[2 * i + 1] as f64]);
-            }
-        }
-        if !keep_n {
-            data.normals.clear();
-        }
-        if !keep_uv {
-            data.uvs.clear();
-        }
-        let material = m.material_id.map_or(u16::MAX, |id| (base + id) as u16);
-        for f in m.indices.chunks_exact(3) {
-            data.triangles
-                .push([f[0] + offset, f[1] + offset, f[2] + offset]);
-            data.materials.push(material);
-            if data.triangles.len() as u64 > limits.max_triangles {
-                return Err(Error::Limit {
-                    location: None,
-                    what: format!(
-                        "{} with more than {} triangles",
-                        path.display(),
-                        limits.max_triangles
-                    ),
-                    limit: format!("{} triangles", limits.max_triangles),
-                    flag: "--max-triangles",
-                });
-            }
-        }
-    }
+    let data = MeshData {
+        materials: mesh
+            .materials
+            .iter()
+            .map(|&m| {
+                if m == u16::MAX {
+                    u16::MAX
+                } else {
+                    (base + m as usize).min(u16::MAX as usize) as u16
+                }
+            })
+            .collect(),
+        positions: mesh.positions,
+        normals: mesh.normals,
+        uvs: mesh.uvs,
+        triangles: mesh.triangles,
+    };
     if data.triangles.is_empty() {
         return Err(refer("the OBJ file holds no triangles".into()));
     }

@@ -28,6 +28,17 @@ fn default_material() -> Material {
 struct Out(Vec<u8>);
 
 impl Out {
+    /// Starts a section: room for its length, patched in by [`Out::end`].
+    fn begin(&mut self) -> usize {
+        self.u32(0);
+        self.0.len()
+    }
+    /// Ends the section begun at `start` by writing its length before it.
+    fn end(&mut self, start: usize) -> Result<(), Error> {
+        let len = u32::try_from(self.0.len() - start).map_err(|_| strahl::Error::TooLarge)?;
+        self.0[start - 4..start].copy_from_slice(&len.to_le_bytes());
+        Ok(())
+    }
     fn u8(&mut self, v: u8) {
         self.0.push(v);
     }
@@ -104,8 +115,9 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
     o.u16(materials as u16);
     o.u16(meshes as u16);
     o.u32(objects as u32);
-    let mut section = Out(Vec::new());
-    let o = &mut section;
+    // Sections are written in place, each after a length patched in when it ends: a mesh
+    // section can be most of the pack, and is never copied.
+    let mut start = o.begin();
     for l in &s.lights {
         match l.spec {
             LightSpec::Point { position } => {
@@ -142,7 +154,8 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
         }
         o.u8(flags);
     }
-    let mut sections = vec![std::mem::take(&mut o.0)];
+    o.end(start)?;
+    start = o.begin();
     for m in &s.maps {
         match *m {
             Map::Solid(c) => {
@@ -194,7 +207,8 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             }
         }
     }
-    sections.push(std::mem::take(&mut o.0));
+    o.end(start)?;
+    start = o.begin();
     let default = default_material();
     for m in s.materials.iter().chain([&default]) {
         o.u8(match m.model {
@@ -223,7 +237,23 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             o.f64(strength);
         }
     }
-    sections.push(std::mem::take(&mut o.0));
+    o.end(start)?;
+    start = o.begin();
+    // The rest at once (meshes exactly, objects at most 256 bytes each): growing by doubling
+    // would copy the mesh section and touch twice its size.
+    let rest: usize = s
+        .meshes
+        .iter()
+        .map(|m| {
+            9 + m.positions.len() * 24
+                + m.normals.len() * 24
+                + m.uvs.len() * 16
+                + m.triangles.len() * 14
+        })
+        .sum::<usize>()
+        + s.objects.len() * 256
+        + 8;
+    o.0.reserve_exact(rest);
     for m in &s.meshes {
         o.u32(m.positions.len() as u32);
         o.u32(m.triangles.len() as u32);
@@ -235,7 +265,6 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             flags |= tag::UVS;
         }
         o.u8(flags);
-        o.0.reserve(m.positions.len() * 64 + m.triangles.len() * 14);
         m.positions.iter().for_each(|&p| o.v3(p));
         m.normals.iter().for_each(|&n| o.v3(n));
         m.uvs.iter().flatten().for_each(|&x| o.f64(x));
@@ -244,7 +273,8 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             o.u16(mat);
         }
     }
-    sections.push(std::mem::take(&mut o.0));
+    o.end(start)?;
+    start = o.begin();
     let default_index = (materials - 1) as u16;
     for obj in &s.objects {
         match obj.shape {
@@ -307,11 +337,6 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             obj.transform.rows.iter().flatten().for_each(|&x| o.f64(x));
         }
     }
-    sections.push(std::mem::take(&mut o.0));
-    for bytes in sections {
-        let len = u32::try_from(bytes.len()).map_err(|_| strahl::Error::TooLarge)?;
-        header.u32(len);
-        header.0.extend(bytes);
-    }
+    o.end(start)?;
     Ok(header.0)
 }
