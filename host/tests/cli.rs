@@ -4,6 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+// The hostile-input suite, in this binary so that the host's tests link once.
+#[path = "hostile.rs"]
+mod hostile;
+
 fn strahl() -> Command {
     Command::new(env!("CARGO_BIN_EXE_strahl"))
 }

@@ -3,7 +3,7 @@
 //! 0.1 % of pixels off by more than 1/255; f32 against f64 within 1/255 on 99.9 % of pixels;
 //! fixed against f64 within the measured bounds below.
 //!
-//! `STRAHL_BLESS=1 cargo test -p strahl-tests --test features` rewrites the golden images.
+//! `STRAHL_BLESS=1 cargo test --release -p strahl-tests --test all features` rewrites the golden images.
 
 use strahl_host::kernel_scene::Overrides;
 use strahl_host::render::{render, Precision, RenderOptions, Rendered};

@@ -7,7 +7,7 @@
 //!   over 1/255 on any scene).
 //! - fixed against f64: bounds measured on these scenes (see `FIXED_*` below).
 //!
-//! `STRAHL_BLESS=1 cargo test -p strahl-tests --test golden` rewrites the golden images.
+//! `STRAHL_BLESS=1 cargo test --release -p strahl-tests --test all golden` rewrites the golden images.
 
 use strahl_host::render::Precision;
 use strahl_tests::{difference, render_scene, render_scene_with, root, SCENES};
