@@ -371,6 +371,28 @@ pub struct KeySpans {
     pub ambient: SectionSpans,
 }
 
+/// What a piece of a large scene file after the first may hold ([`super::parse`] reads large
+/// files piece by piece, each starting at an `[[objects]]` or `[[lights]]` header).
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PieceDesc {
+    /// Lights.
+    #[serde(default)]
+    pub lights: Vec<Spanned<LightDesc>>,
+    /// Maps by name.
+    #[serde(default)]
+    pub maps: BTreeMap<String, Spanned<MapDesc>>,
+    /// Materials by name.
+    #[serde(default)]
+    pub materials: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// Meshes by name.
+    #[serde(default)]
+    pub meshes: BTreeMap<String, Spanned<MeshDesc>>,
+    /// Objects.
+    #[serde(default)]
+    pub objects: Vec<Spanned<ObjectDesc>>,
+}
+
 /// The keys of one section that messages point at.
 #[derive(Deserialize, Default)]
 pub struct SectionSpans {

@@ -8,8 +8,6 @@
 
 use std::path::Path;
 
-use serde::Deserialize;
-
 use crate::error::{Error, Location};
 
 pub mod desc;
@@ -114,19 +112,101 @@ pub fn read_bounded(
 
 /// Parses and resolves scene text; `path` names it in messages and anchors relative files.
 pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+    let desc = match read_in_pieces(text, path) {
+        Some(desc) => desc,
+        None => read_whole(text, 0, path, text)?,
+    };
+    Resolver::new(path, text, limits).resolve(desc)
+}
+
+/// Bytes of a piece when a large file is read in pieces.
+const PIECE: usize = 1 << 19;
+
+/// Parses `piece`, the part of the file `text` that starts at byte `start`, as one document:
+/// its numbers are checked on the parsed document, which is then read into the
+/// description. Every offset, in errors and spans, is one into `text`.
+fn read_whole<T: serde::de::DeserializeOwned>(
+    piece: &str,
+    start: usize,
+    path: &Path,
+    text: &str,
+) -> Result<T, Error> {
     let syntax = |e: toml::de::Error| {
-        let loc = e.span().map(|s| Location::from_offset(path, text, s.start));
+        let loc = e
+            .span()
+            .map(|s| Location::from_offset(path, text, start + s.start));
         Error::Syntax {
             location: loc.unwrap_or_else(|| Location::file(path)),
             message: e.message().to_string(),
         }
     };
-    // Parsed once: the numbers are checked on the document, which is then read into the
-    // description.
-    let document = toml::de::DeTable::parse(text).map_err(syntax)?;
+    let mut document = toml::de::DeTable::parse(piece).map_err(syntax)?;
+    if start > 0 {
+        shift_spans(document.get_mut(), start);
+    }
     numbers::check(document.get_ref(), path, text)?;
-    let desc = SceneDesc::deserialize(toml::de::Deserializer::from(document)).map_err(syntax)?;
-    Resolver::new(path, text, limits).resolve(desc)
+    T::deserialize(toml::de::Deserializer::from(document)).map_err(syntax)
+}
+
+/// Moves the span of every value in `table` by `by` bytes (keys keep theirs: the
+/// description reads no key's span).
+fn shift_spans(table: &mut toml::de::DeTable<'_>, by: usize) {
+    use toml::de::DeValue;
+    let mut stack: Vec<&mut toml::Spanned<DeValue<'_>>> =
+        table.iter_mut().map(|(_, v)| v).collect();
+    while let Some(v) = stack.pop() {
+        let span = v.span();
+        let inner = std::mem::replace(v.get_mut(), DeValue::Boolean(false));
+        *v = toml::Spanned::new(span.start + by..span.end + by, inner);
+        match toml::Spanned::get_mut(v) {
+            DeValue::Array(a) => stack.extend(a.iter_mut()),
+            DeValue::Table(t) => stack.extend(t.iter_mut().map(|(_, x)| x)),
+            _ => {}
+        }
+    }
+}
+
+/// A large file read in pieces, so that the parser's working memory (tens of bytes per byte
+/// of text) is that of a piece, not of the file. Pieces start at a line that is exactly
+/// `[[objects]]` or `[[lights]]`, where the text before has ended every table; each is
+/// parsed alone and its spans moved to the file's offsets. `None` when the file is small or
+/// anything is unusual (a piece that does not parse alone, a name defined in two pieces):
+/// the whole file is then parsed at once, which also gives the right error.
+fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
+    if text.len() <= PIECE {
+        return None;
+    }
+    let mut starts = vec![0usize];
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let header = line.trim_end();
+        if offset - starts[starts.len() - 1] >= PIECE
+            && (header == "[[objects]]" || header == "[[lights]]")
+        {
+            starts.push(offset);
+        }
+        offset += line.len();
+    }
+    if starts.len() == 1 {
+        return None;
+    }
+    starts.push(text.len());
+    let mut desc: SceneDesc = read_whole(&text[..starts[1]], 0, path, text).ok()?;
+    for w in starts[1..].windows(2) {
+        let piece: PieceDesc = read_whole(&text[w[0]..w[1]], w[0], path, text).ok()?;
+        desc.lights.extend(piece.lights);
+        desc.objects.extend(piece.objects);
+        for (name, m) in piece.maps {
+            desc.maps.insert(name, m).is_none().then_some(())?;
+        }
+        for (name, m) in piece.materials {
+            desc.materials.insert(name, m).is_none().then_some(())?;
+        }
+        for (name, m) in piece.meshes {
+            desc.meshes.insert(name, m).is_none().then_some(())?;
+        }
+    }
+    Some(desc)
 }
 
 /// Checks that `spp` is a square within the limit.
@@ -151,6 +231,50 @@ pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A large file read in pieces resolves to what it resolves to read whole, and a place
+    /// late in it is reported at its own line.
+    #[test]
+    fn large_files_read_in_pieces_as_a_whole() {
+        let mut text = String::from(
+            "[camera]\nposition = [0.0, 0.0, 9.0]\nlook_at = [0.0, 0.0, 0.0]\n\n[materials.m]\n\n",
+        );
+        let mut i = 0;
+        while text.len() < 3 * PIECE {
+            text.push_str(&format!(
+                "[[objects]]\ntype = \"sphere\"\ncentre = [{i}.5, 0.0, 0.0]\nradius = 0.25\nmaterial = \"m\"\n"
+            ));
+            if i % 1000 == 0 {
+                text.push_str(&format!(
+                    "[[lights]]\ntype = \"point\"\nposition = [{i}.0, 1.0, 1.0]\n\
+                     [materials.n{i}]\ndiffuse = 0.5\n"
+                ));
+            }
+            i += 1;
+        }
+        let path = Path::new("big.toml");
+        let limits = Limits::default();
+        assert!(read_in_pieces(&text, path).is_some());
+        let pieces = parse(&text, path, &limits).unwrap();
+        let whole: SceneDesc = read_whole(&text, 0, path, &text).unwrap();
+        let whole = Resolver::new(path, &text, &limits).resolve(whole).unwrap();
+        assert_eq!(pieces.objects, whole.objects);
+        assert_eq!(pieces.lights, whole.lights);
+        assert_eq!(pieces.materials, whole.materials);
+        assert_eq!(pieces.objects.len(), i);
+        // An unknown material in the last object: its span is moved to the file's offset.
+        let at = text.rfind("material = \"m\"").unwrap();
+        let bad = format!("{}material = \"nope\"\n", &text[..at]);
+        let line = bad.lines().count();
+        assert!(read_in_pieces(&bad, path).is_some());
+        let e = parse(&bad, path, &limits).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("big.toml:{line}:")), "{e}");
+        // A name defined twice in two pieces is the whole file's error.
+        let twice = format!("{text}[materials.n0]\ndiffuse = 0.5\n");
+        assert!(read_in_pieces(&twice, path).is_none());
+        let e = parse(&twice, path, &limits).unwrap_err().to_string();
+        assert!(e.contains("big.toml:"), "{e}");
+    }
 
     /// One number stands for a grey wherever a colour is asked for.
     #[test]
