@@ -331,10 +331,14 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
             warn(&input, quiet);
+            let mut input = input;
             let pack = input.to_pack()?;
-            // The pack is all the render needs: the loaded scene's meshes go before the BVHs
-            // are built.
-            drop(input);
+            // The pack is all the render needs: the loaded scene's meshes and textures go
+            // before the BVHs are built (its objects stay, for messages).
+            if let Input::Scene(s) = &mut input {
+                s.meshes = Vec::new();
+                s.textures = Vec::new();
+            }
             let (pack_width, pack_height, pack_spp) = {
                 let p = strahl::pack::Pack::parse(&pack)?;
                 let (w, h) = p.size();
@@ -395,7 +399,10 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
                 }
             };
-            let image = render::render_pack(pack, &opts, &progress)?;
+            let image = render::render_pack(pack, &opts, &progress).map_err(|e| match &input {
+                Input::Scene(s) => s.place(e),
+                Input::Pack { .. } => e,
+            })?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }

@@ -115,6 +115,20 @@ pub enum Error {
     },
     /// The kernel refused the scene.
     Kernel(strahl::Error),
+    /// The kernel refused one record of the scene in the number type asked for (a value
+    /// the file's range allows that the type cannot carry).
+    Refused {
+        /// `object`, `material`, `light` or `map`.
+        kind: &'static str,
+        /// Its index among its kind, in file order (groups flattened).
+        index: usize,
+        /// Its name, where it has one.
+        name: Option<String>,
+        /// Where it is written, where known.
+        location: Option<Location>,
+        /// Why.
+        source: strahl::Error,
+    },
     /// A bad command line.
     Usage(String),
 }
@@ -196,6 +210,25 @@ impl fmt::Display for Error {
                 )
             }
             Error::Kernel(e) => write!(f, "the kernel refused the scene: {e}"),
+            Error::Refused {
+                kind,
+                index,
+                name,
+                location,
+                source,
+            } => {
+                if let Some(l) = location {
+                    write!(f, "{l}: ")?;
+                }
+                match name {
+                    Some(n) => write!(f, "the kernel refused {kind} `{n}`: {source}"),
+                    None => write!(
+                        f,
+                        "the kernel refused {kind} {} of the scene: {source}",
+                        index + 1
+                    ),
+                }
+            }
             Error::Usage(m) => f.write_str(m),
         }
     }

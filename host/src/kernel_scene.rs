@@ -37,6 +37,25 @@ struct MeshArrays<R> {
 /// Image-wide overrides from the command line.
 pub use strahl::pack::Overrides;
 
+/// Every record of one kind, or the refusal of the first bad one.
+fn records<T>(
+    kind: &'static str,
+    items: impl Iterator<Item = Result<T, strahl::Error>>,
+) -> Result<Vec<T>, Error> {
+    items
+        .enumerate()
+        .map(|(index, r)| {
+            r.map_err(|source| Error::Refused {
+                kind,
+                index,
+                name: None,
+                location: None,
+                source,
+            })
+        })
+        .collect()
+}
+
 impl<R: Real> KernelData<R> {
     /// Converts a loaded scene: writes its pack, reads it back as `R` (the same path every
     /// embedded target takes) and builds each mesh's BVH.
@@ -73,9 +92,27 @@ impl<R: Real> KernelData<R> {
                 })
             })
             .collect::<Result<Vec<_>, Error>>()?;
-        let objects = p.objects().collect::<Result<_, _>>()?;
-        let materials = p.materials().collect::<Result<_, _>>()?;
-        let lights = p.lights().collect::<Result<_, _>>()?;
+        // A record the number type cannot carry is named by its kind and index, so that the
+        // caller can point at it ([`crate::scene_file::LoadedScene::place`]).
+        let objects = records("object", p.objects())?;
+        let materials = records("material", p.materials())?;
+        let lights = records("light", p.lights())?;
+        // The checks `Scene::new` makes, one record at a time, so that a refusal names it.
+        let refused = |kind, index, source| Error::Refused {
+            kind,
+            index,
+            name: None,
+            location: None,
+            source,
+        };
+        for (i, m) in materials.iter().enumerate() {
+            m.validate(p.counts().maps)
+                .map_err(|e| refused("material", i, e))?;
+        }
+        for (i, o) in objects.iter().enumerate() {
+            o.validate(meshes.len(), materials.len())
+                .map_err(|e| refused("object", i, e))?;
+        }
         Ok(KernelData {
             objects,
             materials,

@@ -34,9 +34,7 @@ impl Precision {
 }
 
 /// Rows in each band of the image handed to a thread as one tile: fine enough that two
-/// threads share 480 rows evenly; the kernel's 32-pixel blocks are cut to 32 × 8 in it
-/// (16 × 16 blocks in bands of 16 rows measured no faster than 16 × 8 on whitted at
-/// 2560x1920).
+/// threads share 480 rows evenly, and a whole number of the kernel's 4 × 4 packet blocks.
 pub const BAND: u32 = 8;
 
 /// A finished render.

@@ -462,6 +462,37 @@ fn bad_numbers_are_refused_where_they_are_written() {
             &[&format!("scene.toml:{line}:"), "a finite number"],
         );
     }
+    // In range for the file, too small for fixed point: the kernel's refusal names the
+    // object by its place and the material by its name.
+    let text = GOOD.replacen("radius = 1.0", "radius = 1e-9", 1);
+    std::fs::write(dir.join("scene.toml"), &text).expect("scene");
+    let line = line_of(&text, "[[objects]]");
+    refused(
+        &dir,
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "out.png",
+            "--precision",
+            "fixed",
+        ],
+        &[&format!("scene.toml:{line}:"), "refused object 1"],
+    );
+    let text = GOOD.replacen("ior = 1.5", "ior = 1e-9", 1);
+    std::fs::write(dir.join("scene.toml"), &text).expect("scene");
+    refused(
+        &dir,
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "out.png",
+            "--precision",
+            "fixed",
+        ],
+        &["refused material `red`", "index of refraction"],
+    );
     // A product out of range: colour times intensity.
     let text = format!("{GOOD}\n[ambient]\ncolor = 1e20\nintensity = 1e20\n");
     std::fs::write(dir.join("scene.toml"), &text).expect("scene");

@@ -321,7 +321,7 @@ impl<R: Real> Object<R> {
     }
 
     /// Checks the shape's numbers and the object's indices.
-    pub(crate) fn validate(&self, meshes: usize, materials: usize) -> Result<(), Error> {
+    pub fn validate(&self, meshes: usize, materials: usize) -> Result<(), Error> {
         if self.material as usize >= materials {
             return Err(Error::IndexOutOfRange);
         }

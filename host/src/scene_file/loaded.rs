@@ -237,6 +237,8 @@ pub struct Object {
     pub material: Option<u16>,
     /// `world_from_object`.
     pub transform: Affine,
+    /// Byte offset of its table in the scene file, where errors about it point.
+    pub at: usize,
 }
 
 /// Eye, target, up and vertical field of view in degrees.
@@ -269,9 +271,54 @@ pub struct LoadedScene {
     pub files: Vec<PathBuf>,
     /// What the user should hear about though the scene loads (a missing MTL file).
     pub warnings: Vec<String>,
+    /// Byte offset of each line's start in the scene file, to turn an offset into a line and
+    /// column after the text is gone.
+    pub line_starts: Vec<usize>,
 }
 
 impl LoadedScene {
+    /// The place of byte `offset` of the scene file.
+    pub fn locate(&self, offset: usize) -> crate::error::Location {
+        let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
+        let start = self.line_starts.get(line - 1).copied().unwrap_or(0);
+        crate::error::Location {
+            path: self.path.clone(),
+            line,
+            column: offset.saturating_sub(start) + 1,
+        }
+    }
+
+    /// The error `e` with the place of the object, or the name of the material or light,
+    /// where it is the kernel's refusal of one of them.
+    pub fn place(&self, e: crate::Error) -> crate::Error {
+        match e {
+            crate::Error::Refused {
+                kind,
+                index,
+                name: None,
+                location: None,
+                source,
+            } => {
+                let location = match kind {
+                    "object" => self.objects.get(index).map(|o| self.locate(o.at)),
+                    _ => None,
+                };
+                let name = match kind {
+                    "material" => self.materials.get(index).map(|m| m.name.clone()),
+                    _ => None,
+                };
+                crate::Error::Refused {
+                    kind,
+                    index,
+                    name,
+                    location,
+                    source,
+                }
+            }
+            other => other,
+        }
+    }
+
     /// The same scene scaled by `scale` about the origin and then moved by `translate`:
     /// objects, lights and camera alike (inverse-square lights are brightened by scale² so the
     /// image stays the same). The stress suite renders scenes far from the origin and at

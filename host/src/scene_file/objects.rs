@@ -242,6 +242,7 @@ impl Resolver<'_> {
             shape,
             material,
             transform,
+            at: span,
         });
         Ok(())
     }

@@ -300,6 +300,9 @@ impl Resolver<'_> {
             textures: shared.textures.into_vec(),
             files,
             warnings: shared.warnings,
+            line_starts: std::iter::once(0)
+                .chain(self.text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect(),
             objects,
         })
     }
