@@ -269,12 +269,12 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             output,
             limits,
         } => {
-            let input = Input::read(scene.as_deref(), &limits.limits())?;
+            let mut input = Input::read(scene.as_deref(), &limits.limits())?;
             let target = output::check(&output, "the pack", &input.inputs())?;
             warn(&input, false);
-            let bytes = input.to_pack()?;
+            let bytes = input.take_pack()?;
             let mut commit = Commit::new();
-            commit.stage(&target, "the pack", &bytes)?;
+            commit.stage(&target, &bytes)?;
             commit.finish()?;
             eprintln!("{}: {} bytes", target.name(), bytes.len());
             Ok(())
@@ -312,7 +312,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 )));
             }
             let t0 = Instant::now();
-            let input = Input::read(scene.as_deref(), &limits)?;
+            let mut input = Input::read(scene.as_deref(), &limits)?;
             // Every output is checked before the render, so that none of its time is lost to
             // an output that cannot be written.
             let inputs = input.inputs();
@@ -331,14 +331,8 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
             warn(&input, quiet);
-            let mut input = input;
-            let pack = input.to_pack()?;
-            // The pack is all the render needs: the loaded scene's meshes and textures go
-            // before the BVHs are built (its objects stay, for messages).
-            if let Input::Scene(s) = &mut input {
-                s.meshes = Vec::new();
-                s.textures = Vec::new();
-            }
+            // The pack is all the render needs: the loaded meshes go before the BVHs are built.
+            let pack = input.take_pack()?;
             let (pack_width, pack_height, pack_spp) = {
                 let p = strahl::pack::Pack::parse(&pack)?;
                 let (w, h) = p.size();
@@ -353,12 +347,11 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                 )));
             }
             if w as u64 * h as u64 > limits.max_pixels {
-                return Err(Error::Limit {
-                    location: None,
-                    what: format!("{w} x {h} = {} pixels", w as u64 * h as u64),
-                    limit: format!("{} pixels", limits.max_pixels),
-                    flag: "--max-pixels",
-                });
+                return Err(Error::limit(
+                    format!("{w} x {h} = {} pixels", w as u64 * h as u64),
+                    format!("{} pixels", limits.max_pixels),
+                    "--max-pixels",
+                ));
             }
             let samples_per_axis = spp.map(|s| scene_file::check_spp(s, &limits)).transpose()?;
             if let Some(d) = max_depth {
@@ -408,7 +401,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             }
             let mut commit = Commit::new();
             let encoded = format.encode(image.width, image.height, &image.rgba)?;
-            commit.stage(&image_target, "the image", &encoded)?;
+            commit.stage(&image_target, &encoded)?;
             let secs = image.render_time.as_secs_f64();
             let threads_used = if threads == 0 {
                 rayon::current_num_threads()
@@ -428,7 +421,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     "render_seconds": secs,
                     "rays": {"primary": r.primary, "shadow": r.shadow, "reflected": r.reflected, "refracted": r.refracted},
                 });
-                commit.stage(target, "the stats", format!("{json}\n").as_bytes())?;
+                commit.stage(target, format!("{json}\n").as_bytes())?;
             }
             // Both outputs, or neither.
             commit.finish()?;

@@ -134,6 +134,16 @@ pub enum Error {
 }
 
 impl Error {
+    /// Work or memory beyond a limit, not yet tied to a line.
+    pub fn limit(what: String, limit: String, flag: &'static str) -> Self {
+        Error::Limit {
+            location: None,
+            what,
+            limit,
+            flag,
+        }
+    }
+
     /// Adds the referring line to an error about a referenced file.
     pub fn with_location(self, at: Location) -> Self {
         match self {

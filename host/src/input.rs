@@ -45,21 +45,19 @@ impl Input {
         let (w, h) = p.size();
         let pixels = w as u64 * h as u64;
         if pixels > limits.max_pixels {
-            return Err(Error::Limit {
-                location: None,
-                what: format!("the pack's {w} x {h} = {pixels} pixels"),
-                limit: format!("{} pixels", limits.max_pixels),
-                flag: "--max-pixels",
-            });
+            return Err(Error::limit(
+                format!("the pack's {w} x {h} = {pixels} pixels"),
+                format!("{} pixels", limits.max_pixels),
+                "--max-pixels",
+            ));
         }
         let triangles = p.counts().triangles as u64;
         if triangles > limits.max_triangles {
-            return Err(Error::Limit {
-                location: None,
-                what: format!("the pack's {triangles} triangles"),
-                limit: format!("{} triangles", limits.max_triangles),
-                flag: "--max-triangles",
-            });
+            return Err(Error::limit(
+                format!("the pack's {triangles} triangles"),
+                format!("{} triangles", limits.max_triangles),
+                "--max-triangles",
+            ));
         }
         Ok(Input::Pack {
             path: path.to_path_buf(),
@@ -75,11 +73,18 @@ impl Input {
         }
     }
 
-    /// The scene as a pack.
-    pub fn to_pack(&self) -> Result<Vec<u8>, Error> {
+    /// The scene as a pack, taken out of the input: a pack's own bytes are moved, a scene's
+    /// are written and its meshes and textures dropped (the pack holds them; its objects and
+    /// materials stay, for messages).
+    pub fn take_pack(&mut self) -> Result<Vec<u8>, Error> {
         match self {
-            Input::Scene(s) => crate::pack::encode(s),
-            Input::Pack { bytes, .. } => Ok(bytes.clone()),
+            Input::Scene(s) => {
+                let bytes = crate::pack::encode(s)?;
+                s.meshes = Vec::new();
+                s.textures = Vec::new();
+                Ok(bytes)
+            }
+            Input::Pack { bytes, .. } => Ok(std::mem::take(bytes)),
         }
     }
 

@@ -97,22 +97,6 @@ impl<R: Real> KernelData<R> {
         let objects = records("object", p.objects())?;
         let materials = records("material", p.materials())?;
         let lights = records("light", p.lights())?;
-        // The checks `Scene::new` makes, one record at a time, so that a refusal names it.
-        let refused = |kind, index, source| Error::Refused {
-            kind,
-            index,
-            name: None,
-            location: None,
-            source,
-        };
-        for (i, m) in materials.iter().enumerate() {
-            m.validate(p.counts().maps)
-                .map_err(|e| refused("material", i, e))?;
-        }
-        for (i, o) in objects.iter().enumerate() {
-            o.validate(meshes.len(), materials.len())
-                .map_err(|e| refused("object", i, e))?;
-        }
         Ok(KernelData {
             objects,
             materials,
@@ -126,6 +110,30 @@ impl<R: Real> KernelData<R> {
     /// The image width and height.
     pub fn size(&self) -> (u32, u32) {
         (self.settings.camera.width(), self.settings.camera.height())
+    }
+
+    /// The first material or object that `Scene::new` refuses, named by its kind and index
+    /// (only asked once the scene as a whole is refused).
+    fn refused_record(&self, maps: usize) -> Option<Error> {
+        let refused = |kind, index, source| Error::Refused {
+            kind,
+            index,
+            name: None,
+            location: None,
+            source,
+        };
+        let material = self
+            .materials
+            .iter()
+            .enumerate()
+            .find_map(|(i, m)| m.validate(maps).err().map(|e| refused("material", i, e)));
+        material.or_else(|| {
+            self.objects.iter().enumerate().find_map(|(i, o)| {
+                o.validate(self.meshes.len(), self.materials.len())
+                    .err()
+                    .map(|e| refused("object", i, e))
+            })
+        })
     }
 
     /// Lends the data out as a validated kernel scene, with its top-level BVH, for the
@@ -163,7 +171,8 @@ impl<R: Real> KernelData<R> {
             &maps,
             &self.lights,
             self.settings,
-        )?
+        )
+        .map_err(|e| self.refused_record(maps.len()).unwrap_or(Error::Kernel(e)))?
         .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &bounds)?;
         Ok(f(&scene))
     }

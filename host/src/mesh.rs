@@ -73,12 +73,11 @@ fn count(reader: impl BufRead) -> std::io::Result<obj::Counts> {
 
 fn check_count(what: String, triangles: u64, limits: &Limits) -> Result<(), Error> {
     if triangles > limits.max_triangles {
-        return Err(Error::Limit {
-            location: None,
-            what: format!("{what} with {triangles} triangles"),
-            limit: format!("{} triangles", limits.max_triangles),
-            flag: "--max-triangles",
-        });
+        return Err(Error::limit(
+            format!("{what} with {triangles} triangles"),
+            format!("{} triangles", limits.max_triangles),
+            "--max-triangles",
+        ));
     }
     Ok(())
 }

@@ -107,11 +107,11 @@ pub fn read(
         match words.next() {
             Some("v") => {
                 let mut p = floats(&mut words, "a vertex", 3)?;
-                let rest: Vec<&str> = words.collect();
-                if rest.len() == 1 {
-                    let w: f32 = rest[0]
+                // One more number is w; three more are a colour, which is ignored.
+                if let (Some(w), None) = (words.next(), words.next()) {
+                    let w: f32 = w
                         .parse()
-                        .map_err(|_| fail(format!("`{}` is not a number", rest[0])))?;
+                        .map_err(|_| fail(format!("`{w}` is not a number")))?;
                     if w == 0.0 || !w.is_finite() {
                         return Err(fail("a vertex's w must be a finite non-zero number".into()));
                     }

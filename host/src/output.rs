@@ -83,31 +83,32 @@ impl ImageFormat {
         }
     }
 
-    /// The image's bytes in this format.
-    pub fn encode(self, width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, Error> {
+    /// The image's bytes in this format (the pixels themselves for `.rgba`).
+    pub fn encode(
+        self,
+        width: u32,
+        height: u32,
+        rgba: &[u8],
+    ) -> Result<std::borrow::Cow<'_, [u8]>, Error> {
+        use image::ImageEncoder;
         let fail = |e: image::ImageError| Error::Usage(format!("cannot encode the image: {e}"));
-        let mut out = std::io::Cursor::new(Vec::new());
+        let mut out = Vec::new();
         match self {
-            ImageFormat::Rgba => return Ok(rgba.to_vec()),
-            ImageFormat::Png => {
-                let img = image::RgbaImage::from_raw(width, height, rgba.to_vec())
-                    .ok_or_else(|| Error::Usage("pixel buffer does not match the size".into()))?;
-                img.write_to(&mut out, image::ImageFormat::Png)
-                    .map_err(fail)?;
-            }
+            ImageFormat::Rgba => return Ok(rgba.into()),
+            ImageFormat::Png => image::codecs::png::PngEncoder::new(&mut out)
+                .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
+                .map_err(fail)?,
             ImageFormat::Jpeg => {
                 let rgb: Vec<u8> = rgba
                     .chunks_exact(4)
                     .flat_map(|p| [p[0], p[1], p[2]])
                     .collect();
-                let img = image::RgbImage::from_raw(width, height, rgb)
-                    .ok_or_else(|| Error::Usage("pixel buffer does not match the size".into()))?;
                 image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92)
-                    .encode_image(&img)
+                    .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)
                     .map_err(fail)?;
             }
         }
-        Ok(out.into_inner())
+        Ok(out.into())
     }
 }
 
@@ -191,7 +192,7 @@ fn folder(path: &Path) -> &Path {
 /// [`Commit::finish`] renames them all into place. Dropped unfinished, it removes them.
 #[derive(Debug, Default)]
 pub struct Commit {
-    staged: Vec<(PathBuf, PathBuf, String)>,
+    staged: Vec<(PathBuf, PathBuf)>,
     stdout: Vec<Vec<u8>>,
 }
 
@@ -202,7 +203,7 @@ impl Commit {
     }
 
     /// Stages `bytes` for `target`.
-    pub fn stage(&mut self, target: &Target, what: &str, bytes: &[u8]) -> Result<(), Error> {
+    pub fn stage(&mut self, target: &Target, bytes: &[u8]) -> Result<(), Error> {
         let path = match target {
             Target::Stdout => {
                 self.stdout.push(bytes.to_vec());
@@ -215,8 +216,7 @@ impl Commit {
         if let Ok(mut list) = TEMPORARIES.lock() {
             list.push(tmp.clone());
         }
-        self.staged
-            .push((tmp.clone(), path.clone(), what.to_string()));
+        self.staged.push((tmp.clone(), path.clone()));
         let io = |source| Error::Io {
             path: path.clone(),
             what: "write the output",
@@ -229,7 +229,7 @@ impl Commit {
 
     /// Renames every staged file into place and writes what goes to standard output.
     pub fn finish(mut self) -> Result<(), Error> {
-        for (tmp, path, _) in std::mem::take(&mut self.staged) {
+        for (tmp, path) in std::mem::take(&mut self.staged) {
             std::fs::rename(&tmp, &path).map_err(|source| {
                 let _ = std::fs::remove_file(&tmp);
                 Error::Io {
@@ -262,7 +262,7 @@ fn forget(tmp: &Path) {
 
 impl Drop for Commit {
     fn drop(&mut self) {
-        for (tmp, _, _) in &self.staged {
+        for (tmp, _) in &self.staged {
             let _ = std::fs::remove_file(tmp);
             forget(tmp);
         }
@@ -273,6 +273,6 @@ impl Drop for Commit {
 pub fn write_one(path: &Path, what: &str, inputs: &[PathBuf], bytes: &[u8]) -> Result<(), Error> {
     let target = check(path, what, inputs)?;
     let mut c = Commit::new();
-    c.stage(&target, what, bytes)?;
+    c.stage(&target, bytes)?;
     c.finish()
 }

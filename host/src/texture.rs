@@ -53,31 +53,28 @@ impl Textures {
             path: path.to_path_buf(),
             message,
         };
-        let open = || {
-            image::ImageReader::open(path)
-                .and_then(|r| r.with_guessed_format())
-                .map_err(|e| refer(format!("cannot read the texture: {e}")))
+        let fail = |e: image::ImageError| match e {
+            image::ImageError::IoError(io) => refer(format!("cannot read the texture: {io}")),
+            other => refer(format!("cannot decode the texture: {other}")),
         };
-        // The header first: the size is checked before a single pixel is allocated.
-        let (w, h) = open()?
-            .into_dimensions()
-            .map_err(|e| refer(format!("cannot decode the texture: {e}")))?;
+        // One open: the header is read first, and the size checked before a single pixel
+        // is allocated.
+        let mut decoder = image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| refer(format!("cannot read the texture: {e}")))?
+            .into_decoder()
+            .map_err(fail)?;
+        let (w, h) = image::ImageDecoder::dimensions(&decoder);
         let pixels = w as u64 * h as u64;
-        let limit = |what: String, limit: String, flag| Error::Limit {
-            location: None,
-            what,
-            limit,
-            flag,
-        };
         if pixels > self.max_pixels {
-            return Err(limit(
+            return Err(Error::limit(
                 format!("texture {} ({w} x {h} = {pixels} pixels)", path.display()),
                 format!("{} pixels per texture", self.max_pixels),
                 "--max-texture-pixels",
             ));
         }
         if self.total_pixels + pixels > self.max_total_pixels {
-            return Err(limit(
+            return Err(Error::limit(
                 format!(
                     "texture {} ({pixels} pixels) with the {} before it",
                     path.display(),
@@ -89,16 +86,12 @@ impl Textures {
         }
         // The decoder may allocate no more than the header promised (RGBA16 and a copy),
         // so a file that lies about its size fails here instead of exhausting memory.
-        let mut reader = open()?;
         let mut bounds = image::Limits::default();
         bounds.max_image_width = Some(w);
         bounds.max_image_height = Some(h);
         bounds.max_alloc = Some(pixels.saturating_mul(16).saturating_add(1 << 20));
-        reader.limits(bounds);
-        let img = reader.decode().map_err(|e| match e {
-            image::ImageError::IoError(io) => refer(format!("cannot read the texture: {io}")),
-            other => refer(format!("cannot decode the texture: {other}")),
-        })?;
+        image::ImageDecoder::set_limits(&mut decoder, bounds).map_err(fail)?;
+        let img = image::DynamicImage::from_decoder(decoder).map_err(fail)?;
         let rgba = img.into_rgba8();
         self.total_pixels += pixels;
         self.list.push(Texture {

@@ -9,6 +9,7 @@ use super::loaded::*;
 use super::resolve::{finite3, Resolver};
 use crate::error::Error;
 use crate::texture::Textures;
+use strahl::map::MAX_MAP_DEPTH;
 
 impl Resolver<'_> {
     /// Maps in name order; a map may use only maps before it in that order or constants, so
@@ -18,19 +19,13 @@ impl Resolver<'_> {
         &self,
         descs: &'n BTreeMap<String, Spanned<MapDesc>>,
         textures: &mut Textures,
-    ) -> Result<(Vec<Map>, BTreeMap<&'n str, u16>), Error> {
+    ) -> Result<(Vec<Map>, BTreeMap<&'n str, u16>, Vec<usize>), Error> {
         // Counts first: nothing below runs on more maps than the kernel takes.
-        if let Some((name, d)) = descs.iter().nth(strahl::map::MAX_MAPS) {
-            return Err(self.invalid(
-                d.span().start,
-                &format!("maps.{name}"),
-                &format!(
-                    "at most {} maps (the scene has {})",
-                    strahl::map::MAX_MAPS,
-                    descs.len()
-                ),
-            ));
-        }
+        self.at_most(
+            "maps",
+            strahl::map::MAX_MAPS,
+            descs.iter().map(|(n, d)| (Some(n), d)),
+        )?;
         let names: Vec<&String> = descs.keys().collect();
         let position: BTreeMap<&str, usize> = names
             .iter()
@@ -43,10 +38,9 @@ impl Resolver<'_> {
         };
         // Resolve in dependency order (the kernel wants children before parents): a
         // depth-first walk with its own stack, so a long chain of maps costs time linear in
-        // its length and no call stack. `depth` is the kernel's nesting count.
+        // its length and no call stack.
         let mut order: Vec<usize> = Vec::with_capacity(names.len());
         let mut state = vec![0u8; names.len()];
-        let mut depth = vec![1usize; names.len()];
         let mut stack: Vec<(usize, usize)> = Vec::new();
         for root in 0..names.len() {
             if state[root] != 0 {
@@ -60,33 +54,18 @@ impl Resolver<'_> {
                     state[i] = 2;
                     order.push(i);
                     stack.pop();
-                    if let Some(&(parent, _)) = stack.last() {
-                        depth[parent] = depth[parent].max(depth[i] + 1);
-                    }
                     continue;
                 };
                 *next += 1;
                 let Some(child) = child else { continue };
-                let name = match child.get_ref() {
-                    SlotDesc::Map(name) => name,
-                    // A constant becomes a solid map one level down.
-                    _ => {
-                        depth[i] = depth[i].max(2);
-                        continue;
-                    }
+                let SlotDesc::Map(name) = child.get_ref() else {
+                    continue;
                 };
                 let j = *position
                     .get(name.as_str())
                     .ok_or_else(|| self.unknown(child.span().start, "map", name))?;
                 match state[j] {
                     0 => {
-                        if stack.len() >= strahl::map::MAX_MAP_DEPTH {
-                            return Err(self.invalid(
-                                child.span().start,
-                                &format!("maps.{}", names[i]),
-                                &format!("maps nested at most {} deep", strahl::map::MAX_MAP_DEPTH),
-                            ));
-                        }
                         state[j] = 1;
                         stack.push((j, 0));
                     }
@@ -97,16 +76,9 @@ impl Resolver<'_> {
                             "maps that do not refer to themselves in a cycle",
                         ))
                     }
-                    _ => depth[i] = depth[i].max(depth[j] + 1),
+                    _ => {}
                 }
             }
-        }
-        if let Some(i) = (0..names.len()).find(|&i| depth[i] > strahl::map::MAX_MAP_DEPTH) {
-            return Err(self.invalid(
-                descs[names[i]].span().start,
-                &format!("maps.{}", names[i]),
-                &format!("maps nested at most {} deep", strahl::map::MAX_MAP_DEPTH),
-            ));
         }
         // Constants used by checkers and mixes become solid maps placed before their users.
         let mut maps: Vec<Map> = Vec::new();
@@ -236,16 +208,32 @@ impl Resolver<'_> {
             };
             maps.push(map);
             index_of[i] = (maps.len() - 1) as u16;
+            if maps.len() > strahl::map::MAX_MAPS {
+                return Err(self.invalid(
+                    span,
+                    &format!("maps.{}", names[i]),
+                    &format!(
+                        "at most {} maps, the constants of checkers and mixes included",
+                        strahl::map::MAX_MAPS
+                    ),
+                ));
+            }
         }
-        if maps.len() > strahl::map::MAX_MAPS {
-            return Err(self.invalid(0, "maps", "at most 1024 maps including constants"));
+        // Nesting as the kernel counts it, refused at the first map (in name order) too deep.
+        let depths = depths(&maps);
+        if let Some(i) = (0..names.len()).find(|&i| depths[index_of[i] as usize] > MAX_MAP_DEPTH) {
+            return Err(self.invalid(
+                descs[names[i]].span().start,
+                &format!("maps.{}", names[i]),
+                &format!("maps nested at most {MAX_MAP_DEPTH} deep"),
+            ));
         }
         let named = names
             .iter()
             .zip(&index_of)
             .map(|(n, &i)| (n.as_str(), i))
             .collect();
-        Ok((maps, named))
+        Ok((maps, named, depths))
     }
 
     pub(super) fn material(
@@ -347,7 +335,7 @@ impl Resolver<'_> {
                         Slot::Map(i) => depths.get(i as usize).copied().unwrap_or(0),
                         Slot::Color(_) => 0,
                     };
-                    if nested >= strahl::map::MAX_MAP_DEPTH {
+                    if nested >= MAX_MAP_DEPTH {
                         return Err(self.missing(
                             d.diffuse.as_ref().map_or(span, |s| s.span().start),
                             &field("ambient"),

@@ -100,12 +100,11 @@ pub fn read_bounded(
         .read_to_end(&mut bytes)
         .map_err(io)?;
     if bytes.len() as u64 > max {
-        return Err(Error::Limit {
-            location: None,
-            what: format!("{what} {} (more than {max} bytes)", path.display()),
-            limit: format!("{max} bytes"),
+        return Err(Error::limit(
+            format!("{what} {} (more than {max} bytes)", path.display()),
+            format!("{max} bytes"),
             flag,
-        });
+        ));
     }
     Ok(bytes)
 }
@@ -212,12 +211,11 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
 /// Checks that `spp` is a square within the limit.
 pub fn check_spp(spp: u32, limits: &Limits) -> Result<u8, Error> {
     if spp > limits.max_spp {
-        return Err(Error::Limit {
-            location: None,
-            what: format!("{spp} samples per pixel"),
-            limit: format!("{} samples per pixel", limits.max_spp),
-            flag: "--max-spp",
-        });
+        return Err(Error::limit(
+            format!("{spp} samples per pixel"),
+            format!("{} samples per pixel", limits.max_spp),
+            "--max-spp",
+        ));
     }
     let n = (spp as f64).sqrt().round() as u32;
     if spp == 0 || n * n != spp || n > 16 {

@@ -83,6 +83,25 @@ impl Resolver<'_> {
         keys.iter().find_map(|k| s.offset(k)).unwrap_or(0)
     }
 
+    /// Refuses a section of more than `max` entries at the first entry past the limit;
+    /// `entries` are (name, table), the name for sections of named tables.
+    pub(super) fn at_most<'d, T: 'd>(
+        &self,
+        section: &str,
+        max: usize,
+        mut entries: impl ExactSizeIterator<Item = (Option<&'d String>, &'d Spanned<T>)>,
+    ) -> Result<(), Error> {
+        let count = entries.len();
+        match entries.nth(max) {
+            None => Ok(()),
+            Some((name, entry)) => Err(self.invalid(
+                entry.span().start,
+                &name.map_or(section.to_string(), |n| format!("{section}.{n}")),
+                &format!("at most {max} {section} (the scene has {count})"),
+            )),
+        }
+    }
+
     /// A required key that the table at `offset` lacks.
     pub(super) fn missing(&self, offset: usize, field: &str, expected: &str) -> Error {
         Error::Missing {
@@ -108,12 +127,11 @@ impl Resolver<'_> {
         }
         let pixels = img.width as u64 * img.height as u64;
         if pixels > self.limits.max_pixels {
-            return Err(Error::Limit {
-                location: None,
-                what: format!("{} x {} = {pixels} pixels", img.width, img.height),
-                limit: format!("{} pixels", self.limits.max_pixels),
-                flag: "--max-pixels",
-            });
+            return Err(Error::limit(
+                format!("{} x {} = {pixels} pixels", img.width, img.height),
+                format!("{} pixels", self.limits.max_pixels),
+                "--max-pixels",
+            ));
         }
         if img.width > 65_536 || img.height > 65_536 {
             let at = self.key(
@@ -170,46 +188,20 @@ impl Resolver<'_> {
         }
         // Counts before contents: what the kernel's indices cannot hold is refused at the
         // first entry past the limit.
-        if let Some(l) = desc.lights.get(MAX_LIGHTS) {
-            return Err(self.invalid(
-                l.span().start,
-                "lights",
-                &format!(
-                    "at most {MAX_LIGHTS} lights (the scene has {})",
-                    desc.lights.len()
-                ),
-            ));
-        }
-        if let Some((name, m)) = desc.materials.iter().nth(MAX_MATERIALS) {
-            return Err(self.invalid(
-                m.span().start,
-                &format!("materials.{name}"),
-                &format!(
-                    "at most {MAX_MATERIALS} materials (the scene has {})",
-                    desc.materials.len()
-                ),
-            ));
-        }
-        if let Some((name, m)) = desc.meshes.iter().nth(MAX_MESHES) {
-            return Err(self.invalid(
-                m.span().start,
-                &format!("meshes.{name}"),
-                &format!(
-                    "at most {MAX_MESHES} meshes (the scene has {})",
-                    desc.meshes.len()
-                ),
-            ));
-        }
+        self.at_most("lights", MAX_LIGHTS, desc.lights.iter().map(|l| (None, l)))?;
+        let materials = desc.materials.iter().map(|(n, m)| (Some(n), m));
+        self.at_most("materials", MAX_MATERIALS, materials)?;
+        let meshes = desc.meshes.iter().map(|(n, m)| (Some(n), m));
+        self.at_most("meshes", MAX_MESHES, meshes)?;
         let lights = desc
             .lights
             .iter()
             .map(|l| self.light(l))
             .collect::<Result<Vec<_>, _>>()?;
         let mut shared = mesh::Shared::new(self.limits);
-        let (maps, map_index) = self.maps(&desc.maps, &mut shared.textures)?;
+        let (maps, map_index, depths) = self.maps(&desc.maps, &mut shared.textures)?;
         shared.maps = maps;
         let mut material_index = BTreeMap::new();
-        let depths = depths(&shared.maps);
         for (name, m) in &desc.materials {
             material_index.insert(name.clone(), shared.materials.len() as u16);
             let material = self.material(name, m, &map_index, &mut shared.maps, &depths)?;
@@ -236,12 +228,11 @@ impl Resolver<'_> {
             }
             triangles += data.triangles.len() as u64;
             if triangles > self.limits.max_triangles {
-                return Err(Error::Limit {
-                    location: None,
-                    what: format!("{triangles} triangles (after mesh `{name}`)"),
-                    limit: format!("{} triangles", self.limits.max_triangles),
-                    flag: "--max-triangles",
-                });
+                return Err(Error::limit(
+                    format!("{triangles} triangles (after mesh `{name}`)"),
+                    format!("{} triangles", self.limits.max_triangles),
+                    "--max-triangles",
+                ));
             }
             // MTL files add materials and maps: the mesh that passes a limit is named.
             let at = m.get_ref().file.span().start;
