@@ -61,6 +61,55 @@ impl LimitArgs {
     }
 }
 
+/// How `strahl render` renders each image.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RenderArgs {
+    /// Image width (overrides the scene).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (overrides the scene).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel, a square number (overrides the scene).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Number type of the kernel.
+    #[arg(long, value_enum, default_value = "f32")]
+    pub precision: Precision,
+    /// Threads (default: every core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Maximum recursion depth (overrides the scene).
+    #[arg(long)]
+    pub max_depth: Option<u8>,
+    /// Write timing and ray counts as JSON to this file (numbered like the image for frames).
+    #[arg(long)]
+    pub stats_json: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Use the unspecialised renderer (to measure what specialisation saves; same image).
+    #[arg(long)]
+    pub general: bool,
+    /// Render one tile of a COLUMNSxROWS grid (with --tile) and write it as a part file
+    /// for `strahl merge`.
+    #[arg(long, value_parser = crate::part::parse_grid, requires = "tile")]
+    pub tiles: Option<[u32; 2]>,
+    /// The tile of the --tiles grid to render, counted from 0 row by row.
+    #[arg(long, requires = "tiles")]
+    pub tile: Option<u32>,
+    /// Render the rectangle x,y,width,height alone and write it as a part file.
+    #[arg(long, conflicts_with = "tiles")]
+    pub region: Option<crate::compare::Region>,
+}
+
+impl RenderArgs {
+    /// Whether the render writes a part file rather than an image.
+    fn part(&self) -> bool {
+        self.tiles.is_some() || self.region.is_some()
+    }
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -69,46 +118,23 @@ pub enum Command {
         /// The scene file; without it the built-in showcase scene is rendered.
         scene: Option<PathBuf>,
         /// Output image, encoded by its extension: .png, .jpg/.jpeg, .rgba (raw RGBA8) or .exr
-        /// (linear f32 RGBA); `-` writes a PNG to standard output.
+        /// (linear f32 RGBA); `-` writes a PNG to standard output. Frame K of an animation
+        /// goes to NAME_000K.EXT.
         #[arg(short, long, default_value = "strahl.png")]
         output: PathBuf,
-        /// Image width (overrides the scene).
+        /// Render frame K of an animated scene alone (frames count from 1).
+        #[arg(long, conflicts_with = "frames")]
+        frame: Option<u32>,
+        /// Render frames FIRST..LAST of an animated scene, both included (default: all).
+        #[arg(long, value_parser = crate::frames::parse_range)]
+        frames: Option<[u32; 2]>,
+        /// Skip the frames whose image exists (images are written whole or not at all, so
+        /// one that exists is complete): reruns a batch for the frames it lost.
         #[arg(long)]
-        width: Option<u32>,
-        /// Image height (overrides the scene).
-        #[arg(long)]
-        height: Option<u32>,
-        /// Samples per pixel, a square number (overrides the scene).
-        #[arg(long)]
-        spp: Option<u32>,
-        /// Number type of the kernel.
-        #[arg(long, value_enum, default_value = "f32")]
-        precision: Precision,
-        /// Threads (default: every core).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
-        /// Maximum recursion depth (overrides the scene).
-        #[arg(long)]
-        max_depth: Option<u8>,
-        /// Write timing and ray counts as JSON to this file.
-        #[arg(long)]
-        stats_json: Option<PathBuf>,
-        /// Print nothing but errors.
-        #[arg(long)]
-        quiet: bool,
-        /// Use the unspecialised renderer (to measure what specialisation saves; same image).
-        #[arg(long)]
-        general: bool,
-        /// Render one tile of a COLUMNSxROWS grid (with --tile) and write it as a part file
-        /// for `strahl merge`.
-        #[arg(long, value_parser = crate::part::parse_grid, requires = "tile")]
-        tiles: Option<[u32; 2]>,
-        /// The tile of the --tiles grid to render, counted from 0 row by row.
-        #[arg(long, requires = "tiles")]
-        tile: Option<u32>,
-        /// Render the rectangle x,y,width,height alone and write it as a part file.
-        #[arg(long, conflicts_with = "tiles")]
-        region: Option<crate::compare::Region>,
+        missing: bool,
+        /// How to render.
+        #[command(flatten)]
+        args: RenderArgs,
         /// Limits.
         #[command(flatten)]
         limits: LimitArgs,
@@ -131,10 +157,13 @@ pub enum Command {
     Jobs {
         /// The scene file.
         scene: PathBuf,
-        /// The grid, COLUMNSxROWS.
-        #[arg(long, value_parser = crate::part::parse_grid, default_value = "4x4")]
-        tiles: [u32; 2],
-        /// The merged image.
+        /// The grid, COLUMNSxROWS (default 4x4).
+        #[arg(long, value_parser = crate::part::parse_grid)]
+        tiles: Option<[u32; 2]>,
+        /// Frames FIRST..LAST of an animated scene, a job each, instead of tiles.
+        #[arg(long, value_parser = crate::frames::parse_range, conflicts_with = "tiles")]
+        frames: Option<[u32; 2]>,
+        /// The merged image (with --frames: the frames' name, numbered NAME_000K).
         #[arg(short, long, default_value = "strahl.png")]
         output: PathBuf,
         /// The folder the parts go to.
@@ -216,6 +245,9 @@ pub enum Command {
         /// Output file.
         #[arg(short, long, default_value = "scene.strahl")]
         output: PathBuf,
+        /// The frame of an animated scene to write (a pack holds one; default: the first).
+        #[arg(long)]
+        frame: Option<u32>,
         /// Limits.
         #[command(flatten)]
         limits: LimitArgs,
@@ -242,12 +274,48 @@ fn quote(s: &str) -> String {
     }
 }
 
+/// This program's path for the commands `strahl jobs` prints.
+fn program() -> String {
+    std::env::current_exe()
+        .ok()
+        .map_or("strahl".to_string(), |p| p.display().to_string())
+}
+
+/// The commands `strahl jobs --frames` prints: frames `a` to `b` as a Slurm job array, as GNU
+/// parallel jobs, and by hand; each is rerun with `--missing` to render only lost frames.
+fn frame_jobs(scene: &Path, [a, b]: [u32; 2], image: &Path, flags: &[String]) -> String {
+    let first = crate::frames::numbered(image, Some(a));
+    let (exe, scene, image) = (
+        quote(&program()),
+        quote(&scene.display().to_string()),
+        quote(&image.display().to_string()),
+    );
+    let flags: String = flags.iter().map(|f| format!(" {}", quote(f))).collect();
+    let render = |k: &str| format!("{exe} render {scene} --frame {k} -o {image} --quiet{flags}");
+    format!(
+        "# Slurm: a job array of {n} frames, one task each, written as {first} and on\n\
+         sbatch --array={a}-{b} --wrap {wrap}\n\
+         \n\
+         # GNU parallel: the local cores (or --sshlogin host1,host2 with a shared folder)\n\
+         seq {a} {b} | parallel --will-cite --halt now,fail=1 {par}\n\
+         \n\
+         # By hand, K from {a} to {b}\n\
+         {hand}\n\
+         \n\
+         # Afterwards, the frames a failed job lost, and only those\n\
+         {exe} render {scene} --frames {a}..{b} --missing -o {image} --quiet{flags}\n",
+        n = b - a + 1,
+        first = first.display(),
+        wrap = quote(&render("$SLURM_ARRAY_TASK_ID")),
+        par = render("{}"),
+        hand = render("K"),
+    )
+}
+
 /// The commands `strahl jobs` prints: the tiles of a `c` × `r` grid as a Slurm job array
 /// and its merge job, as GNU parallel jobs, and by hand.
 fn jobs(scene: &Path, [c, r]: [u32; 2], image: &Path, parts: &Path, flags: &[String]) -> String {
-    let exe = std::env::current_exe()
-        .ok()
-        .map_or("strahl".to_string(), |p| p.display().to_string());
+    let exe = program();
     let (exe, scene, image, parts) = (
         quote(&exe),
         quote(&scene.display().to_string()),
@@ -361,9 +429,10 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         Command::Pack {
             scene,
             output,
+            frame,
             limits,
         } => {
-            let mut input = Input::read(scene.as_deref(), &limits.limits())?;
+            let mut input = Input::read(scene.as_deref(), &limits.limits(), frame)?;
             let target = output::check(&output, "the pack", &input.inputs())?;
             warn(&input, false);
             let bytes = input.take_pack()?;
@@ -375,12 +444,23 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Jobs {
             scene,
-            tiles: [c, r],
+            tiles,
+            frames,
             output,
             parts,
             render_args,
         } => {
-            print!("{}", jobs(&scene, [c, r], &output, &parts, &render_args));
+            let text = match frames {
+                Some(range) => frame_jobs(&scene, range, &output, &render_args),
+                None => jobs(
+                    &scene,
+                    tiles.unwrap_or([4, 4]),
+                    &output,
+                    &parts,
+                    &render_args,
+                ),
+            };
+            print!("{text}");
             Ok(())
         }
         Command::Merge {
@@ -403,7 +483,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Info { scene, limits } => {
-            let input = Input::read(Some(&scene), &limits.limits())?;
+            let input = Input::read(Some(&scene), &limits.limits(), None)?;
             warn(&input, false);
             let text = match &input {
                 Input::Scene(s) => crate::info::summary(s)?,
@@ -417,219 +497,287 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         Command::Render {
             scene,
             output,
-            width,
-            height,
-            spp,
-            precision,
-            threads,
-            max_depth,
-            stats_json,
-            quiet,
-            general,
-            tiles,
-            tile,
-            region,
+            frame,
+            frames,
+            missing,
+            args,
             limits,
         } => {
             let limits = limits.limits();
-            if threads > MAX_THREADS {
+            if args.threads > MAX_THREADS {
                 return Err(Error::Usage(format!(
-                    "--threads must be 0 (every core) to {MAX_THREADS}, not {threads}"
+                    "--threads must be 0 (every core) to {MAX_THREADS}, not {}",
+                    args.threads
                 )));
             }
             let t0 = Instant::now();
-            let mut input = Input::read(scene.as_deref(), &limits)?;
-            // Every output is checked before the render, so that none of its time is lost to
-            // an output that cannot be written.
-            let inputs = input.inputs();
-            let image_target = output::check(&output, "the image", &inputs)?;
-            // A part of a render is a part file whatever its name; an image by its extension.
-            let part = tiles.is_some() || region.is_some();
-            let format = if part {
-                ImageFormat::Rgba
-            } else {
-                ImageFormat::of(&image_target)?
-            };
-            let stats_target = stats_json
-                .as_deref()
-                .map(|p| output::check(p, "the stats", &inputs))
-                .transpose()?;
-            if let Some(t) = &stats_target {
-                if t.same(&image_target) {
-                    return Err(Error::Usage(format!(
-                        "--stats-json and -o both name {}: give them different files",
-                        t.name()
-                    )));
-                }
-            }
-            warn(&input, quiet);
-            // The pack is all the render needs: the loaded meshes go before the BVHs are built.
-            let pack = input.take_pack()?;
-            let (pack_width, pack_height, pack_spp) = {
-                let p = strahl::pack::Pack::parse(&pack)?;
-                let (w, h) = p.size();
-                let n = p.sampling().0 as u32;
-                (w, h, n * n)
-            };
-            let w = width.unwrap_or(pack_width);
-            let h = height.unwrap_or(pack_height);
-            if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
-                return Err(Error::Usage(format!(
-                    "--width and --height must be 1 to 65536, not {w} x {h}"
-                )));
-            }
-            if w as u64 * h as u64 > limits.max_pixels {
-                return Err(Error::limit(
-                    format!("{w} x {h} = {} pixels", w as u64 * h as u64),
-                    format!("{} pixels", limits.max_pixels),
-                    "--max-pixels",
+            let scene = scene.as_deref();
+            let mut read = frame.or(frames.map(|r| r[0]));
+            let mut input = Input::read(scene, &limits, read)?;
+            let wanted = crate::frames::wanted(input.frames(), frame, frames, input.path())?;
+            let part = args.part();
+            if part && wanted.len() > 1 {
+                return Err(Error::Usage(
+                    "a part file holds one frame: give --frame K with --tiles or --region"
+                        .to_string(),
                 ));
             }
-            let samples_per_axis = spp.map(|s| scene_file::check_spp(s, &limits)).transpose()?;
-            if let Some(d) = max_depth {
-                if !(1..=16).contains(&d) {
-                    return Err(Error::Usage(format!(
-                        "--max-depth must be 1 to 16, not {d}"
-                    )));
-                }
+            if wanted.len() > 1 && output.as_os_str() == "-" {
+                return Err(Error::Usage(format!(
+                    "{} frames cannot all go to standard output: name a file with -o",
+                    wanted.len()
+                )));
             }
-            let parse_seconds = t0.elapsed().as_secs_f64();
-            // The part's rectangle, and what names the render it belongs to.
-            let part = if part {
-                let rect = match (tiles, tile, region) {
-                    (Some([c, r]), Some(k), _) => crate::part::grid_tile(w, h, c, r, k)?,
-                    (_, _, Some(g)) => {
-                        if g.x.checked_add(g.width).is_none_or(|x| x > w)
-                            || g.y.checked_add(g.height).is_none_or(|y| y > h)
-                        {
-                            return Err(Error::Usage(format!(
-                                "--region {},{},{},{} does not lie inside the {w} x {h} image",
-                                g.x, g.y, g.width, g.height
-                            )));
-                        }
-                        g
+            // Every output is checked before the render, so that none of its time is lost to
+            // an output that cannot be written. A part keeps the name it is given.
+            let inputs = input.inputs();
+            let numbered = |p: &Path, k| {
+                if part || p.as_os_str() == "-" {
+                    p.to_path_buf()
+                } else {
+                    crate::frames::numbered(p, k)
+                }
+            };
+            let mut targets = Vec::with_capacity(wanted.len());
+            for &k in &wanted {
+                let image = output::check(&numbered(&output, k), "the image", &inputs)?;
+                if !part {
+                    ImageFormat::of(&image)?;
+                }
+                let stats = args
+                    .stats_json
+                    .as_deref()
+                    .map(|p| output::check(&numbered(p, k), "the stats", &inputs))
+                    .transpose()?;
+                if let Some(t) = &stats {
+                    if t.same(&image) {
+                        return Err(Error::Usage(format!(
+                            "--stats-json and -o both name {}: give them different files",
+                            t.name()
+                        )));
                     }
-                    _ => unreachable!("clap requires --tiles with --tile"),
-                };
-                let settings = format!(
-                    "{w}x{h} spp {samples_per_axis:?} depth {max_depth:?} {}",
-                    precision.name()
-                );
-                Some(crate::part::Header {
-                    digest: crate::part::digest(&[&pack, settings.as_bytes()]),
-                    width: w,
-                    height: h,
-                    precision: precision.name().to_string(),
-                    region: [rect.x, rect.y, rect.width, rect.height],
-                    tile: tiles.zip(tile),
-                })
-            } else {
-                None
-            };
-            let opts = RenderOptions {
-                precision,
-                threads,
-                overrides: Overrides {
-                    width,
-                    height,
-                    samples_per_axis,
-                    max_depth,
-                },
-                general,
-            };
-            let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
-                let b = indicatif::ProgressBar::new(0);
-                b.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{bar:40} {pos}/{len} bands  {elapsed} ETA {eta}  {msg}",
-                    )
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
-                b
-            });
-            let started = Instant::now();
-            let progress = |done: u64, total: u64, rays: u64| {
-                if let Some(b) = &bar {
-                    b.set_length(total);
-                    b.set_position(done);
-                    let secs = started.elapsed().as_secs_f64().max(1e-9);
-                    b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
                 }
-            };
-            let rendered = match &part {
-                Some(p) => {
-                    let [x, y, width, height] = p.region;
-                    let rect = crate::compare::Region {
-                        x,
-                        y,
-                        width,
-                        height,
-                    };
-                    render::render_pack_region(pack, &opts, Some(rect), &progress)
+                if missing && matches!(&image, output::Target::File(p) if p.is_file()) {
+                    continue;
                 }
-                None if format.is_linear() => render::render_pack_linear(pack, &opts, &progress),
-                None => render::render_pack(pack, &opts, &progress),
-            };
-            let image = rendered.map_err(|e| match &input {
-                Input::Scene(s) => s.place(e),
-                Input::Pack { .. } => e,
-            })?;
-            if let Some(b) = &bar {
-                b.finish_and_clear();
+                targets.push((k, image, stats));
             }
-            let mut commit = Commit::new();
-            let encoded = if let Some(p) = &part {
-                crate::part::encode(p, &image.rgba).into()
-            } else if format.is_linear() {
-                ImageFormat::encode_linear(image.width, image.height, &image.linear)?.into()
-            } else {
-                format.encode(image.width, image.height, &image.rgba)?
-            };
-            commit.stage(&image_target, &encoded)?;
-            let secs = image.render_time.as_secs_f64();
-            let threads_used = if threads == 0 {
-                rayon::current_num_threads()
-            } else {
-                threads
-            };
-            if let Some(target) = &stats_target {
-                let r = &image.rays;
-                let json = serde_json::json!({
-                    "width": image.width,
-                    "height": image.height,
-                    "spp": samples_per_axis.map_or(pack_spp, |n| n as u32 * n as u32),
-                    "precision": precision.name(),
-                    "threads": threads_used,
-                    "parse_seconds": parse_seconds,
-                    "prepare_seconds": image.prepare_time.as_secs_f64(),
-                    "render_seconds": secs,
-                    "rays": {"primary": r.primary, "shadow": r.shadow, "reflected": r.reflected, "refracted": r.refracted},
-                });
-                commit.stage(target, format!("{json}\n").as_bytes())?;
-            }
-            // Both outputs, or neither.
-            commit.finish()?;
-            if !quiet {
-                let r = &image.rays;
+            let count = targets.len();
+            if missing && !args.quiet {
                 eprintln!(
-                    "{}: {}x{} {} on {} threads in {:.3} s (prepare {:.3} s): {} primary, {} shadow, {} reflected, {} refracted rays, {:.2} Mrays/s",
-                    image_target.name(),
-                    image.width,
-                    image.height,
-                    precision.name(),
-                    threads_used,
-                    secs,
-                    image.prepare_time.as_secs_f64(),
-                    r.primary,
-                    r.shadow,
-                    r.reflected,
-                    r.refracted,
-                    r.total() as f64 / secs.max(1e-9) / 1e6
+                    "{count} of {} images to render, the others exist",
+                    wanted.len()
                 );
+            }
+            for (i, (k, image, stats)) in targets.iter().enumerate() {
+                // The input read above is the first frame wanted; --missing may skip it.
+                let t = if read.or(input.frames().map(|_| 1)) == *k {
+                    t0
+                } else {
+                    let t = Instant::now();
+                    input = Input::read(scene, &limits, *k)?;
+                    read = *k;
+                    t
+                };
+                let label = k.map(|k| format!("frame {k} ({} of {count})", i + 1));
+                render_one(&mut input, &args, &limits, image, stats.as_ref(), t, label)?;
             }
             Ok(())
         }
     }
+}
+
+/// Renders one image of `strahl render` (one frame of an animation, `label` naming it in
+/// the progress bar) and writes it and its stats.
+fn render_one(
+    input: &mut Input,
+    args: &RenderArgs,
+    limits: &Limits,
+    image_target: &output::Target,
+    stats_target: Option<&output::Target>,
+    t0: Instant,
+    label: Option<String>,
+) -> Result<(), Error> {
+    // A part of a render is a part file whatever its name; an image by its extension.
+    let format = if args.part() {
+        ImageFormat::Rgba
+    } else {
+        ImageFormat::of(image_target)?
+    };
+    warn(input, args.quiet);
+    // The pack is all the render needs: the loaded meshes go before the BVHs are built.
+    let pack = input.take_pack()?;
+    let (pack_width, pack_height, pack_spp) = {
+        let p = strahl::pack::Pack::parse(&pack)?;
+        let (w, h) = p.size();
+        let n = p.sampling().0 as u32;
+        (w, h, n * n)
+    };
+    let w = args.width.unwrap_or(pack_width);
+    let h = args.height.unwrap_or(pack_height);
+    if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
+        return Err(Error::Usage(format!(
+            "--width and --height must be 1 to 65536, not {w} x {h}"
+        )));
+    }
+    if w as u64 * h as u64 > limits.max_pixels {
+        return Err(Error::limit(
+            format!("{w} x {h} = {} pixels", w as u64 * h as u64),
+            format!("{} pixels", limits.max_pixels),
+            "--max-pixels",
+        ));
+    }
+    let samples_per_axis = args
+        .spp
+        .map(|s| scene_file::check_spp(s, limits))
+        .transpose()?;
+    if let Some(d) = args.max_depth {
+        if !(1..=16).contains(&d) {
+            return Err(Error::Usage(format!(
+                "--max-depth must be 1 to 16, not {d}"
+            )));
+        }
+    }
+    let parse_seconds = t0.elapsed().as_secs_f64();
+    // The part's rectangle, and what names the render it belongs to.
+    let part = if args.part() {
+        let rect = match (args.tiles, args.tile, args.region) {
+            (Some([c, r]), Some(k), _) => crate::part::grid_tile(w, h, c, r, k)?,
+            (_, _, Some(g)) => {
+                if g.x.checked_add(g.width).is_none_or(|x| x > w)
+                    || g.y.checked_add(g.height).is_none_or(|y| y > h)
+                {
+                    return Err(Error::Usage(format!(
+                        "--region {},{},{},{} does not lie inside the {w} x {h} image",
+                        g.x, g.y, g.width, g.height
+                    )));
+                }
+                g
+            }
+            _ => unreachable!("clap requires --tiles with --tile"),
+        };
+        let settings = format!(
+            "{w}x{h} spp {samples_per_axis:?} depth {:?} {}",
+            args.max_depth,
+            args.precision.name()
+        );
+        Some(crate::part::Header {
+            digest: crate::part::digest(&[&pack, settings.as_bytes()]),
+            width: w,
+            height: h,
+            precision: args.precision.name().to_string(),
+            region: [rect.x, rect.y, rect.width, rect.height],
+            tile: args.tiles.zip(args.tile),
+        })
+    } else {
+        None
+    };
+    let opts = RenderOptions {
+        precision: args.precision,
+        threads: args.threads,
+        overrides: Overrides {
+            width: args.width,
+            height: args.height,
+            samples_per_axis,
+            max_depth: args.max_depth,
+        },
+        general: args.general,
+    };
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(0);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} bands  {elapsed} ETA {eta}  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let started = Instant::now();
+    let progress = |done: u64, total: u64, rays: u64| {
+        if let Some(b) = &bar {
+            b.set_length(total);
+            b.set_position(done);
+            let secs = started.elapsed().as_secs_f64().max(1e-9);
+            let speed = format!("{:.2} Mrays/s", rays as f64 / secs / 1e6);
+            b.set_message(match &label {
+                Some(l) => format!("{l}  {speed}"),
+                None => speed,
+            });
+        }
+    };
+    let rendered = match &part {
+        Some(p) => {
+            let [x, y, width, height] = p.region;
+            let rect = crate::compare::Region {
+                x,
+                y,
+                width,
+                height,
+            };
+            render::render_pack_region(pack, &opts, Some(rect), &progress)
+        }
+        None if format.is_linear() => render::render_pack_linear(pack, &opts, &progress),
+        None => render::render_pack(pack, &opts, &progress),
+    };
+    let image = rendered.map_err(|e| match &input {
+        Input::Scene(s) => s.place(e),
+        Input::Pack { .. } => e,
+    })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut commit = Commit::new();
+    let encoded = if let Some(p) = &part {
+        crate::part::encode(p, &image.rgba).into()
+    } else if format.is_linear() {
+        ImageFormat::encode_linear(image.width, image.height, &image.linear)?.into()
+    } else {
+        format.encode(image.width, image.height, &image.rgba)?
+    };
+    commit.stage(image_target, &encoded)?;
+    let secs = image.render_time.as_secs_f64();
+    let threads_used = if args.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        args.threads
+    };
+    if let Some(target) = &stats_target {
+        let r = &image.rays;
+        let json = serde_json::json!({
+            "width": image.width,
+            "height": image.height,
+            "spp": samples_per_axis.map_or(pack_spp, |n| n as u32 * n as u32),
+            "precision": args.precision.name(),
+            "threads": threads_used,
+            "parse_seconds": parse_seconds,
+            "prepare_seconds": image.prepare_time.as_secs_f64(),
+            "render_seconds": secs,
+            "rays": {"primary": r.primary, "shadow": r.shadow, "reflected": r.reflected, "refracted": r.refracted},
+        });
+        commit.stage(target, format!("{json}\n").as_bytes())?;
+    }
+    // Both outputs, or neither.
+    commit.finish()?;
+    if !args.quiet {
+        let r = &image.rays;
+        eprintln!(
+            "{}: {}x{} {} on {} threads in {:.3} s (prepare {:.3} s): {} primary, {} shadow, {} reflected, {} refracted rays, {:.2} Mrays/s",
+            image_target.name(),
+            image.width,
+            image.height,
+            args.precision.name(),
+            threads_used,
+            secs,
+            image.prepare_time.as_secs_f64(),
+            r.primary,
+            r.shadow,
+            r.reflected,
+            r.refracted,
+            r.total() as f64 / secs.max(1e-9) / 1e6
+        );
+    }
+    Ok(())
 }
 
 /// Prints the scene's warnings to standard error, unless `quiet`.

@@ -12,12 +12,19 @@ use strahl::shape::Shape as KernelShape;
 /// A human-readable summary of a loaded scene.
 pub fn summary(s: &LoadedScene) -> Result<String, Error> {
     // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
-    summary_of_pack(
+    let mut out = summary_of_pack(
         &s.path,
         &crate::pack::encode(s)?,
         Some(s.camera.0),
         Some(s.textures.len()),
-    )
+    )?;
+    if let Some(n) = s.frames {
+        let _ = writeln!(
+            out,
+            "animation  {n} frames (the figures above are frame 1's)"
+        );
+    }
+    Ok(out)
 }
 
 /// A human-readable summary of a scene pack read from `path`; `eye`, where known, is added

@@ -21,9 +21,15 @@ pub enum Input {
 }
 
 impl Input {
-    /// Reads `path` (the showcase when `None`) within `limits`.
-    pub fn read(path: Option<&Path>, limits: &Limits) -> Result<Self, Error> {
+    /// Reads `path` (the showcase when `None`) within `limits`; `frame` picks a frame of an
+    /// animated scene (its first when `None`).
+    pub fn read(path: Option<&Path>, limits: &Limits, frame: Option<u32>) -> Result<Self, Error> {
         let Some(path) = path else {
+            if let Some(k) = frame {
+                return Err(Error::Usage(format!(
+                    "--frame {k}: the built-in showcase is not an animation"
+                )));
+            }
             let showcase = Path::new("<built-in showcase>");
             return scene_file::parse(scene_file::SHOWCASE, showcase, limits)
                 .map(|s| Input::Scene(Box::new(s)));
@@ -35,7 +41,15 @@ impl Input {
             "--max-scene-bytes",
         )?;
         if !bytes.starts_with(strahl::pack::MAGIC) {
-            return scene_file::from_bytes(bytes, path, limits).map(|s| Input::Scene(Box::new(s)));
+            return scene_file::from_bytes(bytes, path, limits, frame)
+                .map(|s| Input::Scene(Box::new(s)));
+        }
+        if let Some(k) = frame {
+            return Err(Error::Usage(format!(
+                "--frame {k}: {} is a scene pack, which holds one frame (pack a frame with \
+                 `strahl pack SCENE --frame K`)",
+                path.display()
+            )));
         }
         let p = strahl::pack::Pack::parse(&bytes).map_err(|e| Error::Referenced {
             location: None,
@@ -63,6 +77,14 @@ impl Input {
             path: path.to_path_buf(),
             bytes,
         })
+    }
+
+    /// How many frames, when the scene is an animation.
+    pub fn frames(&self) -> Option<u32> {
+        match self {
+            Input::Scene(s) => s.frames,
+            Input::Pack { .. } => None,
+        }
     }
 
     /// Where the scene came from.

@@ -20,6 +20,7 @@ pub mod chart;
 pub mod cli;
 pub mod compare;
 pub mod error;
+pub mod frames;
 pub mod info;
 pub mod input;
 pub mod kernel_scene;

@@ -542,6 +542,7 @@ impl Scene {
             line_starts: std::iter::once(0)
                 .chain(r.text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
+            frames: None,
         })
     }
 }

@@ -490,3 +490,217 @@ fn jobs_prints_the_commands_for_a_grid() {
         "{text}"
     );
 }
+
+/// Frames of an animation: a frame rendered alone, in a range and as tiles is one image, in
+/// every number type; frames differ from each other; `--missing` renders only lost frames;
+/// wrong frames and wrong keys are errors that say where.
+#[test]
+fn frames_are_the_same_alone_in_a_batch_and_as_tiles() {
+    let dir = scratch("frames");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/orbit.toml");
+    let run = |args: &[&str]| {
+        let o = strahl()
+            .current_dir(&*dir)
+            .args(args)
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        (o.status.code(), err)
+    };
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let size = ["--width", "40", "--height", "30", "--quiet"];
+    for precision in ["f32", "f64", "fixed"] {
+        let batch = format!("{precision}.png");
+        let mut args = vec!["render", scene, "-o", &batch, "--frames", "2..4"];
+        args.extend(["--precision", precision]);
+        args.extend(size);
+        let (code, err) = run(&args);
+        assert_eq!(code, Some(0), "{err}");
+        let alone = format!("alone-{precision}.png");
+        let mut args = vec!["render", scene, "-o", &alone, "--frame", "3"];
+        args.extend(["--precision", precision]);
+        args.extend(size);
+        assert_eq!(run(&args).0, Some(0));
+        let three = read(&format!("{precision}_0003.png"));
+        assert!(
+            three == read(&format!("alone-{precision}_0003.png")),
+            "{precision}"
+        );
+        assert!(
+            three != read(&format!("{precision}_0002.png")),
+            "frames 2 and 3 are alike"
+        );
+        assert!(!dir.join(format!("{precision}_0001.png")).exists());
+        assert!(!dir.join(format!("{precision}_0005.png")).exists());
+        // Frame 3 as four tiles, merged.
+        let mut parts = Vec::new();
+        for k in 0..4 {
+            let part = format!("{precision}-{k}.part");
+            let tile = k.to_string();
+            let mut args = vec!["render", scene, "-o", &part, "--frame", "3"];
+            args.extend(["--precision", precision, "--tiles", "2x2", "--tile", &tile]);
+            args.extend(size);
+            let (code, err) = run(&args);
+            assert_eq!(code, Some(0), "{err}");
+            parts.push(part);
+        }
+        let mut args = vec!["merge", "-o", "merged.png"];
+        args.extend(parts.iter().map(String::as_str));
+        assert_eq!(run(&args).0, Some(0));
+        assert!(
+            three == read("merged.png"),
+            "{precision}: merged tiles of frame 3"
+        );
+    }
+    // --missing renders the lost frame alone, to the same bytes.
+    let two = read("f32_0002.png");
+    std::fs::remove_file(dir.join("f32_0003.png")).expect("remove");
+    let mut args = vec![
+        "render",
+        scene,
+        "-o",
+        "f32.png",
+        "--frames",
+        "2..4",
+        "--missing",
+    ];
+    args.extend(&size[..4]);
+    let (code, err) = run(&args);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("1 of 3 images to render"), "{err}");
+    assert!(read("f32_0003.png") == read("alone-f32_0003.png"));
+    assert!(read("f32_0002.png") == two);
+    // Frames outside the animation, frames of a still scene, a part of several frames.
+    let whitted = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/whitted.toml");
+    for (args, needle) in [
+        (vec!["render", scene, "--frame", "25"], "has frames 1 to 24"),
+        (
+            vec!["render", scene, "--frames", "20..30"],
+            "has frames 1 to 24",
+        ),
+        (
+            vec!["render", scene, "--frames", "3..2"],
+            "the first comes after the last",
+        ),
+        (
+            vec!["render", whitted, "--frame", "1"],
+            "is not an animation",
+        ),
+        (
+            vec!["render", scene, "--tiles", "2x2", "--tile", "0"],
+            "a part file holds one frame",
+        ),
+        (
+            vec!["render", scene, "-o", "-"],
+            "cannot all go to standard output",
+        ),
+    ] {
+        let (code, err) = run(&args);
+        assert_ne!(code, Some(0), "{args:?}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    // Keys in the wrong order, an unknown interpolation, keys without [animation]: located.
+    let text = std::fs::read_to_string(scene).expect("scene");
+    let line_of = |t: &str, s: &str| t[..t.find(s).expect(s)].matches('\n').count() + 1;
+    let swapped = text.replacen("frame = 8\n", "frame = 0.5\n", 1);
+    let bad_join = text.replacen("interpolation = \"smooth\"", "interpolation = \"cubic\"", 1);
+    let still = text.replacen(
+        "[animation]\nframes = 24\ninterpolation = \"smooth\"\n",
+        "",
+        1,
+    );
+    for (name, t, needle) in [
+        (
+            "order",
+            &swapped,
+            format!(":{}:", line_of(&swapped, "frame = 0.5")),
+        ),
+        (
+            "join",
+            &bad_join,
+            format!(":{}:", line_of(&bad_join, "\"cubic\"")),
+        ),
+        (
+            "still",
+            &still,
+            format!(":{}:", line_of(&still, "[[camera.keys]]")),
+        ),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, t).expect("write");
+        let (code, err) = run(&["render", file.to_str().expect("path"), "-o", "x.png"]);
+        assert_eq!(code, Some(1), "{name}");
+        assert!(err.contains(&needle), "{name}: {needle} not in {err}");
+    }
+}
+
+/// Hostile animations: every wrong frame count or key is refused at its line, and nothing
+/// is written.
+#[test]
+fn bad_animations_are_located_errors() {
+    let anim = |extra: &str| format!("{GOOD}\n[animation]\nframes = 3\n{extra}");
+    let line = |text: &str, needle: &str| {
+        format!(
+            ":{}:",
+            text[..text.find(needle).expect(needle)]
+                .matches('\n')
+                .count()
+                + 1
+        )
+    };
+    let cases = [
+        (
+            GOOD.replace("fov = 40", "fov = 40\n[animation]\nframes = 0"),
+            "frames = 0",
+            "1 to 1000000 frames",
+        ),
+        (
+            GOOD.replace("fov = 40", "fov = 40\n[animation]\nframes = 2000000"),
+            "frames = 2000000",
+            "1 to 1000000",
+        ),
+        (
+            GOOD.replace("fov = 40", "fov = 40\n[animation]\nframes = -2"),
+            "-2",
+            "u32",
+        ),
+        (
+            anim("[[objects.keys]]\nframe = 1\nscale = [1.0, 2.0]\n"),
+            "[1.0, 2.0]",
+            "one number or [x, y, z]",
+        ),
+        (
+            anim("[[objects.keys]]\nscale = 2.0\n"),
+            "[[objects.keys]]",
+            "frame",
+        ),
+        (
+            anim("[[objects.keys]]\nframe = 1\nspin = 2.0\n"),
+            "spin",
+            "spin",
+        ),
+        (
+            anim("[[camera.keys]]\nframe = 1\nfov = 30\n[[camera.keys]]\nframe = 2\nhfov = 30\n"),
+            "[[camera.keys]]\nframe = 2\nhfov",
+            "not both",
+        ),
+        (
+            anim("[[camera.keys]]\nframe = 2\nfov = 30\n[[camera.keys]]\nframe = 2\nfov = 40\n"),
+            "frame = 2\nfov = 40",
+            "keys go in order",
+        ),
+        (
+            anim("[[camera.keys]]\nframe = 1\ninterpolation = \"spline\"\n"),
+            "\"spline\"",
+            "`linear` or `smooth`",
+        ),
+    ];
+    for (i, (text, at, needle)) in cases.iter().enumerate() {
+        let name = format!("anim-{i}");
+        // Errors found by serde point at the key's table or value; the resolver's at the key.
+        let place = line(text, at);
+        assert_fails(&name, text, &[], &[needle]);
+        let (_, err, _) = render_text(&name, text, &[]);
+        assert!(err.contains(&place), "{name}: {place} not in {err}");
+    }
+}

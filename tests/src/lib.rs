@@ -19,6 +19,7 @@ pub const SCENES: &[&str] = &[
     "lights",
     "plain",
     "showcase",
+    "orbit",
 ];
 
 /// The workspace root.

@@ -4,7 +4,7 @@
 //!   by more than 1/255 (libm makes f64 identical on every target; the slack is for a libm
 //!   update that moves a last bit).
 //! - f32 against f64: within 1/255 on 99.9 % of pixels (measured: at most 1 pixel of 3072
-//!   over 1/255 on any scene).
+//!   over 1/255 on any scene but orbit, see `F32_ALLOWANCE`).
 //! - fixed against f64: bounds measured on these scenes (see `FIXED_*` below).
 //!
 //! `STRAHL_BLESS=1 cargo test --release -p strahl-tests --test all golden` rewrites the golden images.
@@ -48,6 +48,12 @@ fn f64_matches_golden_images() {
     }
 }
 
+/// Scenes whose f32 render may differ from f64 by more than 1/255 on more than 0.1 % of
+/// pixels, with the measured share and why. orbit: its floating glass sphere shows the far
+/// checker floor shrunk to cells smaller than a pixel, where one rounding moves a cell's
+/// edge across a pixel centre (measured 16 of 3072 pixels, at most 4/255, 64.7 dB).
+const F32_ALLOWANCE: &[(&str, f64)] = &[("orbit", 0.006)];
+
 #[test]
 fn f32_is_within_one_step_of_f64() {
     for name in SCENES {
@@ -55,7 +61,11 @@ fn f32_is_within_one_step_of_f64() {
         let b = render_scene(name, Precision::F32, W, H, 2);
         let d = difference(&a.rgba, &b.rgba);
         eprintln!("f32 vs f64 {name}: {d:?}");
-        assert!(d.frac_over_1 <= 0.001, "{name}: {d:?}");
+        let allowed = F32_ALLOWANCE
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(0.001, |a| a.1);
+        assert!(d.frac_over_1 <= allowed, "{name}: {d:?}");
     }
 }
 

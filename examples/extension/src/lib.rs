@@ -40,7 +40,10 @@ use strahl::geom::{Aabb, Affine, Transform};
 use strahl::light::{Light, LightKind};
 use strahl::map::{CheckerSpace, Map, MapContext};
 use strahl::shape::{Candidate, Plane, Shape, Sphere};
-use strahl::{Camera, Color, Error, Material, Model, Object, Real, Scene, Settings, Slot, Vec3};
+use strahl::{
+    render_tile, Camera, Color, Error, FrameMut, Material, Model, Object, Real, Scene, Settings,
+    Slot, Tile, Vec3,
+};
 
 /// The shapes, maps and shader of this crate, as one [`Extension`]: `Shape::Custom(i)` is
 /// `tori[i]`, `Map::Custom(i)` is `marbles[i]`, `Model::Custom(0)` is `toon`.
@@ -231,4 +234,36 @@ impl<R: Real> Demo<R> {
             self.settings,
         )
     }
+}
+
+/// The number types [`render`] renders the demo in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Number {
+    /// `f32`.
+    F32,
+    /// `f64`.
+    F64,
+    /// Q12.20 fixed point ([`strahl::Fixed`]).
+    Fixed,
+}
+
+/// Renders the demo scene at `width` × `height` in `number` into `pixels`, the caller's
+/// RGBA8 buffer of `width * height * 4` bytes, rows from the top. One entry for the three
+/// types, so that the example and the tests share the renderer compiled here rather than
+/// each compiling it again for the same types.
+pub fn render(number: Number, pixels: &mut [u8], width: u32, height: u32) -> Result<(), Error> {
+    match number {
+        Number::F32 => render_as::<f32>(pixels, width, height),
+        Number::F64 => render_as::<f64>(pixels, width, height),
+        Number::Fixed => render_as::<strahl::Fixed>(pixels, width, height),
+    }
+}
+
+fn render_as<R: Real>(pixels: &mut [u8], width: u32, height: u32) -> Result<(), Error> {
+    let demo = Demo::<R>::new(width, height)?;
+    let extras = demo.extras();
+    let scene = demo.scene_with(&extras)?;
+    let mut frame = FrameMut::from_bytes(pixels, width, height)?;
+    let tile = Tile::from_xywh(0, 0, width, height).ok_or(Error::TileOutOfBounds)?;
+    render_tile(&scene, tile, &mut frame).map(|_| ())
 }

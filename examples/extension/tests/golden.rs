@@ -4,19 +4,14 @@
 
 use std::path::Path;
 
-use strahl::{render_tile, FrameMut, Real, Tile};
-use strahl_extension::{Demo, Extras, Marble, Toon, Torus};
+use strahl_extension::{Demo, Extras, Marble, Number, Toon, Torus};
 
 const W: u32 = 96;
 const H: u32 = 72;
 
-fn render<R: Real>() -> Vec<u8> {
-    let demo = Demo::<R>::new(W, H).expect("demo");
-    let extras = demo.extras();
-    let scene = demo.scene_with(&extras).expect("scene");
+fn render(number: Number) -> Vec<u8> {
     let mut pixels = vec![0u8; (W * H * 4) as usize];
-    let mut frame = FrameMut::from_bytes(&mut pixels, W, H).expect("frame");
-    render_tile(&scene, Tile::from_xywh(0, 0, W, H).unwrap(), &mut frame).expect("render");
+    strahl_extension::render(number, &mut pixels, W, H).expect("render");
     pixels
 }
 
@@ -44,7 +39,7 @@ fn compare(a: &[u8], b: &[u8]) -> (f64, f64, f64) {
 #[test]
 fn the_demo_matches_its_golden_image_in_every_number_type() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden/demo.png");
-    let f64_image = render::<f64>();
+    let f64_image = render(Number::F64);
     if std::env::var_os("STRAHL_BLESS").is_some() {
         strahl_host::png::write_rgba(&path, W, H, &f64_image).expect("bless");
     }
@@ -54,13 +49,13 @@ fn the_demo_matches_its_golden_image_in_every_number_type() {
     assert!(over1 <= 0.001, "f64 against golden: {over1}");
     // Measured at 96 x 72: f32 91.3 dB, no pixel over 8/255; fixed 31.1 dB with 3.6 % of
     // pixels over 8/255 (toon band edges and marble veins move with Q12.20's rounding).
-    let (psnr, _, over8) = compare(&render::<f32>(), &f64_image);
+    let (psnr, _, over8) = compare(&render(Number::F32), &f64_image);
     eprintln!(
         "f32 against f64: {psnr:.1} dB, {:.2} % over 8/255",
         over8 * 100.0
     );
     assert!(psnr >= 60.0 && over8 <= 0.001, "f32: {psnr} dB, {over8}");
-    let (psnr, _, over8) = compare(&render::<strahl::Fixed>(), &f64_image);
+    let (psnr, _, over8) = compare(&render(Number::Fixed), &f64_image);
     eprintln!(
         "fixed against f64: {psnr:.1} dB, {:.2} % over 8/255",
         over8 * 100.0

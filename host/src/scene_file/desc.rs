@@ -137,6 +137,56 @@ pub struct CameraDesc {
     pub fov: Option<Spanned<f64>>,
     /// Horizontal field of view in degrees (POV-Ray's `angle`); converted with the aspect.
     pub hfov: Option<Spanned<f64>>,
+    /// Keyframes (`[[camera.keys]]`), in order of frame.
+    #[serde(default)]
+    pub keys: Vec<Spanned<CameraKey>>,
+}
+
+/// `[animation]`: the scene is an animation of `frames` frames, numbered from 1.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnimationDesc {
+    /// How many frames.
+    pub frames: Spanned<u32>,
+    /// How keys are joined unless a key says otherwise: `linear` (default) or `smooth`.
+    pub interpolation: Option<Spanned<String>>,
+}
+
+/// One keyframe of the camera: the values it gives hold at its frame, and frames between
+/// two keys interpolate them; a value no key gives keeps the camera's own.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraKey {
+    /// The frame (a number; frames between whole numbers are allowed).
+    pub frame: Spanned<f64>,
+    /// How this key joins the next: `linear` or `smooth`.
+    pub interpolation: Option<Spanned<String>>,
+    /// Eye position.
+    pub position: Option<[f64; 3]>,
+    /// Point looked at.
+    pub look_at: Option<[f64; 3]>,
+    /// Up direction.
+    pub up: Option<[f64; 3]>,
+    /// Vertical field of view in degrees.
+    pub fov: Option<Spanned<f64>>,
+    /// Horizontal field of view in degrees.
+    pub hfov: Option<Spanned<f64>>,
+}
+
+/// One keyframe of an object's transform (`[[objects.keys]]`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectKey {
+    /// The frame.
+    pub frame: Spanned<f64>,
+    /// How this key joins the next: `linear` or `smooth`.
+    pub interpolation: Option<Spanned<String>>,
+    /// Scale: one number or `[x, y, z]`.
+    pub scale: Option<Spanned<ScaleDesc>>,
+    /// Rotation in degrees about x, then y, then z.
+    pub rotate: Option<[f64; 3]>,
+    /// Translation.
+    pub translate: Option<[f64; 3]>,
 }
 
 fn up() -> [f64; 3] {
@@ -328,6 +378,9 @@ pub struct ObjectDesc {
     pub translate: Option<[f64; 3]>,
     /// Group: the children, placed by this object's transform.
     pub children: Option<Vec<Spanned<ObjectDesc>>>,
+    /// Keyframes of the transform, in order of frame.
+    #[serde(default)]
+    pub keys: Vec<Spanned<ObjectKey>>,
 }
 
 /// The whole file.
@@ -341,6 +394,8 @@ pub struct SceneDesc {
     pub camera: CameraDesc,
     /// The ambient light.
     pub ambient: Option<AmbientDesc>,
+    /// Frames, when the scene is an animation.
+    pub animation: Option<AnimationDesc>,
     /// Lights.
     #[serde(default)]
     pub lights: Vec<Spanned<LightDesc>>,

@@ -287,6 +287,8 @@ pub struct LoadedScene {
     /// Byte offset of each line's start in the scene file, to turn an offset into a line and
     /// column after the text is gone.
     pub line_starts: Vec<usize>,
+    /// How many frames, when the scene is an animation (`[animation]`).
+    pub frames: Option<u32>,
 }
 
 impl LoadedScene {

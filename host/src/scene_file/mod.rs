@@ -10,6 +10,7 @@ use std::path::Path;
 
 use crate::error::{Error, Location};
 
+mod animation;
 pub mod desc;
 pub mod loaded;
 mod materials;
@@ -17,6 +18,7 @@ pub mod numbers;
 mod objects;
 mod resolve;
 
+pub use animation::{Interpolation, MAX_FRAMES};
 pub use desc::*;
 pub use loaded::*;
 pub(crate) use objects::align_y;
@@ -56,20 +58,32 @@ impl Default for Limits {
 /// The built-in showcase scene, rendered when no file is given.
 pub const SHOWCASE: &str = include_str!("../../../scenes/showcase.toml");
 
-/// Reads and resolves a scene file.
+/// Reads and resolves a scene file (an animation's first frame).
 pub fn load(path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+    load_frame(path, limits, None)
+}
+
+/// Reads and resolves frame `frame` of an animated scene file (its first when `None`); a
+/// frame of a still scene is an error.
+pub fn load_frame(path: &Path, limits: &Limits, frame: Option<u32>) -> Result<LoadedScene, Error> {
     let bytes = read_bounded(
         path,
         limits.max_scene_bytes,
         "the scene file",
         "--max-scene-bytes",
     )?;
-    from_bytes(bytes, path, limits)
+    from_bytes(bytes, path, limits, frame)
 }
 
 /// Resolves the bytes of the scene file at `path`, read by the loader its extension picks:
-/// `.nff` the Neutral File Format ([`crate::nff`]), anything else TOML.
-pub fn from_bytes(bytes: Vec<u8>, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
+/// `.nff` the Neutral File Format ([`crate::nff`]), anything else TOML; `frame` as for
+/// [`load_frame`].
+pub fn from_bytes(
+    bytes: Vec<u8>,
+    path: &Path,
+    limits: &Limits,
+    frame: Option<u32>,
+) -> Result<LoadedScene, Error> {
     let text = String::from_utf8(bytes).map_err(|e| {
         let valid = e.utf8_error().valid_up_to();
         let text = String::from_utf8_lossy(&e.as_bytes()[..valid]);
@@ -81,9 +95,15 @@ pub fn from_bytes(bytes: Vec<u8>, path: &Path, limits: &Limits) -> Result<Loaded
         }
     })?;
     if is_nff(path) {
+        if let Some(k) = frame {
+            return Err(Error::Usage(format!(
+                "--frame {k}: {} is an NFF scene, and NFF has no animation",
+                path.display()
+            )));
+        }
         return crate::nff::parse(&text, path, limits);
     }
-    parse(&text, path, limits)
+    parse_frame(&text, path, limits, frame)
 }
 
 /// Whether `path` names an NFF file (by its extension, in any case).
@@ -121,13 +141,26 @@ pub fn read_bounded(
     Ok(bytes)
 }
 
-/// Parses and resolves scene text; `path` names it in messages and anchors relative files.
+/// Parses and resolves scene text (an animation's first frame); `path` names it in messages
+/// and anchors relative files.
 pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
-    let desc = match read_in_pieces(text, path) {
+    parse_frame(text, path, limits, None)
+}
+
+/// Parses scene text and resolves frame `frame` of it, as [`load_frame`] does.
+pub fn parse_frame(
+    text: &str,
+    path: &Path,
+    limits: &Limits,
+    frame: Option<u32>,
+) -> Result<LoadedScene, Error> {
+    let mut desc = match read_in_pieces(text, path) {
         Some(desc) => desc,
         None => read_whole(text, 0, path, text)?,
     };
-    Resolver::new(path, text, limits).resolve(desc)
+    let resolver = Resolver::new(path, text, limits);
+    resolver.animate(&mut desc, frame)?;
+    resolver.resolve(desc)
 }
 
 /// Bytes of a piece when a large file is read in pieces.

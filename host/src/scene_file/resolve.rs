@@ -113,6 +113,7 @@ impl Resolver<'_> {
 
     pub(super) fn resolve(&self, desc: SceneDesc) -> Result<LoadedScene, Error> {
         let img = desc.image.clone();
+        let desc_frames = desc.animation.as_ref().map(|a| *a.frames.get_ref());
         let top = 0;
         if img.width == 0 || img.height == 0 {
             let at = self.key(
@@ -294,6 +295,7 @@ impl Resolver<'_> {
             line_starts: std::iter::once(0)
                 .chain(self.text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
+            frames: desc_frames,
             objects,
         })
     }
