@@ -112,9 +112,9 @@ impl<R: Real> KernelData<R> {
         (self.settings.camera.width(), self.settings.camera.height())
     }
 
-    /// The first material, object or light that `Scene::new` refuses, named by its kind and index
-    /// (only asked once the scene as a whole is refused).
-    fn refused_record(&self, maps: usize) -> Option<Error> {
+    /// The first map, material, object or light that `Scene::new` refuses, named by its kind
+    /// and index (only asked once the scene as a whole is refused).
+    fn refused_record(&self, map_list: &[Map<'_, R>]) -> Option<Error> {
         let refused = |kind, index, source| Error::Refused {
             kind,
             index,
@@ -122,12 +122,19 @@ impl<R: Real> KernelData<R> {
             location: None,
             source,
         };
+        let maps = map_list.len();
+        // Maps refer only to those before them, so the first prefix refused ends at the map.
+        let map = (1..=maps).find_map(|n| {
+            strahl::map::validate(&map_list[..n])
+                .err()
+                .map(|e| refused("map", n - 1, e))
+        });
         let material = self
             .materials
             .iter()
             .enumerate()
             .find_map(|(i, m)| m.validate(maps).err().map(|e| refused("material", i, e)));
-        material
+        map.or(material)
             .or_else(|| {
                 self.objects.iter().enumerate().find_map(|(i, o)| {
                     o.validate(self.meshes.len(), self.materials.len())
@@ -179,7 +186,7 @@ impl<R: Real> KernelData<R> {
             &self.lights,
             self.settings,
         )
-        .map_err(|e| self.refused_record(maps.len()).unwrap_or(Error::Kernel(e)))?
+        .map_err(|e| self.refused_record(&maps).unwrap_or(Error::Kernel(e)))?
         .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &bounds)?;
         Ok(f(&scene))
     }

@@ -543,6 +543,7 @@ impl Scene {
                 .chain(r.text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
             frames: None,
+            map_origin: Vec::new(),
         })
     }
 }

@@ -506,6 +506,23 @@ fn bad_numbers_are_refused_where_they_are_written() {
         ],
         &[&format!("scene.toml:{}:", line - 1), "refused light 2"],
     );
+    // A checker's cells too small for fixed point: the map's table, by name.
+    let text = GOOD.replacen("scale = 2.0", "scale = 1e-8", 1);
+    assert_ne!(text, GOOD);
+    std::fs::write(dir.join("scene.toml"), &text).expect("scene");
+    let line = line_of(&text, "[maps.check]");
+    refused(
+        &dir,
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "out.png",
+            "--precision",
+            "fixed",
+        ],
+        &[&format!("scene.toml:{line}:"), "refused map `check`"],
+    );
     // A product out of range: colour times intensity.
     let text = format!("{GOOD}\n[ambient]\ncolor = 1e20\nintensity = 1e20\n");
     std::fs::write(dir.join("scene.toml"), &text).expect("scene");

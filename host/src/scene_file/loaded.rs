@@ -87,12 +87,8 @@ pub fn default_ambient(diffuse: Slot, maps: &mut Vec<Map>) -> Slot {
 pub fn depths(maps: &[Map]) -> Vec<usize> {
     let mut depth: Vec<usize> = Vec::with_capacity(maps.len());
     for m in maps {
-        let children: &[u16] = match m {
-            Map::Solid(_) | Map::Bitmap { .. } => &[],
-            Map::Checker { even, odd, .. } => &[*even, *odd],
-            Map::Mix { a, b, amount } => &[*a, *b, *amount],
-        };
-        let below = children
+        let below = m
+            .children()
             .iter()
             .filter_map(|&c| depth.get(c as usize))
             .max()
@@ -148,6 +144,17 @@ pub enum Map {
         /// Blend map.
         amount: u16,
     },
+}
+
+impl Map {
+    /// The maps this one reads.
+    pub fn children(&self) -> Vec<u16> {
+        match *self {
+            Map::Solid(_) | Map::Bitmap { .. } => Vec::new(),
+            Map::Checker { even, odd, .. } => vec![even, odd],
+            Map::Mix { a, b, amount } => vec![a, b, amount],
+        }
+    }
 }
 
 /// A resolved material.
@@ -289,6 +296,10 @@ pub struct LoadedScene {
     pub line_starts: Vec<usize>,
     /// How many frames, when the scene is an animation (`[animation]`).
     pub frames: Option<u32>,
+    /// For each map, the named map it belongs to (itself, or the named map that holds it as
+    /// a constant or child) and the byte offset of that map's table, where known: what an
+    /// error about the map names and points at.
+    pub map_origin: Vec<Option<(String, usize)>>,
 }
 
 impl LoadedScene {
@@ -314,13 +325,19 @@ impl LoadedScene {
                 location: None,
                 source,
             } => {
+                let origin = match kind {
+                    "map" => self.map_origin.get(index).cloned().flatten(),
+                    _ => None,
+                };
                 let location = match kind {
                     "object" => self.objects.get(index).map(|o| self.locate(o.at)),
                     "light" => self.lights.get(index).map(|l| self.locate(l.at)),
+                    "map" => origin.as_ref().map(|(_, at)| self.locate(*at)),
                     _ => None,
                 };
                 let name = match kind {
                     "material" => self.materials.get(index).map(|m| m.name.clone()),
+                    "map" => origin.map(|(n, _)| n),
                     _ => None,
                 };
                 crate::Error::Refused {

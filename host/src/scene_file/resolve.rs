@@ -278,6 +278,7 @@ impl Resolver<'_> {
                 0,
             )?;
         }
+        let map_origin = map_origin(&shared.maps, &map_index, &desc.maps);
         let mut files = std::mem::take(&mut shared.files);
         files.extend(shared.textures.files().map(Path::to_path_buf));
         Ok(LoadedScene {
@@ -296,6 +297,7 @@ impl Resolver<'_> {
                 .chain(self.text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
             frames: desc_frames,
+            map_origin,
             objects,
         })
     }
@@ -476,4 +478,31 @@ impl Resolver<'_> {
             name: name.to_string(),
         }
     }
+}
+
+/// Each map's named map ([`LoadedScene::map_origin`]): a named map is its own; a map
+/// without a name belongs to the first named map (in index order of its users, which
+/// come after it) that refers to it.
+fn map_origin(
+    maps: &[Map],
+    named: &BTreeMap<&str, u16>,
+    descs: &BTreeMap<String, Spanned<MapDesc>>,
+) -> Vec<Option<(String, usize)>> {
+    let mut origin: Vec<Option<(String, usize)>> = vec![None; maps.len()];
+    for (name, &i) in named {
+        if let (Some(slot), Some(d)) = (origin.get_mut(i as usize), descs.get(*name)) {
+            *slot = Some((name.to_string(), d.span().start));
+        }
+    }
+    for i in (0..maps.len()).rev() {
+        let Some(o) = origin[i].clone() else {
+            continue;
+        };
+        for c in maps[i].children() {
+            if let Some(slot @ None) = origin.get_mut(c as usize) {
+                *slot = Some(o.clone());
+            }
+        }
+    }
+    origin
 }
