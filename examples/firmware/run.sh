@@ -79,8 +79,15 @@ PY
   done
 }
 
+# The two boards at once, each QEMU on a core of its own (-icount makes the counts exact
+# whatever else runs); their builds take turns on the target folder's lock.
 status=0
-board thumbv6m-none-eabi microbit "Cortex-M0 (micro:bit)" || status=1
+board thumbv6m-none-eabi microbit "Cortex-M0 (micro:bit)" >"$work/m0.log" 2>&1 &
+m0=$!
 # The Cortex-M3 beside it: hardware 32x32->64 multiply and divide help fixed point.
-board thumbv7m-none-eabi mps2-an385 "Cortex-M3 (MPS2 AN385)" || status=1
+board thumbv7m-none-eabi mps2-an385 "Cortex-M3 (MPS2 AN385)" >"$work/m3.log" 2>&1 &
+m3=$!
+wait "$m0" || status=1
+wait "$m3" || status=1
+cat "$work/m0.log" "$work/m3.log"
 exit $status
