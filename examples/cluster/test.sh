@@ -5,7 +5,8 @@
 # completed; then 4 frames of an animation as a job array in three number types, one task
 # killed and the batch rerun with --missing; then tiles and frames through GNU parallel.
 # Starts and stops the daemons itself.
-# Needs root, slurm-wlm, munge and parallel (apt), and a release build of strahl.
+# Needs root, slurm-wlm, munge and parallel (apt), and a release build of strahl ($STRAHL, or
+# target/release/strahl).
 set -euo pipefail
 if [[ $(id -u) -ne 0 ]]; then
   echo "examples/cluster/test.sh starts Slurm's daemons and needs root" >&2
@@ -13,7 +14,7 @@ if [[ $(id -u) -ne 0 ]]; then
 fi
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-export STRAHL="$root/target/release/strahl"
+export STRAHL="${STRAHL:-$root/target/release/strahl}"
 scene="$root/scenes/whitted.toml"
 size=(--width 2560 --height 1920)
 work=$(mktemp -d /tmp/strahl-cluster.XXXXXX)

@@ -11,8 +11,13 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
 echo "== host: the scene pack and the reference renders"
-(cd "$root" && cargo build --release -q -p strahl-host --bin strahl)
-strahl="$root/target/release/strahl"
+# $STRAHL names a strahl binary to use (CI passes the one its tests built); else it is built.
+if [[ -n "${STRAHL:-}" ]]; then
+  strahl="$STRAHL"
+else
+  (cd "$root" && cargo build --release -q -p strahl-host --bin strahl)
+  strahl="$root/target/release/strahl"
+fi
 "$strahl" pack "$root/scenes/micro.toml" -o "$work/micro.strahl" 2>/dev/null
 if ! cmp -s "$work/micro.strahl" "$here/micro.strahl"; then
   echo "examples/firmware/micro.strahl is stale: run"

@@ -37,8 +37,13 @@ for p in f32 fixed; do
 done
 
 echo "== host: scene pack and reference renders"
-(cd "$root" && cargo build --release -q -p strahl-host --bin strahl)
-strahl="$root/target/release/strahl"
+# $STRAHL names a strahl binary to use (CI passes the one its tests built); else it is built.
+if [[ -n "${STRAHL:-}" ]]; then
+  strahl="$STRAHL"
+else
+  (cd "$root" && cargo build --release -q -p strahl-host --bin strahl)
+  strahl="$root/target/release/strahl"
+fi
 "$strahl" pack -o "$build/showcase.strahl"
 for p in f32 fixed; do
   # One thread, for a native time beside the page's (render time only, as in the page).
