@@ -570,6 +570,19 @@ fn frames_are_the_same_alone_in_a_batch_and_as_tiles() {
     assert!(err.contains("1 of 3 images to render"), "{err}");
     assert!(read("f32_0003.png") == read("alone-f32_0003.png"));
     assert!(read("f32_0002.png") == two);
+    // A pack holds one frame: packed with --frame 4, it renders frame 4's bytes.
+    let (code, err) = run(&["pack", scene, "--frame", "4", "-o", "four.strahl"]);
+    assert_eq!(code, Some(0), "{err}");
+    let mut args = vec!["render", "four.strahl", "-o", "four.png"];
+    args.extend(&size[..4]);
+    assert_eq!(run(&args).0, Some(0));
+    assert!(
+        read("four.png") == read("f32_0004.png"),
+        "the pack of frame 4"
+    );
+    let (code, err) = run(&["render", "four.strahl", "--frame", "2", "-o", "x.png"]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("holds one frame"), "{err}");
     // Frames outside the animation, frames of a still scene, a part of several frames.
     let whitted = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/whitted.toml");
     for (args, needle) in [
