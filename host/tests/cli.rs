@@ -717,3 +717,44 @@ fn bad_animations_are_located_errors() {
         assert!(err.contains(&place), "{name}: {place} not in {err}");
     }
 }
+
+#[test]
+fn jobs_prints_the_commands_for_frames() {
+    let o = strahl()
+        .args([
+            "jobs",
+            "anim.toml",
+            "--frames",
+            "3..10",
+            "-o",
+            "out/a.png",
+            "--",
+            "--width",
+            "64",
+        ])
+        .output()
+        .expect("runs");
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    // An eight-task array from frame 3, each task its frame; a parallel line over the same
+    // frames; the rerun that renders only lost frames; the first file's name.
+    assert!(text.contains("--array=3-10 --wrap '"), "{text}");
+    assert!(
+        text.contains("--frame $SLURM_ARRAY_TASK_ID -o out/a.png --quiet --width 64"),
+        "{text}"
+    );
+    assert!(text.contains("seq 3 10 | parallel"), "{text}");
+    assert!(text.contains("--frame {} -o out/a.png"), "{text}");
+    assert!(
+        text.contains("--frames 3..10 --missing -o out/a.png"),
+        "{text}"
+    );
+    assert!(text.contains("out/a_0003.png"), "{text}");
+    assert!(!text.contains("merge"), "{text}");
+    // Tiles and frames at once are refused.
+    let o = strahl()
+        .args(["jobs", "anim.toml", "--frames", "1..2", "--tiles", "2x2"])
+        .output()
+        .expect("runs");
+    assert!(!o.status.success());
+}
