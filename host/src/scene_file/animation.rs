@@ -80,6 +80,54 @@ fn eval(keys: &[Key], frame: f64) -> ([f64; 3], usize) {
     (value, a.at)
 }
 
+/// A keyframe table: its frame and how it joins the next.
+trait Keyed {
+    fn frame(&self) -> &Spanned<f64>;
+    fn interpolation(&self) -> Option<&Spanned<String>>;
+}
+
+impl Keyed for CameraKey {
+    fn frame(&self) -> &Spanned<f64> {
+        &self.frame
+    }
+    fn interpolation(&self) -> Option<&Spanned<String>> {
+        self.interpolation.as_ref()
+    }
+}
+
+impl Keyed for ObjectKey {
+    fn frame(&self) -> &Spanned<f64> {
+        &self.frame
+    }
+    fn interpolation(&self) -> Option<&Spanned<String>> {
+        self.interpolation.as_ref()
+    }
+}
+
+/// The value at `frame` of the track of the keys for which `pick` gives a value (`joins`
+/// as [`Resolver::key_order`] read them), and the offset of the key governing it; `None`
+/// when no key gives one.
+fn track<K: Keyed>(
+    keys: &[Spanned<K>],
+    joins: &[Interpolation],
+    pick: &dyn Fn(&K) -> Option<[f64; 3]>,
+    frame: f64,
+) -> Option<([f64; 3], usize)> {
+    let keys: Vec<Key> = keys
+        .iter()
+        .zip(joins)
+        .filter_map(|(k, &join)| {
+            pick(k.get_ref()).map(|value| Key {
+                frame: *k.get_ref().frame().get_ref(),
+                value,
+                join,
+                at: k.span().start,
+            })
+        })
+        .collect();
+    (!keys.is_empty()).then(|| eval(&keys, frame))
+}
+
 impl Resolver<'_> {
     /// Sets every keyed value of `desc` to its value at `frame` (the first frame when `None`);
     /// a still scene is left as it is, and refuses a frame.
@@ -143,15 +191,16 @@ impl Resolver<'_> {
     }
 
     /// Checks that keys go up in frame, and reads how each joins the next.
-    fn key_order<'k>(
+    fn key_order<K: Keyed>(
         &self,
-        keys: impl Iterator<Item = (&'k Spanned<f64>, Option<&'k Spanned<String>>)>,
+        keys: &[Spanned<K>],
         field: &str,
         default: Interpolation,
     ) -> Result<Vec<Interpolation>, Error> {
         let mut joins = Vec::new();
         let mut previous = f64::NEG_INFINITY;
-        for (frame, join) in keys {
+        for k in keys {
+            let (frame, join) = (k.get_ref().frame(), k.get_ref().interpolation());
             let t = *frame.get_ref();
             if t <= previous {
                 return Err(self.invalid(
@@ -178,29 +227,9 @@ impl Resolver<'_> {
         if c.keys.is_empty() {
             return Ok(());
         }
-        let joins = self.key_order(
-            c.keys
-                .iter()
-                .map(|k| (&k.get_ref().frame, k.get_ref().interpolation.as_ref())),
-            "camera.keys",
-            default,
-        )?;
-        let track = |pick: &dyn Fn(&CameraKey) -> Option<[f64; 3]>| -> Option<([f64; 3], usize)> {
-            let keys: Vec<Key> = c
-                .keys
-                .iter()
-                .zip(&joins)
-                .filter_map(|(k, &join)| {
-                    pick(k.get_ref()).map(|value| Key {
-                        frame: *k.get_ref().frame.get_ref(),
-                        value,
-                        join,
-                        at: k.span().start,
-                    })
-                })
-                .collect();
-            (!keys.is_empty()).then(|| eval(&keys, frame))
-        };
+        let joins = self.key_order(&c.keys, "camera.keys", default)?;
+        let track =
+            |pick: &dyn Fn(&CameraKey) -> Option<[f64; 3]>| track(&c.keys, &joins, pick, frame);
         let angle = |a: &Option<Spanned<f64>>| a.as_ref().map(|v| [*v.get_ref(), 0.0, 0.0]);
         let position = track(&|k| k.position);
         let look_at = track(&|k| k.look_at);
@@ -251,25 +280,13 @@ impl Resolver<'_> {
         if o.keys.is_empty() {
             return Ok(());
         }
-        let joins = self.key_order(
-            o.keys
-                .iter()
-                .map(|k| (&k.get_ref().frame, k.get_ref().interpolation.as_ref())),
-            "objects.keys",
-            default,
-        )?;
-        let mut scales = Vec::new();
+        let joins = self.key_order(&o.keys, "objects.keys", default)?;
+        // A scale track stays one number while every key gives one.
         let mut uniform = true;
-        for (k, &join) in o.keys.iter().zip(&joins) {
-            let Some(s) = &k.get_ref().scale else {
-                continue;
-            };
-            let value = match *s.get_ref() {
-                ScaleDesc::Uniform(u) => [u; 3],
-                ScaleDesc::Xyz(v) => {
-                    uniform = false;
-                    v
-                }
+        for s in o.keys.iter().filter_map(|k| k.get_ref().scale.as_ref()) {
+            match s.get_ref() {
+                ScaleDesc::Uniform(_) => {}
+                ScaleDesc::Xyz(_) => uniform = false,
                 ScaleDesc::Uv(_) => {
                     return Err(self.invalid(
                         s.span().start,
@@ -277,29 +294,10 @@ impl Resolver<'_> {
                         "one number or [x, y, z]",
                     ))
                 }
-            };
-            scales.push(Key {
-                frame: *k.get_ref().frame.get_ref(),
-                value,
-                join,
-                at: k.span().start,
-            });
+            }
         }
-        let track = |pick: &dyn Fn(&ObjectKey) -> Option<[f64; 3]>| -> Option<[f64; 3]> {
-            let keys: Vec<Key> = o
-                .keys
-                .iter()
-                .zip(&joins)
-                .filter_map(|(k, &join)| {
-                    pick(k.get_ref()).map(|value| Key {
-                        frame: *k.get_ref().frame.get_ref(),
-                        value,
-                        join,
-                        at: k.span().start,
-                    })
-                })
-                .collect();
-            (!keys.is_empty()).then(|| eval(&keys, frame).0)
+        let track = |pick: &dyn Fn(&ObjectKey) -> Option<[f64; 3]>| {
+            track(&o.keys, &joins, pick, frame).map(|(v, _)| v)
         };
         if let Some(v) = track(&|k| k.rotate) {
             o.rotate = Some(v);
@@ -307,8 +305,12 @@ impl Resolver<'_> {
         if let Some(v) = track(&|k| k.translate) {
             o.translate = Some(v);
         }
-        if !scales.is_empty() {
-            let v = eval(&scales, frame).0;
+        let scale = track(&|k| match k.scale.as_ref().map(Spanned::get_ref) {
+            Some(ScaleDesc::Uniform(u)) => Some([*u; 3]),
+            Some(ScaleDesc::Xyz(v)) => Some(*v),
+            _ => None,
+        });
+        if let Some(v) = scale {
             o.scale = Some(if uniform {
                 ScaleDesc::Uniform(v[0])
             } else {
