@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::input::Input;
 use crate::kernel_scene::Overrides;
 use crate::output::{self, Commit, ImageFormat};
+use crate::registry::{Loaders, Plugin};
 use crate::render::{self, Precision, RenderOptions};
 use crate::scene_file::{self, Limits};
 
@@ -352,6 +353,26 @@ fn jobs(scene: &Path, [c, r]: [u32; 2], image: &Path, parts: &Path, flags: &[Str
 
 /// Runs the command line; returns the process exit code.
 pub fn run(cli: Cli) -> Result<(), Error> {
+    run_with(cli, &Loaders::standard())
+}
+
+/// The `main` of a `strahl` binary that reads scenes with `loaders` (the host's own, or
+/// those with a plugin's kinds): parses the arguments, runs the command, prints an error to
+/// standard error and returns the exit status.
+pub fn main_with<P: Plugin>(loaders: Loaders<P>) -> std::process::ExitCode {
+    let cli = Cli::parse();
+    crate::output::remove_temporaries_on_signal();
+    match run_with(cli, &loaders) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// [`run`] with the scene loaders and kinds of `loaders`.
+pub fn run_with<P: Plugin>(cli: Cli, loaders: &Loaders<P>) -> Result<(), Error> {
     match cli.command {
         Command::Compare {
             a,
@@ -432,7 +453,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             frame,
             limits,
         } => {
-            let mut input = Input::read(scene.as_deref(), &limits.limits(), frame)?;
+            let mut input = Input::read_with(scene.as_deref(), &limits.limits(), frame, loaders)?;
             let target = output::check(&output, "the pack", &input.inputs())?;
             warn(&input, false);
             let bytes = input.take_pack()?;
@@ -483,13 +504,17 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Info { scene, limits } => {
-            let input = Input::read(Some(&scene), &limits.limits(), None)?;
+            let input = Input::read_with(Some(&scene), &limits.limits(), None, loaders)?;
             warn(&input, false);
             let text = match &input {
-                Input::Scene(s) => crate::info::summary(s)?,
-                Input::Pack { path, bytes } => {
-                    crate::info::summary_of_pack(path, bytes, None, None)?
-                }
+                Input::Scene(s) => crate::info::summary_with(s, loaders.the_plugin())?,
+                Input::Pack { path, bytes } => crate::info::summary_of_pack_with(
+                    path,
+                    bytes,
+                    None,
+                    None,
+                    loaders.the_plugin(),
+                )?,
             };
             print!("{text}");
             Ok(())
@@ -513,7 +538,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             let t0 = Instant::now();
             let scene = scene.as_deref();
             let mut read = frame.or(frames.map(|r| r[0]));
-            let mut input = Input::read(scene, &limits, read)?;
+            let mut input = Input::read_with(scene, &limits, read, loaders)?;
             let wanted = crate::frames::wanted(input.frames(), frame, frames, input.path())?;
             let part = args.part();
             if part && wanted.len() > 1 {
@@ -575,12 +600,13 @@ pub fn run(cli: Cli) -> Result<(), Error> {
                     t0
                 } else {
                     let t = Instant::now();
-                    input = Input::read(scene, &limits, *k)?;
+                    input = Input::read_with(scene, &limits, *k, loaders)?;
                     read = *k;
                     t
                 };
                 let label = k.map(|k| format!("frame {k} ({} of {count})", i + 1));
-                render_one(&mut input, &args, &limits, image, stats.as_ref(), t, label)?;
+                let outputs = (image, stats.as_ref());
+                render_one(&mut input, &args, &limits, outputs, t, label, loaders)?;
             }
             Ok(())
         }
@@ -589,14 +615,14 @@ pub fn run(cli: Cli) -> Result<(), Error> {
 
 /// Renders one image of `strahl render` (one frame of an animation, `label` naming it in
 /// the progress bar) and writes it and its stats.
-fn render_one(
+fn render_one<P: Plugin>(
     input: &mut Input,
     args: &RenderArgs,
     limits: &Limits,
-    image_target: &output::Target,
-    stats_target: Option<&output::Target>,
+    (image_target, stats_target): (&output::Target, Option<&output::Target>),
     t0: Instant,
     label: Option<String>,
+    loaders: &Loaders<P>,
 ) -> Result<(), Error> {
     // A part of a render is a part file whatever its name; an image by its extension.
     let format = if args.part() {
@@ -706,6 +732,7 @@ fn render_one(
             });
         }
     };
+    let plugin = loaders.the_plugin();
     let rendered = match &part {
         Some(p) => {
             let [x, y, width, height] = p.region;
@@ -715,10 +742,12 @@ fn render_one(
                 width,
                 height,
             };
-            render::render_pack_region(pack, &opts, Some(rect), &progress)
+            render::render_pack_region_with(pack, &opts, Some(rect), &progress, plugin)
         }
-        None if format.is_linear() => render::render_pack_linear(pack, &opts, &progress),
-        None => render::render_pack(pack, &opts, &progress),
+        None if format.is_linear() => {
+            render::render_pack_linear_with(pack, &opts, &progress, plugin)
+        }
+        None => render::render_pack_region_with(pack, &opts, None, &progress, plugin),
     };
     let image = rendered.map_err(|e| match &input {
         Input::Scene(s) => s.place(e),

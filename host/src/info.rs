@@ -4,19 +4,26 @@ use std::fmt::Write;
 
 use crate::error::Error;
 use crate::kernel_scene::{KernelData, Overrides};
+use crate::registry::{NoPlugin, Plugin};
 use crate::scene_file::LoadedScene;
 use std::path::Path;
-use strahl::pack::Pack;
+use strahl::pack::{Pack, Seam};
 use strahl::shape::Shape as KernelShape;
 
 /// A human-readable summary of a loaded scene.
 pub fn summary(s: &LoadedScene) -> Result<String, Error> {
+    summary_with(s, &NoPlugin)
+}
+
+/// [`summary`] of a scene that may use `plugin`'s kinds.
+pub fn summary_with<P: Plugin>(s: &LoadedScene, plugin: &P) -> Result<String, Error> {
     // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
-    let mut out = summary_of_pack(
+    let mut out = summary_of_pack_with(
         &s.path,
         &crate::pack::encode(s)?,
         Some(s.camera.0),
         Some(s.textures.len()),
+        plugin,
     )?;
     if let Some(n) = s.frames {
         let _ = writeln!(
@@ -36,8 +43,23 @@ pub fn summary_of_pack(
     eye: Option<[f64; 3]>,
     textures: Option<usize>,
 ) -> Result<String, Error> {
+    summary_of_pack_with(path, bytes, eye, textures, &NoPlugin)
+}
+
+/// [`summary_of_pack`] of a pack that may hold `plugin`'s kinds.
+pub fn summary_of_pack_with<P: Plugin>(
+    path: &Path,
+    bytes: &[u8],
+    eye: Option<[f64; 3]>,
+    textures: Option<usize>,
+    plugin: &P,
+) -> Result<String, Error> {
     let p = Pack::parse(bytes)?;
-    let data = KernelData::<f64>::from_pack(bytes.to_vec(), &Overrides::default())?;
+    let data = KernelData::<f64, P::Data<f64>>::from_pack_with(
+        bytes.to_vec(),
+        &Overrides::default(),
+        plugin,
+    )?;
     let (features, bounds) = data.with_scene(|k| (k.features(), k.bounds()))?;
     let meshes = p.meshes().collect::<Result<Vec<_>, _>>()?;
     let objects = p.objects::<f64>().collect::<Result<Vec<_>, _>>()?;
@@ -80,6 +102,28 @@ pub fn summary_of_pack(
         ),
         None => writeln!(out, "maps       {} ({bitmaps} bitmaps)", counts.maps),
     };
+    // The plugin's kinds the scene uses, each with how often.
+    let custom = crate::pack::custom_records(&p)?;
+    if !custom.is_empty() {
+        let mut uses: Vec<(String, &str, usize)> = Vec::new();
+        for (seam, what) in [
+            (Seam::Shape, "objects"),
+            (Seam::Map, "maps"),
+            (Seam::Model, "models"),
+        ] {
+            for r in custom.of(seam) {
+                match uses.iter_mut().find(|(k, w, _)| *k == r.kind && *w == what) {
+                    Some(u) => u.2 += 1,
+                    None => uses.push((r.kind.clone(), what, 1)),
+                }
+            }
+        }
+        let list: Vec<String> = uses
+            .iter()
+            .map(|(k, what, n)| format!("{n} {k} ({what})"))
+            .collect();
+        let _ = writeln!(out, "plugin     {}", list.join(", "));
+    }
     match bounds {
         Some(b) => {
             let e = eye.unwrap_or([0.0; 3]);

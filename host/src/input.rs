@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::Error;
+use crate::registry::{Loaders, Plugin};
 use crate::scene_file::{self, Limits, LoadedScene};
 
 /// A scene read for rendering.
@@ -24,6 +25,17 @@ impl Input {
     /// Reads `path` (the showcase when `None`) within `limits`; `frame` picks a frame of an
     /// animated scene (its first when `None`).
     pub fn read(path: Option<&Path>, limits: &Limits, frame: Option<u32>) -> Result<Self, Error> {
+        Self::read_with(path, limits, frame, &Loaders::standard())
+    }
+
+    /// [`Input::read`] with the scene loaders and kinds of `loaders`: the loader is chosen
+    /// by the file's extension.
+    pub fn read_with<P: Plugin>(
+        path: Option<&Path>,
+        limits: &Limits,
+        frame: Option<u32>,
+        loaders: &Loaders<P>,
+    ) -> Result<Self, Error> {
         let Some(path) = path else {
             if let Some(k) = frame {
                 return Err(Error::Usage(format!(
@@ -41,7 +53,7 @@ impl Input {
             "--max-scene-bytes",
         )?;
         if !bytes.starts_with(strahl::pack::MAGIC) {
-            return scene_file::from_bytes(bytes, path, limits, frame)
+            return scene_file::from_bytes_with(&bytes, path, limits, frame, loaders)
                 .map(|s| Input::Scene(Box::new(s)));
         }
         if let Some(k) = frame {

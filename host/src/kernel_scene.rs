@@ -3,20 +3,24 @@
 use rayon::prelude::*;
 use strahl::accel::Bvh4Node;
 use strahl::accel::BvhNode;
+use strahl::extension::{Extension, NoExtension};
 use strahl::geom::Aabb;
 use strahl::light::Light;
 use strahl::map::Map;
 use strahl::pack::Pack;
+use strahl::pack::Seam;
 use strahl::shape::{mesh, Geometry, Mesh, Triangle};
 use strahl::{accel_storage_needed, Material, Object, Real, Scene, Settings, Vec3};
 
 use crate::error::Error;
 use crate::pack;
+use crate::registry::{Kinds, NoPlugin, Plugin, Records};
 use crate::scene_file::LoadedScene;
 
-/// Owned kernel-typed arrays for one number type, read from the scene's pack;
-/// [`KernelData::with_scene`] lends them out.
-pub struct KernelData<R> {
+/// Owned kernel-typed arrays for one number type, read from the scene's pack, and the
+/// extension `X` built from its custom records; [`KernelData::with_scene`] lends them out.
+pub struct KernelData<R, X = NoExtension> {
+    ext: X,
     pack: Vec<u8>,
     objects: Vec<Object<R>>,
     materials: Vec<Material<R>>,
@@ -65,7 +69,53 @@ impl<R: Real> KernelData<R> {
 
     /// Reads a scene pack as `R` and builds each mesh's BVH.
     pub fn from_pack(bytes: Vec<u8>, o: &Overrides) -> Result<Self, Error> {
+        Self::from_pack_with(bytes, o, &NoPlugin)
+    }
+}
+
+/// The pack's records of kinds `kinds` does not register, named, or `Ok` with the records.
+fn registered(pack: &Pack<'_>, kinds: &Kinds) -> Result<Records, Error> {
+    let records = pack::custom_records(pack)?;
+    for (seam, what, built_in) in [
+        (Seam::Shape, "object type", "the built-in ones"),
+        (Seam::Map, "map type", "the built-in ones"),
+        (Seam::Model, "material model", "the built-in ones"),
+    ] {
+        if let Some(r) = records
+            .of(seam)
+            .iter()
+            .find(|r| !kinds.of(seam).iter().any(|k| k.name == r.kind))
+        {
+            let known = match kinds.list(seam, &[]) {
+                s if s.is_empty() => format!("this program knows only {built_in}"),
+                s => format!("this program registers {s}"),
+            };
+            return Err(Error::Usage(format!(
+                "the scene uses the {what} `{}`, which no plugin of this program registers \
+                 ({known})",
+                r.kind
+            )));
+        }
+    }
+    Ok(records)
+}
+
+impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
+    /// Reads a scene pack as `R`, builds each mesh's BVH and `plugin`'s extension from the
+    /// pack's custom records.
+    pub fn from_pack_with<P: Plugin<Data<R> = X>>(
+        bytes: Vec<u8>,
+        o: &Overrides,
+        plugin: &P,
+    ) -> Result<Self, Error> {
         let p = Pack::parse(&bytes)?;
+        let custom = registered(&p, &plugin.kinds())?;
+        let ext = plugin.build::<R>(&custom).map_err(|e| {
+            Error::Usage(format!(
+                "the plugin refused the scene's objects, maps or models of its kinds in this \
+                 number type: {e}"
+            ))
+        })?;
         let settings = p.settings(o)?;
         // Each mesh's BVH on a thread of its own (rayon's pool: the render's, when called
         // from it).
@@ -98,6 +148,7 @@ impl<R: Real> KernelData<R> {
         let materials = records("material", p.materials())?;
         let lights = records("light", p.lights())?;
         Ok(KernelData {
+            ext,
             objects,
             materials,
             lights,
@@ -125,34 +176,35 @@ impl<R: Real> KernelData<R> {
         let maps = map_list.len();
         // Maps refer only to those before them, so the first prefix refused ends at the map.
         let map = (1..=maps).find_map(|n| {
-            strahl::map::validate(&map_list[..n])
+            strahl::map::validate_with(&map_list[..n], self.ext.maps())
                 .err()
                 .map(|e| refused("map", n - 1, e))
         });
-        let material = self
-            .materials
-            .iter()
-            .enumerate()
-            .find_map(|(i, m)| m.validate(maps).err().map(|e| refused("material", i, e)));
+        let material = self.materials.iter().enumerate().find_map(|(i, m)| {
+            m.validate_with(maps, self.ext.models())
+                .err()
+                .map(|e| refused("material", i, e))
+        });
         map.or(material)
             .or_else(|| {
                 self.objects.iter().enumerate().find_map(|(i, o)| {
-                    o.validate(self.meshes.len(), self.materials.len())
+                    o.validate_with(self.meshes.len(), self.ext.shapes(), self.materials.len())
                         .err()
                         .map(|e| refused("object", i, e))
                 })
             })
             .or_else(|| {
-                self.lights
-                    .iter()
-                    .enumerate()
-                    .find_map(|(i, l)| l.validate(0).err().map(|e| refused("light", i, e)))
+                self.lights.iter().enumerate().find_map(|(i, l)| {
+                    l.validate(self.ext.lights())
+                        .err()
+                        .map(|e| refused("light", i, e))
+                })
             })
     }
 
     /// Lends the data out as a validated kernel scene, with its top-level BVH, for the
     /// duration of `f`.
-    pub fn with_scene<T>(&self, f: impl FnOnce(&Scene<'_, R>) -> T) -> Result<T, Error> {
+    pub fn with_scene<T>(&self, f: impl FnOnce(&Scene<'_, R, X>) -> T) -> Result<T, Error> {
         let meshes = self
             .meshes
             .iter()
@@ -176,9 +228,16 @@ impl<R: Real> KernelData<R> {
         let bounds: Vec<Aabb<R>> = self
             .objects
             .par_iter()
-            .map(|o| o.bounds(Geometry::of(&meshes)).unwrap_or(Aabb::EMPTY))
+            .map(|o| {
+                o.bounds(Geometry {
+                    meshes: &meshes,
+                    ext: &self.ext,
+                })
+                .unwrap_or(Aabb::EMPTY)
+            })
             .collect();
-        let scene = Scene::new(
+        let scene = Scene::with_extension(
+            &self.ext,
             &self.objects,
             &meshes,
             &self.materials,

@@ -32,6 +32,7 @@ pub mod pack;
 pub mod part;
 pub mod png;
 pub mod raybench;
+pub mod registry;
 pub mod render;
 pub mod scene_file;
 pub mod texture;

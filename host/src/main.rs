@@ -1,15 +1,5 @@
-//! The `strahl` binary: arguments to the library, errors to stderr, a non-zero exit status.
-
-use clap::Parser;
+//! The `strahl` binary: the host's own scene loaders and kinds.
 
 fn main() -> std::process::ExitCode {
-    let cli = strahl_host::cli::Cli::parse();
-    strahl_host::output::remove_temporaries_on_signal();
-    match strahl_host::cli::run(cli) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    strahl_host::cli::main_with(strahl_host::registry::Loaders::standard())
 }

@@ -26,6 +26,18 @@ pub const MAX_CONCAVE_VERTICES: usize = 10_000;
 /// The fill an object takes before the file gives one: white, diffuse only.
 const DEFAULT_FILL: [f64; 8] = [1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0];
 
+/// The NFF loader ([`crate::registry::SceneLoader`]): NFF has no animation, so a frame is
+/// an error.
+pub fn load_source(src: &crate::registry::Source<'_>) -> Result<LoadedScene, Error> {
+    if let Some(k) = src.frame {
+        return Err(Error::Usage(format!(
+            "--frame {k}: {} is an NFF scene, and NFF has no animation",
+            src.path.display()
+        )));
+    }
+    parse(crate::scene_file::text_of(src)?, src.path, src.limits)
+}
+
 /// Reads NFF `text` from `path` within `limits`.
 pub fn parse(text: &str, path: &Path, limits: &Limits) -> Result<LoadedScene, Error> {
     let mut r = Reader {
@@ -543,6 +555,7 @@ impl Scene {
                 .chain(r.text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
             frames: None,
+            custom: Default::default(),
             map_origin: Vec::new(),
         })
     }

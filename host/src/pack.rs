@@ -2,9 +2,10 @@
 //! through the same pack it hands to a web page or a microcontroller, so all of them read the
 //! same numbers with the same code.
 
-use strahl::pack::{tag, MAGIC, VERSION};
+use strahl::pack::{tag, Seam, MAGIC, VERSION};
 
 use crate::error::Error;
+use crate::registry::{Record, Records};
 use crate::scene_file::{LightSpec, LoadedScene, Map, Material, Shape, Slot};
 
 /// The material meshes without MTL materials get (appended after the scene's own).
@@ -205,19 +206,25 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
                 o.u16(b);
                 o.u16(amount);
             }
+            Map::Custom(i) => {
+                o.u8(tag::CUSTOM_MAP);
+                o.u32(index(i)?);
+            }
         }
     }
     o.end(start)?;
     start = o.begin();
     let default = default_material();
     for m in s.materials.iter().chain([&default]) {
-        o.u8(match m.model {
-            strahl::Model::Lambert => 0,
-            strahl::Model::Phong => 1,
-            strahl::Model::BlinnPhong => 2,
-            // A pack holds the built-in kinds only.
-            strahl::Model::Custom(_) => return Err(strahl::Error::Unsupported.into()),
-        });
+        match m.model {
+            strahl::Model::Lambert => o.u8(0),
+            strahl::Model::Phong => o.u8(1),
+            strahl::Model::BlinnPhong => o.u8(2),
+            strahl::Model::Custom(i) => {
+                o.u8(tag::CUSTOM_MODEL);
+                o.u16(i);
+            }
+        }
         o.slot(m.ambient);
         o.slot(m.diffuse);
         o.slot(m.specular);
@@ -333,7 +340,11 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
             }
             Shape::Mesh(i) => {
                 o.u8(tag::MESH);
-                o.u32(u32::try_from(i).map_err(|_| strahl::Error::TooLarge)?);
+                o.u32(index(i)?);
+            }
+            Shape::Custom(i) => {
+                o.u8(tag::CUSTOM_SHAPE);
+                o.u32(index(i)?);
             }
         }
         o.u16(obj.material.unwrap_or(default_index));
@@ -352,5 +363,40 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
         }
     }
     o.end(start)?;
+    // The records of registered kinds, in a sixth section that a scene without them leaves
+    // out (so that its pack is what the embedded targets read).
+    if !s.custom.is_empty() {
+        start = o.begin();
+        for (seam, code) in [(Seam::Shape, 0), (Seam::Map, 1), (Seam::Model, 2)] {
+            for r in s.custom.of(seam) {
+                let name = u8::try_from(r.kind.len()).map_err(|_| strahl::Error::TooLarge)?;
+                let count = u16::try_from(r.params.len()).map_err(|_| strahl::Error::TooLarge)?;
+                o.u8(code);
+                o.u8(name);
+                o.0.extend(r.kind.as_bytes());
+                o.u16(count);
+                r.params.iter().for_each(|&x| o.f64(x));
+            }
+        }
+        o.end(start)?;
+    }
     Ok(header.0)
+}
+
+/// A 32-bit index of the pack.
+fn index(i: usize) -> Result<u32, Error> {
+    Ok(u32::try_from(i).map_err(|_| strahl::Error::TooLarge)?)
+}
+
+/// The records of registered kinds in a pack, by seam.
+pub fn custom_records(pack: &strahl::pack::Pack<'_>) -> Result<Records, Error> {
+    let mut records = Records::default();
+    for r in pack.custom() {
+        let r = r?;
+        records.of_mut(r.seam).push(Record {
+            kind: r.kind.to_string(),
+            params: r.params().collect(),
+        });
+    }
+    Ok(records)
 }

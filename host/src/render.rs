@@ -10,6 +10,7 @@ use strahl::{render_tile, render_tile_general, FrameMut, RayCounts, Real, Tile};
 
 use crate::error::Error;
 use crate::kernel_scene::{KernelData, Overrides};
+use crate::registry::{NoPlugin, Plugin};
 use crate::scene_file::LoadedScene;
 
 /// The number types a render can use.
@@ -96,10 +97,21 @@ pub fn render_pack_region(
     region: Option<Region>,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
+    render_pack_region_with(pack, opts, region, progress, &NoPlugin)
+}
+
+/// [`render_pack_region`] of a scene that may use `plugin`'s kinds.
+pub fn render_pack_region_with<P: Plugin>(
+    pack: Vec<u8>,
+    opts: &RenderOptions,
+    region: Option<Region>,
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
+    plugin: &P,
+) -> Result<Rendered, Error> {
     let (rgba, r) = match opts.precision {
-        Precision::F32 => render_as::<f32, u8>(pack, opts, region, progress),
-        Precision::F64 => render_as::<f64, u8>(pack, opts, region, progress),
-        Precision::Fixed => render_as::<strahl::Fixed, u8>(pack, opts, region, progress),
+        Precision::F32 => render_as::<f32, u8, P>(pack, opts, region, progress, plugin),
+        Precision::F64 => render_as::<f64, u8, P>(pack, opts, region, progress, plugin),
+        Precision::Fixed => render_as::<strahl::Fixed, u8, P>(pack, opts, region, progress, plugin),
     }?;
     Ok(Rendered { rgba, ..r })
 }
@@ -111,10 +123,20 @@ pub fn render_pack_linear(
     opts: &RenderOptions,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
 ) -> Result<Rendered, Error> {
+    render_pack_linear_with(pack, opts, progress, &NoPlugin)
+}
+
+/// [`render_pack_linear`] of a scene that may use `plugin`'s kinds.
+pub fn render_pack_linear_with<P: Plugin>(
+    pack: Vec<u8>,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
+    plugin: &P,
+) -> Result<Rendered, Error> {
     let (linear, r) = match opts.precision {
-        Precision::F32 => render_as::<f32, f32>(pack, opts, None, progress),
-        Precision::F64 => render_as::<f64, f32>(pack, opts, None, progress),
-        Precision::Fixed => render_as::<strahl::Fixed, f32>(pack, opts, None, progress),
+        Precision::F32 => render_as::<f32, f32, P>(pack, opts, None, progress, plugin),
+        Precision::F64 => render_as::<f64, f32, P>(pack, opts, None, progress, plugin),
+        Precision::Fixed => render_as::<strahl::Fixed, f32, P>(pack, opts, None, progress, plugin),
     }?;
     Ok(Rendered { linear, ..r })
 }
@@ -138,11 +160,12 @@ impl Channel for f32 {
 }
 
 /// The pixels in channels of `C`, and the render's record without them.
-fn render_as<R: Real, C: Channel>(
+fn render_as<R: Real, C: Channel, P: Plugin>(
     pack: Vec<u8>,
     opts: &RenderOptions,
     region: Option<Region>,
     progress: &(dyn Fn(u64, u64, u64) + Sync),
+    plugin: &P,
 ) -> Result<(Vec<C>, Rendered), Error> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
@@ -150,7 +173,8 @@ fn render_as<R: Real, C: Channel>(
         .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", opts.threads)))?;
     // Preparation runs on the render's threads too (mesh BVHs, object boxes).
     let t0 = Instant::now();
-    let data = pool.install(|| KernelData::<R>::from_pack(pack, &opts.overrides))?;
+    let data = pool
+        .install(|| KernelData::<R, P::Data<R>>::from_pack_with(pack, &opts.overrides, plugin))?;
     let (full_width, full_height) = data.size();
     let Region {
         x: left,

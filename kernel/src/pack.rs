@@ -22,15 +22,17 @@
 //! ambient   v3
 //! counts    u16 lights, u16 maps, u16 materials, u16 meshes, u32 objects
 //! sections  five times u32 bytes then that many bytes: lights, maps, materials, meshes,
-//!           objects, each the records below back to back
+//!           objects, each the records below back to back; then, in a pack whose scene
+//!           uses an extension's kinds, a sixth: custom
 //! lights    u8 kind (0 point: v3 position | 1 spot: v3 position, v3 direction,
 //!           f64 cos_inner, f64 cos_outer | 2 directional: v3 direction),
 //!           v3 intensity, u8 flags (1 inverse square, 2 shadows)
 //! maps      u8 kind (0 solid: v3 | 1 checker: u16 even, u16 odd, f64 scale, u8 uv |
 //!           2 bitmap: f64 scale_u, f64 scale_v, u8 flags (1 bilinear, 2 clamp),
 //!           u32 width, u32 height, width*height*4 bytes RGBA8 sRGB | 3 mix: u16 a, u16 b,
-//!           u16 amount)
-//! materials u8 model (0 Lambert, 1 Phong, 2 Blinn-Phong), slot ambient, slot diffuse,
+//!           u16 amount | 4 custom: u32 index)
+//! materials u8 model (0 Lambert, 1 Phong, 2 Blinn-Phong, 3 custom: then u16 index),
+//!           slot ambient, slot diffuse,
 //!           slot specular, slot emissive, f64 shininess, v3 reflection, v3 transmission,
 //!           f64 ior, u8 flags (1 Fresnel, 2 bump: then u16 map, f64 strength)
 //!           where slot = u8 0, v3 colour | u8 1, u16 map
@@ -41,9 +43,16 @@
 //!           2 cylinder: f64 radius, f64 height, u8 capped | 3 ellipsoid: v3 radii |
 //!           4 box: v3 min, v3 max | 5 disk: v3 centre, v3 normal, f64 radius |
 //!           6 mesh: u32 index | 7 cone: f64 base radius, f64 top radius, f64 height,
-//!           u8 capped), u16 material, u8 flags (1 mesh materials,
+//!           u8 capped | 8 custom: u32 index), u16 material, u8 flags (1 mesh materials,
 //!           2 transform: then 12 f64, the rows of world_from_object)
+//! custom    u8 seam (0 shape, 1 map, 2 model), u8 name length, the kind's name (UTF-8),
+//!           u16 count, count f64 parameters: the records of an extension's kinds, in the
+//!           order `Shape::Custom`, `Map::Custom` and `Model::Custom` index each seam's
 //! ```
+//!
+//! A custom shape, map or model indexes its seam's records in the custom section
+//! ([`Pack::custom`]), from which an embedder's [`crate::extension::Extension`] is built; a
+//! scene without one refuses them.
 //!
 //! ```
 //! use strahl::pack::{Overrides, Pack};
@@ -136,6 +145,12 @@ pub mod tag {
     pub const MESH: u8 = 6;
     /// Truncated cone.
     pub const CONE: u8 = 7;
+    /// Object shape of an extension's shape.
+    pub const CUSTOM_SHAPE: u8 = 8;
+    /// Map kind of an extension's map.
+    pub const CUSTOM_MAP: u8 = 4;
+    /// Material model of an extension's shader.
+    pub const CUSTOM_MODEL: u8 = 3;
     /// Object flag: mesh materials win over the object's.
     pub const MESH_MATERIALS: u8 = 1;
     /// Object flag: a transform follows.
@@ -240,6 +255,7 @@ pub struct Pack<'a> {
     materials: Reader<'a>,
     meshes: Reader<'a>,
     objects: Reader<'a>,
+    custom: Reader<'a>,
 }
 
 /// The records of one section, decoded one at a time.
@@ -296,15 +312,21 @@ impl<'a> Pack<'a> {
         // Each section is sliced by its stored length, so that parsing needs no decoding (and
         // no code for a number type the caller does not use); records are checked as they
         // are read.
-        let mut section = || -> Result<Reader<'a>, Error> {
+        let section = |r: &mut Reader<'a>| -> Result<Reader<'a>, Error> {
             let n = r.u32()? as usize;
             Ok(Reader { bytes: r.take(n)? })
         };
-        let lights = section()?;
-        let maps = section()?;
-        let materials = section()?;
-        let meshes = section()?;
-        let objects = section()?;
+        let lights = section(&mut r)?;
+        let maps = section(&mut r)?;
+        let materials = section(&mut r)?;
+        let meshes = section(&mut r)?;
+        let objects = section(&mut r)?;
+        // The custom section is there only when the scene uses an extension's kinds.
+        let custom = if r.bytes.is_empty() {
+            Reader { bytes: &[] }
+        } else {
+            section(&mut r)?
+        };
         if !r.bytes.is_empty() {
             return Err(Error::BadPack);
         }
@@ -332,6 +354,7 @@ impl<'a> Pack<'a> {
             materials,
             meshes,
             objects,
+            custom,
         })
     }
 
@@ -397,6 +420,77 @@ impl<'a> Pack<'a> {
     pub fn objects<R: Real>(&self) -> Records<'a, Object<R>> {
         records(self.objects, self.counts.objects, read_object::<R>)
     }
+
+    /// The records of an extension's kinds (none for a scene without them), each checked as
+    /// it is read.
+    pub fn custom(&self) -> CustomRecords<'a> {
+        CustomRecords {
+            reader: self.custom,
+        }
+    }
+}
+
+/// Which seam of an [`crate::extension::Extension`] a custom record fills.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Seam {
+    /// A shape (`Shape::Custom`).
+    Shape,
+    /// A map (`Map::Custom`).
+    Map,
+    /// A shader model (`Model::Custom`).
+    Model,
+}
+
+/// One record of an extension's kind: the kind's name and its parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct CustomRecord<'a> {
+    /// The seam it fills.
+    pub seam: Seam,
+    /// The kind's name, as the extension registered it.
+    pub kind: &'a str,
+    params: &'a [u8],
+}
+
+impl<'a> CustomRecord<'a> {
+    /// The parameters, in the order the kind declares them.
+    pub fn params(&self) -> impl ExactSizeIterator<Item = f64> + 'a {
+        let b = self.params;
+        (0..b.len() / 8).map(move |i| f64_at(b, i))
+    }
+}
+
+/// The custom records of a pack ([`Pack::custom`]).
+#[derive(Clone, Copy, Debug)]
+pub struct CustomRecords<'a> {
+    reader: Reader<'a>,
+}
+
+impl<'a> Iterator for CustomRecords<'a> {
+    type Item = Result<CustomRecord<'a>, Error>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.reader.bytes.is_empty() {
+            return None;
+        }
+        let record = read_custom(&mut self.reader);
+        if record.is_err() {
+            self.reader.bytes = &[];
+        }
+        Some(record)
+    }
+}
+
+fn read_custom<'a>(r: &mut Reader<'a>) -> Result<CustomRecord<'a>, Error> {
+    let seam = match r.u8()? {
+        0 => Seam::Shape,
+        1 => Seam::Map,
+        2 => Seam::Model,
+        _ => return Err(Error::BadPack),
+    };
+    let len = r.u8()? as usize;
+    let kind = core::str::from_utf8(r.take(len)?).map_err(|_| Error::BadPack)?;
+    let count = r.u16()? as usize;
+    let params = r.skip(count, 8)?;
+    Ok(CustomRecord { seam, kind, params })
 }
 
 fn records<'a, T>(
@@ -688,6 +782,7 @@ fn read_map<'a, R: Real>(r: &mut Reader<'a>) -> Result<Map<'a, R>, Error> {
             b: r.u16()?,
             amount: r.u16()?,
         },
+        tag::CUSTOM_MAP => Map::Custom(r.u32()?),
         _ => return Err(Error::BadPack),
     })
 }
@@ -705,6 +800,7 @@ fn read_material<R: Real>(r: &mut Reader<'_>) -> Result<Material<R>, Error> {
         0 => Model::Lambert,
         1 => Model::Phong,
         2 => Model::BlinnPhong,
+        tag::CUSTOM_MODEL => Model::Custom(r.u16()?),
         _ => return Err(Error::BadPack),
     };
     let (ambient, diffuse) = (read_slot(r)?, read_slot(r)?);
@@ -755,6 +851,7 @@ fn read_object<R: Real>(r: &mut Reader<'_>) -> Result<Object<R>, Error> {
         tag::BOX => Shape::Box(AxisBox::new(r.v3()?, r.v3()?)),
         tag::DISK => Shape::Disk(Disk::new(r.v3()?, r.v3()?, r.real()?).ok_or(Error::ZeroVector)?),
         tag::MESH => Shape::Mesh(r.u32()?),
+        tag::CUSTOM_SHAPE => Shape::Custom(r.u32()?),
         _ => return Err(Error::BadPack),
     };
     let material = r.u16()?;
@@ -980,4 +1077,50 @@ mod tests {
     pack_tests!(tests_f32, f32);
     pack_tests!(tests_f64, f64);
     pack_tests!(tests_fixed, crate::Fixed);
+
+    /// A sixth section holds an extension's records, read back in order with their names
+    /// and parameters; a pack without one has none, and a cut or corrupt one is an error.
+    #[test]
+    fn custom_records_read_back() {
+        let (buf, n) = sample();
+        assert_eq!(Pack::parse(&buf[..n]).unwrap().custom().count(), 0);
+        let records: [(u8, &str, &[f64]); 2] = [(0, "torus", &[0.7, 0.25]), (2, "toon", &[3.0])];
+        // The sample pack, then the custom section's length and its records.
+        let mut b = buf;
+        let mut end = n + 4;
+        for (seam, name, params) in records {
+            let mut put = |bytes: &[u8]| {
+                b[end..end + bytes.len()].copy_from_slice(bytes);
+                end += bytes.len();
+            };
+            put(&[seam, name.len() as u8]);
+            put(name.as_bytes());
+            put(&(params.len() as u16).to_le_bytes());
+            params.iter().for_each(|p| put(&p.to_le_bytes()));
+        }
+        b[n..n + 4].copy_from_slice(&((end - n - 4) as u32).to_le_bytes());
+        let pack = Pack::parse(&b[..end]).unwrap();
+        let seams = [Seam::Shape, Seam::Model];
+        assert_eq!(pack.custom().count(), 2);
+        for ((r, (_, name, params)), seam) in pack.custom().zip(records).zip(seams) {
+            let r = r.unwrap();
+            assert_eq!((r.seam, r.kind), (seam, name));
+            assert!(r.params().eq(params.iter().copied()));
+        }
+        // A record cut short anywhere is an error, and so is an unknown seam or a name that
+        // is not UTF-8.
+        let errors = |b: &[u8]| match Pack::parse(b) {
+            Err(_) => true,
+            Ok(p) => p.custom().any(|r| r.is_err()),
+        };
+        for cut in n + 1..end {
+            assert!(errors(&b[..cut]), "cut at {cut}");
+        }
+        let mut bad = b;
+        bad[n + 4] = 3;
+        assert!(errors(&bad[..end]));
+        let mut bad = b;
+        bad[n + 6] = 0xFF;
+        assert!(errors(&bad[..end]));
+    }
 }

@@ -45,16 +45,16 @@ use strahl::{
     Slot, Tile, Vec3,
 };
 
-/// The shapes, maps and shader of this crate, as one [`Extension`]: `Shape::Custom(i)` is
-/// `tori[i]`, `Map::Custom(i)` is `marbles[i]`, `Model::Custom(0)` is `toon`.
+/// The shapes, maps and shaders of this crate, as one [`Extension`]: `Shape::Custom(i)` is
+/// `tori[i]`, `Map::Custom(i)` is `marbles[i]`, `Model::Custom(i)` is `toons[i]`.
 #[derive(Clone, Copy, Debug)]
 pub struct Extras<'a, R> {
     /// The tori.
     pub tori: &'a [Torus<R>],
     /// The marble maps.
     pub marbles: &'a [Marble<R>],
-    /// The toon shader.
-    pub toon: Toon,
+    /// The toon shaders.
+    pub toons: &'a [Toon],
 }
 
 impl<R: Real> Extension<R> for Extras<'_, R> {
@@ -84,10 +84,12 @@ impl<R: Real> Extension<R> for Extras<'_, R> {
             .map_or(Color::ZERO, |m| m.color(ctx))
     }
     fn models(&self) -> usize {
-        1
+        self.toons.len()
     }
-    fn shade(&self, _index: u16, lighting: &Lighting<R>) -> Color<R> {
-        self.toon.shade(lighting)
+    fn shade(&self, index: u16, lighting: &Lighting<R>) -> Color<R> {
+        self.toons
+            .get(index as usize)
+            .map_or(Color::ZERO, |t| t.shade(lighting))
     }
     fn validate(&self) -> Result<(), Error> {
         if self.tori.iter().all(Torus::is_valid) {
@@ -112,6 +114,7 @@ pub struct Demo<R> {
     lights: [Light<R>; 1],
     tori: [Torus<R>; 2],
     marbles: [Marble<R>; 1],
+    toons: [Toon; 1],
     settings: Settings<R>,
 }
 
@@ -199,6 +202,7 @@ impl<R: Real> Demo<R> {
                 frequency: f(2.0),
                 turbulence: f(1.5),
             }],
+            toons: [Toon { bands: 3 }],
             settings: Settings {
                 camera,
                 background: v(0.55, 0.65, 0.8),
@@ -215,7 +219,7 @@ impl<R: Real> Demo<R> {
         Extras {
             tori: &self.tori,
             marbles: &self.marbles,
-            toon: Toon { bands: 3 },
+            toons: &self.toons,
         }
     }
 

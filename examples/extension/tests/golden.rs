@@ -71,7 +71,7 @@ fn the_extension_is_used_and_checked() {
     let none = Extras::<f32> {
         tori: &[],
         marbles: &[],
-        toon: Toon { bands: 3 },
+        toons: &[Toon { bands: 3 }],
     };
     assert_eq!(
         demo.scene_with(&none).err(),
@@ -87,7 +87,7 @@ fn the_extension_is_used_and_checked() {
     let bad = Extras {
         tori: &tori,
         marbles: &marble,
-        toon: Toon { bands: 3 },
+        toons: &[Toon { bands: 3 }],
     };
     assert_eq!(
         demo.scene_with(&bad).err(),

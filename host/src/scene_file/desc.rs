@@ -273,7 +273,22 @@ pub struct MapDesc {
     pub b: Option<Spanned<SlotDesc>>,
     /// Mix: the blend (luminance of a map, or a number).
     pub amount: Option<Spanned<SlotDesc>>,
+    /// A registered map type's parameters.
+    pub params: Option<ParamsDesc>,
 }
+
+/// A parameter's value in a `params` table: a number, or a list of numbers.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ParamDesc {
+    /// One number.
+    Number(f64),
+    /// A list.
+    List(Vec<f64>),
+}
+
+/// The `params` table of a registered kind ([`crate::registry`]), by key.
+pub type ParamsDesc = Spanned<BTreeMap<String, Spanned<ParamDesc>>>;
 
 /// One number, or one per axis.
 #[derive(Clone, Copy, Debug, Deserialize)]
@@ -316,6 +331,8 @@ pub struct MaterialDesc {
     pub bump: Option<Spanned<String>>,
     /// Bump strength.
     pub bump_strength: Option<f64>,
+    /// A registered model's parameters.
+    pub params: Option<ParamsDesc>,
 }
 
 /// One entry of `[meshes]`.
@@ -378,6 +395,8 @@ pub struct ObjectDesc {
     pub translate: Option<[f64; 3]>,
     /// Group: the children, placed by this object's transform.
     pub children: Option<Vec<Spanned<ObjectDesc>>>,
+    /// A registered type's parameters.
+    pub params: Option<ParamsDesc>,
     /// Keyframes of the transform, in order of frame.
     #[serde(default)]
     pub keys: Vec<Spanned<ObjectKey>>,

@@ -135,6 +135,8 @@ pub enum Map {
         /// Clamp instead of repeat.
         clamp: bool,
     },
+    /// A registered map type's: the index of its record in [`LoadedScene::custom`]`.maps`.
+    Custom(usize),
     /// Mix of two maps by a third.
     Mix {
         /// First map.
@@ -150,7 +152,7 @@ impl Map {
     /// The maps this one reads.
     pub fn children(&self) -> Vec<u16> {
         match *self {
-            Map::Solid(_) | Map::Bitmap { .. } => Vec::new(),
+            Map::Solid(_) | Map::Bitmap { .. } | Map::Custom(_) => Vec::new(),
             Map::Checker { even, odd, .. } => vec![even, odd],
             Map::Mix { a, b, amount } => vec![a, b, amount],
         }
@@ -162,7 +164,7 @@ impl Map {
 pub struct Material {
     /// Name (for messages and `info`).
     pub name: String,
-    /// Illumination model.
+    /// Illumination model (`Custom(i)`: [`LoadedScene::custom`]`.models[i]`).
     pub model: strahl::Model,
     /// k_a.
     pub ambient: Slot,
@@ -246,6 +248,8 @@ pub enum Shape {
     },
     /// Instance of a mesh.
     Mesh(usize),
+    /// A registered object type's: the index of its record in [`LoadedScene::custom`]`.shapes`.
+    Custom(usize),
 }
 
 /// A resolved object: shape, material, world transform.
@@ -300,6 +304,9 @@ pub struct LoadedScene {
     /// a constant or child) and the byte offset of that map's table, where known: what an
     /// error about the map names and points at.
     pub map_origin: Vec<Option<(String, usize)>>,
+    /// The records of registered kinds (`Shape::Custom`, `Map::Custom` and materials'
+    /// `Model::Custom` index them).
+    pub custom: crate::registry::Records,
 }
 
 impl LoadedScene {

@@ -10,6 +10,7 @@ use super::resolve::{finite3, Resolver};
 use crate::error::Error;
 use crate::texture::Textures;
 use strahl::map::MAX_MAP_DEPTH;
+use strahl::pack::Seam;
 
 impl Resolver<'_> {
     /// Maps in name order; a map may use only maps before it in that order or constants, so
@@ -108,8 +109,43 @@ impl Resolver<'_> {
                 maps.push(Map::Solid(c));
                 Ok((maps.len() - 1) as u16)
             };
-            let map = match d.kind.get_ref().as_str() {
-                "solid" => {
+            let kind = d.kind.get_ref().as_str();
+            let registered = self.kinds.map(kind);
+            // A registered type takes its `params` and nothing a built-in type reads, and a
+            // built-in type takes no `params`: a typo should not pass silently.
+            let builtin_keys = [
+                ("color", d.color.is_some()),
+                ("even", d.even.is_some()),
+                ("odd", d.odd.is_some()),
+                ("scale", d.scale.is_some()),
+                ("space", d.space.is_some()),
+                ("file", d.file.is_some()),
+                ("filter", d.filter.is_some()),
+                ("wrap", d.wrap.is_some()),
+                ("a", d.a.is_some()),
+                ("b", d.b.is_some()),
+                ("amount", d.amount.is_some()),
+            ];
+            if let Some(k) = registered {
+                if let Some((key, _)) = builtin_keys.iter().find(|(_, given)| *given) {
+                    return Err(self.invalid(
+                        span,
+                        &field(key),
+                        &format!("only `params` for a {}", k.name),
+                    ));
+                }
+            } else if let (Some(p), "solid" | "checker" | "bitmap" | "mix") = (&d.params, kind) {
+                return Err(self.invalid(
+                    p.span().start,
+                    &field("params"),
+                    "no `params` but for a registered map type",
+                ));
+            }
+            let map = match (registered, kind) {
+                (Some(k), _) => {
+                    Map::Custom(self.record(Seam::Map, k, &d.params, span, &field("params"))?)
+                }
+                (None, "solid") => {
                     let c = d
                         .color
                         .ok_or_else(|| self.invalid(span, &field("color"), "[r, g, b]"))?;
@@ -118,7 +154,7 @@ impl Resolver<'_> {
                     }
                     Map::Solid(c)
                 }
-                "checker" => {
+                (None, "checker") => {
                     let even = slot(&d.even, "even", &mut maps)?;
                     let odd = slot(&d.odd, "odd", &mut maps)?;
                     let scale = match d.scale {
@@ -149,7 +185,7 @@ impl Resolver<'_> {
                         uv,
                     }
                 }
-                "bitmap" => {
+                (None, "bitmap") => {
                     let file = d
                         .file
                         .as_ref()
@@ -193,17 +229,20 @@ impl Resolver<'_> {
                         clamp,
                     }
                 }
-                "mix" => Map::Mix {
+                (None, "mix") => Map::Mix {
                     a: slot(&d.a, "a", &mut maps)?,
                     b: slot(&d.b, "b", &mut maps)?,
                     amount: slot(&d.amount, "amount", &mut maps)?,
                 },
-                other => {
+                (None, other) => {
+                    let kinds = self
+                        .kinds
+                        .list(Seam::Map, &["solid", "checker", "bitmap", "mix"]);
                     return Err(self.invalid(
                         d.kind.span().start,
                         &field("type"),
-                        &format!("solid, checker, bitmap or mix (not `{other}`)"),
-                    ))
+                        &format!("{kinds} (not `{other}`)"),
+                    ));
                 }
             };
             maps.push(map);
@@ -280,16 +319,37 @@ impl Resolver<'_> {
             }
             Ok(c)
         };
-        let model = match d.model.as_ref().map(|s| s.get_ref().as_str()) {
-            None | Some("phong") => strahl::Model::Phong,
-            Some("lambert") => strahl::Model::Lambert,
-            Some("blinn") | Some("blinn-phong") => strahl::Model::BlinnPhong,
-            Some(other) => {
+        let name_of_model = d.model.as_ref().map(|s| s.get_ref().as_str());
+        let registered = name_of_model.and_then(|m| self.kinds.shader(m));
+        let built_in = matches!(
+            name_of_model,
+            None | Some("phong" | "lambert" | "blinn" | "blinn-phong")
+        );
+        if let (true, Some(p)) = (built_in, &d.params) {
+            return Err(self.invalid(
+                p.span().start,
+                &field("params"),
+                "no `params` but for a registered model",
+            ));
+        }
+        let model = match (registered, name_of_model) {
+            (Some(k), _) => {
+                let i = self.record(Seam::Model, k, &d.params, span, &field("params"))?;
+                let i = u16::try_from(i).map_err(|_| {
+                    self.invalid(span, &field("model"), "at most 65 535 registered models")
+                })?;
+                strahl::Model::Custom(i)
+            }
+            (None, None | Some("phong")) => strahl::Model::Phong,
+            (None, Some("lambert")) => strahl::Model::Lambert,
+            (None, Some("blinn") | Some("blinn-phong")) => strahl::Model::BlinnPhong,
+            (None, Some(other)) => {
+                let kinds = self.kinds.list(Seam::Model, &["lambert", "phong", "blinn"]);
                 return Err(self.invalid(
                     d.model.as_ref().map_or(span, |s| s.span().start),
                     &field("model"),
-                    &format!("lambert, phong or blinn (not `{other}`)"),
-                ))
+                    &format!("{kinds} (not `{other}`)"),
+                ));
             }
         };
         let diffuse = slot(&d.diffuse, "diffuse", Slot::Color([0.8; 3]))?;

@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Location};
+use crate::registry::{Kinds, Loaders, Plugin, Source};
 
 mod animation;
 pub mod desc;
@@ -75,41 +76,53 @@ pub fn load_frame(path: &Path, limits: &Limits, frame: Option<u32>) -> Result<Lo
     from_bytes(bytes, path, limits, frame)
 }
 
-/// Resolves the bytes of the scene file at `path`, read by the loader its extension picks:
-/// `.nff` the Neutral File Format ([`crate::nff`]), anything else TOML; `frame` as for
-/// [`load_frame`].
+/// Resolves the bytes of the scene file at `path`, read by the loader its extension picks
+/// among the host's own ([`Loaders::standard`]): `.nff` the Neutral File Format
+/// ([`crate::nff`]), anything else TOML; `frame` as for [`load_frame`].
 pub fn from_bytes(
     bytes: Vec<u8>,
     path: &Path,
     limits: &Limits,
     frame: Option<u32>,
 ) -> Result<LoadedScene, Error> {
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let valid = e.utf8_error().valid_up_to();
-        let text = String::from_utf8_lossy(&e.as_bytes()[..valid]);
+    from_bytes_with(&bytes, path, limits, frame, &Loaders::standard())
+}
+
+/// [`from_bytes`] with the loaders and kinds of `loaders`.
+pub fn from_bytes_with<P: Plugin>(
+    bytes: &[u8],
+    path: &Path,
+    limits: &Limits,
+    frame: Option<u32>,
+    loaders: &Loaders<P>,
+) -> Result<LoadedScene, Error> {
+    loaders.loader_for(path)(&Source {
+        bytes,
+        path,
+        limits,
+        kinds: loaders.kinds(),
+        frame,
+    })
+}
+
+/// The TOML loader ([`crate::registry::SceneLoader`]).
+pub fn load_source(src: &Source<'_>) -> Result<LoadedScene, Error> {
+    let text = text_of(src)?;
+    parse_with(text, src.path, src.limits, src.frame, src.kinds)
+}
+
+/// A scene file's bytes as text, or an error at the first byte that is not UTF-8.
+pub fn text_of<'a>(src: &Source<'a>) -> Result<&'a str, Error> {
+    std::str::from_utf8(src.bytes).map_err(|e| {
+        let valid = e.valid_up_to();
+        let text = String::from_utf8_lossy(&src.bytes[..valid]);
         Error::Syntax {
-            location: Location::from_offset(path, &text, valid),
+            location: Location::from_offset(src.path, &text, valid),
             message: "not UTF-8 text: a scene file is TOML or NFF (or a scene pack, which \
                       starts with the bytes `STRAHLPK`)"
                 .to_string(),
         }
-    })?;
-    if is_nff(path) {
-        if let Some(k) = frame {
-            return Err(Error::Usage(format!(
-                "--frame {k}: {} is an NFF scene, and NFF has no animation",
-                path.display()
-            )));
-        }
-        return crate::nff::parse(&text, path, limits);
-    }
-    parse_frame(&text, path, limits, frame)
-}
-
-/// Whether `path` names an NFF file (by its extension, in any case).
-pub fn is_nff(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("nff"))
+    })
 }
 
 /// Reads at most `max` bytes of `path`: a larger file, or an endless one such as a device, is
@@ -154,11 +167,22 @@ pub fn parse_frame(
     limits: &Limits,
     frame: Option<u32>,
 ) -> Result<LoadedScene, Error> {
+    parse_with(text, path, limits, frame, &Kinds::default())
+}
+
+/// [`parse_frame`] of a scene that may use the registered `kinds`.
+pub fn parse_with(
+    text: &str,
+    path: &Path,
+    limits: &Limits,
+    frame: Option<u32>,
+    kinds: &Kinds,
+) -> Result<LoadedScene, Error> {
     let mut desc = match read_in_pieces(text, path) {
         Some(desc) => desc,
         None => read_whole(text, 0, path, text)?,
     };
-    let resolver = Resolver::new(path, text, limits);
+    let resolver = Resolver::new(path, text, limits, kinds);
     resolver.animate(&mut desc, frame)?;
     resolver.resolve(desc)
 }
@@ -300,7 +324,9 @@ mod tests {
         assert!(read_in_pieces(&text, path).is_some());
         let pieces = parse(&text, path, &limits).unwrap();
         let whole: SceneDesc = read_whole(&text, 0, path, &text).unwrap();
-        let whole = Resolver::new(path, &text, &limits).resolve(whole).unwrap();
+        let whole = Resolver::new(path, &text, &limits, &Kinds::default())
+            .resolve(whole)
+            .unwrap();
         assert_eq!(pieces.objects, whole.objects);
         assert_eq!(pieces.lights, whole.lights);
         assert_eq!(pieces.materials, whole.materials);

@@ -9,6 +9,7 @@ use super::desc::*;
 use super::loaded::*;
 use super::resolve::{finite3, is_zero, normalize, Resolver};
 use crate::error::Error;
+use strahl::pack::Seam;
 
 impl Resolver<'_> {
     #[allow(clippy::too_many_arguments)]
@@ -38,8 +39,10 @@ impl Resolver<'_> {
                     .ok_or_else(|| self.unknown(m.span().start, "material", m.get_ref()))?,
             ),
         };
+        let custom = self.kinds.object(kind);
         // Fields that belong to other kinds are errors: a typo should not pass silently.
         let allowed: &[&str] = match kind {
+            _ if custom.is_some() => &["params"],
             "plane" => &["normal", "distance"],
             "sphere" => &["centre", "radius"],
             "cylinder" => &["radius", "height", "from", "to", "capped"],
@@ -50,13 +53,25 @@ impl Resolver<'_> {
             "mesh" => &["mesh"],
             "group" => &["children"],
             other => {
+                let kinds = self.kinds.list(
+                    Seam::Shape,
+                    &[
+                        "plane",
+                        "sphere",
+                        "cylinder",
+                        "cone",
+                        "ellipsoid",
+                        "box",
+                        "disk",
+                        "mesh",
+                        "group",
+                    ],
+                );
                 return Err(self.invalid(
                     d.kind.span().start,
                     "objects.type",
-                    &format!(
-                    "plane, sphere, cylinder, cone, ellipsoid, box, disk, mesh or group (not `{other}`)"
-                ),
-                ))
+                    &format!("{kinds} (not `{other}`)"),
+                ));
             }
         };
         let present = [
@@ -74,6 +89,7 @@ impl Resolver<'_> {
             ("max", d.max.is_some()),
             ("mesh", d.mesh.is_some()),
             ("children", d.children.is_some()),
+            ("params", d.params.is_some()),
         ];
         if let Some((f, _)) = present.iter().find(|(f, p)| *p && !allowed.contains(f)) {
             return Err(self.invalid(
@@ -111,139 +127,150 @@ impl Resolver<'_> {
             }
         };
         let mut transform = transform;
-        let shape = match kind {
-            "group" => {
-                if material.is_some() {
-                    return Err(self.invalid(
-                        span,
-                        &field("material"),
-                        "no material on a group (give it to the children)",
-                    ));
+        let shape = if let Some(k) = custom {
+            Shape::Custom(self.record(Seam::Shape, k, &d.params, span, "objects.params")?)
+        } else {
+            match kind {
+                "group" => {
+                    if material.is_some() {
+                        return Err(self.invalid(
+                            span,
+                            &field("material"),
+                            "no material on a group (give it to the children)",
+                        ));
+                    }
+                    for c in d.children.iter().flatten() {
+                        self.object(c, &transform, materials, meshes, out, depth + 1)?;
+                    }
+                    return Ok(());
                 }
-                for c in d.children.iter().flatten() {
-                    self.object(c, &transform, materials, meshes, out, depth + 1)?;
+                "plane" => {
+                    let n = unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?;
+                    let distance = d.distance.unwrap_or(0.0);
+                    if !distance.is_finite() {
+                        return Err(self.invalid(span, &field("distance"), "a finite number"));
+                    }
+                    Shape::Plane {
+                        normal: n,
+                        distance,
+                    }
                 }
-                return Ok(());
-            }
-            "plane" => {
-                let n = unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?;
-                let distance = d.distance.unwrap_or(0.0);
-                if !distance.is_finite() {
-                    return Err(self.invalid(span, &field("distance"), "a finite number"));
-                }
-                Shape::Plane {
-                    normal: n,
-                    distance,
-                }
-            }
-            "sphere" => Shape::Sphere {
-                centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
-                radius: positive(&d.radius, "radius")?,
-            },
-            "cylinder" | "cone" => {
-                let radius = positive(&d.radius, "radius")?;
-                let capped = d.capped.unwrap_or(true);
-                let height = match (d.from, d.to) {
-                    (Some(a), Some(b)) => {
-                        // Place the +y shape from `a` to `b`: rotate y onto the axis.
-                        let a = vec3(Some(a), "from", None)?;
-                        let b = vec3(Some(b), "to", None)?;
-                        let axis = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                        let height =
-                            (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-                        if height.is_nan() || height <= 0.0 {
+                "sphere" => Shape::Sphere {
+                    centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
+                    radius: positive(&d.radius, "radius")?,
+                },
+                "cylinder" | "cone" => {
+                    let radius = positive(&d.radius, "radius")?;
+                    let capped = d.capped.unwrap_or(true);
+                    let height = match (d.from, d.to) {
+                        (Some(a), Some(b)) => {
+                            // Place the +y shape from `a` to `b`: rotate y onto the axis.
+                            let a = vec3(Some(a), "from", None)?;
+                            let b = vec3(Some(b), "to", None)?;
+                            let axis = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                            let height =
+                                (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+                            if height.is_nan() || height <= 0.0 {
+                                return Err(self.invalid(
+                                    span,
+                                    &field("to"),
+                                    "a point other than `from`",
+                                ));
+                            }
+                            if d.height.is_some() {
+                                return Err(self.invalid(
+                                    span,
+                                    &field("height"),
+                                    "either from/to or height",
+                                ));
+                            }
+                            transform = transform.then_after(&align_y(a, axis));
+                            height
+                        }
+                        (None, None) => positive(&d.height, "height")?,
+                        _ => {
                             return Err(self.invalid(
                                 span,
-                                &field("to"),
-                                "a point other than `from`",
-                            ));
-                        }
-                        if d.height.is_some() {
-                            return Err(self.invalid(
-                                span,
-                                &field("height"),
-                                "either from/to or height",
-                            ));
-                        }
-                        transform = transform.then_after(&align_y(a, axis));
-                        height
-                    }
-                    (None, None) => positive(&d.height, "height")?,
-                    _ => return Err(self.invalid(span, &field("from/to"), "both `from` and `to`")),
-                };
-                if kind == "cylinder" {
-                    Shape::Cylinder {
-                        radius,
-                        height,
-                        capped,
-                    }
-                } else {
-                    let top = match &d.top_radius {
-                        None => 0.0,
-                        Some(s) if s.get_ref().is_finite() && *s.get_ref() >= 0.0 => *s.get_ref(),
-                        Some(s) => {
-                            return Err(self.invalid(
-                                s.span().start,
-                                &field("top_radius"),
-                                "a number of at least 0",
+                                &field("from/to"),
+                                "both `from` and `to`",
                             ))
                         }
                     };
-                    Shape::Cone {
-                        base: radius,
-                        top,
-                        height,
-                        capped,
+                    if kind == "cylinder" {
+                        Shape::Cylinder {
+                            radius,
+                            height,
+                            capped,
+                        }
+                    } else {
+                        let top = match &d.top_radius {
+                            None => 0.0,
+                            Some(s) if s.get_ref().is_finite() && *s.get_ref() >= 0.0 => {
+                                *s.get_ref()
+                            }
+                            Some(s) => {
+                                return Err(self.invalid(
+                                    s.span().start,
+                                    &field("top_radius"),
+                                    "a number of at least 0",
+                                ))
+                            }
+                        };
+                        Shape::Cone {
+                            base: radius,
+                            top,
+                            height,
+                            capped,
+                        }
                     }
                 }
-            }
-            "ellipsoid" => {
-                let radii = d
-                    .radii
-                    .as_ref()
-                    .ok_or_else(|| self.invalid(span, &field("radii"), "[a, b, c]"))?;
-                let r = *radii.get_ref();
-                if !r.iter().all(|v| v.is_finite() && *v > 0.0) {
-                    return Err(self.invalid(
-                        radii.span().start,
-                        &field("radii"),
-                        "three numbers greater than 0",
-                    ));
+                "ellipsoid" => {
+                    let radii = d
+                        .radii
+                        .as_ref()
+                        .ok_or_else(|| self.invalid(span, &field("radii"), "[a, b, c]"))?;
+                    let r = *radii.get_ref();
+                    if !r.iter().all(|v| v.is_finite() && *v > 0.0) {
+                        return Err(self.invalid(
+                            radii.span().start,
+                            &field("radii"),
+                            "three numbers greater than 0",
+                        ));
+                    }
+                    if let Some(c) = d.centre {
+                        let c = vec3(Some(c), "centre", None)?;
+                        transform = transform.then_after(&Affine::translate(c[0], c[1], c[2]));
+                    }
+                    Shape::Ellipsoid { radii: r }
                 }
-                if let Some(c) = d.centre {
-                    let c = vec3(Some(c), "centre", None)?;
-                    transform = transform.then_after(&Affine::translate(c[0], c[1], c[2]));
+                "box" => {
+                    let min = vec3(d.min, "min", None)?;
+                    let max = vec3(d.max, "max", None)?;
+                    if !(0..3).all(|i| min[i] < max[i]) {
+                        return Err(self.invalid(
+                            span,
+                            &field("max"),
+                            "a corner above `min` on every axis",
+                        ));
+                    }
+                    Shape::Box { min, max }
                 }
-                Shape::Ellipsoid { radii: r }
-            }
-            "box" => {
-                let min = vec3(d.min, "min", None)?;
-                let max = vec3(d.max, "max", None)?;
-                if !(0..3).all(|i| min[i] < max[i]) {
-                    return Err(self.invalid(
-                        span,
-                        &field("max"),
-                        "a corner above `min` on every axis",
-                    ));
+                "disk" => Shape::Disk {
+                    centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
+                    normal: unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?,
+                    radius: positive(&d.radius, "radius")?,
+                },
+                "mesh" => {
+                    let m = d.mesh.as_ref().ok_or_else(|| {
+                        self.invalid(span, &field("mesh"), "a name from [meshes]")
+                    })?;
+                    let i = meshes
+                        .get(m.get_ref())
+                        .ok_or_else(|| self.unknown(m.span().start, "mesh", m.get_ref()))?;
+                    Shape::Mesh(*i)
                 }
-                Shape::Box { min, max }
+                _ => unreachable!("kinds were checked above"),
             }
-            "disk" => Shape::Disk {
-                centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
-                normal: unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?,
-                radius: positive(&d.radius, "radius")?,
-            },
-            "mesh" => {
-                let m = d
-                    .mesh
-                    .as_ref()
-                    .ok_or_else(|| self.invalid(span, &field("mesh"), "a name from [meshes]"))?;
-                let i = meshes
-                    .get(m.get_ref())
-                    .ok_or_else(|| self.unknown(m.span().start, "mesh", m.get_ref()))?;
-                Shape::Mesh(*i)
-            }
-            _ => unreachable!("kinds were checked above"),
         };
         if transform.inverse().is_err() {
             return Err(self.invalid(

@@ -12,6 +12,9 @@ use super::loaded::*;
 use super::{check_spp, Limits};
 use crate::error::{Error, Location};
 use crate::mesh;
+use crate::registry::{Kind, Kinds, Record, Records};
+use std::cell::RefCell;
+use strahl::pack::Seam;
 
 /// Most lights a scene may have (the kernel indexes them with 16 bits).
 pub const MAX_LIGHTS: usize = u16::MAX as usize;
@@ -27,7 +30,10 @@ pub(super) struct Resolver<'a> {
     pub(super) path: &'a Path,
     pub(super) text: &'a str,
     pub(super) limits: &'a Limits,
+    pub(super) kinds: &'a Kinds,
     pub(super) dir: PathBuf,
+    /// The records of registered kinds, gathered as the walk meets them.
+    pub(super) custom: RefCell<Records>,
 }
 
 /// Whether every component is finite and within the scene numbers' range (a product such
@@ -48,12 +54,14 @@ pub(super) fn normalize(v: [f64; 3]) -> [f64; 3] {
 
 impl<'a> Resolver<'a> {
     /// A resolver for the text of the scene file at `path`.
-    pub(super) fn new(path: &'a Path, text: &'a str, limits: &'a Limits) -> Self {
+    pub(super) fn new(path: &'a Path, text: &'a str, limits: &'a Limits, kinds: &'a Kinds) -> Self {
         Resolver {
             path,
             text,
             limits,
+            kinds,
             dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+            custom: RefCell::default(),
         }
     }
 }
@@ -299,7 +307,78 @@ impl Resolver<'_> {
             frames: desc_frames,
             map_origin,
             objects,
+            custom: self.custom.take(),
         })
+    }
+
+    /// Adds a record of the registered `kind` from its `params` table (the table at
+    /// `span` holds it; `field` names that table in messages) and returns its index among the
+    /// seam's records. Every parameter the kind declares is given or has a default, with
+    /// as many finite numbers as it takes (one number stands for all of a list); a key it
+    /// does not declare is an error that lists those it does.
+    pub(super) fn record(
+        &self,
+        seam: Seam,
+        kind: &Kind,
+        params: &Option<ParamsDesc>,
+        span: usize,
+        field: &str,
+    ) -> Result<usize, Error> {
+        let empty = BTreeMap::new();
+        let given = params.as_ref().map_or(&empty, |p| p.get_ref());
+        let at = params.as_ref().map_or(span, |p| p.span().start);
+        let declared = || {
+            let names: Vec<&str> = kind.params.iter().map(|p| p.name).collect();
+            if names.is_empty() {
+                format!("no parameters for a {}", kind.name)
+            } else {
+                format!("the parameters of a {}: {}", kind.name, names.join(", "))
+            }
+        };
+        if let Some((key, v)) = given
+            .iter()
+            .find(|(k, _)| !kind.params.iter().any(|p| p.name == k.as_str()))
+        {
+            return Err(self.invalid(v.span().start, &format!("{field}.{key}"), &declared()));
+        }
+        let mut numbers = Vec::new();
+        for p in kind.params {
+            let key = format!("{field}.{}", p.name);
+            let what = if p.len == 1 {
+                "a finite number".to_string()
+            } else {
+                format!("{} finite numbers, or one for all", p.len)
+            };
+            let values: Vec<f64> = match given.get(p.name) {
+                None => match p.default {
+                    Some(&[d]) => vec![d; p.len],
+                    Some(d) => d.to_vec(),
+                    None => return Err(self.missing(at, &key, &what)),
+                },
+                Some(v) => {
+                    let values = match v.get_ref() {
+                        ParamDesc::Number(x) => vec![*x; p.len],
+                        ParamDesc::List(l) => l.clone(),
+                    };
+                    if values.len() != p.len
+                        || !values
+                            .iter()
+                            .all(|x| x.is_finite() && x.abs() <= super::numbers::MAX_MAGNITUDE)
+                    {
+                        return Err(self.invalid(v.span().start, &key, &what));
+                    }
+                    values
+                }
+            };
+            numbers.extend(values);
+        }
+        let mut custom = self.custom.borrow_mut();
+        let records = custom.of_mut(seam);
+        records.push(Record {
+            kind: kind.name.to_string(),
+            params: numbers,
+        });
+        Ok(records.len() - 1)
     }
 
     pub(super) fn camera(&self, c: &CameraDesc, img: &ImageDesc) -> Result<CameraSpec, Error> {
