@@ -55,23 +55,10 @@ fn render_rust(number: Number) -> Vec<u8> {
     pixels
 }
 
-/// PSNR over the colour channels, and the share of pixels off by more than 8/255.
+/// PSNR, and the share of pixels off by more than 8/255 (the host's metrics).
 fn compare(a: &[u8], b: &[u8]) -> (f64, f64) {
-    let (mut sq, mut over8) = (0f64, 0usize);
-    for (p, q) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-        over8 += usize::from((0..3).any(|i| p[i].abs_diff(q[i]) > 8));
-        sq += (0..3)
-            .map(|i| (p[i] as f64 - q[i] as f64).powi(2))
-            .sum::<f64>();
-    }
-    let n = (a.len() / 4) as f64;
-    let mse = sq / (n * 3.0);
-    let psnr = if mse == 0.0 {
-        f64::INFINITY
-    } else {
-        10.0 * (255.0f64.powi(2) / mse).log10()
-    };
-    (psnr, over8 as f64 / n)
+    let m = strahl_host::compare::compare(a, b, W, H, None).expect("same size");
+    (m.psnr_db, m.frac_over_8)
 }
 
 /// The scene file and the Rust-built scene differ only in the pack's frame (centred on the
