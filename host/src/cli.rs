@@ -504,18 +504,9 @@ pub fn run_with<P: Plugin>(cli: Cli, loaders: &Loaders<P>) -> Result<(), Error> 
             Ok(())
         }
         Command::Info { scene, limits } => {
-            let input = Input::read_with(Some(&scene), &limits.limits(), None, loaders)?;
+            let mut input = Input::read_with(Some(&scene), &limits.limits(), None, loaders)?;
             warn(&input, false);
-            let text = match &input {
-                Input::Scene(s) => crate::info::summary_with(s, loaders.the_plugin())?,
-                Input::Pack { path, bytes } => crate::info::summary_of_pack_with(
-                    path,
-                    bytes,
-                    None,
-                    None,
-                    loaders.the_plugin(),
-                )?,
-            };
+            let text = crate::info::summary_of_input(&mut input, loaders.the_plugin())?;
             print!("{text}");
             Ok(())
         }
@@ -535,82 +526,116 @@ pub fn run_with<P: Plugin>(cli: Cli, loaders: &Loaders<P>) -> Result<(), Error> 
                     args.threads
                 )));
             }
-            let t0 = Instant::now();
+            // The scene is read on the pool that renders it (see `render::on_pool`).
             let scene = scene.as_deref();
-            let mut read = frame.or(frames.map(|r| r[0]));
-            let mut input = Input::read_with(scene, &limits, read, loaders)?;
-            let wanted = crate::frames::wanted(input.frames(), frame, frames, input.path())?;
-            let part = args.part();
-            if part && wanted.len() > 1 {
-                return Err(Error::Usage(
-                    "a part file holds one frame: give --frame K with --tiles or --region"
-                        .to_string(),
-                ));
-            }
-            if wanted.len() > 1 && output.as_os_str() == "-" {
-                return Err(Error::Usage(format!(
-                    "{} frames cannot all go to standard output: name a file with -o",
-                    wanted.len()
-                )));
-            }
-            // Every output is checked before the render, so that none of its time is lost to
-            // an output that cannot be written. A part keeps the name it is given.
-            let inputs = input.inputs();
-            let numbered = |p: &Path, k| {
-                if part || p.as_os_str() == "-" {
-                    p.to_path_buf()
-                } else {
-                    crate::frames::numbered(p, k)
-                }
+            let frames = Frames {
+                one: frame,
+                range: frames,
+                missing,
             };
-            let mut targets = Vec::with_capacity(wanted.len());
-            for &k in &wanted {
-                let image = output::check(&numbered(&output, k), "the image", &inputs)?;
-                if !part {
-                    ImageFormat::of(&image)?;
-                }
-                let stats = args
-                    .stats_json
-                    .as_deref()
-                    .map(|p| output::check(&numbered(p, k), "the stats", &inputs))
-                    .transpose()?;
-                if let Some(t) = &stats {
-                    if t.same(&image) {
-                        return Err(Error::Usage(format!(
-                            "--stats-json and -o both name {}: give them different files",
-                            t.name()
-                        )));
-                    }
-                }
-                if missing && matches!(&image, output::Target::File(p) if p.is_file()) {
-                    continue;
-                }
-                targets.push((k, image, stats));
-            }
-            let count = targets.len();
-            if missing && !args.quiet {
-                eprintln!(
-                    "{count} of {} images to render, the others exist",
-                    wanted.len()
-                );
-            }
-            for (i, (k, image, stats)) in targets.iter().enumerate() {
-                // The input read above is the first frame wanted; --missing may skip it.
-                let t = if read.or(input.frames().map(|_| 1)) == *k {
-                    t0
-                } else {
-                    let t = Instant::now();
-                    input = Input::read_with(scene, &limits, *k, loaders)?;
-                    read = *k;
-                    t
-                };
-                let label = k.map(|k| format!("frame {k} ({} of {count})", i + 1));
-                let outputs = (image, stats.as_ref());
-                render_one(&mut input, &args, &limits, outputs, t, label, loaders)?;
-            }
-            Ok(())
+            render::on_pool(args.threads, || {
+                render_frames(scene, &output, frames, &args, &limits, loaders)
+            })?
         }
     }
+}
+
+/// Which frames of a scene `strahl render` writes.
+#[derive(Clone, Copy, Debug)]
+struct Frames {
+    /// `--frame`.
+    one: Option<u32>,
+    /// `--frames`.
+    range: Option<[u32; 2]>,
+    /// `--missing`.
+    missing: bool,
+}
+
+/// `strahl render`: reads the scene and writes each image it asks for.
+fn render_frames<P: Plugin>(
+    scene: Option<&Path>,
+    output: &Path,
+    Frames {
+        one: frame,
+        range: frames,
+        missing,
+    }: Frames,
+    args: &RenderArgs,
+    limits: &Limits,
+    loaders: &Loaders<P>,
+) -> Result<(), Error> {
+    let t0 = Instant::now();
+    let mut read = frame.or(frames.map(|r| r[0]));
+    let mut input = Input::read_with(scene, limits, read, loaders)?;
+    let wanted = crate::frames::wanted(input.frames(), frame, frames, input.path())?;
+    let part = args.part();
+    if part && wanted.len() > 1 {
+        return Err(Error::Usage(
+            "a part file holds one frame: give --frame K with --tiles or --region".to_string(),
+        ));
+    }
+    if wanted.len() > 1 && output.as_os_str() == "-" {
+        return Err(Error::Usage(format!(
+            "{} frames cannot all go to standard output: name a file with -o",
+            wanted.len()
+        )));
+    }
+    // Every output is checked before the render, so that none of its time is lost to
+    // an output that cannot be written. A part keeps the name it is given.
+    let inputs = input.inputs();
+    let numbered = |p: &Path, k| {
+        if part || p.as_os_str() == "-" {
+            p.to_path_buf()
+        } else {
+            crate::frames::numbered(p, k)
+        }
+    };
+    let mut targets = Vec::with_capacity(wanted.len());
+    for &k in &wanted {
+        let image = output::check(&numbered(output, k), "the image", &inputs)?;
+        if !part {
+            ImageFormat::of(&image)?;
+        }
+        let stats = args
+            .stats_json
+            .as_deref()
+            .map(|p| output::check(&numbered(p, k), "the stats", &inputs))
+            .transpose()?;
+        if let Some(t) = &stats {
+            if t.same(&image) {
+                return Err(Error::Usage(format!(
+                    "--stats-json and -o both name {}: give them different files",
+                    t.name()
+                )));
+            }
+        }
+        if missing && matches!(&image, output::Target::File(p) if p.is_file()) {
+            continue;
+        }
+        targets.push((k, image, stats));
+    }
+    let count = targets.len();
+    if missing && !args.quiet {
+        eprintln!(
+            "{count} of {} images to render, the others exist",
+            wanted.len()
+        );
+    }
+    for (i, (k, image, stats)) in targets.iter().enumerate() {
+        // The input read above is the first frame wanted; --missing may skip it.
+        let t = if read.or(input.frames().map(|_| 1)) == *k {
+            t0
+        } else {
+            let t = Instant::now();
+            input = Input::read_with(scene, limits, *k, loaders)?;
+            read = *k;
+            t
+        };
+        let label = k.map(|k| format!("frame {k} ({} of {count})", i + 1));
+        let outputs = (image, stats.as_ref());
+        render_one(&mut input, args, limits, outputs, t, label, loaders)?;
+    }
+    Ok(())
 }
 
 /// Renders one image of `strahl render` (one frame of an animation, `label` naming it in

@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 use crate::error::Error;
+use crate::input::Input;
 use crate::kernel_scene::{KernelData, Overrides};
 use crate::registry::{NoPlugin, Plugin};
 use crate::scene_file::LoadedScene;
@@ -17,15 +18,22 @@ pub fn summary(s: &LoadedScene) -> Result<String, Error> {
 
 /// [`summary`] of a scene that may use `plugin`'s kinds.
 pub fn summary_with<P: Plugin>(s: &LoadedScene, plugin: &P) -> Result<String, Error> {
+    summary_of_input(&mut Input::Scene(Box::new(s.clone())), plugin)
+}
+
+/// The summary of what `strahl info` read, a scene file or a pack, with `plugin`'s kinds. A
+/// scene is packed first and its objects, meshes and textures dropped, so that its summary
+/// takes no more memory than its render.
+pub fn summary_of_input<P: Plugin>(input: &mut Input, plugin: &P) -> Result<String, Error> {
+    let (eye, textures, frames) = match input {
+        Input::Scene(s) => (Some(s.camera.0), Some(s.textures.len()), s.frames),
+        Input::Pack { .. } => (None, None, None),
+    };
+    let path = input.path().to_path_buf();
+    let pack = input.take_pack()?;
     // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
-    let mut out = summary_of_pack_with(
-        &s.path,
-        &crate::pack::encode(s)?,
-        Some(s.camera.0),
-        Some(s.textures.len()),
-        plugin,
-    )?;
-    if let Some(n) = s.frames {
+    let mut out = summary_of_owned_pack(&path, pack, eye, textures, plugin)?;
+    if let Some(n) = frames {
         let _ = writeln!(
             out,
             "animation  {n} frames (the figures above are frame 1's)"
@@ -54,22 +62,28 @@ pub fn summary_of_pack_with<P: Plugin>(
     textures: Option<usize>,
     plugin: &P,
 ) -> Result<String, Error> {
-    let p = Pack::parse(bytes)?;
-    let data = KernelData::<f64, P::Data<f64>>::from_pack_with(
-        bytes.to_vec(),
-        &Overrides::default(),
-        plugin,
-    )?;
-    let (features, bounds) = data.with_scene(|k| (k.features(), k.bounds()))?;
+    summary_of_owned_pack(path, bytes.to_vec(), eye, textures, plugin)
+}
+
+/// [`summary_of_pack_with`] of a pack it may keep.
+fn summary_of_owned_pack<P: Plugin>(
+    path: &Path,
+    bytes: Vec<u8>,
+    eye: Option<[f64; 3]>,
+    textures: Option<usize>,
+    plugin: &P,
+) -> Result<String, Error> {
+    let data =
+        KernelData::<f64, P::Data<f64>>::from_pack_with(bytes, &Overrides::default(), plugin)?;
+    let p = Pack::parse(data.pack())?;
+    let (features, bounds) = data.with_scene_unaccelerated(|k| (k.features(), k.bounds()))?;
     let meshes = p.meshes().collect::<Result<Vec<_>, _>>()?;
-    let objects = p.objects::<f64>().collect::<Result<Vec<_>, _>>()?;
-    let triangles: usize = objects
-        .iter()
-        .map(|o| match o.shape {
-            KernelShape::Mesh(i) => meshes.get(i as usize).map_or(0, |m| m.triangles),
-            _ => 0,
-        })
-        .sum();
+    let mut triangles = 0usize;
+    for o in p.objects::<f64>() {
+        if let KernelShape::Mesh(i) = o?.shape {
+            triangles += meshes.get(i as usize).map_or(0, |m| m.triangles);
+        }
+    }
     let maps = p.maps::<f64>().collect::<Result<Vec<_>, _>>()?;
     let bitmaps = maps
         .iter()

@@ -108,14 +108,16 @@ impl Input {
     }
 
     /// The scene as a pack, taken out of the input: a pack's own bytes are moved, a scene's
-    /// are written and its meshes and textures dropped (the pack holds them; its objects and
-    /// materials stay, for messages).
+    /// are written and its meshes, textures and objects dropped (the pack holds them; the
+    /// objects' offsets and the materials stay, for messages).
     pub fn take_pack(&mut self) -> Result<Vec<u8>, Error> {
         match self {
             Input::Scene(s) => {
                 let bytes = crate::pack::encode(s)?;
                 s.meshes = Vec::new();
                 s.textures = Vec::new();
+                s.object_offsets = s.objects.iter().map(|o| o.at).collect();
+                s.objects = Vec::new();
                 Ok(bytes)
             }
             Input::Pack { bytes, .. } => Ok(std::mem::take(bytes)),

@@ -46,18 +46,19 @@ fn records<T>(
     kind: &'static str,
     items: impl Iterator<Item = Result<T, strahl::Error>>,
 ) -> Result<Vec<T>, Error> {
-    items
-        .enumerate()
-        .map(|(index, r)| {
-            r.map_err(|source| Error::Refused {
-                kind,
-                index,
-                name: None,
-                location: None,
-                source,
-            })
-        })
-        .collect()
+    // Sized by the section's count: a vector grown by doubling would hold up to twice the
+    // records of a large scene.
+    let mut out = Vec::with_capacity(items.size_hint().0);
+    for (index, r) in items.enumerate() {
+        out.push(r.map_err(|source| Error::Refused {
+            kind,
+            index,
+            name: None,
+            location: None,
+            source,
+        })?);
+    }
+    Ok(out)
 }
 
 impl<R: Real> KernelData<R> {
@@ -158,6 +159,11 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
         })
     }
 
+    /// The pack it was read from.
+    pub fn pack(&self) -> &[u8] {
+        &self.pack
+    }
+
     /// The image width and height.
     pub fn size(&self) -> (u32, u32) {
         (self.settings.camera.width(), self.settings.camera.height())
@@ -205,6 +211,19 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
     /// Lends the data out as a validated kernel scene, with its top-level BVH, for the
     /// duration of `f`.
     pub fn with_scene<T>(&self, f: impl FnOnce(&Scene<'_, R, X>) -> T) -> Result<T, Error> {
+        self.lend(true, f)
+    }
+
+    /// [`KernelData::with_scene`] without the top-level BVH: for what needs the scene's
+    /// records and not its rays (`strahl info`'s features and bounds).
+    pub fn with_scene_unaccelerated<T>(
+        &self,
+        f: impl FnOnce(&Scene<'_, R, X>) -> T,
+    ) -> Result<T, Error> {
+        self.lend(false, f)
+    }
+
+    fn lend<T>(&self, accel: bool, f: impl FnOnce(&Scene<'_, R, X>) -> T) -> Result<T, Error> {
         let meshes = self
             .meshes
             .iter()
@@ -220,6 +239,19 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let maps: Vec<Map<'_, R>> = Pack::parse(&self.pack)?.maps().collect::<Result<_, _>>()?;
+        let scene = Scene::with_extension(
+            &self.ext,
+            &self.objects,
+            &meshes,
+            &self.materials,
+            &maps,
+            &self.lights,
+            self.settings,
+        )
+        .map_err(|e| self.refused_record(&maps).unwrap_or(Error::Kernel(e)))?;
+        if !accel {
+            return Ok(f(&scene));
+        }
         let (binary_len, wide_len, order_len) = accel_storage_needed(self.objects.len());
         let mut binary = vec![BvhNode::default(); binary_len];
         let mut wide = vec![Bvh4Node::default(); wide_len];
@@ -236,17 +268,9 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
                 .unwrap_or(Aabb::EMPTY)
             })
             .collect();
-        let scene = Scene::with_extension(
-            &self.ext,
-            &self.objects,
-            &meshes,
-            &self.materials,
-            &maps,
-            &self.lights,
-            self.settings,
-        )
-        .map_err(|e| self.refused_record(&maps).unwrap_or(Error::Kernel(e)))?
-        .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &bounds)?;
+        let scene = scene.with_accel_and_bounds(&mut binary, &mut wide, &mut order, &bounds)?;
+        // The build's scratch and the boxes it read go before the render.
+        drop((binary, bounds));
         Ok(f(&scene))
     }
 }

@@ -556,6 +556,7 @@ impl Scene {
                 .collect(),
             frames: None,
             custom: Default::default(),
+            object_offsets: Vec::new(),
             map_origin: Vec::new(),
         })
     }

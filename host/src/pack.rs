@@ -6,7 +6,7 @@ use strahl::pack::{tag, Seam, MAGIC, VERSION};
 
 use crate::error::Error;
 use crate::registry::{Record, Records};
-use crate::scene_file::{LightSpec, LoadedScene, Map, Material, Shape, Slot};
+use crate::scene_file::{LightSpec, LoadedScene, Map, Material, Object, Shape, Slot};
 
 /// The material meshes without MTL materials get (appended after the scene's own).
 fn default_material() -> Material {
@@ -248,8 +248,8 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
     }
     o.end(start)?;
     start = o.begin();
-    // The rest at once (meshes exactly, objects at most 256 bytes each): growing by doubling
-    // would copy the mesh section and touch twice its size.
+    // The rest at once, exactly: growing by doubling would copy the mesh section and touch
+    // twice its size.
     let rest: usize = s
         .meshes
         .iter()
@@ -260,8 +260,10 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
                 + m.triangles.len() * 14
         })
         .sum::<usize>()
-        + s.objects.len() * 256
-        + 8;
+        + s.objects.iter().map(object_bytes).sum::<usize>()
+        // The objects section's length (the meshes' is written).
+        + 4
+        + custom_bytes(&s.custom);
     o.0.reserve_exact(rest);
     for m in &s.meshes {
         o.u32(m.positions.len() as u32);
@@ -383,6 +385,36 @@ pub fn encode(loaded: &LoadedScene) -> Result<Vec<u8>, Error> {
     Ok(header.0)
 }
 
+/// The bytes `encode` writes for `o`.
+fn object_bytes(o: &Object) -> usize {
+    let shape = match o.shape {
+        Shape::Plane { .. } | Shape::Sphere { .. } => 32,
+        Shape::Cylinder { .. } => 17,
+        Shape::Cone { .. } => 25,
+        Shape::Ellipsoid { .. } => 24,
+        Shape::Box { .. } => 48,
+        Shape::Disk { .. } => 56,
+        Shape::Mesh(_) | Shape::Custom(_) => 4,
+    };
+    let transform = if o.transform.is_identity() { 0 } else { 96 };
+    1 + shape + 2 + 1 + transform
+}
+
+/// The bytes of the custom section `encode` writes for `records`, its length included.
+fn custom_bytes(records: &Records) -> usize {
+    let all = [&records.shapes, &records.maps, &records.models];
+    let body: usize = all
+        .iter()
+        .flat_map(|r| r.iter())
+        .map(|r| 4 + r.kind.len() + 8 * r.params.len())
+        .sum();
+    if body == 0 {
+        0
+    } else {
+        4 + body
+    }
+}
+
 /// A 32-bit index of the pack.
 fn index(i: usize) -> Result<u32, Error> {
     Ok(u32::try_from(i).map_err(|_| strahl::Error::TooLarge)?)
@@ -399,4 +431,41 @@ pub fn custom_records(pack: &strahl::pack::Pack<'_>) -> Result<Records, Error> {
         });
     }
     Ok(records)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// The pack is written into one buffer sized exactly beforehand, for scenes of every
+    /// shape, with and without transforms, meshes and custom records: no byte is reserved
+    /// in vain and the mesh section is never copied by growth.
+    #[test]
+    fn the_pack_is_sized_exactly() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+        let limits = crate::scene_file::Limits::default();
+        for name in ["primitives", "bunny", "castle", "whitted"] {
+            let mut s = crate::scene_file::load(&root.join(format!("{name}.toml")), &limits)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let bytes = encode(&s).unwrap();
+            assert_eq!(bytes.len(), bytes.capacity(), "{name}");
+            // With custom records and custom shapes besides.
+            s.custom.shapes.push(Record {
+                kind: "torus".to_string(),
+                params: vec![0.7, 0.25],
+            });
+            s.custom.models.push(Record {
+                kind: "toon".to_string(),
+                params: vec![3.0],
+            });
+            let mut o = s.objects[0].clone();
+            o.shape = Shape::Custom(0);
+            s.objects.push(o);
+            let bytes = encode(&s).unwrap();
+            assert_eq!(bytes.len(), bytes.capacity(), "{name} with custom records");
+            let pack = strahl::pack::Pack::parse(&bytes).unwrap();
+            assert_eq!(custom_records(&pack).unwrap(), s.custom);
+        }
+    }
 }

@@ -167,14 +167,42 @@ fn render_as<R: Real, C: Channel, P: Plugin>(
     progress: &(dyn Fn(u64, u64, u64) + Sync),
     plugin: &P,
 ) -> Result<(Vec<C>, Rendered), Error> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", opts.threads)))?;
     // Preparation runs on the render's threads too (mesh BVHs, object boxes).
+    on_pool(opts.threads, || {
+        render_on_pool::<R, C, P>(pack, opts, region, progress, plugin)
+    })?
+}
+
+/// Runs `f` on a pool of `threads` threads (0: one per core): in place when the caller
+/// already runs on a pool of that size, else on a new one. `strahl render` reads its scene
+/// on the pool it renders with, so that the memory the loader frees serves the render (the
+/// allocator keeps one arena per thread: a scene read on another thread would leave its
+/// arena's high-water mark behind, a tenth of the peak on a large scene file).
+pub fn on_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, Error> {
+    let wanted = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    if rayon::current_thread_index().is_some() && rayon::current_num_threads() == wanted {
+        return Ok(f());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))?;
+    Ok(pool.install(f))
+}
+
+/// [`render_as`] on the pool it renders with.
+fn render_on_pool<R: Real, C: Channel, P: Plugin>(
+    pack: Vec<u8>,
+    opts: &RenderOptions,
+    region: Option<Region>,
+    progress: &(dyn Fn(u64, u64, u64) + Sync),
+    plugin: &P,
+) -> Result<(Vec<C>, Rendered), Error> {
     let t0 = Instant::now();
-    let data = pool
-        .install(|| KernelData::<R, P::Data<R>>::from_pack_with(pack, &opts.overrides, plugin))?;
+    let data = KernelData::<R, P::Data<R>>::from_pack_with(pack, &opts.overrides, plugin)?;
     let (full_width, full_height) = data.size();
     let Region {
         x: left,
@@ -217,7 +245,7 @@ fn render_as<R: Real, C: Channel, P: Plugin>(
     // The scene and its BVH are built inside `with_scene` (they borrow its storage): that
     // counts as preparation, the clock for rendering starts in the closure.
     let built = Instant::now();
-    let (result, render_time, build_time) = pool.install(|| {
+    let (result, render_time, build_time) = {
         data.with_scene(|s| {
             let t1 = Instant::now();
             let build_time = t1 - built;
@@ -243,7 +271,7 @@ fn render_as<R: Real, C: Channel, P: Plugin>(
                 .collect::<Result<Vec<_>, _>>();
             (result, t1.elapsed(), build_time)
         })
-    })?;
+    }?;
     let result = result?;
     let prepare_time = prepare_time + build_time;
     let mut rays = RayCounts::default();

@@ -274,7 +274,7 @@ impl Resolver<'_> {
         frame: f64,
     ) -> Result<(), Error> {
         let o = o.get_mut();
-        for child in o.children.iter_mut().flatten() {
+        for child in o.children.iter_mut().flat_map(|c| c.iter_mut()) {
             self.animate_object(child, default, frame)?;
         }
         if o.keys.is_empty() {
@@ -300,7 +300,7 @@ impl Resolver<'_> {
             track(&o.keys, &joins, pick, frame).map(|(v, _)| v)
         };
         if let Some(v) = track(&|k| k.rotate) {
-            o.rotate = Some(v);
+            o.rotate = Some(Box::new(v));
         }
         if let Some(v) = track(&|k| k.translate) {
             o.translate = Some(v);
@@ -311,11 +311,11 @@ impl Resolver<'_> {
             _ => None,
         });
         if let Some(v) = scale {
-            o.scale = Some(if uniform {
+            o.scale = Some(Box::new(if uniform {
                 ScaleDesc::Uniform(v[0])
             } else {
                 ScaleDesc::Xyz(v)
-            });
+            }));
         }
         Ok(())
     }
@@ -328,7 +328,7 @@ fn first_object_key(objects: &[Spanned<ObjectDesc>]) -> Option<usize> {
         o.keys
             .first()
             .map(|k| k.span().start)
-            .or_else(|| first_object_key(o.children.as_deref().unwrap_or(&[])))
+            .or_else(|| first_object_key(o.children.as_deref().map_or(&[], |c| &c[..])))
     })
 }
 

@@ -352,7 +352,9 @@ pub struct MeshDesc {
 /// The default crease angle of `smooth` meshes, in degrees.
 pub const DEFAULT_CREASE_ANGLE: f64 = 60.0;
 
-/// One object, or a group of objects (`type = "group"` with `children`).
+/// One object, or a group of objects (`type = "group"` with `children`). A large scene holds
+/// one per object until it is resolved, so the keys few objects give are boxed: 8 bytes
+/// each when absent, where inline they would take up to 48.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
@@ -366,37 +368,37 @@ pub struct ObjectDesc {
     /// Sphere, cylinder, disk: radius; cone: the base's radius.
     pub radius: Option<Spanned<f64>>,
     /// Cone: the top's radius (0, a point, when not given).
-    pub top_radius: Option<Spanned<f64>>,
+    pub top_radius: Option<Box<Spanned<f64>>>,
     /// Plane, disk: normal.
-    pub normal: Option<[f64; 3]>,
+    pub normal: Option<Box<[f64; 3]>>,
     /// Plane: distance along the normal from the origin.
     pub distance: Option<f64>,
     /// Cylinder, cone: bottom and top centres (instead of a height along +y).
-    pub from: Option<[f64; 3]>,
+    pub from: Option<Box<[f64; 3]>>,
     /// Cylinder, cone: top centre.
-    pub to: Option<[f64; 3]>,
+    pub to: Option<Box<[f64; 3]>>,
     /// Cylinder, cone: height along +y from the origin.
-    pub height: Option<Spanned<f64>>,
+    pub height: Option<Box<Spanned<f64>>>,
     /// Cylinder, cone: whether the ends are closed.
     pub capped: Option<bool>,
     /// Ellipsoid: semi-axes.
-    pub radii: Option<Spanned<[f64; 3]>>,
+    pub radii: Option<Box<Spanned<[f64; 3]>>>,
     /// Box: lowest corner.
-    pub min: Option<[f64; 3]>,
+    pub min: Option<Box<[f64; 3]>>,
     /// Box: highest corner.
-    pub max: Option<[f64; 3]>,
+    pub max: Option<Box<[f64; 3]>>,
     /// Mesh: name in `[meshes]`.
-    pub mesh: Option<Spanned<String>>,
+    pub mesh: Option<Box<Spanned<String>>>,
     /// Transform, applied as scale, then rotate (x, y, z in degrees), then translate.
-    pub scale: Option<ScaleDesc>,
+    pub scale: Option<Box<ScaleDesc>>,
     /// Rotation in degrees about x, then y, then z.
-    pub rotate: Option<[f64; 3]>,
+    pub rotate: Option<Box<[f64; 3]>>,
     /// Translation.
     pub translate: Option<[f64; 3]>,
     /// Group: the children, placed by this object's transform.
-    pub children: Option<Vec<Spanned<ObjectDesc>>>,
+    pub children: Option<Box<Vec<Spanned<ObjectDesc>>>>,
     /// A registered type's parameters.
-    pub params: Option<ParamsDesc>,
+    pub params: Option<Box<ParamsDesc>>,
     /// Keyframes of the transform, in order of frame.
     #[serde(default)]
     pub keys: Vec<Spanned<ObjectKey>>,
@@ -503,5 +505,18 @@ impl SectionSpans {
             _ => &None,
         };
         s.as_ref().map(|s| s.span().start)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A large scene holds one description per object until it is resolved: the description
+    /// stays small (344 bytes on 64-bit targets, where each inline key would add up to 48).
+    #[test]
+    fn an_object_description_stays_small() {
+        let size = std::mem::size_of::<Spanned<ObjectDesc>>();
+        assert!(size <= 352, "{size} bytes");
     }
 }

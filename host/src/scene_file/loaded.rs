@@ -307,6 +307,9 @@ pub struct LoadedScene {
     /// The records of registered kinds (`Shape::Custom`, `Map::Custom` and materials'
     /// `Model::Custom` index them).
     pub custom: crate::registry::Records,
+    /// Each object's byte offset in the scene file, kept for messages when `objects` is
+    /// dropped once the scene is packed ([`crate::input::Input::take_pack`]).
+    pub object_offsets: Vec<usize>,
 }
 
 impl LoadedScene {
@@ -337,7 +340,9 @@ impl LoadedScene {
                     _ => None,
                 };
                 let location = match kind {
-                    "object" => self.objects.get(index).map(|o| self.locate(o.at)),
+                    "object" => (self.objects.get(index).map(|o| o.at))
+                        .or_else(|| self.object_offsets.get(index).copied())
+                        .map(|at| self.locate(at)),
                     "light" => self.lights.get(index).map(|l| self.locate(l.at)),
                     "map" => origin.as_ref().map(|(_, at)| self.locate(*at)),
                     _ => None,

@@ -142,9 +142,13 @@ impl Resolver<'_> {
                 ));
             }
             let map = match (registered, kind) {
-                (Some(k), _) => {
-                    Map::Custom(self.record(Seam::Map, k, &d.params, span, &field("params"))?)
-                }
+                (Some(k), _) => Map::Custom(self.record(
+                    Seam::Map,
+                    k,
+                    d.params.as_ref(),
+                    span,
+                    &field("params"),
+                )?),
                 (None, "solid") => {
                     let c = d
                         .color
@@ -334,7 +338,7 @@ impl Resolver<'_> {
         }
         let model = match (registered, name_of_model) {
             (Some(k), _) => {
-                let i = self.record(Seam::Model, k, &d.params, span, &field("params"))?;
+                let i = self.record(Seam::Model, k, d.params.as_ref(), span, &field("params"))?;
                 let i = u16::try_from(i).map_err(|_| {
                     self.invalid(span, &field("model"), "at most 65 535 registered models")
                 })?;

@@ -140,7 +140,13 @@ pub fn read_bounded(
         source,
     };
     let file = std::fs::File::open(path).map_err(io)?;
-    let mut bytes = Vec::new();
+    // Sized by the file's length where it has one (a device says 0), so that reading does
+    // not grow the buffer to twice the file.
+    let len = file
+        .metadata()
+        .map_or(0, |m| m.len())
+        .min(max.saturating_add(1));
+    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
     file.take(max.saturating_add(1))
         .read_to_end(&mut bytes)
         .map_err(io)?;
@@ -188,7 +194,7 @@ pub fn parse_with(
 }
 
 /// Bytes of a piece when a large file is read in pieces.
-const PIECE: usize = 1 << 19;
+const PIECE: usize = 1 << 17;
 
 /// Parses `piece`, the part of the file `text` that starts at byte `start`, as one document:
 /// its numbers are checked on the parsed document, which is then read into the
@@ -246,8 +252,13 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
     }
     let mut starts = vec![0usize];
     let mut offset = 0;
+    // Top-level objects, one per header line: the description's vector is sized once
+    // rather than grown (growing a vector of a million objects leaves up to half of it
+    // unused, and copies it).
+    let mut objects = 0usize;
     for line in text.split_inclusive('\n') {
         let header = line.trim_end();
+        objects += usize::from(header == "[[objects]]");
         if offset - starts[starts.len() - 1] >= PIECE
             && (header == "[[objects]]" || header == "[[lights]]")
         {
@@ -260,6 +271,8 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
     }
     starts.push(text.len());
     let mut desc: SceneDesc = read_whole(&text[..starts[1]], 0, path, text).ok()?;
+    desc.objects
+        .reserve_exact(objects.saturating_sub(desc.objects.len()));
     for w in starts[1..].windows(2) {
         let piece: PieceDesc = read_whole(&text[w[0]..w[1]], w[0], path, text).ok()?;
         desc.lights.extend(piece.lights);

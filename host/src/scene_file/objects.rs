@@ -98,7 +98,7 @@ impl Resolver<'_> {
                 &format!("only {} for this type", allowed.join(", ")),
             ));
         }
-        let positive = |v: &Option<Spanned<f64>>, f: &str| -> Result<f64, Error> {
+        let positive = |v: Option<&Spanned<f64>>, f: &str| -> Result<f64, Error> {
             match v {
                 None => Err(self.missing(span, &field(f), "a number greater than 0")),
                 Some(s) => {
@@ -128,7 +128,13 @@ impl Resolver<'_> {
         };
         let mut transform = transform;
         let shape = if let Some(k) = custom {
-            Shape::Custom(self.record(Seam::Shape, k, &d.params, span, "objects.params")?)
+            Shape::Custom(self.record(
+                Seam::Shape,
+                k,
+                d.params.as_deref(),
+                span,
+                "objects.params",
+            )?)
         } else {
             match kind {
                 "group" => {
@@ -139,13 +145,20 @@ impl Resolver<'_> {
                             "no material on a group (give it to the children)",
                         ));
                     }
-                    for c in d.children.iter().flatten() {
+                    for c in d.children.iter().flat_map(|c| c.iter()) {
                         self.object(c, &transform, materials, meshes, out, depth + 1)?;
                     }
                     return Ok(());
                 }
                 "plane" => {
-                    let n = unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?;
+                    let n = unit(
+                        vec3(
+                            d.normal.as_deref().copied(),
+                            "normal",
+                            Some([0.0, 1.0, 0.0]),
+                        )?,
+                        "normal",
+                    )?;
                     let distance = d.distance.unwrap_or(0.0);
                     if !distance.is_finite() {
                         return Err(self.invalid(span, &field("distance"), "a finite number"));
@@ -157,12 +170,12 @@ impl Resolver<'_> {
                 }
                 "sphere" => Shape::Sphere {
                     centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
-                    radius: positive(&d.radius, "radius")?,
+                    radius: positive(d.radius.as_ref(), "radius")?,
                 },
                 "cylinder" | "cone" => {
-                    let radius = positive(&d.radius, "radius")?;
+                    let radius = positive(d.radius.as_ref(), "radius")?;
                     let capped = d.capped.unwrap_or(true);
-                    let height = match (d.from, d.to) {
+                    let height = match (d.from.as_deref().copied(), d.to.as_deref().copied()) {
                         (Some(a), Some(b)) => {
                             // Place the +y shape from `a` to `b`: rotate y onto the axis.
                             let a = vec3(Some(a), "from", None)?;
@@ -187,7 +200,7 @@ impl Resolver<'_> {
                             transform = transform.then_after(&align_y(a, axis));
                             height
                         }
-                        (None, None) => positive(&d.height, "height")?,
+                        (None, None) => positive(d.height.as_deref(), "height")?,
                         _ => {
                             return Err(self.invalid(
                                 span,
@@ -203,7 +216,7 @@ impl Resolver<'_> {
                             capped,
                         }
                     } else {
-                        let top = match &d.top_radius {
+                        let top = match d.top_radius.as_deref() {
                             None => 0.0,
                             Some(s) if s.get_ref().is_finite() && *s.get_ref() >= 0.0 => {
                                 *s.get_ref()
@@ -244,8 +257,8 @@ impl Resolver<'_> {
                     Shape::Ellipsoid { radii: r }
                 }
                 "box" => {
-                    let min = vec3(d.min, "min", None)?;
-                    let max = vec3(d.max, "max", None)?;
+                    let min = vec3(d.min.as_deref().copied(), "min", None)?;
+                    let max = vec3(d.max.as_deref().copied(), "max", None)?;
                     if !(0..3).all(|i| min[i] < max[i]) {
                         return Err(self.invalid(
                             span,
@@ -257,11 +270,18 @@ impl Resolver<'_> {
                 }
                 "disk" => Shape::Disk {
                     centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
-                    normal: unit(vec3(d.normal, "normal", Some([0.0, 1.0, 0.0]))?, "normal")?,
-                    radius: positive(&d.radius, "radius")?,
+                    normal: unit(
+                        vec3(
+                            d.normal.as_deref().copied(),
+                            "normal",
+                            Some([0.0, 1.0, 0.0]),
+                        )?,
+                        "normal",
+                    )?,
+                    radius: positive(d.radius.as_ref(), "radius")?,
                 },
                 "mesh" => {
-                    let m = d.mesh.as_ref().ok_or_else(|| {
+                    let m = d.mesh.as_deref().ok_or_else(|| {
                         self.invalid(span, &field("mesh"), "a name from [meshes]")
                     })?;
                     let i = meshes
@@ -295,7 +315,7 @@ impl Resolver<'_> {
 
     pub(super) fn transform(&self, d: &ObjectDesc, span: usize) -> Result<Affine, Error> {
         let mut t = Affine::IDENTITY;
-        if let Some(s) = d.scale {
+        if let Some(&s) = d.scale.as_deref() {
             let s = match s {
                 ScaleDesc::Uniform(s) => [s; 3],
                 ScaleDesc::Xyz(s) => s,
@@ -308,7 +328,7 @@ impl Resolver<'_> {
             }
             t = Affine::scale(s[0], s[1], s[2]).then_after(&t);
         }
-        if let Some(r) = d.rotate {
+        if let Some(&r) = d.rotate.as_deref() {
             if !finite3(&r) {
                 return Err(self.invalid(span, "objects.rotate", "finite degrees"));
             }

@@ -275,7 +275,7 @@ impl Resolver<'_> {
                 ),
             ));
         }
-        let mut objects = Vec::new();
+        let mut objects = Vec::with_capacity(desc.objects.len());
         for o in &desc.objects {
             self.object(
                 o,
@@ -308,6 +308,7 @@ impl Resolver<'_> {
             map_origin,
             objects,
             custom: self.custom.take(),
+            object_offsets: Vec::new(),
         })
     }
 
@@ -320,13 +321,13 @@ impl Resolver<'_> {
         &self,
         seam: Seam,
         kind: &Kind,
-        params: &Option<ParamsDesc>,
+        params: Option<&ParamsDesc>,
         span: usize,
         field: &str,
     ) -> Result<usize, Error> {
         let empty = BTreeMap::new();
-        let given = params.as_ref().map_or(&empty, |p| p.get_ref());
-        let at = params.as_ref().map_or(span, |p| p.span().start);
+        let given = params.map_or(&empty, |p| p.get_ref());
+        let at = params.map_or(span, |p| p.span().start);
         let declared = || {
             let names: Vec<&str> = kind.params.iter().map(|p| p.name).collect();
             if names.is_empty() {
