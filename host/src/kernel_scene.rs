@@ -1,6 +1,7 @@
 //! From a loaded scene (owned, `f64`) to the kernel's borrowed scene in any number type.
 
 use rayon::prelude::*;
+use strahl::accel::node::{collapse, collapsed_len};
 use strahl::accel::Bvh4Node;
 use strahl::accel::BvhNode;
 use strahl::extension::{Extension, NoExtension};
@@ -126,13 +127,15 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
             .map(|m| {
                 let positions: Vec<Vec3<R>> = m.positions().collect();
                 let triangles: Vec<Triangle> = m.triangles().collect();
-                let (binary_len, wide_len) = mesh::storage_needed(triangles.len());
+                let (binary_len, _) = mesh::storage_needed(triangles.len());
                 let mut binary = vec![BvhNode::default(); binary_len];
-                let mut nodes = vec![Bvh4Node::default(); wide_len];
                 let mut order = vec![0u32; triangles.len()];
-                let used =
-                    mesh::build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
-                nodes.truncate(used);
+                let used = mesh::build_binary(&positions, &triangles, &mut binary, &mut order)?;
+                // The wide tree in exactly the nodes it takes (the bound before the build is
+                // several times that), and the binary scratch gone before the next mesh.
+                let binary = binary.get(..used).ok_or(strahl::Error::StorageTooSmall)?;
+                let mut nodes = vec![Bvh4Node::default(); collapsed_len(binary)?];
+                collapse(binary, &mut nodes)?;
                 Ok(MeshArrays {
                     positions,
                     normals: m.normals().collect(),

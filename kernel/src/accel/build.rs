@@ -344,12 +344,36 @@ mod tests {
                     largest
                 }
 
+                /// The wide tree takes exactly what `collapsed_len` says, within
+                /// `nodes_needed`'s bound: that many nodes hold it, one fewer does not.
+                fn check_collapse(binary: &[BvhNode<R>]) {
+                    use crate::accel::node::{collapse, collapsed_len, nodes_needed, Bvh4Node};
+                    let count = collapsed_len(binary).expect("count");
+                    assert!(count >= 1 && count <= nodes_needed(binary.len()), "{count}");
+                    let mut wide = [Bvh4Node::<R>::default(); 64];
+                    assert_eq!(collapse(binary, &mut wide[..count]), Ok(count));
+                    assert_eq!(
+                        collapse(binary, &mut wide[..count - 1]),
+                        Err(Error::StorageTooSmall)
+                    );
+                }
+
+                #[test]
+                fn small_trees_collapse_within_the_bound() {
+                    for n in 1..=9 {
+                        let boxes: [Aabb<R>; 9] =
+                            core::array::from_fn(|i| unit_box(i as f64 * 3.0, 0.0, 0.0, 0.4));
+                        build_and_check(&boxes[..n]);
+                    }
+                }
+
                 fn build_and_check(boxes: &[Aabb<R>]) -> usize {
                     let mut order: [u32; 65] = core::array::from_fn(|i| i as u32);
                     let order = &mut order[..boxes.len()];
                     let mut nodes = [BvhNode::<R>::default(); 129];
                     let used = build(|p| boxes[p as usize], order, &mut nodes).expect("build");
                     assert!(used <= nodes_needed(boxes.len()));
+                    check_collapse(&nodes[..used]);
                     let mut seen = [0u32; 65];
                     let largest = walk(&nodes[..used], order, boxes, 0, &mut seen);
                     assert!(seen[..boxes.len()].iter().all(|&k| k == 1), "{seen:?}");
@@ -375,6 +399,7 @@ mod tests {
                     let mut order: [u32; 300] = core::array::from_fn(|i| i as u32);
                     let mut nodes = [BvhNode::<R>::default(); 599];
                     let used = build(|p| boxes[p as usize], &mut order, &mut nodes).expect("build");
+                    check_collapse(&nodes[..used]);
                     let mut seen = [0u32; 300];
                     let largest = walk(&nodes[..used], &order, &boxes, 0, &mut seen);
                     assert!(seen.iter().all(|&k| k == 1));

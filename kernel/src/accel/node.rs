@@ -65,28 +65,48 @@ impl<R: Real> Bvh4Node<R> {
     }
 }
 
-/// How many 4-wide nodes [`collapse`] may use for a binary tree of `binary_nodes` nodes.
+/// How many 4-wide nodes [`collapse`] may use for a binary tree of `binary_nodes` nodes:
+/// each wide node stands for a distinct interior binary node (the root, or an interior
+/// child it does not open), and a tree whose interior nodes all have two children has
+/// `(binary_nodes - 1) / 2` of them; a lone leaf takes one. [`collapsed_len`] gives the
+/// exact count of a built tree.
 pub const fn nodes_needed(binary_nodes: usize) -> usize {
-    if binary_nodes == 0 {
+    if binary_nodes <= 1 {
         1
     } else {
-        binary_nodes
+        binary_nodes.div_ceil(2)
     }
+}
+
+/// Exactly how many 4-wide nodes [`collapse`] writes for `binary` (what a host sizes the
+/// wide tree by once the binary build is done, instead of [`nodes_needed`]'s bound).
+pub fn collapsed_len<R: Real>(binary: &[BvhNode<R>]) -> Result<usize, Error> {
+    collapse_into(binary, None)
 }
 
 /// Collapses a binary tree (from [`crate::accel::build::build`]) into `out`; each wide node
 /// takes the children of up to three binary levels, opening the child with the largest box
 /// first. Returns the number of wide nodes used.
 pub fn collapse<R: Real>(binary: &[BvhNode<R>], out: &mut [Bvh4Node<R>]) -> Result<usize, Error> {
+    collapse_into(binary, Some(out))
+}
+
+/// [`collapse`] into `out`, or the count alone for `None`; `out` holding fewer nodes than
+/// the tree takes is [`Error::StorageTooSmall`].
+fn collapse_into<R: Real>(
+    binary: &[BvhNode<R>],
+    mut out: Option<&mut [Bvh4Node<R>]>,
+) -> Result<usize, Error> {
     let root = binary.first().ok_or(Error::StorageTooSmall)?;
-    if out.len() < nodes_needed(binary.len()) {
+    let room = out.as_ref().map_or(usize::MAX, |o| o.len());
+    if room == 0 {
         return Err(Error::StorageTooSmall);
     }
     // A wide root over a single leaf: one child slot.
     if root.count > 0 {
         let mut n = Bvh4Node::default();
         set_child(&mut n, 0, root, root.first, root.count)?;
-        if let Some(slot) = out.get_mut(0) {
+        if let Some(slot) = out.as_mut().and_then(|o| o.get_mut(0)) {
             *slot = n;
         }
         return Ok(1);
@@ -134,9 +154,9 @@ pub fn collapse<R: Real>(binary: &[BvhNode<R>], out: &mut [Bvh4Node<R>]) -> Resu
             if child.count > 0 {
                 set_child(&mut node, slot, child, child.first, child.count)?;
             } else {
-                let index = used as u32;
+                let index = u32::try_from(used).map_err(|_| Error::TooLarge)?;
                 used += 1;
-                if used > out.len() {
+                if used > room {
                     return Err(Error::StorageTooSmall);
                 }
                 set_child(&mut node, slot, child, index, 0)?;
@@ -149,7 +169,7 @@ pub fn collapse<R: Real>(binary: &[BvhNode<R>], out: &mut [Bvh4Node<R>]) -> Resu
                 }
             }
         }
-        if let Some(slot) = out.get_mut(wide as usize) {
+        if let Some(slot) = out.as_mut().and_then(|o| o.get_mut(wide as usize)) {
             *slot = node;
         }
     }

@@ -53,6 +53,20 @@ pub fn build_bvh<R: Real>(
     wide: &mut [Bvh4Node<R>],
     order: &mut [u32],
 ) -> Result<usize, Error> {
+    let used = build_binary(positions, triangles, binary, order)?;
+    node::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
+}
+
+/// The first half of [`build_bvh`]: the binary SAH tree into `binary` (sized by
+/// [`storage_needed`]) and the triangle order into `order`; returns the binary nodes used.
+/// A host then sizes the wide tree exactly ([`node::collapsed_len`] of `binary[..used]`)
+/// and collapses it ([`node::collapse`]), instead of allocating [`storage_needed`]'s bound.
+pub fn build_binary<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+    binary: &mut [BvhNode<R>],
+    order: &mut [u32],
+) -> Result<usize, Error> {
     if order.len() != triangles.len() {
         return Err(Error::StorageTooSmall);
     }
@@ -60,7 +74,7 @@ pub fn build_bvh<R: Real>(
     for (i, slot) in order.iter_mut().enumerate() {
         *slot = i as u32;
     }
-    let used = build::build(
+    build::build(
         |i| {
             triangles
                 .get(i as usize)
@@ -69,8 +83,7 @@ pub fn build_bvh<R: Real>(
         },
         order,
         binary,
-    )?;
-    node::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
+    )
 }
 
 fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Error> {
