@@ -356,6 +356,12 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     run_with(cli, &Loaders::standard())
 }
 
+/// The `main` of the `strahl` binary: [`main_with`] the host's own loaders, instantiated
+/// here so that the binary links this crate's code instead of compiling it again.
+pub fn main() -> std::process::ExitCode {
+    main_with(Loaders::standard())
+}
+
 /// The `main` of a `strahl` binary that reads scenes with `loaders` (the host's own, or
 /// those with a plugin's kinds): parses the arguments, runs the command, prints an error to
 /// standard error and returns the exit status.

@@ -1,5 +1,5 @@
 //! The `strahl` binary: the host's own scene loaders and kinds.
 
 fn main() -> std::process::ExitCode {
-    strahl_host::cli::main_with(strahl_host::registry::Loaders::standard())
+    strahl_host::cli::main()
 }

@@ -36,7 +36,9 @@ use strahl::map::MapContext;
 use strahl::shape::Candidate;
 use strahl::{Color, Error, Real};
 use strahl_extension::{Extras, Marble, Toon, Torus};
+use strahl_host::compare::Region;
 use strahl_host::registry::{Kind, Kinds, Loaders, Param, Plugin, Record, Records};
+use strahl_host::render::{self, RenderOptions, Rendered};
 
 /// `type = "torus"`: the radius of the centre circle and of the tube.
 const TORUS: &[Param] = &[Param::number("major"), Param::number("minor")];
@@ -142,6 +144,22 @@ impl Plugin for Kit {
 /// The host's loaders with [`Kit`]'s kinds: what `strahl-extended` reads scenes with.
 pub fn loaders() -> Loaders<Kit> {
     Loaders::standard().plugin(Kit)
+}
+
+/// The `main` of `strahl-extended`. The host's command line and renderer are instantiated
+/// for [`Kit`] here, once, and the binary and the tests share that code rather than each
+/// compiling it again.
+pub fn main() -> std::process::ExitCode {
+    strahl_host::cli::main_with(loaders())
+}
+
+/// [`strahl_host::render::render_pack_region_with`] with [`Kit`]'s kinds.
+pub fn render_pack(
+    pack: Vec<u8>,
+    opts: &RenderOptions,
+    region: Option<Region>,
+) -> Result<Rendered, strahl_host::Error> {
+    render::render_pack_region_with(pack, opts, region, &|_, _, _| {}, &Kit)
 }
 
 impl<R: Real> Extension<R> for KitData<R> {

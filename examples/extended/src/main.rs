@@ -2,5 +2,5 @@
 //! and the toon shader of `strahl-extension` from scene files.
 
 fn main() -> std::process::ExitCode {
-    strahl_host::cli::main_with(strahl_extended::loaders())
+    strahl_extended::main()
 }

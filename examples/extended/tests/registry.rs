@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use strahl_extended::{loaders, Kit};
+use strahl_extended::loaders;
 use strahl_extension::Number;
 use strahl_host::registry::Loaders;
 use strahl_host::render::{self, Precision, RenderOptions};
@@ -43,8 +43,7 @@ fn options(precision: Precision, threads: usize) -> RenderOptions {
 fn render_file(precision: Precision, threads: usize) -> Vec<u8> {
     let scene = parse(&demo_text()).expect("the demo scene loads");
     let pack = strahl_host::pack::encode(&scene).expect("pack");
-    let opts = options(precision, threads);
-    render::render_pack_region_with(pack, &opts, None, &|_, _, _| {}, &Kit)
+    strahl_extended::render_pack(pack, &options(precision, threads), None)
         .expect("render")
         .rgba
 }
