@@ -1,5 +1,6 @@
-//! The std host of Strahl: scene files (TOML), OBJ meshes, PNG/JPEG textures, PNG output,
-//! rendering on every core, and the `strahl` command line. Tests and benches reuse it.
+//! The std host of Strahl: scene files (TOML and NFF, and the formats and kinds a plugin
+//! registers: [`registry`]), OBJ meshes, PNG/JPEG textures, image outputs, rendering on
+//! every core, and the `strahl` command line. Tests and benches reuse it.
 //!
 //! ```no_run
 //! use strahl_host::{render, scene_file};
