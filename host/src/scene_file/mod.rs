@@ -2,9 +2,9 @@
 //! loading of the meshes and textures it names, with errors that say file, line and column.
 //!
 //! The file's text is read into its description ([`desc`], what the TOML says), which the
-//! resolver ([`resolve`]: lights and camera; [`materials`]: maps and materials; [`objects`]:
-//! shapes, groups and transforms) turns into a [`LoadedScene`] ([`loaded`]): owned, in
-//! `f64`, every name looked up and every mesh and texture read.
+//! resolver (the private modules `resolve`: lights and camera; `materials`: maps and
+//! materials; `objects`: shapes, groups and transforms) turns into a [`LoadedScene`]
+//! ([`loaded`]): owned, in `f64`, every name looked up and every mesh and texture read.
 
 use std::path::Path;
 
