@@ -126,6 +126,17 @@ impl Resolver<'_> {
                 Ok(normalize(v))
             }
         };
+        // Planes and disks: the unit normal, +y when not given.
+        let normal = || {
+            unit(
+                vec3(
+                    d.normal.as_deref().copied(),
+                    "normal",
+                    Some([0.0, 1.0, 0.0]),
+                )?,
+                "normal",
+            )
+        };
         let mut transform = transform;
         let shape = if let Some(k) = custom {
             Shape::Custom(self.record(
@@ -151,14 +162,7 @@ impl Resolver<'_> {
                     return Ok(());
                 }
                 "plane" => {
-                    let n = unit(
-                        vec3(
-                            d.normal.as_deref().copied(),
-                            "normal",
-                            Some([0.0, 1.0, 0.0]),
-                        )?,
-                        "normal",
-                    )?;
+                    let n = normal()?;
                     let distance = d.distance.unwrap_or(0.0);
                     if !distance.is_finite() {
                         return Err(self.invalid(span, &field("distance"), "a finite number"));
@@ -270,14 +274,7 @@ impl Resolver<'_> {
                 }
                 "disk" => Shape::Disk {
                     centre: vec3(d.centre, "centre", Some([0.0; 3]))?,
-                    normal: unit(
-                        vec3(
-                            d.normal.as_deref().copied(),
-                            "normal",
-                            Some([0.0, 1.0, 0.0]),
-                        )?,
-                        "normal",
-                    )?,
+                    normal: normal()?,
                     radius: positive(d.radius.as_ref(), "radius")?,
                 },
                 "mesh" => {
