@@ -18,7 +18,15 @@ pub fn summary(s: &LoadedScene) -> Result<String, Error> {
 
 /// [`summary`] of a scene that may use `plugin`'s kinds.
 pub fn summary_with<P: Plugin>(s: &LoadedScene, plugin: &P) -> Result<String, Error> {
-    summary_of_input(&mut Input::Scene(Box::new(s.clone())), plugin)
+    // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
+    let out = summary_of_owned_pack(
+        &s.path,
+        crate::pack::encode(s)?,
+        Some(s.camera.0),
+        Some(s.textures.len()),
+        plugin,
+    )?;
+    Ok(with_frames(out, s.frames))
 }
 
 /// The summary of what `strahl info` read, a scene file or a pack, with `plugin`'s kinds. A
@@ -31,15 +39,19 @@ pub fn summary_of_input<P: Plugin>(input: &mut Input, plugin: &P) -> Result<Stri
     };
     let path = input.path().to_path_buf();
     let pack = input.take_pack()?;
-    // The pack is centred on the camera (`pack::encode`): its bounds move back by the eye.
-    let mut out = summary_of_owned_pack(&path, pack, eye, textures, plugin)?;
+    let out = summary_of_owned_pack(&path, pack, eye, textures, plugin)?;
+    Ok(with_frames(out, frames))
+}
+
+/// `out` with the animation's line, when the scene is one of `frames` frames.
+fn with_frames(mut out: String, frames: Option<u32>) -> String {
     if let Some(n) = frames {
         let _ = writeln!(
             out,
             "animation  {n} frames (the figures above are frame 1's)"
         );
     }
-    Ok(out)
+    out
 }
 
 /// A human-readable summary of a scene pack read from `path`; `eye`, where known, is added

@@ -78,10 +78,10 @@ impl<R: Real> KernelData<R> {
 /// The pack's records of kinds `kinds` does not register, named, or `Ok` with the records.
 fn registered(pack: &Pack<'_>, kinds: &Kinds) -> Result<Records, Error> {
     let records = pack::custom_records(pack)?;
-    for (seam, what, built_in) in [
-        (Seam::Shape, "object type", "the built-in ones"),
-        (Seam::Map, "map type", "the built-in ones"),
-        (Seam::Model, "material model", "the built-in ones"),
+    for (seam, what) in [
+        (Seam::Shape, "object type"),
+        (Seam::Map, "map type"),
+        (Seam::Model, "material model"),
     ] {
         if let Some(r) = records
             .of(seam)
@@ -89,7 +89,7 @@ fn registered(pack: &Pack<'_>, kinds: &Kinds) -> Result<Records, Error> {
             .find(|r| !kinds.of(seam).iter().any(|k| k.name == r.kind))
         {
             let known = match kinds.list(seam, &[]) {
-                s if s.is_empty() => format!("this program knows only {built_in}"),
+                s if s.is_empty() => "this program knows only the built-in ones".to_string(),
                 s => format!("this program registers {s}"),
             };
             return Err(Error::Usage(format!(

@@ -12,6 +12,12 @@ use crate::texture::Textures;
 use strahl::map::MAX_MAP_DEPTH;
 use strahl::pack::Seam;
 
+/// The built-in map types.
+const MAP_TYPES: [&str; 4] = ["solid", "checker", "bitmap", "mix"];
+
+/// The built-in material models (`blinn-phong` is another name for `blinn`).
+const MODELS: [&str; 3] = ["lambert", "phong", "blinn"];
+
 impl Resolver<'_> {
     /// Maps in name order; a map may use only maps before it in that order or constants, so
     /// maps referring to later maps are sorted topologically first.
@@ -134,7 +140,7 @@ impl Resolver<'_> {
                         &format!("only `params` for a {}", k.name),
                     ));
                 }
-            } else if let (Some(p), "solid" | "checker" | "bitmap" | "mix") = (&d.params, kind) {
+            } else if let (Some(p), true) = (&d.params, MAP_TYPES.contains(&kind)) {
                 return Err(self.invalid(
                     p.span().start,
                     &field("params"),
@@ -239,9 +245,7 @@ impl Resolver<'_> {
                     amount: slot(&d.amount, "amount", &mut maps)?,
                 },
                 (None, other) => {
-                    let kinds = self
-                        .kinds
-                        .list(Seam::Map, &["solid", "checker", "bitmap", "mix"]);
+                    let kinds = self.kinds.list(Seam::Map, &MAP_TYPES);
                     return Err(self.invalid(
                         d.kind.span().start,
                         &field("type"),
@@ -325,10 +329,7 @@ impl Resolver<'_> {
         };
         let name_of_model = d.model.as_ref().map(|s| s.get_ref().as_str());
         let registered = name_of_model.and_then(|m| self.kinds.shader(m));
-        let built_in = matches!(
-            name_of_model,
-            None | Some("phong" | "lambert" | "blinn" | "blinn-phong")
-        );
+        let built_in = name_of_model.is_none_or(|m| m == "blinn-phong" || MODELS.contains(&m));
         if let (true, Some(p)) = (built_in, &d.params) {
             return Err(self.invalid(
                 p.span().start,
@@ -348,7 +349,7 @@ impl Resolver<'_> {
             (None, Some("lambert")) => strahl::Model::Lambert,
             (None, Some("blinn") | Some("blinn-phong")) => strahl::Model::BlinnPhong,
             (None, Some(other)) => {
-                let kinds = self.kinds.list(Seam::Model, &["lambert", "phong", "blinn"]);
+                let kinds = self.kinds.list(Seam::Model, &MODELS);
                 return Err(self.invalid(
                     d.model.as_ref().map_or(span, |s| s.span().start),
                     &field("model"),

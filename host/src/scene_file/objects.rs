@@ -11,6 +11,19 @@ use super::resolve::{finite3, is_zero, normalize, Resolver};
 use crate::error::Error;
 use strahl::pack::Seam;
 
+/// The built-in object types.
+const OBJECT_TYPES: [&str; 9] = [
+    "plane",
+    "sphere",
+    "cylinder",
+    "cone",
+    "ellipsoid",
+    "box",
+    "disk",
+    "mesh",
+    "group",
+];
+
 impl Resolver<'_> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn object(
@@ -53,20 +66,7 @@ impl Resolver<'_> {
             "mesh" => &["mesh"],
             "group" => &["children"],
             other => {
-                let kinds = self.kinds.list(
-                    Seam::Shape,
-                    &[
-                        "plane",
-                        "sphere",
-                        "cylinder",
-                        "cone",
-                        "ellipsoid",
-                        "box",
-                        "disk",
-                        "mesh",
-                        "group",
-                    ],
-                );
+                let kinds = self.kinds.list(Seam::Shape, &OBJECT_TYPES);
                 return Err(self.invalid(
                     d.kind.span().start,
                     "objects.type",
