@@ -67,6 +67,12 @@ pub trait Extension<R: Real> {
     /// True only for [`NoExtension`]: the tracer then leaves the checks for custom models
     /// and lights out of its loop. An extension that fills any seam keeps the default.
     const EMPTY: bool = false;
+    /// Whether [`crate::render_tile`] compiles its specialised tracers for this extension (in
+    /// builds with the `specialize` feature). Each is one more copy of the tracer with the
+    /// extension's code inlined: faster per ray, and about five times the tracer's code and
+    /// compile time in the crate that instantiates it. False keeps one tracer, the general
+    /// one, whose images are the same.
+    const SPECIALIZE: bool = true;
 
     /// How many shapes it has.
     fn shapes(&self) -> usize {

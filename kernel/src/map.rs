@@ -323,6 +323,7 @@ pub fn eval_with<R: Real, E: Extension<R>>(
     }
 }
 
+#[cfg_attr(wide_simd, inline(always))]
 fn texel<R: Real>(b: &Bitmap<'_>, x: i32, y: i32) -> Color<R> {
     let (w, h) = (b.width as i32, b.height as i32);
     let (x, y) = match b.wrap {

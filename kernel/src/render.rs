@@ -26,9 +26,10 @@ const fn packets_for<R: Real>() -> bool {
 
 /// Renders `tile` of the scene's image into `frame`, which is either the whole image or
 /// exactly the tile (then pixel (0, 0) of the frame is the tile's corner). With the
-/// `specialize` feature the tracer is picked per tile for the scene's
-/// [`Features`](crate::Features): shadow, reflection and refraction code and surface details
-/// the scene cannot use are absent from its loop. The image is the same as
+/// `specialize` feature (and an extension whose [`Extension::SPECIALIZE`] is true) the tracer
+/// is picked per tile for the scene's [`Features`](crate::Features): shadow, reflection and
+/// refraction code and surface details the scene cannot use are absent from its loop. The
+/// image is the same as
 /// [`render_tile_general`]'s.
 pub fn render_tile<R: Real, E: Extension<R>>(
     scene: &Scene<'_, R, E>,
@@ -36,7 +37,7 @@ pub fn render_tile<R: Real, E: Extension<R>>(
     frame: &mut FrameMut<'_>,
 ) -> Result<RayCounts, Error> {
     #[cfg(feature = "specialize")]
-    {
+    if E::SPECIALIZE {
         let f = scene.features;
         let shadows = f.shadows;
         let secondary = f.reflection || f.refraction;
@@ -62,6 +63,8 @@ pub fn render_tile<R: Real, E: Extension<R>>(
             (true, true, F) => render_with::<R, E, true, true, F>(scene, tile, frame, p),
             (true, true, _) => render_with::<R, E, true, true, S>(scene, tile, frame, p),
         }
+    } else {
+        render_tile_general(scene, tile, frame)
     }
     #[cfg(not(feature = "specialize"))]
     {

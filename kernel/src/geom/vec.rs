@@ -147,7 +147,8 @@ impl<R: Real> Vec3<R> {
     }
     /// The length and the unit vector together, with one square root; `None` for a zero
     /// or non-finite vector.
-    #[inline]
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
     pub fn length_and_unit(self) -> Option<(R, Self)> {
         if !R::PRESCALE_LENGTHS {
             let l2 = self.dot(self);
