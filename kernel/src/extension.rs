@@ -180,14 +180,16 @@ mod tests {
     const H: u32 = 18;
 
     /// A sphere, a marble-free solid map, a Lambert model and a point light, as an
-    /// extension.
-    struct Copies<R> {
+    /// extension, traced by the specialised tracers when `S` is set and by the general one
+    /// otherwise.
+    struct Copies<R, const S: bool> {
         sphere: Sphere<R>,
         color: Color<R>,
         light: Light<R>,
     }
 
-    impl<R: Real> Extension<R> for Copies<R> {
+    impl<R: Real, const S: bool> Extension<R> for Copies<R, S> {
+        const SPECIALIZE: bool = S;
         fn shapes(&self) -> usize {
             1
         }
@@ -235,8 +237,30 @@ mod tests {
         pixels
     }
 
+    type Case<'a, R> = (&'a str, &'a [Object<R>], &'a [Material<R>], &'a [Light<R>]);
+
+    /// Renders each case's scene through `ext` and compares it with `want`.
+    fn each_seam_renders<R: Real, E: Extension<R>>(
+        ext: &E,
+        cases: &[Case<'_, R>],
+        maps: &[Map<'_, R>],
+        settings: Settings<R>,
+        want: &[u8],
+    ) {
+        for &(seam, objects, materials, lights) in cases {
+            let scene = Scene::with_extension(ext, objects, &[], materials, maps, lights, settings)
+                .unwrap();
+            assert!(
+                render(&scene) == want,
+                "the custom {seam} renders differently"
+            );
+        }
+    }
+
+    // The specialised tracers with an extension are ten more tracers for each number type
+    // (a third of these tests' build): f32 alone takes them, the others the general tracer.
     macro_rules! extension_tests {
-        ($name:ident, $t:ty) => {
+        ($name:ident, $t:ty $(, $specialised:literal)?) => {
             mod $name {
                 use super::*;
                 type R = $t;
@@ -285,7 +309,7 @@ mod tests {
                             .unwrap();
                     let want = render(&plain);
                     // Each seam in turn through the extension.
-                    let ext = Copies {
+                    let ext = Copies::<R, false> {
                         sphere,
                         color: colour,
                         light: point,
@@ -300,28 +324,21 @@ mod tests {
                         kind: LightKind::Custom(0),
                         ..point
                     }];
-                    let cases: [(&str, &[Object<R>], &[Material<R>], &[Light<R>]); 4] = [
+                    let cases: [Case<'_, R>; 4] = [
                         ("shape", &custom_shape, &materials, &lights),
                         ("map", &objects, &custom_map, &lights),
                         ("model", &objects, &custom_model, &lights),
                         ("light", &objects, &materials, &custom_light),
                     ];
-                    for (seam, objects, materials, lights) in cases {
-                        let scene = Scene::with_extension(
-                            &ext,
-                            objects,
-                            &[],
-                            materials,
-                            &maps,
-                            lights,
-                            settings,
-                        )
-                        .unwrap();
-                        assert!(
-                            render(&scene) == want,
-                            "the custom {seam} renders differently"
-                        );
-                    }
+                    each_seam_renders(&ext, &cases, &maps, settings, &want);
+                    $(
+                        let ext = Copies::<R, $specialised> {
+                            sphere,
+                            color: colour,
+                            light: point,
+                        };
+                        each_seam_renders(&ext, &cases, &maps, settings, &want);
+                    )?
                     // A custom index past the extension's, or any without one, is refused.
                     let past = [Object::new(Shape::Custom(1), 0)];
                     let refused = Scene::with_extension(
@@ -349,7 +366,7 @@ mod tests {
             }
         };
     }
-    extension_tests!(tests_f32, f32);
+    extension_tests!(tests_f32, f32, true);
     extension_tests!(tests_f64, f64);
     extension_tests!(tests_fixed, crate::Fixed);
 }
