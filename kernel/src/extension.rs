@@ -68,8 +68,8 @@ pub trait Extension<R: Real> {
     /// and lights out of its loop. An extension that fills any seam keeps the default.
     const EMPTY: bool = false;
     /// Whether [`crate::render_tile`] compiles its specialised tracers for this extension (in
-    /// builds with the `specialize` feature). Each is one more copy of the tracer with the
-    /// extension's code inlined: faster per ray, and about five times the tracer's code and
+    /// builds with the `specialize` feature): five more copies of the tracer with the
+    /// extension's code inlined, faster per ray, and about six times the tracer's code and
     /// compile time in the crate that instantiates it. False keeps one tracer, the general
     /// one, whose images are the same.
     const SPECIALIZE: bool = true;
@@ -257,8 +257,8 @@ mod tests {
         }
     }
 
-    // The specialised tracers with an extension are ten more tracers for each number type
-    // (a third of these tests' build): f32 alone takes them, the others the general tracer.
+    // The specialised tracers with an extension are five more tracers for each number type:
+    // f32 alone takes them, the others the general tracer.
     macro_rules! extension_tests {
         ($name:ident, $t:ty $(, $specialised:literal)?) => {
             mod $name {

@@ -52,16 +52,17 @@ pub fn render_tile<R: Real, E: Extension<R>>(
         const S: u8 = detail::SPAWN;
         const F: u8 = detail::FULL;
         let p = packets_for::<R>();
+        // Five tracers (each a copy of the tracer's code per number type and extension):
+        // geometry alone without shadows, maps or secondary rays; then with shadows, with or
+        // without secondary rays, each with or without surface coordinates. A scene whose
+        // lights cast no shadows but which has maps or secondary rays takes the tracer with
+        // shadows, which checks each light's switch as the general one does.
         match (shadows, secondary, level) {
             (false, false, G) => render_with::<R, E, false, false, G>(scene, tile, frame, p),
-            (false, false, S) => render_with::<R, E, false, false, S>(scene, tile, frame, p),
-            (false, false, _) => render_with::<R, E, false, false, F>(scene, tile, frame, p),
-            (true, false, F) => render_with::<R, E, true, false, F>(scene, tile, frame, p),
-            (true, false, _) => render_with::<R, E, true, false, S>(scene, tile, frame, p),
-            (false, true, F) => render_with::<R, E, false, true, F>(scene, tile, frame, p),
-            (false, true, _) => render_with::<R, E, false, true, S>(scene, tile, frame, p),
-            (true, true, F) => render_with::<R, E, true, true, F>(scene, tile, frame, p),
-            (true, true, _) => render_with::<R, E, true, true, S>(scene, tile, frame, p),
+            (_, false, F) => render_with::<R, E, true, false, F>(scene, tile, frame, p),
+            (_, false, _) => render_with::<R, E, true, false, S>(scene, tile, frame, p),
+            (_, true, F) => render_with::<R, E, true, true, F>(scene, tile, frame, p),
+            (_, true, _) => render_with::<R, E, true, true, S>(scene, tile, frame, p),
         }
     } else {
         render_tile_general(scene, tile, frame)

@@ -163,8 +163,8 @@ pub fn render_pack(
 }
 
 impl<R: Real> Extension<R> for KitData<R> {
-    // One tracer instead of ten per number type, as `Extras`: a fifth of the build time,
-    // the same images.
+    // One tracer instead of six per number type, as `Extras`: a shorter build, the same
+    // images.
     const SPECIALIZE: bool = false;
     fn shapes(&self) -> usize {
         self.tori.len()

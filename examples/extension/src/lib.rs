@@ -58,7 +58,7 @@ pub struct Extras<'a, R> {
 }
 
 impl<R: Real> Extension<R> for Extras<'_, R> {
-    // One tracer instead of ten per number type: the example builds in a fifth of the time,
+    // One tracer instead of six per number type: the example builds in about half the time,
     // with the same images.
     const SPECIALIZE: bool = false;
     fn shapes(&self) -> usize {
