@@ -102,6 +102,37 @@ fn registered(pack: &Pack<'_>, kinds: &Kinds) -> Result<Records, Error> {
     Ok(records)
 }
 
+/// The binary scratch a mesh's tree is first built in: three quarters of its triangle count,
+/// with room to spare over what meshes take (0.58 of it on terrains, 0.67 on the bunny), where
+/// the bound is twice the count. A 5 M-triangle mesh renders in 200 MB less.
+fn scratch_guess(triangles: &[Triangle]) -> usize {
+    triangles.len() / 4 * 3 + 1
+}
+
+/// A mesh's binary tree and the nodes it uses, built in `guess` nodes, or in
+/// [`mesh::storage_needed`]'s bound when the tree needs more (a tree of many one-triangle
+/// leaves is then built twice).
+fn build_binary<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+    order: &mut [u32],
+    guess: usize,
+) -> Result<(Vec<BvhNode<R>>, usize), Error> {
+    let (bound, _) = mesh::storage_needed(triangles.len());
+    let guess = guess.min(bound);
+    let mut binary = vec![BvhNode::default(); guess];
+    match mesh::build_binary(positions, triangles, &mut binary, order) {
+        Err(strahl::Error::StorageTooSmall) if guess < bound => {
+            // The guess freed before the bound is taken.
+            binary = Vec::new();
+            binary.resize(bound, BvhNode::default());
+            let used = mesh::build_binary(positions, triangles, &mut binary, order)?;
+            Ok((binary, used))
+        }
+        r => Ok((binary, r?)),
+    }
+}
+
 impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
     /// Reads a scene pack as `R`, builds each mesh's BVH and `plugin`'s extension from the
     /// pack's custom records.
@@ -127,10 +158,13 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
             .map(|m| {
                 let positions: Vec<Vec3<R>> = m.positions().collect();
                 let triangles: Vec<Triangle> = m.triangles().collect();
-                let (binary_len, _) = mesh::storage_needed(triangles.len());
-                let mut binary = vec![BvhNode::default(); binary_len];
                 let mut order = vec![0u32; triangles.len()];
-                let used = mesh::build_binary(&positions, &triangles, &mut binary, &mut order)?;
+                let (binary, used) = build_binary(
+                    &positions,
+                    &triangles,
+                    &mut order,
+                    scratch_guess(&triangles),
+                )?;
                 // The wide tree in exactly the nodes it takes (the bound before the build is
                 // several times that), and the binary scratch gone before the next mesh.
                 let binary = binary.get(..used).ok_or(strahl::Error::StorageTooSmall)?;
@@ -275,5 +309,48 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
         // The build's scratch and the boxes it read go before the render.
         drop((binary, bounds));
         Ok(f(&scene))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of `n` small triangles a unit apart.
+    fn row(n: u32) -> (Vec<Vec3<f32>>, Vec<Triangle>) {
+        let positions = (0..n)
+            .flat_map(|i| {
+                let x = i as f64;
+                [(x, 0.0), (x + 0.3, 0.0), (x, 0.3)].map(|(x, y)| Vec3::from_f64(x, y, 0.0))
+            })
+            .collect();
+        let triangles = (0..n)
+            .map(|i| Triangle {
+                vertices: [3 * i, 3 * i + 1, 3 * i + 2],
+                material: u16::MAX,
+            })
+            .collect();
+        (positions, triangles)
+    }
+
+    #[test]
+    fn a_tree_too_big_for_the_guess_is_built_again_in_the_bound() {
+        let (positions, triangles) = row(100);
+        let built = |guess| {
+            let mut order = vec![0u32; triangles.len()];
+            let (binary, used) = build_binary(&positions, &triangles, &mut order, guess).unwrap();
+            (binary[..used].to_vec(), order)
+        };
+        let (bound, _) = mesh::storage_needed(triangles.len());
+        let whole = built(bound);
+        // The guess this mesh is built in holds it in one go; a guess of one node does not,
+        // and the second build, in the bound, gives the same tree.
+        assert!(
+            whole.0.len() <= scratch_guess(&triangles),
+            "{}",
+            whole.0.len()
+        );
+        assert!(built(scratch_guess(&triangles)) == whole);
+        assert!(built(1) == whole && built(whole.0.len() - 1) == whole);
     }
 }

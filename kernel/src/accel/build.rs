@@ -37,7 +37,9 @@ impl<R: Real> Default for BvhNode<R> {
     }
 }
 
-/// How many nodes [`build`] may use for `primitives` primitives.
+/// How many nodes [`build`] may use for `primitives` primitives: always enough. A tree takes
+/// fewer (about two thirds of `primitives` on meshes); given fewer than it needs, [`build`]
+/// stops with [`Error::StorageTooSmall`].
 pub const fn nodes_needed(primitives: usize) -> usize {
     if primitives == 0 {
         1
@@ -153,7 +155,8 @@ fn best_split<R: Real, F: Fn(u32) -> Aabb<R>>(
 
 /// Builds a tree over the primitives listed in `order` (their ids, as the caller filled them;
 /// `bounds_of(id)` gives each box) and permutes `order` into leaf order. Returns the number of
-/// nodes used.
+/// nodes used; [`Error::StorageTooSmall`] when `nodes` runs out first ([`nodes_needed`] never
+/// does), with `order` permuted and `nodes` partly written.
 pub fn build<R: Real, F: Fn(u32) -> Aabb<R>>(
     bounds_of: F,
     order: &mut [u32],
@@ -175,7 +178,7 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
     if n > u32::MAX as usize / 2 {
         return Err(Error::TooLarge);
     }
-    if nodes.len() < nodes_needed(n) {
+    if nodes.is_empty() {
         return Err(Error::StorageTooSmall);
     }
     // Each node's box is known before the node is split: the root's from one pass here, a
@@ -268,6 +271,9 @@ pub fn build_with_leaf_size<R: Real, F: Fn(u32) -> Aabb<R>>(
                 };
                 *side = side.union(bounds_of(p));
             }
+        }
+        if used + 2 > nodes.len() {
+            return Err(Error::StorageTooSmall);
         }
         let left = used as u32;
         used += 2;
@@ -388,6 +394,33 @@ mod tests {
                         unit_box(x * 3.0, y * 2.0, z, 0.4)
                     });
                     assert!(build_and_check(&boxes) <= MAX_LEAF);
+                }
+
+                #[test]
+                fn storage_of_the_nodes_a_tree_takes_is_enough_and_one_fewer_is_refused() {
+                    let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
+                        let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
+                        unit_box(x * 3.0, y * 2.0, z, 0.4)
+                    });
+                    let fresh = || -> [u32; 64] { core::array::from_fn(|i| i as u32) };
+                    let mut order = fresh();
+                    let mut full = [BvhNode::<R>::default(); 127];
+                    let used = build(|p| boxes[p as usize], &mut order, &mut full).unwrap();
+                    assert!(used < nodes_needed(boxes.len()), "{used}");
+                    let mut tight_order = fresh();
+                    let mut tight = [BvhNode::<R>::default(); 127];
+                    let tight = &mut tight[..used];
+                    assert_eq!(
+                        build(|p| boxes[p as usize], &mut tight_order, tight),
+                        Ok(used)
+                    );
+                    assert!(tight[..] == full[..used] && tight_order == order);
+                    let mut short_order = fresh();
+                    let mut short = [BvhNode::<R>::default(); 127];
+                    let short = &mut short[..used - 1];
+                    let refused = build(|p| boxes[p as usize], &mut short_order, short);
+                    assert_eq!(refused, Err(Error::StorageTooSmall));
+                    assert_eq!(build(|p| boxes[p as usize], &mut fresh(), &mut []), refused);
                 }
 
                 #[test]

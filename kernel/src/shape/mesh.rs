@@ -57,8 +57,9 @@ pub fn build_bvh<R: Real>(
     node::collapse(binary.get(..used).ok_or(Error::StorageTooSmall)?, wide)
 }
 
-/// The first half of [`build_bvh`]: the binary SAH tree into `binary` (sized by
-/// [`storage_needed`]) and the triangle order into `order`; returns the binary nodes used.
+/// The first half of [`build_bvh`]: the binary SAH tree into `binary` and the triangle order
+/// into `order`; returns the binary nodes used. [`storage_needed`]'s bound always suffices; a
+/// smaller `binary` may, and is [`Error::StorageTooSmall`] when it does not.
 /// A host then sizes the wide tree exactly ([`node::collapsed_len`] of `binary[..used]`)
 /// and collapses it ([`node::collapse`]), instead of allocating [`storage_needed`]'s bound.
 pub fn build_binary<R: Real>(
