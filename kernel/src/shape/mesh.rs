@@ -655,11 +655,17 @@ mod tests {
                 #[test]
                 fn bad_storage_and_indices_are_typed_errors() {
                     let (p, mut t) = octahedron::<R>();
-                    let mut binary = [BvhNode::default(); 3];
+                    // Fewer binary nodes than the tree takes (it takes one: eight triangles
+                    // no split pays for), then fewer wide nodes.
                     let mut nodes = [Bvh4Node::default(); 15];
                     let mut order = [0u32; 8];
                     assert_eq!(
-                        build_bvh(&p, &t, &mut binary, &mut nodes, &mut order),
+                        build_bvh(&p, &t, &mut [], &mut nodes, &mut order),
+                        Err(Error::StorageTooSmall)
+                    );
+                    let mut binary = [BvhNode::default(); 15];
+                    assert_eq!(
+                        build_bvh(&p, &t, &mut binary, &mut [], &mut order),
                         Err(Error::StorageTooSmall)
                     );
                     t[3].vertices[1] = 99;
