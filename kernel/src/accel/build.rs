@@ -319,6 +319,14 @@ mod tests {
                     }
                 }
 
+                /// A 4 x 4 x 4 grid of small boxes: SAH splits it down to small leaves.
+                fn grid() -> [Aabb<R>; 64] {
+                    core::array::from_fn(|i| {
+                        let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
+                        unit_box(x * 3.0, y * 2.0, z, 0.4)
+                    })
+                }
+
                 /// Checks the tree below `node`: boxes enclose what they hold, and returns
                 /// (primitives seen, largest leaf).
                 fn walk(
@@ -388,20 +396,13 @@ mod tests {
 
                 #[test]
                 fn every_primitive_sits_in_one_leaf_inside_every_box_above_it() {
-                    // A 4 x 4 x 4 grid of small boxes: SAH splits it down to small leaves.
-                    let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
-                        let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
-                        unit_box(x * 3.0, y * 2.0, z, 0.4)
-                    });
+                    let boxes = grid();
                     assert!(build_and_check(&boxes) <= MAX_LEAF);
                 }
 
                 #[test]
                 fn storage_of_the_nodes_a_tree_takes_is_enough_and_one_fewer_is_refused() {
-                    let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
-                        let (x, y, z) = ((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64);
-                        unit_box(x * 3.0, y * 2.0, z, 0.4)
-                    });
+                    let boxes = grid();
                     let fresh = || -> [u32; 64] { core::array::from_fn(|i| i as u32) };
                     let mut order = fresh();
                     let mut full = [BvhNode::<R>::default(); 127];
