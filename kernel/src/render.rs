@@ -26,7 +26,8 @@ const fn packets_for<R: Real>() -> bool {
 
 /// Renders `tile` of the scene's image into `frame`, which is either the whole image or
 /// exactly the tile (then pixel (0, 0) of the frame is the tile's corner). With the
-/// `specialize` feature (and an extension whose [`Extension::SPECIALIZE`] is true) the tracer
+/// `specialize` feature, for a number type whose [`Real::SPECIALIZE`] is true and an extension
+/// whose [`Extension::SPECIALIZE`] is true, the tracer
 /// is picked per tile for the scene's [`Features`](crate::Features): shadow, reflection and
 /// refraction code and surface details the scene cannot use are absent from its loop. The
 /// image is the same as
@@ -37,7 +38,7 @@ pub fn render_tile<R: Real, E: Extension<R>>(
     frame: &mut FrameMut<'_>,
 ) -> Result<RayCounts, Error> {
     #[cfg(feature = "specialize")]
-    if E::SPECIALIZE {
+    if R::SPECIALIZE && E::SPECIALIZE {
         let f = scene.features;
         let shadows = f.shadows;
         let secondary = f.reflection || f.refraction;
@@ -507,7 +508,9 @@ mod tests {
                     assert_eq!(px.map(f32::to_bits), general.map(f32::to_bits));
                     // The corner sees past the ball.
                     let hits = px.chunks_exact(4).filter(|p| p[0] != px[0]).count();
-                    if R::FLOAT && absorbs(detail::SPAWN) {
+                    // The specialised tracers skip absorbed terms; the general one, which
+                    // f64 and fixed point render with, traces every shadow ray.
+                    if R::FLOAT && R::SPECIALIZE && absorbs(detail::SPAWN) {
                         assert!(counts.shadow < hits as u64, "{} of {hits}", counts.shadow);
                         assert!(all.shadow > hits as u64, "{} of {hits}", all.shadow);
                     } else {

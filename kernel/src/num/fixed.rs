@@ -224,6 +224,7 @@ impl Real for Fixed {
     const NAME: &'static str = "fixed";
     const PRESCALE_LENGTHS: bool = true;
     const FLOAT: bool = false;
+    const SPECIALIZE: bool = false;
     const ROUNDED_EDGES: bool = false;
     const BOX_SLACK: Self = Fixed::from_bits(1);
     const SQUARE_SAFE_MIN: Self = Fixed::from_bits(0);

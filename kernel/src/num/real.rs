@@ -76,6 +76,12 @@ pub trait Real:
     /// Whether the type is a float: its rounding errors are relative, a few [`Real::EPSILON`]
     /// of the magnitudes involved (fixed point's are absolute).
     const FLOAT: bool;
+    /// Whether [`crate::render_tile`] compiles its specialised tracers for this type (in
+    /// builds with the `specialize` feature): true for `f32`, the type renders default to.
+    /// Each specialised tracer is another copy of the tracer's code per number type; for
+    /// `f64` and fixed point, the reference and the embedded type, the general tracer alone
+    /// keeps the host's build short, with the same images.
+    const SPECIALIZE: bool;
     /// Sums of squares from here up to [`Real::SQUARE_SAFE_MAX`] lose nothing to underflow or
     /// overflow, so the direct length formula is exact to rounding.
     const SQUARE_SAFE_MIN: Self;
@@ -197,7 +203,7 @@ pub trait Real:
 }
 
 macro_rules! impl_float {
-    ($t:ident, $name:literal, $sqrt:path, $floor:path, $pow:path, $len3:path, $srgb:path, $lanes:ty) => {
+    ($t:ident, $name:literal, $specialize:literal, $sqrt:path, $floor:path, $pow:path, $len3:path, $srgb:path, $lanes:ty) => {
         impl Real for $t {
             type Lanes = $lanes;
             const ZERO: Self = 0.0;
@@ -211,6 +217,7 @@ macro_rules! impl_float {
             const NAME: &'static str = $name;
             const PRESCALE_LENGTHS: bool = false;
             const FLOAT: bool = true;
+            const SPECIALIZE: bool = $specialize;
             const ROUNDED_EDGES: bool = true;
             const BOX_SLACK: Self = 0.0;
             // Squares of components near the normal range's ends lose bits: keep well inside.
@@ -352,6 +359,7 @@ macro_rules! impl_float {
 impl_float!(
     f32,
     "f32",
+    true,
     math::sqrtf,
     math::floorf,
     math::powf,
@@ -362,6 +370,7 @@ impl_float!(
 impl_float!(
     f64,
     "f64",
+    false,
     math::sqrt,
     math::floor,
     math::pow,
