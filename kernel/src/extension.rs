@@ -68,7 +68,8 @@ pub trait Extension<R: Real> {
     /// and lights out of its loop. An extension that fills any seam keeps the default.
     const EMPTY: bool = false;
     /// Whether [`crate::render_tile`] compiles its specialised tracers for this extension (in
-    /// builds with the `specialize` feature): five more copies of the tracer with the
+    /// builds with the `specialize` feature, for number types whose
+    /// [`Real::SPECIALIZE`] is true): five more copies of the tracer with the
     /// extension's code inlined, faster per ray, and about six times the tracer's code and
     /// compile time in the crate that instantiates it. False keeps one tracer, the general
     /// one, whose images are the same.
