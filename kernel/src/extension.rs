@@ -258,8 +258,8 @@ mod tests {
         }
     }
 
-    // The specialised tracers with an extension are five more tracers for each number type:
-    // f32 alone takes them, the others the general tracer.
+    // The specialised tracers with an extension are five more tracers, compiled for f32 alone
+    // (`Real::SPECIALIZE`): only its tests ask for them.
     macro_rules! extension_tests {
         ($name:ident, $t:ty $(, $specialised:literal)?) => {
             mod $name {

@@ -163,7 +163,7 @@ pub fn render_pack(
 }
 
 impl<R: Real> Extension<R> for KitData<R> {
-    // One tracer instead of six per number type, as `Extras`: a shorter build, the same
+    // One tracer instead of six in f32, as `Extras`: a shorter build, the same
     // images.
     const SPECIALIZE: bool = false;
     fn shapes(&self) -> usize {

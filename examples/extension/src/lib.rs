@@ -58,7 +58,7 @@ pub struct Extras<'a, R> {
 }
 
 impl<R: Real> Extension<R> for Extras<'_, R> {
-    // One tracer instead of six per number type: the example builds in about half the time,
+    // One tracer instead of six in f32: the example builds in about half the time,
     // with the same images.
     const SPECIALIZE: bool = false;
     fn shapes(&self) -> usize {
