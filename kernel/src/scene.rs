@@ -105,6 +105,26 @@ impl<R: Real> Accel<'_, R> {
     }
 }
 
+/// The single-ray walk over the BVH of objects ([`traverse`]) that the nearest search and
+/// [`Scene::visit`] share: builds without `specialize` (the web modules, the firmware) pass
+/// the test behind a reference to one type, so that the walk is compiled once (size); the
+/// others compile it into each caller.
+#[inline(always)]
+fn walk_objects<R: Real, F: FnMut(u32, R) -> Option<(R, Nearest<R>)>>(
+    accel: &Accel<'_, R>,
+    ray: &Ray<R>,
+    end: (R, u32),
+    any: bool,
+    test: F,
+) -> Option<Nearest<R>> {
+    #[cfg(not(feature = "specialize"))]
+    let mut test = test;
+    #[cfg(not(feature = "specialize"))]
+    let test: &mut dyn FnMut(u32, R) -> Option<(R, Nearest<R>)> = &mut test;
+    let inv = inverse_direction(ray.direction);
+    traverse(accel.nodes, accel.bounded, ray.origin, inv, end, any, test)
+}
+
 /// A packet's rays in groups of four, as the four-ray object tests read them.
 #[inline(always)]
 fn groups_of<R: Real>(rays: &[Ray<R>; PACKET]) -> [Rays4<R>; PACKET / 4] {
@@ -501,23 +521,14 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
         }
         let end = best.map_or((ray.t_max, NO_OBJECT), |b| (b.0, b.2));
         let (objects, geo) = (self.objects, self.geo());
-        let inv = inverse_direction(ray.direction);
-        let found = traverse(
-            accel.nodes,
-            accel.bounded,
-            ray.origin,
-            inv,
-            end,
-            false,
-            |i, t_max| {
-                if i == from {
-                    return None;
-                }
-                let r = Ray::segment(ray.origin, ray.direction, t_max);
-                let (t, c) = objects.get(i as usize)?.nearest(geo, &r)?;
-                Some((t, (t, c, i)))
-            },
-        );
+        let found = walk_objects(accel, ray, end, false, |i, t_max| {
+            if i == from {
+                return None;
+            }
+            let r = Ray::segment(ray.origin, ray.direction, t_max);
+            let (t, c) = objects.get(i as usize)?.nearest(geo, &r)?;
+            Some((t, (t, c, i)))
+        });
         found.or(best)
     }
 
@@ -526,33 +537,61 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     #[cfg_attr(wide_simd, inline(always))]
     #[cfg_attr(not(wide_simd), inline)]
     pub(crate) fn blocker(&self, ray: &Ray<R>, from: u32) -> Option<u32> {
-        let blocks = |i: u32| {
-            i != from
-                && self
-                    .objects
-                    .get(i as usize)
-                    .is_some_and(|o| o.occluded(self.geo(), ray))
-        };
+        self.visit(ray, from, |i| self.blocks(i, ray).then_some(i))
+    }
+
+    /// Offers `visit` every object but `from` that `ray`'s interval may reach (every
+    /// unbounded one, then those whose boxes it enters, nearest boxes first) until it returns
+    /// something, and returns that. The walk of searches that need no closest hit: shadow
+    /// rays, opaque or through transparent layers.
+    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(not(wide_simd), inline)]
+    pub(crate) fn visit<T>(
+        &self,
+        ray: &Ray<R>,
+        from: u32,
+        mut visit: impl FnMut(u32) -> Option<T>,
+    ) -> Option<T> {
+        let mut offer = |i: u32| if i == from { None } else { visit(i) };
         let Some(accel) = &self.accel else {
-            return (0..self.objects.len() as u32).find(|&i| blocks(i));
+            return (0..self.objects.len() as u32).find_map(offer);
         };
-        if let Some(&i) = accel.unbounded.iter().find(|&&i| blocks(i)) {
-            return Some(i);
+        if let Some(found) = accel.unbounded.iter().find_map(|&i| offer(i)) {
+            return Some(found);
         }
         if accel.nodes.is_empty() {
             return None;
         }
-        let inv = inverse_direction(ray.direction);
-        let end = (ray.t_max, NO_OBJECT);
-        traverse(
-            accel.nodes,
-            accel.bounded,
-            ray.origin,
-            inv,
-            end,
-            true,
-            |i, _| blocks(i).then_some((R::ZERO, i)),
-        )
+        // The walk takes the nearest search's test type, so that builds without `specialize`
+        // keep one copy of it; what `visit` returned waits in `found`.
+        let mut found = None;
+        walk_objects(accel, ray, (ray.t_max, NO_OBJECT), true, |i, _| {
+            found = offer(i);
+            found
+                .is_some()
+                .then_some((R::ZERO, (R::ZERO, Candidate::at(R::ZERO), i)))
+        });
+        found
+    }
+
+    /// Whether a shadow ray may pass object `i`: its material is transparent, or it is a mesh
+    /// whose triangles carry materials of their own (which may be).
+    #[inline]
+    pub(crate) fn may_pass(&self, i: u32) -> bool {
+        let Some(o) = self.objects.get(i as usize) else {
+            return false;
+        };
+        let own = match o.shape {
+            Shape::Mesh(m) if o.mesh_materials => self
+                .meshes
+                .get(m as usize)
+                .is_some_and(|m| m.has_triangle_materials()),
+            _ => false,
+        };
+        own || self
+            .materials
+            .get(o.material as usize)
+            .is_some_and(|m| m.is_transparent())
     }
 
     /// Whether object `i` blocks `ray` (the shadow cache's first test).

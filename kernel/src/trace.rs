@@ -48,6 +48,29 @@ const SHADOW_CUTOFF: f64 = 0.5 / (255.0 * 12.92);
 /// Lights (the scene's first) whose last blocker the tracer remembers.
 const CACHED_LIGHTS: usize = 8;
 
+/// What one walk of [`Tracer::shares_after`] found: how many transparent objects let less
+/// than all of the light through, the shares of the first two met, and the one of least
+/// index with its share.
+struct Shares<R> {
+    count: usize,
+    two: [Color<R>; 2],
+    least: Option<(u32, Color<R>)>,
+}
+
+/// The rest of segment `ray` beyond the surface of `hit`, on the same line: the next
+/// segment of a shadow ray through transparent layers.
+#[inline]
+fn next_segment<R: Real>(ray: &Ray<R>, hit: &Hit<R>) -> Ray<R> {
+    let next = hit.spawn_origin(ray.direction);
+    let advanced = (next - ray.origin).dot(ray.direction);
+    let end = if ray.t_max >= R::MAX {
+        R::MAX
+    } else {
+        ray.t_max - advanced
+    };
+    Ray::segment(next, ray.direction, end)
+}
+
 /// The tracer, specialised at compile time for what a scene uses (DESIGN §5): without
 /// `SHADOWS` no shadow ray is prepared, without `SECONDARY` no reflection or refraction code
 /// runs, and `DETAIL` (a [`detail`] level) says which parts of a hit record are filled:
@@ -110,12 +133,13 @@ impl<
     /// `weight` is the most the light can add to the pixel unshadowed: through transparent
     /// surfaces the ray attenuates layer by layer until what is left of that could no longer
     /// change a byte, however many layers there are.
-    fn shadow(&mut self, ray: &Ray<R>, mut from: u32, light: usize, weight: R) -> Color<R> {
+    fn shadow(&mut self, ray: &Ray<R>, from: u32, light: usize, weight: R) -> Color<R> {
         let scene = self.scene;
         self.counts.shadow += 1;
-        let mut ray = *ray;
-        let direction = ray.direction;
-        if !scene.features.transparent_shadows {
+        let ray = *ray;
+        // Builds without `specialize` (the web modules, the firmware) send opaque scenes' rays
+        // the transparent way too, which gives them the same answer: one walk's code (size).
+        if cfg!(feature = "specialize") && !scene.features.transparent_shadows {
             if let Some(&b) = self.blocker.get(light) {
                 if b != NO_OBJECT && b != from && scene.blocks(b, &ray) {
                     return Color::ZERO;
@@ -131,41 +155,155 @@ impl<
                 None => Color::ONE,
             };
         }
-        // Attenuate by every transparent surface on the way; opaque ones block (POV-Ray's rule).
-        // A segment crosses each surface of the scene at most once, so the loop ends within
-        // the scene's count of them (`Scene::layers`) even where nothing attenuates.
-        let mut through = Color::ONE;
-        let cutoff = R::from_f64(SHADOW_CUTOFF);
-        for _ in 0..=scene.layers {
-            // The loop reads the material and spawns the next ray: no surface coordinates.
-            // Builds without `specialize` keep their one instantiation of the record (size).
-            let found = scene.nearest(&ray, from);
-            #[cfg(feature = "specialize")]
-            let found = scene.hit_of::<{ detail::SPAWN }>(&ray, found);
-            #[cfg(not(feature = "specialize"))]
-            let found = scene.hit_of::<DETAIL>(&ray, found);
-            let Some((hit, obj)) = found else {
-                return through;
-            };
-            let Some(m) = self.material_of(&hit, obj).filter(|m| m.is_transparent()) else {
-                return Color::ZERO;
-            };
-            through = through.hadamard(m.transmission);
-            if through.max_component() * weight < cutoff || through.max_component() <= R::ZERO {
+        self.through_transparent(ray, from, light, weight)
+    }
+
+    /// [`Tracer::shadow`] in a scene with transparent objects: every transparent surface on
+    /// the way attenuates, opaque ones block (POV-Ray's rule). One walk offers the segment
+    /// each object it may reach ([`Tracer::shares_after`]): an opaque one is only asked
+    /// whether it blocks (an any-hit test; the blocker is remembered for the next packet), a
+    /// transparent one gives the product of its own surfaces' transmissions. The
+    /// last-blocker cache is not tested first here: where a ray may pass glass it misses too
+    /// often to pay (callgrind: 1 % more instructions on the mountain of
+    /// `benches/procedural.py`). Out of line, so that opaque scenes' shadow rays keep a short
+    /// function.
+    #[inline(never)]
+    fn through_transparent(&mut self, ray: Ray<R>, from: u32, light: usize, weight: R) -> Color<R> {
+        let first = match self.shares_after(&ray, from, None) {
+            Ok(found) => found,
+            Err(blocker) => {
+                if let Some(slot) = self.blocker.get_mut(light).filter(|_| blocker != NO_OBJECT) {
+                    *slot = blocker;
+                }
                 return Color::ZERO;
             }
-            from = self.leaving(obj, hit.normal, direction);
-            // The next segment starts on the surface just passed, on the line to the light.
-            let next = hit.spawn_origin(direction);
-            let advanced = (next - ray.origin).dot(direction);
-            let end = if ray.t_max >= R::MAX {
-                R::MAX
-            } else {
-                ray.t_max - advanced
+        };
+        // Where nothing attenuates, all of the light arrives, however little it may add.
+        let Some((least, share)) = first.least else {
+            return Color::ONE;
+        };
+        // Two shares multiply to the same bits in either order; more are multiplied in object
+        // order, one walk for each, so that the order the walk meets them in never shows.
+        let mut through = if first.count <= 2 {
+            first.two[0].hadamard(first.two[1])
+        } else {
+            share
+        };
+        let mut after = (first.count > 2).then_some(least);
+        let cutoff = R::from_f64(SHADOW_CUTOFF);
+        // Each walk takes one more object, so the loop ends within the object count.
+        for _ in 0..=self.scene.objects.len() {
+            let left = through.max_component();
+            if left * weight < cutoff || left <= R::ZERO {
+                return Color::ZERO;
+            }
+            let Some(last) = after else {
+                return through;
             };
-            ray = Ray::segment(next, direction, end);
+            match self.shares_after(&ray, from, Some(last)) {
+                Ok(Shares {
+                    least: Some((i, share)),
+                    ..
+                }) => {
+                    through = through.hadamard(share);
+                    after = Some(i);
+                }
+                Ok(_) => after = None,
+                Err(_) => return Color::ZERO,
+            }
         }
         Color::ZERO
+    }
+
+    /// One walk along shadow ray `ray` (leaving object `from`) over the objects of index
+    /// above `after` (all for `None`): how many transparent ones let less than all of the
+    /// light through, the first two of them met, and the one of least index. `Err` names an
+    /// opaque blocker ([`NO_OBJECT`] for an opaque surface of a mesh a shadow ray may pass
+    /// elsewhere). Past the first walk (`after` set), opaque objects, already tested, and
+    /// objects of index above the least found so far are passed over.
+    fn shares_after(&self, ray: &Ray<R>, from: u32, after: Option<u32>) -> Result<Shares<R>, u32> {
+        let scene = self.scene;
+        let mut found = Shares {
+            count: 0,
+            two: [Color::ONE; 2],
+            least: None,
+        };
+        let mut blocker = NO_OBJECT;
+        let stopped = scene.visit(ray, from, |i| {
+            let opaque = !scene.may_pass(i);
+            if let Some(a) = after {
+                if opaque || i <= a || found.least.is_some_and(|(j, _)| j < i) {
+                    return None;
+                }
+            }
+            if opaque {
+                let blocks = scene.blocks(i, ray);
+                if blocks {
+                    blocker = i;
+                }
+                return blocks.then_some(());
+            }
+            let Some(share) = self.through_object(i, ray) else {
+                return Some(());
+            };
+            if share != Color::ONE {
+                if let Some(slot) = found.two.get_mut(found.count) {
+                    *slot = share;
+                }
+                found.count += 1;
+                if found.least.is_none_or(|(j, _)| i < j) {
+                    found.least = Some((i, share));
+                }
+            }
+            None
+        });
+        match stopped {
+            Some(()) => Err(blocker),
+            None => Ok(found),
+        }
+    }
+
+    /// The share of the light that passes transparent object `object`'s own surfaces along
+    /// `ray` (each surface once, nearest first), or `None` where one of them is opaque (a
+    /// mesh's triangle material).
+    fn through_object(&self, object: u32, ray: &Ray<R>) -> Option<Color<R>> {
+        let o = self.scene.objects.get(object as usize)?;
+        let mut ray = *ray;
+        let mut through = Color::ONE;
+        // A segment crosses each surface at most once: the loop ends within the scene's count
+        // of them (`Scene::layers`).
+        for _ in 0..=self.scene.layers {
+            let Some((t, c)) = o.nearest(self.scene.geo(), &ray) else {
+                return Some(through);
+            };
+            let Some((hit, share)) = self.surface_share(&ray, (t, c, object)) else {
+                return Some(through);
+            };
+            through = through.hadamard(share?);
+            if self.leaving(object as usize, hit.normal, ray.direction) != NO_OBJECT {
+                return Some(through);
+            }
+            ray = next_segment(&ray, &hit);
+        }
+        None
+    }
+
+    /// The hit record of `found` on a shadow ray (the material and the next segment's
+    /// origin: no surface coordinates), and the share of the light its surface lets through
+    /// (`None` for an opaque one); `None` where there is no record.
+    #[inline]
+    fn surface_share(&self, ray: &Ray<R>, found: Nearest<R>) -> Option<(Hit<R>, Option<Color<R>>)> {
+        // Builds without `specialize` keep their one instantiation of the record (size).
+        #[cfg(feature = "specialize")]
+        let found = self.scene.hit_of::<{ detail::SPAWN }>(ray, Some(found));
+        #[cfg(not(feature = "specialize"))]
+        let found = self.scene.hit_of::<DETAIL>(ray, Some(found));
+        let (hit, object) = found?;
+        let share = self
+            .material_of(&hit, object)
+            .filter(|m| m.is_transparent())
+            .map(|m| m.transmission);
+        Some((hit, share))
     }
 
     /// The material of a hit (`None` only for indices Scene::new would have rejected).
@@ -217,7 +355,7 @@ impl<
     /// [`Tracer::shade`] for the camera rays of a packet set in `active`, ray by ray, except
     /// that the shadow rays of all its hits towards one light are searched together first
     /// ([`Scene::blocked_packet`]); in scenes with transparent shadows, those it finds
-    /// something on then take the layered walk one by one. Each ray's colour is the one
+    /// something on then take [`Tracer::shadow`] one by one. Each ray's colour is the one
     /// `shade` gives it: the sums run in the same order, light by light.
     pub fn shade_packet(
         &mut self,
@@ -261,9 +399,9 @@ impl<
                 *slot = b;
             }
             // Rays the packet found nothing on are lit; where shadows are opaque the others
-            // are dark, and where they are not, the others take the layered walk of
-            // `shadow` (a ray nothing blocks finds nothing there either: `occluded` holds
-            // wherever `nearest` finds a hit).
+            // are dark, and where they are not, the others take `shadow` (a ray nothing
+            // blocks finds nothing there either, and all of its light arrives: `occluded`
+            // holds wherever `nearest` finds a hit).
             self.counts.shadow += u64::from((wanted & !blocked).count_ones());
             if opaque {
                 self.counts.shadow += u64::from(blocked.count_ones());
@@ -738,8 +876,8 @@ mod tests {
 
                 /// Shadow rays through a scene searched object by object and through its
                 /// BVH, each tracer with its last-blocker cache, towards a light above glass
-                /// and opaque balls: the same colours bit for bit, with and without glass
-                /// (the cache serves opaque scenes, the layers transparent ones).
+                /// and opaque balls and two panes: the same colours bit for bit, with and
+                /// without glass, however many transparent objects a ray passes.
                 #[test]
                 fn shadows_find_what_the_linear_search_finds() {
                     use crate::accel::{Bvh4Node, BvhNode};
@@ -754,6 +892,13 @@ mod tests {
                         };
                         let floor =
                             Object::new(Shape::Plane(Plane::new(Vec3::Y, R::ZERO).unwrap()), 0);
+                        let pane = |y: f64, m: u16| {
+                            let b = AxisBox::new(
+                                Vec3::from_f64(-3.0, y, -3.0),
+                                Vec3::from_f64(-0.5, y + 0.1, 3.0),
+                            );
+                            Object::new(Shape::Box(b), m)
+                        };
                         // Under a light straight above: glass, then an opaque ball above it, so
                         // that shadow rays from the floor pass the glass and then meet the ball;
                         // a second glass ball alone, an opaque ball aside, and a box.
@@ -770,6 +915,10 @@ mod tests {
                                 )),
                                 0,
                             ),
+                            // Two panes high over half the floor: a ray through them and the
+                            // second glass ball passes three transparent objects.
+                            pane(5.0, g),
+                            pane(6.0, g),
                         ];
                         let mut glass = Material::matte(Vec3::ZERO);
                         glass.transmission = Vec3::from_f64(0.9, 0.8, 0.7);
@@ -873,6 +1022,11 @@ mod tests {
                 /// A shadow ray up through `n` glass slabs of transmission `k` (2 n
                 /// surfaces), from the floor to a light above them.
                 fn through_slabs(n: usize, k: f64) -> Color<R> {
+                    faint_through_slabs(n, k, R::ONE)
+                }
+
+                /// [`through_slabs`] for a light that can add at most `weight` to the pixel.
+                fn faint_through_slabs(n: usize, k: f64, weight: R) -> Color<R> {
                     use crate::shape::AxisBox;
                     let slab = |i: usize| {
                         let y = 1.0 + 0.2 * i as f64;
@@ -915,8 +1069,19 @@ mod tests {
                         &Ray::segment(origin, l, distance * R::from_f64(0.999)),
                         NO_OBJECT,
                         0,
-                        R::ONE,
+                        weight,
                     )
+                }
+
+                /// A light too faint to change a byte counts as blocked once glass dims it,
+                /// but where nothing dims it (here clear glass) it arrives whole, however
+                /// faint: the answer a packet of shadow rays gives a ray it finds nothing on.
+                #[test]
+                fn faint_lights_are_cut_only_where_something_dims_them() {
+                    let faint = R::from_f64(SHADOW_CUTOFF * 0.5);
+                    assert_eq!(faint_through_slabs(1, 0.9, faint), Color::ZERO);
+                    assert_eq!(faint_through_slabs(1, 1.0, faint), Color::ONE);
+                    assert!(faint_through_slabs(1, 0.9, R::ONE).x > R::HALF);
                 }
 
                 /// Twenty layers of transmission 0.95 let 0.95^20 = 0.358 through (POV-Ray:

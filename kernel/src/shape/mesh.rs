@@ -34,6 +34,8 @@ pub struct Mesh<'a, R> {
     nodes: &'a [Bvh4Node<R>],
     order: &'a [u32],
     bounds: Aabb<R>,
+    /// Whether any triangle carries a material of its own.
+    triangle_materials: bool,
 }
 
 /// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
@@ -186,12 +188,19 @@ impl<'a, R: Real> Mesh<'a, R> {
             nodes,
             order,
             bounds,
+            triangle_materials: triangles.iter().any(|t| t.material != u16::MAX),
         })
     }
 
     /// The triangles.
     pub fn triangles(&self) -> &'a [Triangle] {
         self.triangles
+    }
+
+    /// Whether any triangle carries a material of its own (one not `u16::MAX`).
+    #[inline]
+    pub fn has_triangle_materials(&self) -> bool {
+        self.triangle_materials
     }
 
     /// Triangle `prim`'s corners (`None` for an index or a vertex past the mesh).
