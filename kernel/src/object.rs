@@ -181,6 +181,28 @@ impl<R: Real> Object<R> {
         }
     }
 
+    /// How many surfaces of this object `ray` crosses within its interval, where it is a
+    /// mesh whose triangles all take the object's material ([`Mesh::crossings`]); `None`
+    /// for other objects, or where the one walk gives up.
+    #[cfg(feature = "meshes")]
+    pub(crate) fn mesh_crossings<E: Extension<R>>(
+        &self,
+        geo: Geometry<'_, '_, R, E>,
+        ray: &Ray<R>,
+    ) -> Option<u32> {
+        let Shape::Mesh(m) = self.shape else {
+            return None;
+        };
+        let mesh = geo.meshes.get(m as usize)?;
+        if self.mesh_materials && mesh.has_triangle_materials() {
+            return None;
+        }
+        match &self.transform {
+            None => mesh.crossings(ray),
+            Some(t) => mesh.crossings(&to_object(t, ray)?.0),
+        }
+    }
+
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
     /// parameter `hit_t`; `DETAIL` as in [`Intersect::surface`].
     // Forced inline on wide-SIMD targets: called, it returns the record through memory

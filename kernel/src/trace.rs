@@ -268,8 +268,20 @@ impl<
     /// mesh's triangle material).
     fn through_object(&self, object: u32, ray: &Ray<R>) -> Option<Color<R>> {
         let o = self.scene.objects.get(object as usize)?;
-        let mut ray = *ray;
         let mut through = Color::ONE;
+        // A mesh of one material: its surfaces counted in one walk.
+        #[cfg(feature = "meshes")]
+        if let Some(n) = o.mesh_crossings(self.scene.geo(), ray) {
+            let m = self.scene.materials.get(o.material as usize)?;
+            if n > 0 && !m.is_transparent() {
+                return None;
+            }
+            for _ in 0..n {
+                through = through.hadamard(m.transmission);
+            }
+            return Some(through);
+        }
+        let mut ray = *ray;
         // A segment crosses each surface at most once: the loop ends within the scene's count
         // of them (`Scene::layers`).
         for _ in 0..=self.scene.layers {

@@ -38,6 +38,9 @@ pub struct Mesh<'a, R> {
     triangle_materials: bool,
 }
 
+/// Triangle hits [`Mesh::crossings`] keeps for one segment; past them it gives up.
+pub(crate) const CROSSINGS: usize = 16;
+
 /// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
 /// 4-wide nodes (kept by the mesh). The order array takes one `u32` per triangle.
 pub const fn storage_needed(triangles: usize) -> (usize, usize) {
@@ -373,6 +376,57 @@ impl<'a, R: Real> Mesh<'a, R> {
         })
     }
 
+    /// How many of the mesh's surfaces `ray` crosses within its interval, in one walk:
+    /// triangle hits whose parameters lie within the rounding of a hit of each other count
+    /// once (a ray through a shared edge meets both triangles, and a search from the first
+    /// hit onwards would not meet the second). `None` past [`CROSSINGS`] hits.
+    pub(crate) fn crossings(&self, ray: &Ray<R>) -> Option<u32> {
+        let shear = Shear::new(ray.direction);
+        let inv = inverse_direction(ray.direction);
+        let mut t = [R::ZERO; CROSSINGS];
+        let (mut n, mut over) = (0usize, false);
+        traverse(
+            self.nodes,
+            self.order,
+            ray.origin,
+            inv,
+            (ray.t_max, u32::MAX),
+            false,
+            |prim, _| {
+                let p = self.triangle_corners(prim)?;
+                let (hit, _) = triangle::intersect(&shear, ray.origin, p, ray.t_max)?;
+                match t.get_mut(n) {
+                    Some(slot) => *slot = hit,
+                    None => over = true,
+                }
+                n += 1;
+                None::<(R, ())>
+            },
+        );
+        if over {
+            return None;
+        }
+        let t = t.get_mut(..n)?;
+        // Insertion sort: a segment crosses few surfaces of one mesh.
+        for i in 1..t.len() {
+            let mut j = i;
+            while j > 0 && t[j - 1] > t[j] {
+                t.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        let apart = R::EPSILON * R::from_i32(64);
+        let mut count = 0u32;
+        let mut last = None;
+        for &ti in t.iter() {
+            if last.is_none_or(|l: R| ti - l > (ti.abs() + R::ONE) * apart) {
+                count += 1;
+                last = Some(ti);
+            }
+        }
+        Some(count)
+    }
+
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
@@ -644,6 +698,43 @@ mod tests {
                         }
                     }
                     assert_eq!(escapes, 0);
+                }
+
+                /// A ray from inside the closed octahedron crosses it once and a line through
+                /// it twice, also where it passes a vertex or an edge, which several triangles
+                /// share: the one walk counts each surface once, as a search from each
+                /// crossing onwards would. A segment that ends inside crosses once.
+                #[test]
+                fn crossings_count_each_surface_once() {
+                    let (p, t) = octahedron::<R>();
+                    let mut binary = [BvhNode::default(); 15];
+                    let mut nodes = [Bvh4Node::default(); 15];
+                    let mut order = [0u32; 8];
+                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
+                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
+                    let inside = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
+                    for tri in &t {
+                        let c = tri.vertices.map(|v| p[v as usize]);
+                        for target in [
+                            c[0],
+                            c[1],
+                            (c[0] + c[1]) * R::HALF,
+                            (c[1] + c[2]) * R::HALF,
+                            c[0].lerp(c[2], R::from_f64(0.3)),
+                        ] {
+                            let d = (target - inside).normalize().expect("dir");
+                            assert_eq!(mesh.crossings(&Ray::new(inside, d)), Some(1), "{target:?}");
+                            let outside = target + d * R::TWO;
+                            assert_eq!(
+                                mesh.crossings(&Ray::new(outside, -d)),
+                                Some(2),
+                                "{target:?}"
+                            );
+                            let (to_inside, _) = (inside - outside).length_and_unit().expect("len");
+                            let short = Ray::segment(outside, -d, to_inside);
+                            assert_eq!(mesh.crossings(&short), Some(1), "{target:?}");
+                        }
+                    }
                 }
 
                 #[test]
