@@ -609,13 +609,15 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     /// object reached is tested against four rays at a time ([`Object::occluded4`]), and a
     /// blocked ray leaves the walk. Each ray's answer is the one `blocker` gives it alone,
     /// as whether anything lies on a segment does not depend on the order of the search.
+    /// The second mask has the blocked rays whose blocker found is opaque, which no light
+    /// passes whatever else lies on the way ([`Scene::blocked_of`]).
     pub(crate) fn blocked_packet(
         &self,
         rays: &[Ray<R>; PACKET],
         from: &[u32; PACKET],
         active: u32,
         first: u32,
-    ) -> (u32, Option<u32>) {
+    ) -> (u32, u32, Option<u32>) {
         let (objects, geo) = (self.objects, self.geo());
         let groups = groups_of(rays);
         let t_max: [R; PACKET] = core::array::from_fn(|k| rays[k].t_max);
@@ -650,21 +652,27 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
             for i in 0..objects.len() as u32 {
                 test(i, active, &mut hits);
             }
-            return Self::blocked_of(&hits, active);
+            return self.blocked_of(&hits, active);
         };
         for &i in accel.unbounded {
             test(i, active, &mut hits);
         }
         let open = (0..PACKET).fold(0, |m, k| m | (u32::from(hits.found[k].is_none()) << k));
         if accel.nodes.is_empty() || active & open == 0 {
-            return Self::blocked_of(&hits, active);
+            return self.blocked_of(&hits, active);
         }
         accel.walk(rays, &mut hits, active & open, test);
-        Self::blocked_of(&hits, active)
+        self.blocked_of(&hits, active)
     }
 
-    /// The mask of `active` rays with a blocker in `hits`, and the first such blocker.
-    fn blocked_of(hits: &PacketHits<R, u32, PACKET>, active: u32) -> (u32, Option<u32>) {
+    /// The mask of `active` rays with a blocker in `hits`, the mask of those whose blocker
+    /// a shadow ray cannot pass ([`Scene::may_pass`]; all of them where shadows are opaque),
+    /// and the first blocker.
+    fn blocked_of(
+        &self,
+        hits: &PacketHits<R, u32, PACKET>,
+        active: u32,
+    ) -> (u32, u32, Option<u32>) {
         let mut mask = 0;
         let mut any = None;
         for (k, found) in hits.found.iter().enumerate() {
@@ -673,7 +681,18 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
                 any = any.or(Some(*b));
             }
         }
-        (mask, any)
+        if !self.features.transparent_shadows {
+            return (mask, mask, any);
+        }
+        let dark = hits
+            .found
+            .iter()
+            .enumerate()
+            .fold(0, |dark, (k, found)| match found {
+                Some(b) if mask & (1 << k) != 0 && !self.may_pass(*b) => dark | 1 << k,
+                _ => dark,
+            });
+        (mask, dark, any)
     }
 
     /// [`Scene::nearest`] for a packet of rays, each ray's answer its own: the rays walk the
@@ -859,11 +878,27 @@ mod tests {
                     }
                 }
 
+                /// One light that casts shadows, so that the scenes' glass makes shadows
+                /// transparent.
+                fn lights() -> [Light<R>; 1] {
+                    [Light {
+                        kind: LightKind::Point { position: Vec3::from_f64(0.0, 9.0, 0.0) },
+                        intensity: Vec3::ONE,
+                        inverse_square: false,
+                        highlights: true,
+                        shadows: true,
+                    }]
+                }
+
                 /// `f` on the first `count` of the objects, searched object by object and
                 /// through a BVH.
                 fn with_scenes(count: usize, seed: u64, f: impl Fn(&Scene<'_, R>, &Scene<'_, R>, &mut Rng)) {
                     let mut rng = Rng(seed);
-                    let all = objects(&mut rng);
+                    let mut all = objects(&mut rng);
+                    // Every fourth object of glass, which shadow rays may pass.
+                    for o in all.iter_mut().skip(1).step_by(4) {
+                        o.material = 1;
+                    }
                     let objects = &all[..count];
                     let (p, t) = field::<R>();
                     let (nb, nw) = storage_needed(t.len());
@@ -873,8 +908,11 @@ mod tests {
                     let used = build_bvh(&p, &t, &mut mesh_binary[..nb], &mut mesh_nodes[..nw], &mut mesh_order)
                         .expect("bvh");
                     let meshes = [Mesh::new(&p, &[], &[], &t, &mesh_nodes[..used], &mesh_order).expect("mesh")];
-                    let m = [Material::matte(Color::ONE)];
-                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let mut glass = Material::matte(Color::ZERO);
+                    glass.transmission = Color::splat(R::HALF);
+                    let m = [Material::matte(Color::ONE), glass];
+                    let lit = lights();
+                    let linear = Scene::new(objects, &meshes, &m, &[], &lit, settings()).expect("scene");
                     let (b, w, o) = accel_storage_needed(objects.len());
                     let mut binary = [BvhNode::<R>::default(); 128];
                     let mut wide = [Bvh4Node::<R>::default(); 128];
@@ -889,14 +927,14 @@ mod tests {
                     let boxes: [Aabb<R>; 64] = core::array::from_fn(|i| {
                         objects.get(i).and_then(|o| o.bounds(Geometry::of(&meshes))).unwrap_or(Aabb::EMPTY)
                     });
-                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let linear = Scene::new(objects, &meshes, &m, &[], &lit, settings()).expect("scene");
                     let short = linear.with_accel_and_bounds(&mut binary, &mut wide, &mut order, &boxes[..count - 1]);
                     assert!(matches!(short, Err(Error::StorageTooSmall)));
-                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let linear = Scene::new(objects, &meshes, &m, &[], &lit, settings()).expect("scene");
                     let given = linear
                         .with_accel_and_bounds(&mut binary, &mut wide, &mut order, &boxes[..count])
                         .expect("accel");
-                    let linear = Scene::new(objects, &meshes, &m, &[], &[], settings()).expect("scene");
+                    let linear = Scene::new(objects, &meshes, &m, &[], &lit, settings()).expect("scene");
                     f(&linear, &given, &mut rng);
                 }
 
@@ -969,7 +1007,7 @@ mod tests {
                 fn packets_find_what_single_rays_find() {
                     for count in [42, 9, 1] {
                         with_scenes(count, 0x9ac4_e7e5, |linear, fast, rng| {
-                            let (mut hits, mut twins, mut blocked) = (0, 0, 0);
+                            let (mut hits, mut twins, mut blocked, mut dark_rays, mut glass_rays) = (0, 0, 0, 0, 0);
                             let n = if cfg!(miri) { 4 } else { 200 };
                             for k in 0..n {
                                 let eye = Vec3::<R>::from_f64(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), 7.0);
@@ -1001,17 +1039,29 @@ mod tests {
                                 let cached = if k % 3 == 0 { (k % count) as u32 } else { NO_OBJECT };
                                 for scene in [linear, fast] {
                                     let packet = scene.nearest_packet(&rays);
-                                    let (mask, blocker) = scene.blocked_packet(&rays, &from, active, cached);
+                                    let (mask, dark, blocker) = scene.blocked_packet(&rays, &from, active, cached);
                                     let mut want = 0u32;
+                                    // Blocked by an opaque object, and by nothing else.
+                                    let (mut some_opaque, mut only_opaque) = (0u32, 0u32);
                                     for (i, ray) in rays.iter().enumerate() {
                                         let single = scene.nearest(ray, NO_OBJECT);
                                         assert!(same(&packet[i], &single), "{count} objects, packet {k} ray {i}: {:?} against {single:?}", packet[i]);
                                         hits += usize::from(single.is_some());
                                         twins += usize::from(single.is_some_and(|s| s.2 == 36));
                                         let alone = scene.blocker(ray, from[i]);
-                                        want |= u32::from(active & (1 << i) != 0 && alone.is_some()) << i;
+                                        let on = active & (1 << i) != 0;
+                                        want |= u32::from(on && alone.is_some()) << i;
+                                        let meets = |glass: bool| {
+                                            (0..count as u32).any(|j| j != from[i] && scene.may_pass(j) == glass && scene.blocks(j, ray))
+                                        };
+                                        some_opaque |= u32::from(on && meets(false)) << i;
+                                        only_opaque |= u32::from(on && meets(false) && !meets(true)) << i;
                                     }
                                     assert_eq!(mask, want, "{count} objects, packet {k}: blocked rays");
+                                    assert_eq!(dark & !some_opaque, 0, "{count} objects, packet {k}: dark without an opaque blocker");
+                                    assert_eq!(only_opaque & !dark, 0, "{count} objects, packet {k}: blocked by opaque objects alone, not dark");
+                                    dark_rays += dark.count_ones() as usize;
+                                    glass_rays += (mask & !dark).count_ones() as usize;
                                     // The blocker named blocks some ray of the packet.
                                     assert_eq!(blocker.is_some(), mask != 0);
                                     if let Some(b) = blocker {
@@ -1022,6 +1072,7 @@ mod tests {
                             }
                             assert!(hits > n * 4, "{count} objects: {hits} hits");
                             assert!(blocked > n * 2, "{count} objects: {blocked} blocked");
+                            assert!(count < 8 || (dark_rays > n && glass_rays > n / 8), "{count} objects: {dark_rays} dark, {glass_rays} blocked by glass");
                             assert!(count < 42 || twins > 0, "no ray met the twins");
                         });
                     }

@@ -383,7 +383,6 @@ impl<
                 Err(c) => colors[k] = c,
             }
         }
-        let opaque = !self.scene.features.transparent_shadows;
         for light in 0..self.scene.lights.len() {
             let mut shadow_rays = [Ray::segment(Vec3::ZERO, Vec3::Y, R::ZERO); PACKET];
             let mut from = [NO_OBJECT; PACKET];
@@ -404,25 +403,23 @@ impl<
                 continue;
             }
             let cached = self.blocker.get(light).copied().unwrap_or(NO_OBJECT);
-            let (blocked, blocker) = self
-                .scene
-                .blocked_packet(&shadow_rays, &from, wanted, cached);
+            let (blocked, dark, blocker) =
+                self.scene
+                    .blocked_packet(&shadow_rays, &from, wanted, cached);
             if let (Some(b), Some(slot)) = (blocker, self.blocker.get_mut(light)) {
                 *slot = b;
             }
-            // Rays the packet found nothing on are lit; where shadows are opaque the others
-            // are dark, and where they are not, the others take `shadow` (a ray nothing
-            // blocks finds nothing there either, and all of its light arrives: `occluded`
-            // holds wherever `nearest` finds a hit).
+            // Rays the packet found nothing on are lit, and those an opaque object blocks
+            // are dark; where shadows are transparent, the others take `shadow` (which gives
+            // the first two the same: `occluded` holds wherever `nearest` finds a hit, and an
+            // opaque blocker stops all of the light).
             self.counts.shadow += u64::from((wanted & !blocked).count_ones());
-            if opaque {
-                self.counts.shadow += u64::from(blocked.count_ones());
-            }
+            self.counts.shadow += u64::from(dark.count_ones());
             for (k, s) in shading.iter_mut().enumerate() {
                 let Some(s) = s else { continue };
                 if wanted & !blocked & (1 << k) != 0 {
                     s.color += terms[k].hadamard(Color::ONE);
-                } else if !opaque && blocked & (1 << k) != 0 {
+                } else if blocked & !dark & (1 << k) != 0 {
                     let through =
                         self.shadow(&shadow_rays[k], from[k], light, terms[k].max_component());
                     if through != Color::ZERO {
