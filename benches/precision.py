@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """f32 and Q12.20 fixed point against f64, per scene: every scene in scenes/ and every scene
-of benches/procedural.py (written to target/procedural first if missing), rendered at
-640x480, 1 sample per pixel, and compared with `strahl compare` (PSNR, and the share of
+of benches/procedural.py (written to target/procedural first if missing; an animation's
+first frame), rendered at 640x480, 1 sample per pixel, and compared with `strahl compare` (PSNR, and the share of
 pixels off by more than 8/255).
 
 Needs: cargo build --release.
@@ -40,11 +40,15 @@ def main():
         name = os.path.splitext(os.path.basename(path))[0]
         if name.endswith('_ns'):
             continue
+        # An animation is measured on its first frame, which goes to NAME_0001.png.
+        animated = re.search(r'^\[animation\]', open(path).read(), re.M) is not None
+        frame = ['--frame', '1'] if animated else []
         images = {}
         for p in ('f64', 'f32', 'fixed'):
-            images[p] = os.path.join(a.out, f'{name}-{p}.png')
+            out = os.path.join(a.out, f'{name}-{p}.png')
             subprocess.run([a.strahl, 'render', path, '--precision', p, '--width', w, '--height', h,
-                            '--spp', '1', '-o', images[p], '--quiet'], check=True, capture_output=True)
+                            '--spp', '1', '-o', out, '--quiet'] + frame, check=True, capture_output=True)
+            images[p] = out[:-len('.png')] + '_0001.png' if animated else out
         f32 = compare(a.strahl, images['f64'], images['f32'])
         fixed = compare(a.strahl, images['f64'], images['fixed'])
         print(f'| {name} | {f32[0]} | {f32[1]} % | {fixed[0]} | {fixed[1]} % |', flush=True)
