@@ -39,6 +39,7 @@ pub struct Mesh<'a, R> {
 }
 
 /// Triangle hits [`Mesh::crossings`] keeps for one segment; past them it gives up.
+#[cfg(feature = "meshes")]
 pub(crate) const CROSSINGS: usize = 16;
 
 /// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
@@ -380,6 +381,7 @@ impl<'a, R: Real> Mesh<'a, R> {
     /// triangle hits whose parameters lie within the rounding of a hit of each other count
     /// once (a ray through a shared edge meets both triangles, and a search from the first
     /// hit onwards would not meet the second). `None` past [`CROSSINGS`] hits.
+    #[cfg(feature = "meshes")]
     pub(crate) fn crossings(&self, ray: &Ray<R>) -> Option<u32> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
@@ -705,6 +707,7 @@ mod tests {
                 /// share: the one walk counts each surface once, as a search from each
                 /// crossing onwards would. A segment that ends inside crosses once.
                 #[test]
+                #[cfg(feature = "meshes")]
                 fn crossings_count_each_surface_once() {
                     let (p, t) = octahedron::<R>();
                     let mut binary = [BvhNode::default(); 15];
