@@ -598,6 +598,30 @@ mod tests {
         (p, t)
     }
 
+    /// `f` on the octahedron as a mesh, with its corners and triangles.
+    fn with_octahedron<R: Real>(f: impl FnOnce(&Mesh<'_, R>, &[Vec3<R>; 6], &[Triangle; 8])) {
+        let (p, t) = octahedron::<R>();
+        let mut binary = [BvhNode::default(); 15];
+        let mut nodes = [Bvh4Node::default(); 15];
+        let mut order = [0u32; 8];
+        let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
+        let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
+        f(&mesh, &p, &t);
+    }
+
+    /// Points on triangle `tri` of corners `p` to aim rays at: two vertices, the midpoints of
+    /// two edges and a point on the third.
+    fn aim_points<R: Real>(p: &[Vec3<R>], tri: &Triangle) -> [Vec3<R>; 5] {
+        let c = tri.vertices.map(|v| p[v as usize]);
+        [
+            c[0],
+            c[1],
+            (c[0] + c[1]) * R::HALF,
+            (c[1] + c[2]) * R::HALF,
+            c[0].lerp(c[2], R::from_f64(0.3)),
+        ]
+    }
+
     macro_rules! mesh_tests {
         ($name:ident, $t:ty) => {
             mod $name {
@@ -676,30 +700,17 @@ mod tests {
 
                 #[test]
                 fn rays_at_vertices_and_edges_never_escape() {
-                    let (p, t) = octahedron::<R>();
-                    let mut binary = [BvhNode::default(); 15];
-                    let mut nodes = [Bvh4Node::default(); 15];
-                    let mut order = [0u32; 8];
-                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
-                    let origin = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
-                    let mut escapes = 0;
-                    for tri in &t {
-                        let c = tri.vertices.map(|v| p[v as usize]);
-                        for target in [
-                            c[0],
-                            c[1],
-                            (c[0] + c[1]) * R::HALF,
-                            (c[1] + c[2]) * R::HALF,
-                            c[0].lerp(c[2], R::from_f64(0.3)),
-                        ] {
+                    with_octahedron::<R>(|mesh, p, t| {
+                        let origin = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
+                        let mut escapes = 0;
+                        for target in t.iter().flat_map(|tri| aim_points(p, tri)) {
                             let ray = Ray::new(origin, (target - origin).normalize().expect("dir"));
                             if mesh.intersect(&ray).is_none() {
                                 escapes += 1;
                             }
                         }
-                    }
-                    assert_eq!(escapes, 0);
+                        assert_eq!(escapes, 0);
+                    });
                 }
 
                 /// A ray from inside the closed octahedron crosses it once and a line through
@@ -709,22 +720,9 @@ mod tests {
                 #[test]
                 #[cfg(feature = "meshes")]
                 fn crossings_count_each_surface_once() {
-                    let (p, t) = octahedron::<R>();
-                    let mut binary = [BvhNode::default(); 15];
-                    let mut nodes = [Bvh4Node::default(); 15];
-                    let mut order = [0u32; 8];
-                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
-                    let inside = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
-                    for tri in &t {
-                        let c = tri.vertices.map(|v| p[v as usize]);
-                        for target in [
-                            c[0],
-                            c[1],
-                            (c[0] + c[1]) * R::HALF,
-                            (c[1] + c[2]) * R::HALF,
-                            c[0].lerp(c[2], R::from_f64(0.3)),
-                        ] {
+                    with_octahedron::<R>(|mesh, p, t| {
+                        let inside = Vec3::<R>::from_f64(0.01, -0.02, 0.03);
+                        for target in t.iter().flat_map(|tri| aim_points(p, tri)) {
                             let d = (target - inside).normalize().expect("dir");
                             assert_eq!(mesh.crossings(&Ray::new(inside, d)), Some(1), "{target:?}");
                             let outside = target + d * R::TWO;
@@ -737,22 +735,18 @@ mod tests {
                             let short = Ray::segment(outside, -d, to_inside);
                             assert_eq!(mesh.crossings(&short), Some(1), "{target:?}");
                         }
-                    }
+                    });
                 }
 
                 #[test]
                 fn hits_lie_on_the_octahedron() {
-                    let (p, t) = octahedron::<R>();
-                    let mut binary = [BvhNode::default(); 15];
-                    let mut nodes = [Bvh4Node::default(); 15];
-                    let mut order = [0u32; 8];
-                    let used = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order).expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
-                    let hits = check_hits(&mesh, 2000, 4.0, |x| {
-                        let [a, b, c] = x.to_f64();
-                        (a.abs() + b.abs() + c.abs() - 1.0).abs()
+                    with_octahedron::<R>(|mesh, _, _| {
+                        let hits = check_hits(mesh, 2000, 4.0, |x| {
+                            let [a, b, c] = x.to_f64();
+                            (a.abs() + b.abs() + c.abs() - 1.0).abs()
+                        });
+                        assert!(hits > 500, "{hits}");
                     });
-                    assert!(hits > 500, "{hits}");
                 }
 
                 #[test]
