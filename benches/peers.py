@@ -201,7 +201,6 @@ def procedural_section(a, passes, runs):
     print('| scene | threads | POV-Ray trace s | Strahl prepare s | Strahl render s | speed-up | median of per-pair speed-ups |')
     print('|---|---|---|---|---|---|---|')
     ratios = {1: [], 2: []}
-    singles = {}
     for name in scenes:
         for threads in (1, 2):
             ps, ss, prep = [], [], []
@@ -213,10 +212,8 @@ def procedural_section(a, passes, runs):
             p, s_ = statistics.median(ps), statistics.median(ss)
             pair = statistics.median(x / y for x, y in zip(ps, ss))
             ratios[threads].append(pair)
-            if threads == 1:
-                singles[name] = s_
-            else:
-                print(f"| {name} | 2 / 1 | | | | {singles[name] / s_:.2f}x (Strahl, two threads against one) | |")
+            if threads == 2:
+                print(f"| {name} | 2 / 1 | | | | {thread_scaling(os.path.join(out, name + '.toml'), 3 * runs)} | |")
             print(f"| {name} | {threads} | {p:.3f} | {statistics.median(prep):.4f} | {s_:.3f} | {p / s_:.2f}x | {pair:.2f}x |", flush=True)
     for threads in (1, 2):
         g = math.exp(sum(math.log(r) for r in ratios[threads]) / len(ratios[threads]))
@@ -230,6 +227,13 @@ def povray_file(path, threads):
     out = run(['povray', f'+I{name}.pov', f'+O{name}_wt{threads}.png', '+W512', '+H512', '-A', '-D', '+FN',
                f'+WT{threads}'], cwd=d).replace('\r', '\n')
     return float(re.search(r'Trace Time:.*?\(([\d.]+) seconds\)', out).group(1))
+
+
+def thread_scaling(scene, pairs):
+    """Strahl's two threads against one: one- and two-thread renders alternate, so that both
+    of a pair see the machine alike; the median of the pairs' ratios, with their range."""
+    r = sorted(strahl_times(scene, 1)[0] / strahl_times(scene, 2)[0] for _ in range(pairs))
+    return f'{statistics.median(r):.2f}x (Strahl, two threads against one; {pairs} alternating pairs, {r[0]:.2f}-{r[-1]:.2f}x)'
 
 
 def strahl_times(scene, threads):

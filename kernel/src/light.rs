@@ -68,6 +68,16 @@ pub trait Illuminate<R: Real> {
 }
 
 impl<R: Real> Light<R> {
+    /// Where the light's shadow rays end: a point or spot light's position (a directional
+    /// light's rays run parallel instead, and a custom light's are the extension's).
+    #[inline]
+    pub(crate) fn position(&self) -> Option<Vec3<R>> {
+        match self.kind {
+            LightKind::Point { position } | LightKind::Spot { position, .. } => Some(position),
+            _ => None,
+        }
+    }
+
     /// Checks the light's numbers, and a custom light's index against the `custom` lights
     /// of the scene's extension.
     pub fn validate(&self, custom: usize) -> Result<(), Error> {

@@ -4,7 +4,7 @@
 
 use crate::accel::build::{self, BvhNode};
 use crate::accel::node::{self, Bvh4Node};
-use crate::accel::packet::{traverse_packet, PacketHits};
+use crate::accel::packet::{traverse_packet, traverse_toward, PacketHits};
 use crate::accel::walk::{limit_for, traverse};
 use crate::camera::Camera;
 use crate::error::Error;
@@ -617,6 +617,7 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
         from: &[u32; PACKET],
         active: u32,
         first: u32,
+        toward: Option<Vec3<R>>,
     ) -> (u32, u32, Option<u32>) {
         let (objects, geo) = (self.objects, self.geo());
         let groups = groups_of(rays);
@@ -628,6 +629,7 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
             let Some(o) = objects.get(i as usize) else {
                 return;
             };
+            let mask = mask & active;
             for (g, four) in groups.iter().enumerate() {
                 let lanes = (0..4).fold(0, |m, l| {
                     let k = 4 * g + l;
@@ -661,7 +663,23 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
         if accel.nodes.is_empty() || active & open == 0 {
             return self.blocked_of(&hits, active);
         }
-        accel.walk(rays, &mut hits, active & open, test);
+        // Segments that end at one light walk as one bundle from it; others ray by ray.
+        let mut test = test;
+        let bundled = toward.is_some_and(|light| {
+            let (nodes, order) = (accel.nodes, accel.bounded);
+            traverse_toward(
+                nodes,
+                order,
+                light,
+                rays,
+                &mut hits,
+                active & open,
+                &mut test,
+            )
+        });
+        if !bundled {
+            accel.walk(rays, &mut hits, active & open, test);
+        }
         self.blocked_of(&hits, active)
     }
 
@@ -1039,7 +1057,7 @@ mod tests {
                                 let cached = if k % 3 == 0 { (k % count) as u32 } else { NO_OBJECT };
                                 for scene in [linear, fast] {
                                     let packet = scene.nearest_packet(&rays);
-                                    let (mask, dark, blocker) = scene.blocked_packet(&rays, &from, active, cached);
+                                    let (mask, dark, blocker) = scene.blocked_packet(&rays, &from, active, cached, None);
                                     let mut want = 0u32;
                                     // Blocked by an opaque object, and by nothing else.
                                     let (mut some_opaque, mut only_opaque) = (0u32, 0u32);
@@ -1074,6 +1092,64 @@ mod tests {
                             assert!(blocked > n * 2, "{count} objects: {blocked} blocked");
                             assert!(count < 8 || (dark_rays > n && glass_rays > n / 8), "{count} objects: {dark_rays} dark, {glass_rays} blocked by glass");
                             assert!(count < 42 || twins > 0, "no ray met the twins");
+                        });
+                    }
+                }
+
+                /// Shadow packets towards one light, walked as one bundle from it
+                /// ([`traverse_toward`]), are blocked where each ray is alone: segments from
+                /// patches of points and from points anywhere, some lifted off their point
+                /// as curved meshes lift them (their ends then miss the light), some leaving
+                /// an object, some not taking part. Floats take the bundle for most packets.
+                #[test]
+                fn shadow_packets_towards_a_light_are_blocked_where_each_ray_is_alone() {
+                    for count in [42, 9] {
+                        with_scenes(count, 0x5d0c_17a2, |_, scene, rng| {
+                            let (mut blocked, mut lit, mut bundled) = (0, 0, 0);
+                            let n = if cfg!(miri) { 4 } else { 300 };
+                            for k in 0..n {
+                                let light = Vec3::<R>::from_f64(rng.range(-8.0, 8.0), rng.range(-8.0, 8.0), rng.range(-8.0, 8.0));
+                                let centre = match scene.objects[k % count].bounds(scene.geo()) {
+                                    Some(b) if k % 2 == 0 => (b.min + b.max) * R::HALF,
+                                    _ => Vec3::from_f64(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0)),
+                                };
+                                let spread = [0.01, 0.1, 0.5, 6.0][k % 4];
+                                let rays: [Ray<R>; PACKET] = core::array::from_fn(|_| {
+                                    let mut at = |c: R| c + R::from_f64(rng.range(-spread, spread));
+                                    let p = Vec3::new(at(centre.x), at(centre.y), at(centre.z));
+                                    let Some((distance, l)) = (light - p).length_and_unit() else {
+                                        return Ray::segment(p, Vec3::Y, R::ONE);
+                                    };
+                                    let lift = if k % 3 == 1 { rng.unit::<R>() * R::from_f64(0.3) } else { Vec3::ZERO };
+                                    let o = p + lift;
+                                    let d = distance - (o - p).dot(l);
+                                    let dist = if d > R::ZERO { d } else { R::ZERO };
+                                    Ray::segment(o, l, dist * (R::ONE - R::EPSILON * R::from_i32(64)))
+                                });
+                                let from: [u32; PACKET] =
+                                    core::array::from_fn(|i| if i % 3 == 0 { (k + i) as u32 % count as u32 } else { NO_OBJECT });
+                                let active = [u32::MAX >> 16, 0x5a3c, 0x8001][k % 3];
+                                let cached = if k % 5 == 0 { (k % count) as u32 } else { NO_OBJECT };
+                                let (mask, _, _) = scene.blocked_packet(&rays, &from, active, cached, Some(light));
+                                let mut want = 0u32;
+                                for (i, ray) in rays.iter().enumerate() {
+                                    let on = active & (1 << i) != 0;
+                                    want |= u32::from(on && scene.blocker(ray, from[i]).is_some()) << i;
+                                }
+                                assert_eq!(mask, want, "{count} objects, packet {k}: blocked rays");
+                                blocked += mask.count_ones();
+                                lit += (active & !mask).count_ones();
+                                if let Some(accel) = &scene.accel {
+                                    let mut hits = PacketHits::<R, u32, PACKET>::new(core::array::from_fn(|i| rays[i].t_max));
+                                    let nothing = |_: u32, _: u32, _: &mut PacketHits<R, u32, PACKET>| {};
+                                    let walked = traverse_toward(accel.nodes, accel.bounded, light, &rays, &mut hits, active, nothing);
+                                    bundled += usize::from(walked);
+                                }
+                            }
+                            // The test means something only if both kinds of ray are common and
+                            // floats take the bundle for most packets.
+                            assert!(blocked > 400 && lit > 400, "{count} objects: {blocked} blocked, {lit} lit");
+                            assert!(!R::FLOAT || bundled > n / 2, "{count} objects: {bundled} of {n} packets bundled");
                         });
                     }
                 }

@@ -403,9 +403,10 @@ impl<
                 continue;
             }
             let cached = self.blocker.get(light).copied().unwrap_or(NO_OBJECT);
+            let toward = self.scene.lights.get(light).and_then(|l| l.position());
             let (blocked, dark, blocker) =
                 self.scene
-                    .blocked_packet(&shadow_rays, &from, wanted, cached);
+                    .blocked_packet(&shadow_rays, &from, wanted, cached, toward);
             if let (Some(b), Some(slot)) = (blocker, self.blocker.get_mut(light)) {
                 *slot = b;
             }

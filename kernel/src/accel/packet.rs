@@ -1,7 +1,8 @@
 //! Packet walks of a 4-wide BVH: up to sixteen rays walk the tree together, each node's boxes
 //! tested once for all of them where they come from one origin (the bundle walk, Embree's
 //! coherent path: an interval test over the rays' directions rules boxes out for the whole
-//! packet), ray by ray otherwise. Every ray ends with the hit [`traverse`] gives it alone:
+//! packet), ray by ray otherwise; shadow rays towards one light walk as one bundle from the
+//! light ([`traverse_toward`]). Every ray ends with the hit [`traverse`] gives it alone:
 //! hits are compared by (distance, primitive) as there, so the order of visits cannot matter.
 //!
 //! [`traverse`]: crate::accel::walk::traverse
@@ -11,7 +12,7 @@ use crate::accel::slab::{
     boxes4, far_inverse4, interval4, near_inverse4, rays4, Interval, RaySlab,
 };
 use crate::accel::walk::{limit_for, STACK};
-use crate::geom::Vec3;
+use crate::geom::{inverse_direction, Ray, Vec3};
 use crate::num::Real;
 use crate::simd::Lanes4;
 
@@ -96,7 +97,7 @@ pub fn traverse_packet<R: Real, T: Copy, const N: usize, F>(
                 }
             }
             if let Some(bundle) = Bundle::new(*o0, &lanes, N / 4) {
-                if traverse_bundle(nodes, order, &bundle, hits, &mut test) {
+                if traverse_bundle(nodes, order, &bundle, hits, None, &mut test) {
                     return;
                 }
             }
@@ -119,7 +120,7 @@ pub fn traverse_packet_lanes<R: Real, T: Copy, const N: usize, F>(
     F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
 {
     if let Some(bundle) = Bundle::new(origin, inv, N / 4) {
-        if traverse_bundle(nodes, order, &bundle, hits, &mut test) {
+        if traverse_bundle(nodes, order, &bundle, hits, None, &mut test) {
             return;
         }
     }
@@ -131,6 +132,85 @@ pub fn traverse_packet_lanes<R: Real, T: Copy, const N: usize, F>(
         }
     }
     walk_packet(nodes, order, &[origin; N], &inv_dirs, hits, u32::MAX, test)
+}
+
+/// An any-hit walk for `N` segments that all end near one point, `target` (shadow rays
+/// towards a point or spot light): the segments, walked backwards from `target` as one
+/// bundle ([`traverse_bundle`]) through boxes grown by how far each segment's end lies
+/// from `target` (and a margin far above rounding), so that every box a segment enters is
+/// entered, without a box test per ray. `test(prim, rays, hits)` gets every ray of the
+/// packet in `rays` and tests those set in `active` that have no hit yet; a ray's interval
+/// end in `hits` is at most its own length, and below zero once it has a hit (a test that
+/// records one sets it so).
+/// `false` (and `hits` untouched) where the walk does not apply: fixed point, no ray active,
+/// an unbounded segment, or segments that do not all run in one octant.
+#[inline(always)]
+pub fn traverse_toward<R: Real, T: Copy, const N: usize, F>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    target: Vec3<R>,
+    rays: &[Ray<R>; N],
+    hits: &mut PacketHits<R, T, N>,
+    active: u32,
+    mut test: F,
+) -> bool
+where
+    F: FnMut(u32, u32, &mut PacketHits<R, T, N>),
+{
+    let Some(first) = rays.get(active.trailing_zeros() as usize) else {
+        return false;
+    };
+    if !R::FLOAT || N % 4 != 0 || N > 16 {
+        return false;
+    }
+    // Each segment backwards: from its end towards its origin, the direction negated
+    // (exact, and so is its reciprocal's). A ray that takes no part stands in the bundle
+    // with the first one's direction and an empty interval.
+    let (mut miss, mut reach) = (R::ZERO, R::ZERO);
+    let mut lanes = [[R::Lanes::splat(R::ZERO); 3]; 4];
+    let mut ends = [R::ZERO; N];
+    let mut inv = [[R::ZERO; 4]; 3];
+    for (k, ray) in rays.iter().enumerate() {
+        let on = active & (1 << k) != 0;
+        let ray = if on { ray } else { first };
+        if on {
+            if !(ray.t_max < R::MAX) {
+                return false;
+            }
+            let end = ray.origin + ray.direction * ray.t_max;
+            miss = miss.max((end - target).abs().max_component());
+            reach = reach.max(ray.t_max);
+            ends[k] = hits.t[k];
+        } else {
+            ends[k] = -R::ONE;
+        }
+        let back = -inverse_direction(ray.direction);
+        for (a, row) in inv.iter_mut().enumerate() {
+            row[k % 4] = back.axis(a);
+        }
+        if k % 4 == 3 {
+            if let Some(group) = lanes.get_mut(k / 4) {
+                *group = inv.map(R::Lanes::from_array);
+            }
+        }
+    }
+    let Some(bundle) = Bundle::new(target, &lanes, N / 4) else {
+        return false;
+    };
+    // Where a segment's end misses `target`, its line runs beside the backward one, at
+    // most `miss` away; the rest covers the rounding of both walks' slab tests many times.
+    let scale = target.abs().max_component() + reach;
+    let margin = miss + scale * R::EPSILON * R::from_i32(4096);
+    let own = hits.t;
+    hits.t = ends;
+    let walked = traverse_bundle(nodes, order, &bundle, hits, Some(margin), &mut test);
+    // A ray that took no part keeps its own interval end.
+    for (k, t) in hits.t.iter_mut().enumerate() {
+        if active & (1 << k) == 0 {
+            *t = own[k];
+        }
+    }
+    walked
 }
 
 /// [`traverse_packet`]'s general walk: each node's boxes are tested against every ray still
@@ -300,6 +380,35 @@ impl<R: Real> Bundle<R> {
             },
         })
     }
+
+    /// Box `k`'s near and far planes less the origin, as [`rays4`] reads them.
+    #[inline(always)]
+    fn offsets(&self, near: [&[R; 4]; 3], far: [&[R; 4]; 3], k: usize) -> ([R; 3], [R; 3]) {
+        let o = self.origin;
+        (
+            [0, 1, 2].map(|a| near[a][k & 3] - o[a]),
+            [0, 1, 2].map(|a| far[a][k & 3] - o[a]),
+        )
+    }
+
+    /// The lanes of group `g` whose rays enter the box of [`Bundle::offsets`] before their
+    /// interval ends in `hits`.
+    #[inline(always)]
+    fn group_enters<T, const N: usize>(
+        &self,
+        g: usize,
+        dn: [R; 3],
+        df: [R; 3],
+        hits: &PacketHits<R, T, N>,
+    ) -> u8 {
+        let (Some(n), Some(f)) = (self.near.get(g), self.far.get(g)) else {
+            return 0;
+        };
+        let t = R::Lanes::from_array(core::array::from_fn(|l| {
+            hits.t.get(4 * g + l).copied().unwrap_or(R::ZERO)
+        }));
+        rays4::<R>(dn, df, n, f, t)
+    }
 }
 
 /// [`traverse_packet`] for a [`Bundle`] of `N` = 4 × its groups rays, all taking part; `false`
@@ -309,6 +418,10 @@ impl<R: Real> Bundle<R> {
 /// nodes are walked by the whole bundle, so most nodes cost one box test instead of one per
 /// ray; a ray that meets a leaf's primitives without entering its box misses them or finds a
 /// real hit, so every ray still ends with its own closest hit.
+///
+/// `widen`, where given, grows every box by that much on each side, and a leaf is tested
+/// only against the rays that enter its grown box: for rays that stand in for others
+/// ([`traverse_toward`]).
 // Forced inline on wide-SIMD targets, where two walks call it (a call per packet, 2 % of the
 // coherent path's instructions).
 #[cfg_attr(wide_simd, inline(always))]
@@ -318,6 +431,7 @@ pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(
     order: &[u32],
     bundle: &Bundle<R>,
     hits: &mut PacketHits<R, T, N>,
+    widen: Option<R>,
     mut test: F,
 ) -> bool
 where
@@ -328,6 +442,13 @@ where
     }
     let origin = bundle.origin;
     let active = if N >= 32 { u32::MAX } else { (1u32 << N) - 1 };
+    // The rays of every group that enter box `k`, one bit each.
+    let entering = |near: [&[R; 4]; 3], far: [&[R; 4]; 3], k: usize, hits: &PacketHits<R, T, N>| {
+        let (dn, df) = bundle.offsets(near, far, k);
+        (0..bundle.groups).fold(0u32, |m, g| {
+            m | u32::from(bundle.group_enters(g, dn, df, hits)) << (4 * g)
+        })
+    };
     let far_limit = |t: &[R; N]| t.iter().fold(R::ZERO, |m, &t| m.max_fast(t));
     let mut stack = [(0u32, R::ZERO); STACK];
     let mut top = 0usize;
@@ -338,6 +459,23 @@ where
     loop {
         if let Some(node) = nodes.get(current as usize) {
             let (near, far) = node.planes(bundle.neg);
+            // Boxes grown by `widen` on every side, for rays that stand in for others.
+            let (grown_near, grown_far);
+            let (near, far) = match widen {
+                None => (near, far),
+                Some(m) => {
+                    let out = |planes: [&[R; 4]; 3], away: bool| {
+                        core::array::from_fn(|a| {
+                            let m = if bundle.neg[a] != away { m } else { -m };
+                            planes[a].map(|x| x + m)
+                        })
+                    };
+                    (grown_near, grown_far) = (out(near, false), out(far, true));
+                    let [n0, n1, n2] = &grown_near;
+                    let [f0, f1, f2] = &grown_far;
+                    ([n0, n1, n2], [f0, f1, f2])
+                }
+            };
             // The interval test: lower bounds of entry, and the children some ray may enter.
             let (enter, maybe) = interval4(near, far, origin, &bundle.interval, limit);
             let mut entered = 0u8;
@@ -350,16 +488,9 @@ where
                 while pending != 0 {
                     let k = pending.trailing_zeros() as usize & 3;
                     pending &= pending - 1;
-                    let dn = [0, 1, 2].map(|a| near[a][k] - origin[a]);
-                    let df = [0, 1, 2].map(|a| far[a][k] - origin[a]);
-                    for (g, (n, f)) in bundle.near.iter().zip(&bundle.far).enumerate() {
-                        if g >= bundle.groups {
-                            break;
-                        }
-                        let t = R::Lanes::from_array(core::array::from_fn(|l| {
-                            hits.t.get(4 * g + l).copied().unwrap_or(R::ZERO)
-                        }));
-                        if rays4::<R>(dn, df, n, f, t) != 0 {
+                    let (dn, df) = bundle.offsets(near, far, k);
+                    for g in 0..bundle.groups {
+                        if bundle.group_enters(g, dn, df, hits) != 0 {
                             entered |= 1 << k;
                             break;
                         }
@@ -371,8 +502,15 @@ where
             let mut nearest: Option<usize> = None;
             for k in ranked.iter() {
                 if node.count[k] > 0 {
-                    for &p in order.get(node.leaf_range(k)).unwrap_or(&[]) {
-                        test(p, active, hits);
+                    // Rays that stand in for others test only the leaf's own rays.
+                    let rays = match widen {
+                        None => active,
+                        Some(_) => entering(near, far, k, hits),
+                    };
+                    if rays != 0 {
+                        for &p in order.get(node.leaf_range(k)).unwrap_or(&[]) {
+                            test(p, rays, hits);
+                        }
                     }
                     limit = far_limit(&hits.t);
                 } else if nearest.is_none() {
