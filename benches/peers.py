@@ -8,7 +8,9 @@ terrain and icosphere meshes; tools/bench_povray.py, which times POV-Ray 3.7; an
 POV-Ray versions of the scenes.
 
 1. Embree (PEERS/embree_bench.c) against `strahl raybench` on bunny, terrain_100k,
-   terrain_1m and ico_noisy_1m: build time, Mrays/s single and coherent, hit counts, memory.
+   terrain_1m, ico_noisy_1m, a 500k-triangle UV sphere and 200k large overlapping
+   triangles: build time, Mrays/s single and coherent, hit counts, bytes per triangle of
+   mesh and BVH, and each whole process's peak resident memory.
 2. POV-Ray (PEERS/tools/bench_povray.py) against `strahl render` on whitted, bunny
    and terrain_1m at 640x480 (1 and 2 threads), and whitted at 2560x1920.
 3. A scaling table from 1k to 1M triangles (gen_mesh.py terrain): build time against n log n,
@@ -18,7 +20,7 @@ POV-Ray versions of the scenes.
 5. The procedural scenes of benches/procedural.py against POV-Ray at 512x512 (1 and 2
    threads), each ratio and their geometric mean.
 
-Needs: cargo build --release; apt-get install povray libembree-dev valgrind;
+Needs: cargo build --release; apt-get install povray libembree-dev valgrind time;
 make -C $PEERS && make -C $PEERS data.
 Usage: python3 benches/peers.py [--quick] [--skip-callgrind] [--only embree,povray,scaling,skips,procedural]
        [--strahl BINARY]
@@ -39,9 +41,34 @@ def run(cmd, **kw):
     return p.stdout + p.stderr
 
 
+def run_peak(cmd):
+    """run(cmd), and the process's peak resident memory in MB, as GNU time reports it (a
+    child's own rusage would count the Python process it was forked from)."""
+    with tempfile.NamedTemporaryFile('r', suffix='.time') as t:
+        out = run(['/usr/bin/time', '-f', '%M', '-o', t.name, *cmd])
+        return out, int(t.read().split()[-1]) / 1024
+
+
+def overlapping_mesh(path, n=200000, seed=7):
+    """n large triangles strewn through a cube, each on vertices of its own and most
+    overlapping many others (what spatial splits are for): written once, deterministically."""
+    if os.path.exists(path):
+        return
+    import random
+    rng = random.Random(seed)
+    with open(path + '.tmp', 'w') as f:
+        for _ in range(n):
+            c = [rng.uniform(-1, 1) for _ in range(3)]
+            for _ in range(3):
+                f.write('v %.6f %.6f %.6f\n' % tuple(x + rng.uniform(-0.4, 0.4) for x in c))
+        for i in range(n):
+            f.write(f'f {3 * i + 1} {3 * i + 2} {3 * i + 3}\n')
+    os.replace(path + '.tmp', path)
+
+
 def embree(mesh, passes):
-    out = run([EMBREE, mesh, '-passes', str(passes), '-builds', '3'])
-    r = {}
+    out, peak = run_peak([EMBREE, mesh, '-passes', str(passes), '-builds', '3'])
+    r = {'peak_mb': peak}
     m = re.search(r'build .*?median ([\d.]+) s', out)
     r['build'] = float(m.group(1))
     for name in ['intersect1', 'intersect8', 'intersect16']:
@@ -52,8 +79,8 @@ def embree(mesh, passes):
 
 
 def strahl_raybench(mesh, passes):
-    out = run([STRAHL, 'raybench', mesh, '--passes', str(passes), '--builds', '3', '--json'])
-    return json.loads(out.strip().splitlines()[-1])
+    out, peak = run_peak([STRAHL, 'raybench', mesh, '--passes', str(passes), '--builds', '3', '--json'])
+    return dict(json.loads(out.strip().splitlines()[-1]), peak_mb=peak)
 
 
 def strahl_render(scene, threads, size=None, runs=3, extra=()):
@@ -108,16 +135,21 @@ def main():
 def embree_section(a, passes, runs):
     print(f'\n## Embree 3 against strahl raybench (1024x1024 primary rays, 1 thread; {runs} alternating runs of each, '
           'medians; ratios are medians of the ratios within each pair)')
-    print('| mesh | triangles | Embree build s | Strahl build s | build ratio | Embree i1 | Strahl single | ratio | Embree i8 | Strahl coherent | ratio | hits Embree | hits Strahl | hit diff % | bytes/tri |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    print('| mesh | triangles | Embree build s | Strahl build s | build ratio | Embree i1 | Strahl single | ratio | Embree i8 | Strahl coherent | ratio | hits Embree | hits Strahl | hit diff % | bytes/tri | Embree peak MB | Strahl peak MB | peak ratio |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     med = statistics.median
-    for mesh in [os.path.join(PEERS, 'data', 'bunny.obj'), f'{OUT}/terrain_100k.obj', f'{OUT}/terrain_1m.obj', f'{OUT}/ico_noisy_1m.obj']:
+    uv = f'{OUT}/uvsphere_500k.obj'
+    if not os.path.exists(uv):
+        run([sys.executable, os.path.join(PEERS, 'tools', 'gen_mesh.py'), 'uvsphere', '--tris', '500000', '-o', uv])
+    overlapping_mesh(f'{OUT}/overlap_200k.obj')
+    for mesh in [os.path.join(PEERS, 'data', 'bunny.obj'), f'{OUT}/terrain_100k.obj', f'{OUT}/terrain_1m.obj',
+                 f'{OUT}/ico_noisy_1m.obj', uv, f'{OUT}/overlap_200k.obj']:
         # One run of each in turn, as for POV-Ray below: a slow spell of the shared machine
         # then moves one pair, not the figure.
         pairs = [(embree(mesh, passes), strahl_raybench(mesh, passes)) for _ in range(runs)]
-        e = {k: med(p[0][k] for p in pairs) for k in ('build', 'intersect1', 'intersect8', 'hits')}
+        e = {k: med(p[0][k] for p in pairs) for k in ('build', 'intersect1', 'intersect8', 'hits', 'peak_mb')}
         s = {k: med(p[1][k] for p in pairs) for k in ('triangles', 'build_seconds', 'mrays_per_second',
-                                                       'coherent_mrays_per_second', 'hits', 'bytes_per_triangle')}
+                                                       'coherent_mrays_per_second', 'hits', 'bytes_per_triangle', 'peak_mb')}
         ratio = lambda f: med(f(pe, ps) for pe, ps in pairs)
         build = ratio(lambda pe, ps: pe['build'] / ps['build_seconds'])
         single = ratio(lambda pe, ps: ps['mrays_per_second'] / pe['intersect1'])
@@ -125,7 +157,8 @@ def embree_section(a, passes, runs):
         print(f"| {os.path.basename(mesh)[:-4]} | {s['triangles']} | {e['build']:.4f} | {s['build_seconds']:.4f} | {build:.2f}x faster | "
               f"{e['intersect1']:.2f} | {s['mrays_per_second']:.2f} | {single:.2f} | "
               f"{e['intersect8']:.2f} | {s['coherent_mrays_per_second']:.2f} | {coherent:.2f} | "
-              f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} |", flush=True)
+              f"{e['hits']} | {s['hits']} | {100 * abs(s['hits'] - e['hits']) / e['hits']:.4f} | {s['bytes_per_triangle']:.1f} | "
+              f"{e['peak_mb']:.1f} | {s['peak_mb']:.1f} | {s['peak_mb'] / e['peak_mb']:.2f} |", flush=True)
 
 
 def povray_section(a, passes, runs):

@@ -133,6 +133,20 @@ fn build_binary<R: Real>(
     }
 }
 
+/// A mesh's 4-wide BVH and triangle order, in exactly the nodes the tree takes (the bound
+/// before the build is several times that), the binary scratch freed before it returns.
+pub(crate) fn mesh_bvh<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+) -> Result<(Vec<Bvh4Node<R>>, Vec<u32>), Error> {
+    let mut order = vec![0u32; triangles.len()];
+    let (binary, used) = build_binary(positions, triangles, &mut order, scratch_guess(triangles))?;
+    let binary = binary.get(..used).ok_or(strahl::Error::StorageTooSmall)?;
+    let mut nodes = vec![Bvh4Node::default(); collapsed_len(binary)?];
+    collapse(binary, &mut nodes)?;
+    Ok((nodes, order))
+}
+
 impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
     /// Reads a scene pack as `R`, builds each mesh's BVH and `plugin`'s extension from the
     /// pack's custom records.
@@ -158,18 +172,7 @@ impl<R: Real, X: Extension<R> + Send + Sync> KernelData<R, X> {
             .map(|m| {
                 let positions: Vec<Vec3<R>> = m.positions().collect();
                 let triangles: Vec<Triangle> = m.triangles().collect();
-                let mut order = vec![0u32; triangles.len()];
-                let (binary, used) = build_binary(
-                    &positions,
-                    &triangles,
-                    &mut order,
-                    scratch_guess(&triangles),
-                )?;
-                // The wide tree in exactly the nodes it takes (the bound before the build is
-                // several times that), and the binary scratch gone before the next mesh.
-                let binary = binary.get(..used).ok_or(strahl::Error::StorageTooSmall)?;
-                let mut nodes = vec![Bvh4Node::default(); collapsed_len(binary)?];
-                collapse(binary, &mut nodes)?;
+                let (nodes, order) = mesh_bvh(&positions, &triangles)?;
                 Ok(MeshArrays {
                     positions,
                     normals: m.normals().collect(),

@@ -7,11 +7,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use strahl::accel::Bvh4Node;
-use strahl::accel::BvhNode;
-use strahl::shape::mesh::{build_bvh, storage_needed, Mesh, Triangle};
+use strahl::shape::mesh::{Mesh, Triangle};
 use strahl::{Ray, Vec3};
 
 use crate::error::Error;
+use crate::kernel_scene::mesh_bvh;
 
 /// What a raybench run measured.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -143,7 +143,8 @@ pub fn run(
     })?;
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
-    for m in &models {
+    // The loader's arrays go as soon as the mesh's are made: the peak is the mesh's own.
+    for m in models {
         let base = positions.len() as u32;
         positions.extend(
             m.mesh
@@ -162,19 +163,17 @@ pub fn run(
             path.display()
         )));
     }
-    let (binary_len, wide_len) = storage_needed(triangles.len());
-    let mut binary = vec![BvhNode::<f32>::default(); binary_len];
-    let mut nodes = vec![Bvh4Node::<f32>::default(); wide_len];
-    let mut order = vec![0u32; triangles.len()];
+    // Built as a render builds it (its storage included in the time), the last build kept.
     let mut build_times = Vec::new();
-    let mut used = 0;
+    let mut tree = None;
     for _ in 0..builds.max(1) {
+        // The previous tree goes first, so that two are never held at once.
+        drop(tree.take());
         let t0 = Instant::now();
-        used = build_bvh(&positions, &triangles, &mut binary, &mut nodes, &mut order)?;
+        tree = Some(mesh_bvh(&positions, &triangles)?);
         build_times.push(t0.elapsed().as_secs_f64());
     }
-    nodes.truncate(used);
-    drop(binary);
+    let (nodes, order) = tree.unwrap_or_default();
     let bytes = positions.len() * size_of::<Vec3<f32>>()
         + triangles.len() * size_of::<Triangle>()
         + nodes.len() * size_of::<Bvh4Node<f32>>()
