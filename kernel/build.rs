@@ -1,11 +1,30 @@
-//! Names the targets whose `f32` lanes run on SIMD registers (glam's SSE2 and NEON paths):
-//! `cfg(wide_simd)`, used wherever the kernel picks code for them instead of repeating the
-//! list of architectures.
+//! Names two classes of targets for the kernel's cfgs, so that code picks by what a target
+//! has instead of repeating lists of architectures:
+//!
+//! - `wide_simd`: targets whose `f32` lanes run on SIMD registers (glam's SSE2, NEON and
+//!   wasm `simd128` paths): x86_64, aarch64, and wasm32 built with `simd128`.
+//! - `inline_hot`: targets where code size is no constraint, so the hot paths are forced
+//!   inline and keep their own copies (x86_64 and aarch64); the web modules and firmware
+//!   keep one copy of each (their size budgets).
+//! - `wasm_simd`: wasm32 built with `simd128` (the web page's SIMD module), whose lane
+//!   instructions also stand in for the scalar square root core does not offer without std,
+//!   and which has room for a few of the desktop's inlined paths.
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(wide_simd)");
+    println!("cargo::rustc-check-cfg=cfg(inline_hot)");
+    println!("cargo::rustc-check-cfg=cfg(wasm_simd)");
     let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
-    if arch == "x86_64" || arch == "aarch64" {
+    let features = std::env::var("CARGO_CFG_TARGET_FEATURE").unwrap_or_default();
+    let simd128 = arch == "wasm32" && features.split(',').any(|f| f == "simd128");
+    let desktop = arch == "x86_64" || arch == "aarch64";
+    if desktop || simd128 {
         println!("cargo::rustc-cfg=wide_simd");
+    }
+    if desktop {
+        println!("cargo::rustc-cfg=inline_hot");
+    }
+    if simd128 {
+        println!("cargo::rustc-cfg=wasm_simd");
     }
 }

@@ -2,8 +2,9 @@
 """Serves examples/web on 127.0.0.1 for test.sh and stores what the page POSTs to /result.
 
 Usage: serve.py ROOT OUT_DIR PORT_FILE. It binds a free port, writes it to PORT_FILE, serves
-ROOT, and saves each POST /result?precision=P&ms=M&kernel_ms=K&error=E as OUT_DIR/P.rgba with
-OUT_DIR/P.json beside it (written last, so its presence means the pixels are complete).
+ROOT, and saves each POST /result?module=P&ms=M&kernel_ms=K&error=E (P the module: f32,
+f32-simd or fixed) as OUT_DIR/P.rgba with OUT_DIR/P.json beside it (written last, so its
+presence means the pixels are complete).
 """
 import functools
 import http.server
@@ -22,12 +23,12 @@ class Handler(http.server.SimpleHTTPRequestHandler):
             self.send_error(404)
             return
         q = dict(urllib.parse.parse_qsl(url.query))
-        precision = q.get("precision", "unknown")
-        if precision not in ("f32", "fixed"):
+        module = q.get("module", "unknown")
+        if module not in ("f32", "f32-simd", "fixed"):
             self.send_error(400)
             return
         body = self.rfile.read(int(self.headers.get("Content-Length", "0")))
-        with open(os.path.join(self.out_dir, precision + ".rgba"), "wb") as f:
+        with open(os.path.join(self.out_dir, module + ".rgba"), "wb") as f:
             f.write(body)
         meta = {
             "kernel_ms": round(float(q.get("kernel_ms", "-1")), 1),
@@ -35,10 +36,10 @@ class Handler(http.server.SimpleHTTPRequestHandler):
             "error": q.get("error", ""),
             "bytes": len(body),
         }
-        tmp = os.path.join(self.out_dir, precision + ".json.tmp")
+        tmp = os.path.join(self.out_dir, module + ".json.tmp")
         with open(tmp, "w") as f:
             json.dump(meta, f)
-        os.replace(tmp, os.path.join(self.out_dir, precision + ".json"))
+        os.replace(tmp, os.path.join(self.out_dir, module + ".json"))
         self.send_response(200)
         self.end_headers()
 

@@ -122,7 +122,7 @@ impl<R: Real> Light<R> {
 
     /// [`Illuminate::illuminate`] with the scene's extension, which a
     /// [`LightKind::Custom`] light asks (its sample's intensity times the record's).
-    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(inline_hot, inline(always))]
     pub fn illuminate_with<E: Extension<R>>(
         &self,
         ext: &E,
@@ -141,7 +141,7 @@ impl<R: Real> Light<R> {
 impl<R: Real> Illuminate<R> for Light<R> {
     // Forced inline on the desktop targets for the reason given at `Object::surface` (the
     // loads of the returned sample stalled: 9 % of a plain render).
-    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(inline_hot, inline(always))]
     fn illuminate(&self, point: Vec3<R>) -> Option<LightSample<R>> {
         let (position, cone) = match self.kind {
             LightKind::Directional { direction } => {

@@ -220,7 +220,7 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
 }
 
 /// The colour checker `index` with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
-#[cfg_attr(wide_simd, inline(always))]
+#[cfg_attr(inline_hot, inline(always))]
 fn checker<R: Real, E: Extension<R>>(
     maps: &[Map<'_, R>],
     ext: &E,
@@ -244,8 +244,8 @@ fn checker<R: Real, E: Extension<R>>(
 
 /// The sum of the cell indices a checker with cells of size 1 / `scale` in `space` finds at
 /// `ctx`: its even cells have an even sum.
-#[cfg_attr(wide_simd, inline(always))]
-#[cfg_attr(not(wide_simd), inline)]
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline)]
 pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> i32 {
     // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
     // checker) on one side instead of flickering with rounding.
@@ -262,7 +262,7 @@ pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapCon
 /// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
 /// (a call's entry and exit were a fifth of a checker's instructions, and its colour came back
 /// through memory); anything else goes to [`eval`]. Same colours.
-#[cfg_attr(not(wide_simd), allow(dead_code))]
+#[cfg_attr(not(any(inline_hot, wasm_simd)), allow(dead_code))]
 #[inline(always)]
 pub(crate) fn eval_inline<R: Real, E: Extension<R>>(
     maps: &[Map<'_, R>],
@@ -323,7 +323,7 @@ pub fn eval_with<R: Real, E: Extension<R>>(
     }
 }
 
-#[cfg_attr(wide_simd, inline(always))]
+#[cfg_attr(inline_hot, inline(always))]
 fn texel<R: Real>(b: &Bitmap<'_>, x: i32, y: i32) -> Color<R> {
     let (w, h) = (b.width as i32, b.height as i32);
     let (x, y) = match b.wrap {

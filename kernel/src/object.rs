@@ -76,10 +76,10 @@ impl<R: Real> Object<R> {
 
     /// The closest crossing in world space: its world `t` and the shape's candidate (in object
     /// space), without the hit record.
-    // Forced inline on wide-SIMD targets: passed through memory, rays are written in pieces
+    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written in pieces
     // and read back whole, which defeats store-to-load forwarding. Others keep one copy.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn nearest<E: Extension<R>>(
         &self,
         geo: Geometry<'_, '_, R, E>,
@@ -205,10 +205,10 @@ impl<R: Real> Object<R> {
 
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
     /// parameter `hit_t`; `DETAIL` as in [`Intersect::surface`].
-    // Forced inline on wide-SIMD targets: called, it returns the record through memory
+    // Forced inline on the desktop targets (`inline_hot`): called, it returns the record through memory
     // written in pieces and read back wider, and the stalled loads after the call were 13 % of
     // a plain render (perf annotate).
-    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(inline_hot, inline(always))]
     pub fn surface<const DETAIL: u8, E: Extension<R>>(
         &self,
         geo: Geometry<'_, '_, R, E>,
@@ -283,8 +283,8 @@ impl<R: Real> Object<R> {
     }
 
     /// Whether anything of the object lies on the ray's interval.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn occluded<E: Extension<R>>(&self, geo: Geometry<'_, '_, R, E>, ray: &Ray<R>) -> bool {
         let shape = self.geometry(geo);
         match &self.transform {

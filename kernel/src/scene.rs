@@ -443,8 +443,8 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
 
     /// The hit record of what a search `found` on `ray`, and the object's index; `DETAIL` as
     /// in [`crate::shape::Intersect::surface`].
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub(crate) fn hit_of<const DETAIL: u8>(
         &self,
         ray: &Ray<R>,
@@ -509,8 +509,8 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     /// The closest hit along `ray` of every object but `from` (a ray spawned on an object it
     /// leaves for good, [`Object::leaves_for_good`]): the least (distance, object index),
     /// whatever the order the search meets them in.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub(crate) fn nearest(&self, ray: &Ray<R>, from: u32) -> Option<Nearest<R>> {
         let Some(accel) = &self.accel else {
             return self.nearest_of(ray, None, from, None);
@@ -534,8 +534,8 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
 
     /// Whether anything but object `from` blocks `ray` within its interval, and if so which
     /// object (the first found): shadow rays' any-hit search.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub(crate) fn blocker(&self, ray: &Ray<R>, from: u32) -> Option<u32> {
         self.visit(ray, from, |i| self.blocks(i, ray).then_some(i))
     }
@@ -544,8 +544,8 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     /// unbounded one, then those whose boxes it enters, nearest boxes first) until it returns
     /// something, and returns that. The walk of searches that need no closest hit: shadow
     /// rays, opaque or through transparent layers.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub(crate) fn visit<T>(
         &self,
         ray: &Ray<R>,

@@ -317,10 +317,10 @@ impl<R: Real> Bundle<R> {
     /// directions `inv[g][axis]` (one lane per ray, as [`crate::geom::inverse_direction`]
     /// gives them). `None` unless every ray has the first ray's octant, and always for fixed
     /// point, whose walks widen boxes by the ray instead.
-    // Forced inline on wide-SIMD targets: called, the bundle (400 bytes) comes back through a
+    // Forced inline on the desktop targets (`inline_hot`): called, the bundle (400 bytes) comes back through a
     // copy in memory, and the call was a tenth of the coherent walk (callgrind).
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn new(origin: Vec3<R>, inv: &[[R::Lanes; 3]; 4], groups: usize) -> Option<Self> {
         if !R::FLOAT || groups == 0 || groups > 4 {
             return None;
@@ -422,10 +422,10 @@ impl<R: Real> Bundle<R> {
 /// `widen`, where given, grows every box by that much on each side, and a leaf is tested
 /// only against the rays that enter its grown box: for rays that stand in for others
 /// ([`traverse_toward`]).
-// Forced inline on wide-SIMD targets, where two walks call it (a call per packet, 2 % of the
+// Forced inline on the desktop targets (`inline_hot`), where two walks call it (a call per packet, 2 % of the
 // coherent path's instructions).
-#[cfg_attr(wide_simd, inline(always))]
-#[cfg_attr(not(wide_simd), inline)]
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline)]
 pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],

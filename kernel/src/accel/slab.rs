@@ -114,10 +114,11 @@ impl<R: Real> RaySlab<R> {
 }
 
 /// One ray against a node's four boxes: lower bounds of the entry distances and a bit mask of
-/// the boxes the ray meets within [0, `t_max`]. Inlined into every walk on wide-SIMD targets;
-/// elsewhere the walks share one copy (the web modules' size budget).
-#[cfg_attr(wide_simd, inline(always))]
-#[cfg_attr(not(wide_simd), inline(never))]
+/// the boxes the ray meets within [0, `t_max`]. Inlined into every walk on the desktop
+/// targets (`inline_hot`), left to LLVM in the SIMD web module (a few lane instructions),
+/// and elsewhere one copy the walks share (the size budgets).
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(any(inline_hot, wasm_simd)), inline(never))]
 pub(crate) fn boxes4<R: Real>(node: &Bvh4Node<R>, ray: &RaySlab<R>, t_max: R) -> ([R; 4], u8) {
     let (near, far) = node.planes(ray.neg);
     if R::FLOAT {

@@ -116,8 +116,8 @@ impl<R: Real> Hit<R> {
 /// rather than a copy of the record with the normal replaced (which went through memory, and
 /// the call was left outlined). Forced inline on desktop targets only: the web module's
 /// size budget takes one copy.
-#[cfg_attr(wide_simd, inline(always))]
-#[cfg_attr(not(wide_simd), inline)]
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline)]
 pub(crate) fn spawn_origin<R: Real>(
     point: Vec3<R>,
     n: Vec3<R>,

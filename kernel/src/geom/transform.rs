@@ -196,8 +196,8 @@ impl<R: Real> Transform<R> {
         }
     }
     /// [`Transform::object_direction`] for the kinds that change a direction's length.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     fn scaled_direction(&self, d: Vec3<R>) -> Option<(R, Vec3<R>)> {
         match self.kind {
             Kind::Similarity { inv_scale, scale } => {
@@ -268,8 +268,8 @@ impl<R: Real> Transform<R> {
         Self::apply(&self.inv, v, R::ZERO)
     }
     /// Object normal to world (by the inverse transpose; not normalised).
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn normal(&self, n: Vec3<R>) -> Vec3<R> {
         if let Kind::Translation = self.kind {
             return n;
@@ -283,8 +283,8 @@ impl<R: Real> Transform<R> {
     }
     /// The error bound of a transformed point: |M| times the incoming bound plus the rounding
     /// of the product itself (pbrt-v4 §6.8.6).
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn point_error(&self, p: Vec3<R>, err: Vec3<R>) -> Vec3<R> {
         let m = &self.m;
         let k = R::EPSILON * R::from_i32(8);

@@ -147,8 +147,8 @@ impl<R: Real> Vec3<R> {
     }
     /// The length and the unit vector together, with one square root; `None` for a zero
     /// or non-finite vector.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     pub fn length_and_unit(self) -> Option<(R, Self)> {
         if !R::PRESCALE_LENGTHS {
             let l2 = self.dot(self);

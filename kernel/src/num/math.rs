@@ -3,16 +3,23 @@
 //! same).
 
 /// Square root of an `f32`. IEEE 754 makes the square root correctly rounded, so the
-/// instruction std calls (`sqrtss` on x86_64) and libm's software loop give the same bits;
-/// the `std` feature picks the instruction, which perf measured at 8.6 % of a whitted render
-/// in the software loop.
+/// instruction std calls (`sqrtss` on x86_64), wasm's `f32x4.sqrt` and libm's software loop
+/// give the same bits. The `std` feature picks the instruction, which perf measured at 8.6 %
+/// of a whitted render in the software loop; wasm built with `simd128` takes its lane
+/// instruction (core's scalar `f32.sqrt` is not stable), 8 % of the web module's
+/// instructions; other targets without std keep libm.
 #[inline]
 pub fn sqrtf(x: f32) -> f32 {
     #[cfg(feature = "std")]
     {
         x.sqrt()
     }
-    #[cfg(not(feature = "std"))]
+    #[cfg(all(not(feature = "std"), wasm_simd))]
+    {
+        use core::arch::wasm32::{f32x4_extract_lane, f32x4_splat, f32x4_sqrt};
+        f32x4_extract_lane::<0>(f32x4_sqrt(f32x4_splat(x)))
+    }
+    #[cfg(not(any(feature = "std", wasm_simd)))]
     {
         libm::sqrtf(x)
     }
@@ -24,7 +31,12 @@ pub fn sqrt(x: f64) -> f64 {
     {
         x.sqrt()
     }
-    #[cfg(not(feature = "std"))]
+    #[cfg(all(not(feature = "std"), wasm_simd))]
+    {
+        use core::arch::wasm32::{f64x2_extract_lane, f64x2_splat, f64x2_sqrt};
+        f64x2_extract_lane::<0>(f64x2_sqrt(f64x2_splat(x)))
+    }
+    #[cfg(not(any(feature = "std", wasm_simd)))]
     {
         libm::sqrt(x)
     }

@@ -38,7 +38,7 @@ impl<R: Real> Cylinder<R> {
 
     // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(inline_hot, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, Part)> {
         let o = ray.origin;
         let d = ray.direction;

@@ -28,7 +28,7 @@ impl<R: Real> Ellipsoid<R> {
 
     // Forced inline on the desktop targets (see `Object::shape_nearest`): called, it takes the
     // ray through memory, written in pieces and read back wider (stalled loads).
-    #[cfg_attr(wide_simd, inline(always))]
+    #[cfg_attr(inline_hot, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         // Scale space so the ellipsoid is the unit sphere; the direction stops being unit, so
         // normalise it and convert the parameter back by its length.

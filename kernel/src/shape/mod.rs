@@ -199,11 +199,11 @@ macro_rules! dispatch {
 }
 
 impl<R: Real, E: Extension<R>> Intersect<R> for SceneShape<'_, '_, R, E> {
-    // Forced inline on wide-SIMD targets: passed through memory, rays are written in pieces
+    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written in pieces
     // and read back whole, which defeats store-to-load forwarding (perf annotate: about a
     // third of a plain render's search). Other targets keep one copy, for size.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     fn nearest(&self, ray: &Ray<R>) -> Option<Candidate<R>> {
         dispatch!(self, |s| s.nearest(ray), None, |i| self
             .ext
@@ -215,8 +215,8 @@ impl<R: Real, E: Extension<R>> Intersect<R> for SceneShape<'_, '_, R, E> {
             core::array::from_fn(|l| self.ext.nearest(*i, &rays.ray(l, t_max[l])))
         })
     }
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         dispatch!(self, |s| s.surface::<DETAIL>(ray, c), None, |i| {
             self.ext.surface::<DETAIL>(*i, ray, c)

@@ -33,8 +33,8 @@ impl<R: Real> Plane<R> {
     }
 
     /// Eq. 2.3: t = -(n . P0 + d) / (n . a); none when the ray runs parallel.
-    #[cfg_attr(wide_simd, inline(always))]
-    #[cfg_attr(not(wide_simd), inline)]
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         let denom = self.normal.dot(ray.direction);
         if denom == R::ZERO {

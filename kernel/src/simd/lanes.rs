@@ -6,7 +6,8 @@
 //! lane, and fixed point runs its own operations one lane at a time). So a path written on
 //! lanes, doing the same operations in the same order as the one-pixel path, renders the same
 //! bits; it only does four pixels' work in one instruction where the target has SIMD. `f32`
-//! takes glam's `Vec4` (SSE2 on x86_64, NEON on aarch64, plain `f32` elsewhere); `f64` and
+//! takes glam's `Vec4` (SSE2 on x86_64, NEON on aarch64, simd128 on wasm32 built with it, plain
+//! `f32` elsewhere); `f64` and
 //! [`Fixed`](crate::Fixed) take [`Each`], four scalars.
 
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
@@ -42,7 +43,7 @@ pub trait Lanes4<R: Lane>:
         + BitOr<Output = Self::Mask>
         + Not<Output = Self::Mask>;
     /// Whether the four lanes run as one instruction each (SIMD), so that a test of four at
-    /// a time costs about one: `f32` on the desktop targets. Four scalars take four times one.
+    /// a time costs about one: `f32` on `wide_simd` targets. Four scalars take four times one.
     const WIDE: bool;
     /// `v` in every lane.
     fn splat(v: R) -> Self;
@@ -219,7 +220,7 @@ impl<R: Lane> Lanes4<R> for Each<R> {
 
 impl Lanes4<f32> for glam::Vec4 {
     type Mask = glam::BVec4A;
-    // glam's SSE2 and NEON paths; elsewhere its Vec4 is four scalars.
+    // glam's SSE2, NEON and simd128 paths; elsewhere its Vec4 is four scalars.
     const WIDE: bool = cfg!(wide_simd);
     #[inline]
     fn splat(v: f32) -> Self {
@@ -269,9 +270,10 @@ impl Lanes4<f32> for glam::Vec4 {
     fn lt(self, o: Self) -> glam::BVec4A {
         self.cmplt(o)
     }
-    // SSE's maxps and minps (and NEON's comparisons and selects, which glam uses there) take
-    // the second operand for a NaN, as max_fast does: one instruction. Elsewhere glam's
-    // Vec4::max is f32::max lane by lane, which treats NaN differently, so the default stays.
+    // SSE's maxps and minps (and NEON's comparisons and selects, and wasm's pmax and pmin with
+    // the operands swapped, which glam uses there) take the second operand for a NaN, as
+    // max_fast does: one instruction. Elsewhere glam's Vec4::max is f32::max lane by lane,
+    // which treats NaN differently, so the default stays.
     #[cfg(wide_simd)]
     #[inline]
     fn max_fast(self, o: Self) -> Self {
