@@ -345,9 +345,12 @@ impl<
         depth: u8,
         weight: R,
     ) -> Color<R> {
-        let mut s = match self.begin(ray, found, depth, weight) {
-            Ok(s) => s,
-            Err(c) => return c,
+        let mut slot = None;
+        if let Err(c) = self.begin(ray, found, depth, weight, &mut slot) {
+            return c;
+        }
+        let Some(mut s) = slot else {
+            return Color::ZERO;
         };
         for k in 0..self.scene.lights.len() {
             match self.light_step(&s, k) {
@@ -378,9 +381,8 @@ impl<
         let mut colors = [Color::ZERO; PACKET];
         let mut shading: [Option<Shading<'a, R>>; PACKET] = [None; PACKET];
         for k in (0..PACKET).filter(|&k| active & (1 << k) != 0) {
-            match self.begin(&rays[k], found[k], 1, R::ONE) {
-                Ok(s) => shading[k] = Some(s),
-                Err(c) => colors[k] = c,
+            if let Err(c) = self.begin(&rays[k], found[k], 1, R::ONE, &mut shading[k]) {
+                colors[k] = c;
             }
         }
         for light in 0..self.scene.lights.len() {
@@ -437,9 +439,11 @@ impl<
         colors
     }
 
-    /// The first part of shading a hit: its record, material and normals, the emitted and
-    /// ambient light, and (where the light loop needs their sum, see [`absorbed`]) the
-    /// spawned rays' light. `Err` holds the final colour where there is no hit to shade.
+    /// The first part of shading a hit, written into `slot`: its record, material and
+    /// normals, the emitted and ambient light, and (where the light loop needs their sum, see
+    /// [`absorbed`]) the spawned rays' light. `Err` holds the final colour where there is no
+    /// hit to shade (and `slot` is left as it was). The record is built in its slot: returned,
+    /// it was copied twice on its way into a packet's array (memcpy, 2 % of a whitted render).
     #[inline(always)]
     fn begin(
         &mut self,
@@ -447,7 +451,8 @@ impl<
         found: Option<Nearest<R>>,
         depth: u8,
         weight: R,
-    ) -> Result<Shading<'a, R>, Color<R>> {
+        slot: &mut Option<Shading<'a, R>>,
+    ) -> Result<(), Color<R>> {
         let scene = self.scene;
         let Some((hit, object)) = scene.hit_of::<DETAIL>(ray, found) else {
             return Err(scene.settings.background);
@@ -490,7 +495,7 @@ impl<
             Some(m.specular.eval_with(maps, ext, &ctx))
         };
         let spawns = SECONDARY && depth < scene.settings.max_depth;
-        let mut s = Shading {
+        let s = slot.insert(Shading {
             hit,
             object,
             m,
@@ -503,15 +508,15 @@ impl<
             color,
             after: Color::ZERO,
             spawns,
-        };
+        });
         // Where terms can be absorbed (`absorbed`: floats, in builds with `specialize`), the
         // spawned rays first: the light loop needs their sum. The sum itself keeps its
         // order: lights, then that. Elsewhere (the web modules' size budget, the unspecialised
         // tracer) the plain order.
         if Self::first() && spawns {
-            s.after = self.secondary(&s, depth, weight);
+            s.after = self.secondary(s, depth, weight);
         }
-        Ok(s)
+        Ok(())
     }
 
     /// Whether the spawned rays are traced before the lights (see [`Tracer::begin`]).
