@@ -610,7 +610,9 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     /// blocked ray leaves the walk. Each ray's answer is the one `blocker` gives it alone,
     /// as whether anything lies on a segment does not depend on the order of the search.
     /// The second mask has the blocked rays whose blocker found is opaque, which no light
-    /// passes whatever else lies on the way ([`Scene::blocked_of`]).
+    /// passes whatever else lies on the way ([`Scene::blocked_of`]). Where the segments all
+    /// end at one point, `toward` (a point or spot light), they walk backwards from it as
+    /// one bundle instead ([`traverse_toward`]), with the same answers.
     pub(crate) fn blocked_packet(
         &self,
         rays: &[Ray<R>; PACKET],
