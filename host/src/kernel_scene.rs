@@ -10,6 +10,7 @@ use strahl::light::Light;
 use strahl::map::Map;
 use strahl::pack::Pack;
 use strahl::pack::Seam;
+use strahl::shape::split::{self, Piece};
 use strahl::shape::{mesh, Geometry, Mesh, Triangle};
 use strahl::{accel_storage_needed, Material, Object, Real, Scene, Settings, Vec3};
 
@@ -102,45 +103,82 @@ fn registered(pack: &Pack<'_>, kinds: &Kinds) -> Result<Records, Error> {
     Ok(records)
 }
 
-/// The binary scratch a mesh's tree is first built in: three quarters of its triangle count,
-/// with room to spare over what meshes take (0.58 of it on terrains, 0.67 on the bunny), where
-/// the bound is twice the count. A 5 M-triangle mesh renders in 200 MB less.
-fn scratch_guess(triangles: &[Triangle]) -> usize {
-    triangles.len() / 4 * 3 + 1
+/// The binary scratch a mesh's tree is first built in: three quarters of its reference
+/// count, with room to spare over what meshes take (0.58 of it on terrains, 0.67 on the
+/// bunny), where the bound is twice the count. A 5 M-triangle mesh renders in 200 MB less.
+fn scratch_guess(references: usize) -> usize {
+    references / 4 * 3 + 1
 }
 
-/// A mesh's binary tree and the nodes it uses, built in `guess` nodes, or in
-/// [`mesh::storage_needed`]'s bound when the tree needs more (a tree of many one-triangle
-/// leaves is then built twice).
+/// Most pieces a mesh's long and large triangles are split into, per triangle of the mesh
+/// ([`split::plan`]): each split triangle takes two or more, so the tree has at most twice
+/// as many references as triangles. Callgrind on the gears of `benches/procedural.py`
+/// (128×128): 0.73 of the instructions without pieces at 2 per triangle, 0.79 at 1, 0.75 at
+/// 4, where the floor already limits them.
+const PIECES_PER_TRIANGLE: f64 = 2.0;
+
+/// A mesh's binary tree and the nodes it uses, built over the triangles left whole and
+/// `pieces`, in `guess` nodes, or in [`mesh::storage_needed`]'s bound when the tree needs
+/// more (a tree of many one-triangle leaves is then built twice).
 fn build_binary<R: Real>(
     positions: &[Vec3<R>],
     triangles: &[Triangle],
+    pieces: &[Piece<R>],
     order: &mut [u32],
     guess: usize,
 ) -> Result<(Vec<BvhNode<R>>, usize), Error> {
-    let (bound, _) = mesh::storage_needed(triangles.len());
+    let (bound, _) = mesh::storage_needed(order.len());
     let guess = guess.min(bound);
     let mut binary = vec![BvhNode::default(); guess];
-    match mesh::build_binary(positions, triangles, &mut binary, order) {
+    match mesh::build_binary_split(positions, triangles, pieces, &mut binary, order) {
         Err(strahl::Error::StorageTooSmall) if guess < bound => {
             // The guess freed before the bound is taken.
             binary = Vec::new();
             binary.resize(bound, BvhNode::default());
-            let used = mesh::build_binary(positions, triangles, &mut binary, order)?;
+            let used = mesh::build_binary_split(positions, triangles, pieces, &mut binary, order)?;
             Ok((binary, used))
         }
         r => Ok((binary, r?)),
     }
 }
 
+/// Most pieces of one mesh (8 M): they take 235 MB in `f32` while its tree is built, and
+/// the references they add (at most half as many) about as much again in order entries and
+/// nodes, which bounds what pieces add to a mesh at `--max-triangles`. Regular meshes,
+/// however large, take none.
+const MAX_PIECES_PER_MESH: usize = 1 << 23;
+
+/// The pieces of a mesh's long and large triangles ([`split`]).
+fn pieces_of<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+) -> Result<Vec<Piece<R>>, Error> {
+    let budget = ((triangles.len() as f64 * PIECES_PER_TRIANGLE) as usize).min(MAX_PIECES_PER_MESH);
+    let plan = split::plan(positions, triangles, budget);
+    let mut pieces = vec![Piece::default(); plan.pieces];
+    let written = split::split(positions, triangles, &plan, &mut pieces)?;
+    pieces.truncate(written);
+    Ok(pieces)
+}
+
 /// A mesh's 4-wide BVH and triangle order, in exactly the nodes the tree takes (the bound
-/// before the build is several times that), the binary scratch freed before it returns.
-pub(crate) fn mesh_bvh<R: Real>(
+/// before the build is several times that), the binary scratch and the pieces freed before
+/// it returns.
+pub fn mesh_bvh<R: Real>(
     positions: &[Vec3<R>],
     triangles: &[Triangle],
 ) -> Result<(Vec<Bvh4Node<R>>, Vec<u32>), Error> {
-    let mut order = vec![0u32; triangles.len()];
-    let (binary, used) = build_binary(positions, triangles, &mut order, scratch_guess(triangles))?;
+    let pieces = pieces_of(positions, triangles)?;
+    let references = mesh::references(triangles.len(), &pieces)?;
+    let mut order = vec![0u32; references];
+    let (binary, used) = build_binary(
+        positions,
+        triangles,
+        &pieces,
+        &mut order,
+        scratch_guess(references),
+    )?;
+    drop(pieces);
     let binary = binary.get(..used).ok_or(strahl::Error::StorageTooSmall)?;
     let mut nodes = vec![Bvh4Node::default(); collapsed_len(binary)?];
     collapse(binary, &mut nodes)?;
@@ -341,7 +379,8 @@ mod tests {
         let (positions, triangles) = row(100);
         let built = |guess| {
             let mut order = vec![0u32; triangles.len()];
-            let (binary, used) = build_binary(&positions, &triangles, &mut order, guess).unwrap();
+            let (binary, used) =
+                build_binary(&positions, &triangles, &[], &mut order, guess).unwrap();
             (binary[..used].to_vec(), order)
         };
         let (bound, _) = mesh::storage_needed(triangles.len());
@@ -349,11 +388,11 @@ mod tests {
         // The guess this mesh is built in holds it in one go; a guess of one node does not,
         // and the second build, in the bound, gives the same tree.
         assert!(
-            whole.0.len() <= scratch_guess(&triangles),
+            whole.0.len() <= scratch_guess(triangles.len()),
             "{}",
             whole.0.len()
         );
-        assert!(built(scratch_guess(&triangles)) == whole);
+        assert!(built(scratch_guess(triangles.len())) == whole);
         assert!(built(1) == whole && built(whole.0.len() - 1) == whole);
     }
 }

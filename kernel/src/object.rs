@@ -76,8 +76,8 @@ impl<R: Real> Object<R> {
 
     /// The closest crossing in world space: its world `t` and the shape's candidate (in object
     /// space), without the hit record.
-    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written in pieces
-    // and read back whole, which defeats store-to-load forwarding. Others keep one copy.
+    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written
+    // in pieces and read back whole, which defeats store-to-load forwarding. Others keep one copy.
     #[cfg_attr(inline_hot, inline(always))]
     #[cfg_attr(not(inline_hot), inline)]
     pub fn nearest<E: Extension<R>>(
@@ -205,9 +205,9 @@ impl<R: Real> Object<R> {
 
     /// The world-space hit record of a candidate [`Object::nearest`] found on `ray` at world
     /// parameter `hit_t`; `DETAIL` as in [`Intersect::surface`].
-    // Forced inline on the desktop targets (`inline_hot`): called, it returns the record through memory
-    // written in pieces and read back wider, and the stalled loads after the call were 13 % of
-    // a plain render (perf annotate).
+    // Forced inline on the desktop targets (`inline_hot`): called, it returns the record through
+    // memory written in pieces and read back wider, and the stalled loads after the call were 13 %
+    // of a plain render (perf annotate).
     #[cfg_attr(inline_hot, inline(always))]
     pub fn surface<const DETAIL: u8, E: Extension<R>>(
         &self,

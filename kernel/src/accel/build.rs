@@ -48,7 +48,8 @@ pub const fn nodes_needed(primitives: usize) -> usize {
     }
 }
 
-fn area<R: Real>(b: &Aabb<R>) -> f64 {
+/// A box's half surface area (the SAH's measure), 0 for an empty box.
+pub(crate) fn area<R: Real>(b: &Aabb<R>) -> f64 {
     if !b.is_valid() {
         return 0.0;
     }

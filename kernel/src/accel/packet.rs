@@ -317,8 +317,8 @@ impl<R: Real> Bundle<R> {
     /// directions `inv[g][axis]` (one lane per ray, as [`crate::geom::inverse_direction`]
     /// gives them). `None` unless every ray has the first ray's octant, and always for fixed
     /// point, whose walks widen boxes by the ray instead.
-    // Forced inline on the desktop targets (`inline_hot`): called, the bundle (400 bytes) comes back through a
-    // copy in memory, and the call was a tenth of the coherent walk (callgrind).
+    // Forced inline on the desktop targets (`inline_hot`): called, the bundle (400 bytes) comes
+    // back through a copy in memory, and the call was a tenth of the coherent walk (callgrind).
     #[cfg_attr(inline_hot, inline(always))]
     #[cfg_attr(not(inline_hot), inline)]
     pub fn new(origin: Vec3<R>, inv: &[[R::Lanes; 3]; 4], groups: usize) -> Option<Self> {
@@ -422,8 +422,8 @@ impl<R: Real> Bundle<R> {
 /// `widen`, where given, grows every box by that much on each side, and a leaf is tested
 /// only against the rays that enter its grown box: for rays that stand in for others
 /// ([`traverse_toward`]).
-// Forced inline on the desktop targets (`inline_hot`), where two walks call it (a call per packet, 2 % of the
-// coherent path's instructions).
+// Forced inline on the desktop targets (`inline_hot`), where two walks call it (a call per packet,
+// 2 % of the coherent path's instructions).
 #[cfg_attr(inline_hot, inline(always))]
 #[cfg_attr(not(inline_hot), inline)]
 pub fn traverse_bundle<R: Real, T: Copy, const N: usize, F>(

@@ -80,8 +80,8 @@ struct Overflow;
 /// [`traverse`]'s walk over `stack`: with `short` set a full stack ends the walk with
 /// [`Overflow`], otherwise (the full-size stack, which only a malformed tree can fill) the
 /// entry is dropped. One copy serves both stacks.
-// Forced inline on the desktop targets (`inline_hot`): passed through memory, the ray is written in pieces and
-// read back whole, which defeats store-to-load forwarding (perf annotate).
+// Forced inline on the desktop targets (`inline_hot`): passed through memory, the ray is written in
+// pieces and read back whole, which defeats store-to-load forwarding (perf annotate).
 #[cfg_attr(inline_hot, inline(always))]
 #[cfg_attr(not(inline_hot), inline)]
 fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(

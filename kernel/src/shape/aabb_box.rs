@@ -26,8 +26,8 @@ impl<R: Real> AxisBox<R> {
     }
 
     /// The parameter and the face (axis, +1/-1) of the nearest crossing in (0, t_max).
-    // Forced inline on the desktop targets (`inline_hot`) (see `SceneShape::nearest`): called, it takes the
-    // ray through memory, written in pieces and read back wider (stalled loads).
+    // Forced inline on the desktop targets (`inline_hot`) (see `SceneShape::nearest`): called, it
+    // takes the ray through memory, written in pieces and read back wider (stalled loads).
     #[cfg_attr(inline_hot, inline(always))]
     fn root(&self, ray: &Ray<R>) -> Option<(R, usize, bool)> {
         let inv = inverse_direction(ray.direction);

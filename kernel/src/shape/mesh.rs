@@ -1,6 +1,7 @@
 //! Indexed triangle meshes with shared vertices, a BVH in borrowed storage, and the walks
 //! that search it for one ray and for a packet (the watertight test is [`super::triangle`]).
 
+use super::split::Piece;
 use super::triangle::{self, direction_lanes, inverse_lanes, relative_to, Shear, Shear4};
 use super::{point_error, Candidate, Intersect};
 use crate::accel::build::{self, BvhNode};
@@ -43,7 +44,8 @@ pub struct Mesh<'a, R> {
 pub(crate) const CROSSINGS: usize = 16;
 
 /// Storage a mesh of `triangles` triangles needs: binary nodes (scratch for the build) and
-/// 4-wide nodes (kept by the mesh). The order array takes one `u32` per triangle.
+/// 4-wide nodes (kept by the mesh). The order array takes one `u32` per triangle (per
+/// reference, [`references`], for [`build_binary_split`]'s tree).
 pub const fn storage_needed(triangles: usize) -> (usize, usize) {
     let binary = build::nodes_needed(triangles);
     (binary, node::nodes_needed(binary))
@@ -74,23 +76,109 @@ pub fn build_binary<R: Real>(
     binary: &mut [BvhNode<R>],
     order: &mut [u32],
 ) -> Result<usize, Error> {
-    if order.len() != triangles.len() {
+    build_binary_split(positions, triangles, &[], binary, order)
+}
+
+/// The entries of the order array a tree over `triangles` takes when the triangles named in
+/// `pieces` (from [`super::split::split`]) are built from their pieces instead: the whole ones and
+/// the pieces. [`Error::IndexOutOfRange`] for a piece of no triangle or pieces out of
+/// triangle order.
+pub fn references<R: Real>(triangles: usize, pieces: &[Piece<R>]) -> Result<usize, Error> {
+    let mut split = 0usize;
+    let mut last = None;
+    for p in pieces {
+        if p.triangle as usize >= triangles || last.is_some_and(|l| p.triangle < l) {
+            return Err(Error::IndexOutOfRange);
+        }
+        if last != Some(p.triangle) {
+            split += 1;
+        }
+        last = Some(p.triangle);
+    }
+    let n = triangles - split + pieces.len();
+    if n > u32::MAX as usize / 2 || triangles + pieces.len() > u32::MAX as usize / 2 {
+        return Err(Error::TooLarge);
+    }
+    Ok(n)
+}
+
+/// [`build_binary`] over the triangles left whole and the `pieces` of those that are split
+/// ([`super::split::split`]): `order` takes exactly [`references`] entries (its tail may end up
+/// unused: a leaf that holds two pieces of one triangle keeps the triangle once) and
+/// [`storage_needed`] of that count bounds `binary`. Every entry names a triangle.
+pub fn build_binary_split<R: Real>(
+    positions: &[Vec3<R>],
+    triangles: &[Triangle],
+    pieces: &[Piece<R>],
+    binary: &mut [BvhNode<R>],
+    order: &mut [u32],
+) -> Result<usize, Error> {
+    if order.len() != references(triangles.len(), pieces)? {
         return Err(Error::StorageTooSmall);
     }
     check_indices(positions.len(), triangles)?;
-    for (i, slot) in order.iter_mut().enumerate() {
-        *slot = i as u32;
+    // Whole triangles by their index, then the pieces as the triangle count plus theirs.
+    let whole = triangles.len() as u32;
+    if pieces.is_empty() {
+        for (t, slot) in order.iter_mut().enumerate() {
+            *slot = t as u32;
+        }
+    } else {
+        let mut next = pieces.iter().map(|p| p.triangle).peekable();
+        let mut slots = order.iter_mut();
+        for t in 0..whole {
+            if next.peek() == Some(&t) {
+                while next.peek() == Some(&t) {
+                    next.next();
+                }
+            } else if let Some(slot) = slots.next() {
+                *slot = t;
+            }
+        }
+        for (j, slot) in slots.enumerate() {
+            *slot = whole + j as u32;
+        }
     }
-    build::build(
-        |i| {
-            triangles
-                .get(i as usize)
-                .map(|t| triangle_bounds(positions, t))
-                .unwrap_or(Aabb::EMPTY)
+    let bounds = |i: u32| {
+        triangles
+            .get(i as usize)
+            .map(|t| triangle_bounds(positions, t))
+            .unwrap_or(Aabb::EMPTY)
+    };
+    // The build fetches each box a few times per level: whole meshes keep the plain fetch.
+    if pieces.is_empty() {
+        return build::build(bounds, order, binary);
+    }
+    let used = build::build(
+        |i| match i.checked_sub(whole) {
+            None => bounds(i),
+            Some(j) => pieces.get(j as usize).map_or(Aabb::EMPTY, |p| p.bounds),
         },
         order,
         binary,
-    )
+    )?;
+    for slot in order.iter_mut() {
+        if let Some(j) = slot.checked_sub(whole) {
+            *slot = pieces.get(j as usize).map_or(0, |p| p.triangle);
+        }
+    }
+    // A leaf's second piece of one triangle would test it twice for nothing.
+    for n in binary.iter_mut().take(used).filter(|n| n.count > 1) {
+        let (first, count) = (n.first as usize, n.count as usize);
+        let Some(leaf) = order.get_mut(first..first + count).filter(|_| count <= 16) else {
+            continue;
+        };
+        let mut kept = 0usize;
+        for i in 0..leaf.len() {
+            let t = leaf[i];
+            if !leaf[..kept].contains(&t) {
+                leaf[kept] = t;
+                kept += 1;
+            }
+        }
+        n.count = kept as u32;
+    }
+    Ok(used)
 }
 
 fn check_indices(vertex_count: usize, triangles: &[Triangle]) -> Result<(), Error> {
@@ -111,7 +199,8 @@ fn edge_frame<R: Real>(e1: Vec3<R>, e2: Vec3<R>, normal: Vec3<R>) -> (Vec3<R>, V
         .unwrap_or_else(|| normal.orthonormal_basis())
 }
 
-fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
+/// The box around a triangle's corners (those in range).
+pub(crate) fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
     let mut b = Aabb::EMPTY;
     for &v in &t.vertices {
         if let Some(&p) = positions.get(v as usize) {
@@ -140,8 +229,8 @@ fn take_group_hits<R: Real, const N: usize>(
 
 impl<'a, R: Real> Mesh<'a, R> {
     /// A mesh over borrowed arrays. `normals` and `uvs` are either empty or one per position;
-    /// `nodes` (the wide nodes) and `order` come from [`build_bvh`] over the same positions and
-    /// triangles.
+    /// `nodes` (the wide nodes) and `order` come from [`build_bvh`] (or [`build_binary_split`]
+    /// and [`node::collapse`]) over the same positions and triangles.
     /// Degenerate (zero-area) triangles are allowed and never hit.
     pub fn new(
         positions: &'a [Vec3<R>],
@@ -156,7 +245,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         {
             return Err(Error::LengthMismatch);
         }
-        if order.len() != triangles.len() || nodes.is_empty() {
+        if order.len() < triangles.len() || nodes.is_empty() {
             return Err(Error::StorageTooSmall);
         }
         if positions.iter().any(|p| !p.is_finite())
@@ -386,6 +475,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
         let mut t = [R::ZERO; CROSSINGS];
+        let mut prims = [u32::MAX; CROSSINGS];
         let (mut n, mut over) = (0usize, false);
         traverse(
             self.nodes,
@@ -397,9 +487,13 @@ impl<'a, R: Real> Mesh<'a, R> {
             |prim, _| {
                 let p = self.triangle_corners(prim)?;
                 let (hit, _) = triangle::intersect(&shear, ray.origin, p, ray.t_max)?;
-                match t.get_mut(n) {
-                    Some(slot) => *slot = hit,
-                    None => over = true,
+                // A split triangle's pieces lie in several leaves: it is crossed once.
+                if prims.get(..n).is_some_and(|seen| seen.contains(&prim)) {
+                    return None;
+                }
+                match (t.get_mut(n), prims.get_mut(n)) {
+                    (Some(slot), Some(p)) => (*slot, *p) = (hit, prim),
+                    _ => over = true,
                 }
                 n += 1;
                 None::<(R, ())>

@@ -12,6 +12,7 @@ mod ellipsoid;
 pub mod mesh;
 mod plane;
 mod sphere;
+pub mod split;
 pub mod triangle;
 
 #[cfg(test)]
@@ -199,8 +200,8 @@ macro_rules! dispatch {
 }
 
 impl<R: Real, E: Extension<R>> Intersect<R> for SceneShape<'_, '_, R, E> {
-    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written in pieces
-    // and read back whole, which defeats store-to-load forwarding (perf annotate: about a
+    // Forced inline on the desktop targets (`inline_hot`): passed through memory, rays are written
+    // in pieces and read back whole, which defeats store-to-load forwarding (perf annotate: about a
     // third of a plain render's search). Other targets keep one copy, for size.
     #[cfg_attr(inline_hot, inline(always))]
     #[cfg_attr(not(inline_hot), inline)]
