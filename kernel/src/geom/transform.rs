@@ -288,13 +288,23 @@ impl<R: Real> Transform<R> {
     pub fn point_error(&self, p: Vec3<R>, err: Vec3<R>) -> Vec3<R> {
         let m = &self.m;
         let k = R::EPSILON * R::from_i32(8);
+        // The product's own rounding, given the magnitudes it sums. Fixed point rounds each
+        // of the three products by at most half a step and adds exactly: its rounding is
+        // absolute, not relative to the magnitudes.
+        let own = |mag: R| {
+            if R::FLOAT {
+                mag * k + R::MIN_OFFSET
+            } else {
+                R::EPSILON * R::TWO
+            }
+        };
         // The web module skips this path: its 64 KiB budget is tighter than its time.
         if let (false, Kind::Translation) = (cfg!(target_arch = "wasm32"), self.kind) {
             // The linear part is exactly the identity, so each sum below keeps one term:
             // products by one and zero and sums with zero are exact, and this is the same
             // value in every type. Most objects are placed by a translation, and the general
             // rows were 12 % of a whitted render's shading (callgrind).
-            let row = |p: R, e: R, t: R| e * (R::ONE + k) + (p.abs() + t.abs()) * k + R::MIN_OFFSET;
+            let row = |p: R, e: R, t: R| e * (R::ONE + k) + own(p.abs() + t.abs());
             return Vec3::new(
                 row(p.x, err.x, m[0][3]),
                 row(p.y, err.y, m[1][3]),
@@ -307,7 +317,7 @@ impl<R: Real> Transform<R> {
                 + r[2].abs() * p.z.abs()
                 + r[3].abs();
             let prop = r[0].abs() * err.x + r[1].abs() * err.y + r[2].abs() * err.z;
-            prop * (R::ONE + k) + mag * k + R::MIN_OFFSET
+            prop * (R::ONE + k) + own(mag)
         };
         Vec3::new(row(&m[0]), row(&m[1]), row(&m[2]))
     }

@@ -1,7 +1,8 @@
 //! An ellipsoid with semi-axes (a, b, c), intersected as the unit sphere in scaled space.
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots, surface_hit, Candidate, Intersect,
+    around_y_tangent, nearest_root, reprojected_error, spherical_uv, stable_roots, surface_hit_at,
+    Candidate, Intersect,
 };
 use crate::geom::ray::{Hit, Ray};
 use crate::geom::vec::Vec3;
@@ -55,17 +56,26 @@ impl<R: Real> Intersect<R> for Ellipsoid<R> {
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
-        let point = ray.at(t);
-        let unit = point.hadamard(self.inv_radii);
+        let unit = ray.at(t).hadamard(self.inv_radii);
         // The gradient of x^2/a^2 + ...: the point divided by the squared radii.
         let normal = unit.hadamard(self.inv_radii).normalize_or(Vec3::Y);
         let sphere_dir = unit.normalize_or(Vec3::Y);
-        Some(surface_hit::<R, DETAIL>(ray, t, normal, point, || {
-            // dP/du of (a sin u', y, c cos u') is (a cos u', 0, -c sin u').
-            let d = sphere_dir;
-            let along = Vec3::new(self.radii.z * d.x, R::ZERO, self.radii.x * d.z);
-            (spherical_uv(d), around_y_tangent(along))
-        }))
+        // Put back onto the surface, as the sphere's point is (see `Sphere::surface`).
+        let point = sphere_dir.hadamard(self.radii);
+        let error = reprojected_error(Vec3::ZERO, self.radii.max_component());
+        Some(surface_hit_at::<R, DETAIL>(
+            t,
+            point,
+            error,
+            normal,
+            point,
+            || {
+                // dP/du of (a sin u', y, c cos u') is (a cos u', 0, -c sin u').
+                let d = sphere_dir;
+                let along = Vec3::new(self.radii.z * d.x, R::ZERO, self.radii.x * d.z);
+                (spherical_uv(d), around_y_tangent(along))
+            },
+        ))
     }
     #[inline]
     fn leaves_for_good(&self, normal: Vec3<R>, direction: Vec3<R>) -> bool {

@@ -266,6 +266,41 @@ pub fn surface_hit<R: Real, const DETAIL: u8>(
     surface: impl FnOnce() -> ([R; 2], Vec3<R>),
 ) -> Hit<R> {
     let point = ray.at(t);
+    let error = if DETAIL >= detail::SPAWN {
+        point_error(point, ray.origin)
+    } else {
+        Vec3::ZERO
+    };
+    surface_hit_at::<R, DETAIL>(t, point, error, normal, local, surface)
+}
+
+/// The error bound of a point put back onto a surface around `centre` whose largest radius
+/// is `radius` (pbrt-v4 §6.8.5, the sphere's reprojection): a few roundings of the radius and
+/// of the sum with the centre, however far the ray came, where `o + t d` carries the error of
+/// t. Fixed point adds without rounding and rounds each product by one step absolute, so
+/// there the centre's magnitude plays no part.
+#[inline]
+pub fn reprojected_error<R: Real>(centre: Vec3<R>, radius: R) -> Vec3<R> {
+    let k = R::EPSILON * R::from_i32(8);
+    let scale = if R::FLOAT {
+        centre.abs().max_component() + radius.abs()
+    } else {
+        radius.abs() + R::ONE
+    };
+    Vec3::splat(scale * k)
+}
+
+/// [`surface_hit`] for a shape that works its point out itself (reprojected onto the
+/// surface, say) and gives its error bound, read from [`detail::SPAWN`] on.
+#[inline]
+pub fn surface_hit_at<R: Real, const DETAIL: u8>(
+    t: R,
+    point: Vec3<R>,
+    error: Vec3<R>,
+    normal: Vec3<R>,
+    local: Vec3<R>,
+    surface: impl FnOnce() -> ([R; 2], Vec3<R>),
+) -> Hit<R> {
     let (uv, tangent, bitangent) = if DETAIL >= detail::FULL {
         let (uv, tangent) = surface();
         // Every analytic shape's coordinates are orthogonal and right-handed seen from
@@ -273,11 +308,6 @@ pub fn surface_hit<R: Real, const DETAIL: u8>(
         (uv, tangent, normal.cross(tangent))
     } else {
         ([R::ZERO; 2], Vec3::ZERO, Vec3::ZERO)
-    };
-    let error = if DETAIL >= detail::SPAWN {
-        point_error(point, ray.origin)
-    } else {
-        Vec3::ZERO
     };
     Hit {
         t,

@@ -1,8 +1,8 @@
 //! Spheres by Haines et al.'s stable discriminant (Ray Tracing Gems, ch. 7).
 
 use super::{
-    around_y_tangent, nearest_root, spherical_uv, stable_roots_of, surface_hit, Candidate,
-    Intersect,
+    around_y_tangent, nearest_root, reprojected_error, spherical_uv, stable_roots_of,
+    surface_hit_at, Candidate, Intersect,
 };
 use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;
@@ -161,12 +161,22 @@ impl<R: Real> Intersect<R> for Sphere<R> {
     #[inline]
     fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
         let t = c.t;
-        let point = ray.at(t);
-        let local = point - self.centre;
-        let normal = (local * (R::ONE / self.radius)).normalize_or(Vec3::Y);
-        Some(surface_hit::<R, DETAIL>(ray, t, normal, local, || {
-            (spherical_uv(normal), around_y_tangent(normal))
-        }))
+        let normal = ((ray.at(t) - self.centre) * (R::ONE / self.radius)).normalize_or(Vec3::Y);
+        // Put back onto the sphere: o + t d is off it by t's error, which grows with the
+        // distance travelled, and spawned rays are offset by that error. On small features
+        // that offset reached into touching neighbours (fixed point's shadows through a
+        // sphereflake's contacts); along the normal the point now is a few roundings off.
+        let local = normal * self.radius;
+        let point = self.centre + local;
+        let error = reprojected_error(self.centre, self.radius);
+        Some(surface_hit_at::<R, DETAIL>(
+            t,
+            point,
+            error,
+            normal,
+            local,
+            || (spherical_uv(normal), around_y_tangent(normal)),
+        ))
     }
     fn bounds(&self) -> Option<Aabb<R>> {
         let r = Vec3::splat(self.radius.abs());
@@ -221,6 +231,40 @@ mod tests {
                         }
                     }
                     assert!(widest > 0.97 * r, "the outline lies at {widest}, not {r}");
+                }
+
+                /// Hits on a sphere of radius 0.006 seen from 3 and 40 units away lie on it
+                /// within their error bound, and that bound is a few roundings: a spawned
+                /// ray starts under a twentieth of the radius off the surface, so it does
+                /// not reach into a touching neighbour. Bounded as o + t d, the offset grows
+                /// with the distance and reached a twelfth of the radius at 3 units in fixed
+                /// point (a sphereflake's contacts shadowed their own surroundings).
+                #[test]
+                fn far_hits_on_small_spheres_have_tight_bounds() {
+                    let r = 0.006;
+                    for dist in [3.0, 40.0] {
+                        let c = [0.3 * dist / 3.0, -0.2 * dist / 3.0, -dist];
+                        let centre = Vec3::<R>::from_f64(c[0], c[1], c[2]);
+                        let s = Sphere::new(centre, R::from_f64(r));
+                        for i in 0..100 {
+                            // Aim across the disk facing the eye, out to 0.9 r.
+                            let a = i as f64 * 2.399;
+                            let k = 0.9 * r * (i as f64 / 100.0).sqrt();
+                            let aim = centre + Vec3::from_f64(k * a.cos(), k * a.sin(), 0.0);
+                            let ray = Ray::new(Vec3::ZERO, aim.normalize().unwrap());
+                            let hit = s.intersect(&ray).expect("aimed inside the outline");
+                            let bound = hit.normal.abs().dot(hit.error).to_f64();
+                            let p = hit.point.to_f64();
+                            let off = ((p[0] - c[0]).powi(2)
+                                + (p[1] - c[1]).powi(2)
+                                + (p[2] - c[2]).powi(2))
+                            .sqrt()
+                                - r;
+                            assert!(off.abs() <= bound, "{dist}, {i}: {off} off, bound {bound}");
+                            let spawn = 2.0 * bound + R::MIN_OFFSET.to_f64();
+                            assert!(spawn < r / 20.0, "{dist}, {i}: spawned {spawn} off");
+                        }
+                    }
                 }
 
                 #[test]
