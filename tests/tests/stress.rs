@@ -712,9 +712,11 @@ fn whitted_at_extreme_scales_f32_against_f64() {
 #[test]
 fn fixed_point_psnr_on_every_scene() {
     use strahl_host::render::Precision;
-    // Reported for every scene at 640x480; asserted on whitted against the goal of
-    // 35 dB (measured 39.4 dB with Q12.20; Q16.16 reached 30.7 dB, losing the horizon, where
-    // 1 spp aliases the checker, and the inside of the glass sphere).
+    // Reported for every scene at 640x480 and asserted at 35 dB or more (whitted: 41.7 dB
+    // with Q12.20; Q16.16 reached 30.7 dB, losing the horizon and the inside of the glass
+    // sphere), except on the two scenes whose checker floors reach the horizon, where cells
+    // smaller than a pixel alias at 1 spp in every type (f32 is at 35.5 dB on castle).
+    const ALIASING: [&str; 2] = ["castle", "checkerboard"];
     for &name in strahl_tests::SCENES {
         let a = render_moved(name, Precision::Fixed, 1.0, [0.0; 3]);
         let b = render_moved(name, Precision::F64, 1.0, [0.0; 3]);
@@ -724,8 +726,8 @@ fn fixed_point_psnr_on_every_scene() {
             d.psnr_db,
             100.0 * d.frac_over_8
         );
-        if name == "whitted" {
-            assert!(d.psnr_db >= 35.0, "{d:?}");
+        if !ALIASING.contains(&name) {
+            assert!(d.psnr_db >= 35.0, "{name}: {d:?}");
         }
     }
 }

@@ -9,7 +9,7 @@
 //! sixteen because a unit direction is only as good as its step, and a hit point at distance t
 //! on a surface seen at grazing angle θ moves by about t · step / sin θ: with Q16.16 the
 //! checkered floor of the Whitted scene landed in the wrong cell towards the horizon (30.7 dB
-//! against f64 at 640×480; 39.4 dB with Q12.20). Squares of
+//! against f64 at 640×480; 41.7 dB with Q12.20). Squares of
 //! lengths overflow past about 45 units, so the kernel keeps products small (normalising by
 //! the largest component first, Haines' sphere test, the far-root form of the quadratic) and
 //! the host re-centres scenes on the camera.
