@@ -542,13 +542,7 @@ impl<'a, R: Real> Mesh<'a, R> {
         )
     }
 
-    fn hit_from<const DETAIL: u8>(
-        &self,
-        ray: &Ray<R>,
-        t: R,
-        prim: u32,
-        bary: [R; 3],
-    ) -> Option<Hit<R>> {
+    fn hit_from<const DETAIL: u8>(&self, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
         let tri = self.triangles.get(prim as usize)?;
         let p = self.corners(tri)?;
         // Interpolate the point from the corners (more accurate than o + t d).
@@ -631,8 +625,12 @@ impl<'a, R: Real> Mesh<'a, R> {
             lift,
             local: point,
             material: tri.material,
+            // An interpolation of the corners: its rounding follows their magnitudes, not
+            // the distance the ray came from (pbrt-v4 §6.8.4), which only o + t d carries.
             error: if DETAIL >= detail::SPAWN {
-                point_error(point, ray.origin)
+                let corner = |c: Vec3<R>| c.abs().max_component();
+                let scale = corner(p[0]).max(corner(p[1])).max(corner(p[2]));
+                point_error(Vec3::splat(scale), Vec3::ZERO)
             } else {
                 Vec3::ZERO
             },
@@ -647,8 +645,9 @@ impl<R: Real> Intersect<R> for Mesh<'_, R> {
             .map(|(t, part, coords)| Candidate { t, part, coords })
     }
     #[inline]
-    fn surface<const DETAIL: u8>(&self, ray: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
-        self.hit_from::<DETAIL>(ray, c.t, c.part, c.coords)
+    fn surface<const DETAIL: u8>(&self, _: &Ray<R>, c: &Candidate<R>) -> Option<Hit<R>> {
+        // The point comes from the corners, not from the ray.
+        self.hit_from::<DETAIL>(c.t, c.part, c.coords)
     }
     fn occluded(&self, ray: &Ray<R>) -> bool {
         self.find(ray, true).is_some()
@@ -790,6 +789,73 @@ mod tests {
                         }
                     }
                     assert!(hits > rays_total / 2, "{hits} of {rays_total}");
+                }
+
+                /// pbrt-v4's reintersection test on triangles: a triangle of random size
+                /// (10^-3 to 10^3 in floats, 0.05 to 5 in fixed point) and orientation, moved
+                /// up to 10^4 (f32), 10^8 (f64) or 20 (fixed point) from the origin, is hit by
+                /// a ray from far off; rays spawned from the hit into the side it came from
+                /// never meet the triangle again. The point is interpolated from the corners,
+                /// so its bound follows them and not the distance the ray came.
+                #[test]
+                fn rays_spawned_off_triangles_do_not_meet_them_again() {
+                    let (small, large, shift, far) = if !R::FLOAT {
+                        (0.05, 5.0, 20.0, 4.0)
+                    } else if R::EPSILON.to_f64() > 1e-10 {
+                        (1e-3, 1e3, 1e4, 100.0)
+                    } else {
+                        (1e-3, 1e3, 1e8, 100.0)
+                    };
+                    let mut rng = crate::shape::test_support::Rng(0x5EED_0103);
+                    let (mut total, mut bad) = (0, 0);
+                    for _ in 0..300 {
+                        let size = small * libm::pow(large / small, rng.next_f64());
+                        let c = [0; 3].map(|_| rng.range(-shift, shift));
+                        let centre = Vec3::<R>::from_f64(c[0], c[1], c[2]);
+                        let p: [Vec3<R>; 3] =
+                            core::array::from_fn(|_| centre + rng.unit::<R>() * R::from_f64(size));
+                        let t = [Triangle {
+                            vertices: [0, 1, 2],
+                            material: u16::MAX,
+                        }];
+                        let (mut binary, mut nodes) =
+                            ([BvhNode::default(); 2], [Bvh4Node::default(); 2]);
+                        let mut order = [0u32; 1];
+                        let Ok(used) = build_bvh(&p, &t, &mut binary, &mut nodes, &mut order)
+                        else {
+                            continue;
+                        };
+                        let Ok(mesh) = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order) else {
+                            continue;
+                        };
+                        let aim = (p[0] + p[1] + p[2]) * R::from_f64(1.0 / 3.0);
+                        let from = aim + rng.unit::<R>() * R::from_f64(size * far);
+                        let Some(dir) = (aim - from).normalize() else {
+                            continue;
+                        };
+                        let Some(hit) = mesh.intersect(&Ray::new(from, dir)) else {
+                            continue;
+                        };
+                        let n = if hit.normal.dot(dir) < R::ZERO {
+                            hit.normal
+                        } else {
+                            -hit.normal
+                        };
+                        for _ in 0..100 {
+                            let mut d = rng.unit::<R>();
+                            if d.dot(n) < R::ZERO {
+                                d = -d;
+                            }
+                            if d.dot(n) <= R::ZERO {
+                                continue;
+                            }
+                            total += 1;
+                            bad += mesh.intersect(&Ray::new(hit.spawn_origin(d), d)).is_some()
+                                as usize;
+                        }
+                    }
+                    assert!(total > 20_000, "{total}");
+                    assert_eq!(bad, 0, "{bad} of {total} spawned rays met their triangle");
                 }
 
                 #[test]
