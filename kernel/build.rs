@@ -9,11 +9,14 @@
 //! - `wasm_simd`: wasm32 built with `simd128` (the web page's SIMD module), whose lane
 //!   instructions also stand in for the scalar square root core does not offer without std,
 //!   and which has room for a few of the desktop's inlined paths.
+//! - `small_code`: wasm32 without `simd128` (the web page's scalar modules, the tightest of
+//!   the 64 KiB budgets), where fixed point's product is called rather than inlined.
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(wide_simd)");
     println!("cargo::rustc-check-cfg=cfg(inline_hot)");
     println!("cargo::rustc-check-cfg=cfg(wasm_simd)");
+    println!("cargo::rustc-check-cfg=cfg(small_code)");
     let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
     let features = std::env::var("CARGO_CFG_TARGET_FEATURE").unwrap_or_default();
     let simd128 = arch == "wasm32" && features.split(',').any(|f| f == "simd128");
@@ -26,5 +29,8 @@ fn main() {
     }
     if simd128 {
         println!("cargo::rustc-cfg=wasm_simd");
+    }
+    if arch == "wasm32" && !simd128 {
+        println!("cargo::rustc-cfg=small_code");
     }
 }

@@ -115,6 +115,14 @@ impl<R: Real> Camera<R> {
         self.ray_through(self.column(x_num, den), self.row(y_num, den))
     }
 
+    /// The angle between neighbouring pixels' rays at the image centre, in radians (their
+    /// spacing on the view plane at distance 1): a pixel's ray cone widens by this much per
+    /// unit of distance.
+    #[inline]
+    pub fn pixel_spread(&self) -> R {
+        self.half_height * R::TWO / R::from_i32(self.height.clamp(1, i32::MAX as u32) as i32)
+    }
+
     /// The part of [`Camera::ray`]'s direction that depends only on the image column,
     /// `forward + right u`: the renderer works it out once per column of a block of pixels.
     #[inline]

@@ -20,6 +20,9 @@ pub struct MapContext<R> {
     pub local: Vec3<R>,
     /// Surface coordinates.
     pub uv: [R; 2],
+    /// Half the extent of the sample's footprint on the surface along each axis of the
+    /// object's space (zero: a point), from its ray cone: a solid checker is averaged over it.
+    pub footprint: Vec3<R>,
 }
 
 /// How a checker is laid out.
@@ -221,6 +224,7 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
 
 /// The colour checker `index` with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
 #[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline(never))]
 fn checker<R: Real, E: Extension<R>>(
     maps: &[Map<'_, R>],
     ext: &E,
@@ -228,35 +232,79 @@ fn checker<R: Real, E: Extension<R>>(
     (even, odd, scale, space): (u16, u16, R, CheckerSpace),
     ctx: &MapContext<R>,
 ) -> Color<R> {
-    let pick = if checker_cells(scale, space, ctx) & 1 == 0 {
-        even
-    } else {
-        odd
-    };
+    let share = checker_even_share(scale, space, ctx);
     // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A solid
     // child, the usual cell, is read here without the call.
-    match maps.get(pick as usize) {
+    let cell = |pick: u16| match maps.get(pick as usize) {
         _ if pick >= index => Color::ZERO,
         Some(Map::Solid(c)) => *c,
         _ => eval_with(maps, ext, pick, ctx),
+    };
+    if share >= R::ONE {
+        cell(even)
+    } else if share <= R::ZERO {
+        cell(odd)
+    } else {
+        cell(even) * share + cell(odd) * (R::ONE - share)
     }
 }
 
-/// The sum of the cell indices a checker with cells of size 1 / `scale` in `space` finds at
-/// `ctx`: its even cells have an even sum.
+/// A nudge of 1/1024 of a cell keeps points on cell boundaries (the plane y = 0 under a solid
+/// checker) on one side instead of flickering with rounding.
+const NUDGE: f64 = 1.0 / 1024.0;
+
+/// The mean over [`v` - `half`, `v` + `half`] of the square wave that is +1 on the even cells
+/// of size 1 / `scale` and -1 on the odd ones: from its integral, a triangle wave; the cell's
+/// value where the interval lies inside one cell or is under 1/256 of one. Called, not inlined, where code size
+/// counts (the web modules).
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline(never))]
+fn square_mean<R: Real>(v: R, half: R, scale: R) -> R {
+    let x = v * scale + R::from_f64(NUDGE);
+    let h = half * scale;
+    // Inside one cell (most of a near surface), or under 1/256 of a cell: its value, with
+    // no division.
+    let cell = x.floor_i32();
+    let within = x - R::from_i32(cell);
+    let inside = h <= within && within + h < R::ONE;
+    if inside || !(h > R::from_f64(1.0 / 256.0)) {
+        return if cell & 1 == 0 { R::ONE } else { -R::ONE };
+    }
+    // The integral of the square wave from 0, period 2: x on [0, 1], 2 - x on [1, 2].
+    let integral = |x: R| {
+        let m = x - R::from_i32((x * R::HALF).floor_i32()) * R::TWO;
+        R::ONE - (R::ONE - m).abs()
+    };
+    ((integral(x + h) - integral(x - h)) / (h * R::TWO)).clamp(-R::ONE, R::ONE)
+}
+
+/// The share of even cells (those whose index sum is even) that a checker with cells of size
+/// 1 / `scale` in `space` covers of the footprint at `ctx`: exactly 1 or 0 where the
+/// footprint is a point or well inside one cell. A solid checker is box-filtered over the
+/// footprint in closed form (pbrt's anti-aliased checkerboard): per axis, the mean of the
+/// square wave that is +1 on even cells and -1 on odd ones comes from its integral, a triangle
+/// wave, and the axes' means multiply. UV checkers are read at the point.
 #[cfg_attr(inline_hot, inline(always))]
 #[cfg_attr(not(inline_hot), inline)]
-pub(crate) fn checker_cells<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> i32 {
-    // A nudge of 1/1024 keeps points on cell boundaries (the plane y = 0 under a solid
-    // checker) on one side instead of flickering with rounding.
-    let nudge = R::from_f64(1.0 / 1024.0);
-    let cell = |v: R| (v * scale + nudge).floor_i32();
-    match space {
-        CheckerSpace::Solid => cell(ctx.local.x)
-            .wrapping_add(cell(ctx.local.y))
-            .wrapping_add(cell(ctx.local.z)),
-        CheckerSpace::Uv => cell(ctx.uv[0]).wrapping_add(cell(ctx.uv[1])),
-    }
+pub(crate) fn checker_even_share<R: Real>(scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> R {
+    let even = match space {
+        CheckerSpace::Solid => {
+            let (p, f) = (ctx.local, ctx.footprint);
+            square_mean(p.x, f.x, scale)
+                * square_mean(p.y, f.y, scale)
+                * square_mean(p.z, f.z, scale)
+        }
+        CheckerSpace::Uv => {
+            let point = |v: R| (v * scale + R::from_f64(NUDGE)).floor_i32();
+            let sum = point(ctx.uv[0]).wrapping_add(point(ctx.uv[1]));
+            if sum & 1 == 0 {
+                R::ONE
+            } else {
+                -R::ONE
+            }
+        }
+    };
+    (R::ONE + even) * R::HALF
 }
 
 /// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
@@ -375,7 +423,37 @@ mod tests {
                     MapContext {
                         local: Vec3::from_f64(x, y, z),
                         uv: [R::from_f64(u), R::from_f64(v)],
+                        footprint: Vec3::ZERO,
                     }
+                }
+
+                /// A solid checker averaged over the footprint: a point, or a footprint well
+                /// inside one cell, reads that cell's colour exactly; a footprint centred on
+                /// an edge reads half of each; one across many cells reads their mean; and
+                /// the share follows the covered fraction in between (a box 0.4 cells wide
+                /// reaching 0.1 past the edge covers a quarter of the odd cell).
+                #[test]
+                fn solid_checkers_average_over_the_footprint() {
+                    let share = |x: f64, fx: f64, fy: f64| {
+                        let mut c = ctx(x, 0.25, 0.25, 0.0, 0.0);
+                        c.footprint = Vec3::from_f64(fx, fy, 0.0);
+                        checker_even_share(R::ONE, CheckerSpace::Solid, &c).to_f64()
+                    };
+                    assert_eq!(share(0.5, 0.0, 0.0), 1.0);
+                    assert_eq!(share(1.5, 0.0, 0.0), 0.0);
+                    // Well inside one cell: exactly its colour in every type.
+                    assert_eq!(share(0.5, 0.1, 0.1), 1.0);
+                    assert_eq!(share(1.5, 0.1, 0.0), 0.0);
+                    // The edge x = 1 (less the 1/1024 nudge) in the middle of the box.
+                    let edge = 1.0 - 1.0 / 1024.0;
+                    assert!((share(edge, 0.3, 0.0) - 0.5).abs() < 1e-4);
+                    assert!((share(edge - 0.1, 0.2, 0.0) - 0.75).abs() < 1e-4);
+                    // Across many cells on two axes: the mean.
+                    assert!((share(0.3, 40.7, 25.3) - 0.5).abs() < 0.02);
+                    // UV checkers are read at the point.
+                    let mut c = ctx(0.0, 0.0, 0.0, 0.5, 0.5);
+                    c.footprint = Vec3::splat(R::from_f64(10.0));
+                    assert_eq!(checker_even_share(R::ONE, CheckerSpace::Uv, &c), R::ONE);
                 }
 
                 #[test]

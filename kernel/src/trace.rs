@@ -86,6 +86,11 @@ pub(crate) struct Tracer<'s, 'a, R, E, const SHADOWS: bool, const SECONDARY: boo
     /// (the last-occluder cache of Haines and Greenberg's light buffer). The answer is the
     /// same either way.
     blocker: [u32; CACHED_LIGHTS],
+    /// How much a sample's ray cone widens per unit of distance: the pixels' spread over the
+    /// samples per axis.
+    spread: R,
+    /// The distance the current ray's path travelled before its origin (the eye's rays: 0).
+    travelled: R,
 }
 
 impl<
@@ -104,6 +109,57 @@ impl<
             scene,
             counts: RayCounts::default(),
             blocker: [NO_OBJECT; CACHED_LIGHTS],
+            spread: scene.settings.camera.pixel_spread()
+                / R::from_i32(i32::from(scene.settings.samples_per_axis.max(1))),
+            travelled: R::ZERO,
+        }
+    }
+
+    /// Half the extent, along each axis of `object`'s space, of the footprint on the surface
+    /// of the sample's ray cone arriving along `d` at `hit` (ray cones: Akenine-Möller et
+    /// al., "Texture Level of Detail Strategies for Real-Time Ray Tracing", Ray Tracing Gems
+    /// ch. 20; the cone widens with the path's length, and mirrors and refraction are taken
+    /// as flat). The cone's circle of radius r, carried along d onto the tangent plane, spans
+    /// r |a - n (a.d) / (n.d)| along a direction a; an object axis is a row a of the inverse
+    /// transform, and the length is taken as the sum of the components (up to sqrt 2 wider
+    /// on a diagonal, and no square root).
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline(never))]
+    fn footprint(&self, hit: &Hit<R>, object: usize, d: Vec3<R>) -> Vec3<R> {
+        let radius = (self.travelled + hit.t) * self.spread * R::HALF;
+        if !(radius > R::ZERO) {
+            return Vec3::ZERO;
+        }
+        let n = hit.normal;
+        // 1 / |n.d| stretches the footprint along the incidence plane; capped at 64 so a
+        // grazing hit stays in range (the checker is averaged to grey well before then).
+        let cos = n.dot(d);
+        let k = radius / cos.abs().max(R::from_f64(1.0 / 64.0));
+        let k = if cos < R::ZERO { -k } else { k };
+        // Along world axis j, |e_j r - n d_j k| summed over its components.
+        let l1 = n.x.abs() + n.y.abs() + n.z.abs();
+        let axis = |nj: R, dj: R| {
+            let q = dj * k;
+            (radius - nj * q).abs() + q.abs() * (l1 - nj.abs())
+        };
+        let world = Vec3::new(axis(n.x, d.x), axis(n.y, d.y), axis(n.z, d.z));
+        match self
+            .scene
+            .objects
+            .get(object)
+            .and_then(|o| o.transform.as_ref())
+        {
+            // Into the object's space by the inverse's magnitudes: a bound, wider under a
+            // rotation, exact under scales.
+            Some(t) if !t.is_translation() => {
+                let r = t.inverse_rows();
+                Vec3::new(
+                    r[0].abs().dot(world),
+                    r[1].abs().dot(world),
+                    r[2].abs().dot(world),
+                )
+            }
+            _ => world,
         }
     }
 
@@ -329,6 +385,17 @@ impl<
         s.materials.get(index as usize)
     }
 
+    /// [`Tracer::trace`] of a ray spawned at a hit `t` along its parent: the path's length
+    /// grows by `t` for the ray's footprints, and is restored after.
+    #[inline]
+    fn trace_on(&mut self, t: R, ray: &Ray<R>, depth: u8, weight: R, from: u32) -> Color<R> {
+        let before = self.travelled;
+        self.travelled = before + t;
+        let c = self.trace(ray, depth, weight, from);
+        self.travelled = before;
+        c
+    }
+
     /// Traces a ray that leaves object `from` (see [`Tracer::leaving`]); returns its linear
     /// colour.
     fn trace(&mut self, ray: &Ray<R>, depth: u8, weight: R, from: u32) -> Color<R> {
@@ -474,11 +541,22 @@ impl<
             MapContext {
                 local: hit.local,
                 uv: hit.uv,
+                // Only maps read it (a division on targets without one in hardware).
+                footprint: if [m.ambient, m.diffuse, m.specular, m.emissive]
+                    .iter()
+                    .any(|s| s.is_map())
+                    || m.bump.is_some()
+                {
+                    self.footprint(&hit, object, d)
+                } else {
+                    Vec3::ZERO
+                },
             }
         } else {
             MapContext {
                 local: Vec3::ZERO,
                 uv: [R::ZERO; 2],
+                footprint: Vec3::ZERO,
             }
         };
         let (maps, ext) = (scene.maps, scene.ext);
@@ -672,7 +750,7 @@ impl<
                         self.counts.refracted += 1;
                         let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, t), t);
                         let from = self.leaving(s.object, hit.normal, t);
-                        color += kt.hadamard(self.trace(&ray, depth + 1, w, from));
+                        color += kt.hadamard(self.trace_on(hit.t, &ray, depth + 1, w, from));
                     }
                 }
                 // Total internal reflection: nothing passes the surface, so the mirror ray
@@ -693,7 +771,7 @@ impl<
                 self.counts.reflected += 1;
                 let ray = Ray::new(spawn_origin(hit.point, ng, hit.error, r), r);
                 let from = self.leaving(s.object, hit.normal, r);
-                color += kr.hadamard(self.trace(&ray, depth + 1, w, from));
+                color += kr.hadamard(self.trace_on(hit.t, &ray, depth + 1, w, from));
             }
         }
         color
@@ -761,6 +839,7 @@ pub(crate) fn bump<R: Real, E: Extension<R>>(
         let c = MapContext {
             local: ctx.local + dp,
             uv: [ctx.uv[0] + du, ctx.uv[1] + dv],
+            footprint: ctx.footprint,
         };
         map::eval_with(maps, ext, index, &c).luminance()
     };

@@ -712,11 +712,10 @@ fn whitted_at_extreme_scales_f32_against_f64() {
 #[test]
 fn fixed_point_psnr_on_every_scene() {
     use strahl_host::render::Precision;
-    // Reported for every scene at 640x480 and asserted at 35 dB or more (whitted: 41.7 dB
-    // with Q12.20; Q16.16 reached 30.7 dB, losing the horizon and the inside of the glass
-    // sphere), except on the two scenes whose checker floors reach the horizon, where cells
-    // smaller than a pixel alias at 1 spp in every type (f32 is at 35.5 dB on castle).
-    const ALIASING: [&str; 2] = ["castle", "checkerboard"];
+    // Reported for every scene at 640x480 and asserted at 35 dB or more on each (whitted:
+    // 56.0 dB with Q12.20). Castle's and checkerboard's floors reach the horizon, where cells
+    // smaller than a pixel aliased at 1 spp in every type until solid checkers were averaged
+    // over the sample's footprint (31.5 and 34.4 dB before).
     for &name in strahl_tests::SCENES {
         let a = render_moved(name, Precision::Fixed, 1.0, [0.0; 3]);
         let b = render_moved(name, Precision::F64, 1.0, [0.0; 3]);
@@ -726,9 +725,7 @@ fn fixed_point_psnr_on_every_scene() {
             d.psnr_db,
             100.0 * d.frac_over_8
         );
-        if !ALIASING.contains(&name) {
-            assert!(d.psnr_db >= 35.0, "{name}: {d:?}");
-        }
+        assert!(d.psnr_db >= 35.0, "{name}: {d:?}");
     }
 }
 

@@ -262,6 +262,12 @@ impl<R: Real> Transform<R> {
     pub fn is_translation(&self) -> bool {
         matches!(self.kind, Kind::Translation)
     }
+    /// The rows of the inverse's linear part: row j, dotted with a world vector, gives the
+    /// vector's object-space coordinate j.
+    #[inline]
+    pub fn inverse_rows(&self) -> [Vec3<R>; 3] {
+        self.inv.map(|r| Vec3::new(r[0], r[1], r[2]))
+    }
     /// World vector to object.
     #[inline]
     pub fn inverse_vector(&self, v: Vec3<R>) -> Vec3<R> {

@@ -8,8 +8,7 @@
 //! Range: about ±2048 with a step of 2^-20 (9.5e-7). Twenty fractional bits rather than
 //! sixteen because a unit direction is only as good as its step, and a hit point at distance t
 //! on a surface seen at grazing angle θ moves by about t · step / sin θ: with Q16.16 the
-//! checkered floor of the Whitted scene landed in the wrong cell towards the horizon (30.7 dB
-//! against f64 at 640×480; 41.7 dB with Q12.20). Squares of
+//! checkered floor of the Whitted scene landed in the wrong cell towards the horizon. Squares of
 //! lengths overflow past about 45 units, so the kernel keeps products small (normalising by
 //! the largest component first, Haines' sphere test, the far-root form of the quadratic) and
 //! the host re-centres scenes on the camera.
@@ -79,7 +78,10 @@ impl Sub for Fixed {
 }
 impl Mul for Fixed {
     type Output = Self;
-    #[inline]
+    // One copy in the scalar web modules (their 64 KiB budget): inlined, the 64-bit product,
+    // rounding and saturation were repeated at each of the kernel's products (2.1 KB).
+    #[cfg_attr(not(small_code), inline)]
+    #[cfg_attr(small_code, inline(never))]
     fn mul(self, rhs: Self) -> Self {
         // Round to nearest: halves the error of the crate's truncating product.
         Fixed::from_bits(mul_raw(self.to_bits(), rhs.to_bits()))

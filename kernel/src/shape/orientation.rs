@@ -51,6 +51,7 @@ fn bumped<R: Real>(hit: &Hit<R>, along_u: bool) -> Vec3<R> {
     let ctx = MapContext {
         local: hit.local,
         uv: hit.uv,
+        footprint: Vec3::ZERO,
     };
     crate::trace::bump(
         &maps,
