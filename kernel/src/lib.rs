@@ -53,7 +53,9 @@
 extern crate std;
 
 pub mod accel;
+mod bump;
 pub mod camera;
+mod cone;
 pub mod error;
 pub mod extension;
 pub mod frame;

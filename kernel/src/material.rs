@@ -106,6 +106,12 @@ pub struct Material<R> {
 }
 
 impl<R: Real> Material<R> {
+    /// Whether a slot of the material reads a map (or a bump map tilts its normal).
+    #[inline]
+    pub fn reads_maps(&self) -> bool {
+        let slots = [self.ambient, self.diffuse, self.specular, self.emissive];
+        slots.iter().any(|s| s.is_map()) || self.bump.is_some()
+    }
     /// A Lambert material of one colour, with ambient equal to diffuse.
     pub fn matte(color: Color<R>) -> Self {
         Material {

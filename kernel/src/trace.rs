@@ -5,11 +5,12 @@
 //! ambient, diffuse and specular terms of every light that reaches the point (S_L the share
 //! a shadow ray lets through), then mirror reflection and Snell refraction, recursively.
 
+use crate::cone::RayCone;
 use crate::extension::{Extension, Lighting};
 use crate::geom::optics::{reflect, refract, schlick};
 use crate::geom::ray::{detail, spawn_origin, Hit, Ray};
 use crate::geom::{Color, Vec3};
-use crate::map::{self, MapContext};
+use crate::map::MapContext;
 use crate::material::{Material, Model};
 use crate::num::Real;
 use crate::scene::{Nearest, Scene, NO_OBJECT, PACKET};
@@ -86,11 +87,8 @@ pub(crate) struct Tracer<'s, 'a, R, E, const SHADOWS: bool, const SECONDARY: boo
     /// (the last-occluder cache of Haines and Greenberg's light buffer). The answer is the
     /// same either way.
     blocker: [u32; CACHED_LIGHTS],
-    /// How much a sample's ray cone widens per unit of distance: the pixels' spread over the
-    /// samples per axis.
-    spread: R,
-    /// The distance the current ray's path travelled before its origin (the eye's rays: 0).
-    travelled: R,
+    /// The current sample's ray cone, for the footprints maps average over.
+    cone: RayCone<R>,
 }
 
 impl<
@@ -109,57 +107,7 @@ impl<
             scene,
             counts: RayCounts::default(),
             blocker: [NO_OBJECT; CACHED_LIGHTS],
-            spread: scene.settings.camera.pixel_spread()
-                / R::from_i32(i32::from(scene.settings.samples_per_axis.max(1))),
-            travelled: R::ZERO,
-        }
-    }
-
-    /// Half the extent, along each axis of `object`'s space, of the footprint on the surface
-    /// of the sample's ray cone arriving along `d` at `hit` (ray cones: Akenine-Möller et
-    /// al., "Texture Level of Detail Strategies for Real-Time Ray Tracing", Ray Tracing Gems
-    /// ch. 20; the cone widens with the path's length, and mirrors and refraction are taken
-    /// as flat). The cone's circle of radius r, carried along d onto the tangent plane, spans
-    /// r |a - n (a.d) / (n.d)| along a direction a; an object axis is a row a of the inverse
-    /// transform, and the length is taken as the sum of the components (up to sqrt 2 wider
-    /// on a diagonal, and no square root).
-    #[cfg_attr(inline_hot, inline(always))]
-    #[cfg_attr(not(inline_hot), inline(never))]
-    fn footprint(&self, hit: &Hit<R>, object: usize, d: Vec3<R>) -> Vec3<R> {
-        let radius = (self.travelled + hit.t) * self.spread * R::HALF;
-        if !(radius > R::ZERO) {
-            return Vec3::ZERO;
-        }
-        let n = hit.normal;
-        // 1 / |n.d| stretches the footprint along the incidence plane; capped at 64 so a
-        // grazing hit stays in range (the checker is averaged to grey well before then).
-        let cos = n.dot(d);
-        let k = radius / cos.abs().max(R::from_f64(1.0 / 64.0));
-        let k = if cos < R::ZERO { -k } else { k };
-        // Along world axis j, |e_j r - n d_j k| summed over its components.
-        let l1 = n.x.abs() + n.y.abs() + n.z.abs();
-        let axis = |nj: R, dj: R| {
-            let q = dj * k;
-            (radius - nj * q).abs() + q.abs() * (l1 - nj.abs())
-        };
-        let world = Vec3::new(axis(n.x, d.x), axis(n.y, d.y), axis(n.z, d.z));
-        match self
-            .scene
-            .objects
-            .get(object)
-            .and_then(|o| o.transform.as_ref())
-        {
-            // Into the object's space by the inverse's magnitudes: a bound, wider under a
-            // rotation, exact under scales.
-            Some(t) if !t.is_translation() => {
-                let r = t.inverse_rows();
-                Vec3::new(
-                    r[0].abs().dot(world),
-                    r[1].abs().dot(world),
-                    r[2].abs().dot(world),
-                )
-            }
-            _ => world,
+            cone: RayCone::new(&scene.settings.camera, scene.settings.samples_per_axis),
         }
     }
 
@@ -389,10 +337,10 @@ impl<
     /// grows by `t` for the ray's footprints, and is restored after.
     #[inline]
     fn trace_on(&mut self, t: R, ray: &Ray<R>, depth: u8, weight: R, from: u32) -> Color<R> {
-        let before = self.travelled;
-        self.travelled = before + t;
+        let before = self.cone.travelled;
+        self.cone.travelled = before + t;
         let c = self.trace(ray, depth, weight, from);
-        self.travelled = before;
+        self.cone.travelled = before;
         c
     }
 
@@ -542,12 +490,9 @@ impl<
                 local: hit.local,
                 uv: hit.uv,
                 // Only maps read it (a division on targets without one in hardware).
-                footprint: if [m.ambient, m.diffuse, m.specular, m.emissive]
-                    .iter()
-                    .any(|s| s.is_map())
-                    || m.bump.is_some()
-                {
-                    self.footprint(&hit, object, d)
+                footprint: if m.reads_maps() {
+                    let placed = scene.objects.get(object).and_then(|o| o.transform.as_ref());
+                    self.cone.footprint(hit.t, hit.normal, d, placed)
                 } else {
                     Vec3::ZERO
                 },
@@ -561,7 +506,7 @@ impl<
         };
         let (maps, ext) = (scene.maps, scene.ext);
         if let (true, Some(b)) = (DETAIL >= detail::FULL, m.bump) {
-            n = bump(maps, ext, b.map, b.strength, &hit, &ctx, n);
+            n = crate::bump::bump(maps, ext, b.map, b.strength, &hit, &ctx, n);
         }
         let mut color = m.emissive.eval_with(maps, ext, &ctx);
         let ka = m.ambient.eval_with(maps, ext, &ctx);
@@ -808,45 +753,6 @@ enum Step<R: Real> {
     Lit(Color<R>),
     /// This term times what the shadow ray (leaving the object given) lets through.
     Shadow(Color<R>, Ray<R>, u32),
-}
-
-/// Tilts `n` by the gradient of the bump map's luminance (Blinn 1978), by central
-/// differences along the surface's own frame: `t` along dP/du and `b` along dP/dv, both made
-/// perpendicular to `n`, in both the solid point and UV. A height that rises toward +u tilts
-/// the normal toward −u, so the slope facing a light brightens; `strength` scales the
-/// luminance gradient per unit of u, v (UV maps) or of object space (solid maps).
-pub(crate) fn bump<R: Real, E: Extension<R>>(
-    maps: &[crate::map::Map<'_, R>],
-    ext: &E,
-    index: u16,
-    strength: R,
-    hit: &Hit<R>,
-    ctx: &MapContext<R>,
-    n: Vec3<R>,
-) -> Vec3<R> {
-    let t = (hit.tangent - n * n.dot(hit.tangent))
-        .normalize()
-        .unwrap_or_else(|| n.orthonormal_basis().0);
-    // b is n × t or its opposite, whichever side dP/dv lies on (mirrored mesh coordinates).
-    let b = n.cross(t);
-    let b = if b.dot(hit.bitangent) < R::ZERO {
-        -b
-    } else {
-        b
-    };
-    let h = R::from_f64(1.0 / 512.0);
-    let at = |dp: Vec3<R>, du: R, dv: R| {
-        let c = MapContext {
-            local: ctx.local + dp,
-            uv: [ctx.uv[0] + du, ctx.uv[1] + dv],
-            footprint: ctx.footprint,
-        };
-        map::eval_with(maps, ext, index, &c).luminance()
-    };
-    let z = R::ZERO;
-    let du = (at(t * h, h, z) - at(-(t * h), -h, z)) / (h * R::TWO);
-    let dv = (at(b * h, z, h) - at(-(b * h), z, -h)) / (h * R::TWO);
-    (n - t * (du * strength) - b * (dv * strength)).normalize_or(n)
 }
 
 /// Whether the light loop looks for terms the sum absorbs ([`absorbed`]): the specialised

@@ -53,7 +53,7 @@ fn bumped<R: Real>(hit: &Hit<R>, along_u: bool) -> Vec3<R> {
         uv: hit.uv,
         footprint: Vec3::ZERO,
     };
-    crate::trace::bump(
+    crate::bump::bump(
         &maps,
         &crate::extension::NoExtension,
         0,
