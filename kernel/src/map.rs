@@ -224,7 +224,6 @@ pub(crate) fn reads_coords(set: &[u32; MAX_MAPS / 32], index: u16) -> bool {
 
 /// The colour checker `index` with cells `even` and `odd` of size `1 / scale` shows at `ctx`.
 #[cfg_attr(inline_hot, inline(always))]
-#[cfg_attr(not(inline_hot), inline(never))]
 fn checker<R: Real, E: Extension<R>>(
     maps: &[Map<'_, R>],
     ext: &E,
@@ -255,8 +254,8 @@ const NUDGE: f64 = 1.0 / 1024.0;
 
 /// The mean over [`v` - `half`, `v` + `half`] of the square wave that is +1 on the even cells
 /// of size 1 / `scale` and -1 on the odd ones: from its integral, a triangle wave; the cell's
-/// value where the interval lies inside one cell or is under 1/256 of one. Called, not inlined, where code size
-/// counts (the web modules).
+/// value where the interval lies inside one cell or is under 1/256 of one. Called, not
+/// inlined, where code size counts (the web modules and the firmware).
 #[cfg_attr(inline_hot, inline(always))]
 #[cfg_attr(not(inline_hot), inline(never))]
 fn square_mean<R: Real>(v: R, half: R, scale: R) -> R {
