@@ -293,14 +293,9 @@ pub(crate) fn checker_even_share<R: Real>(scale: R, space: CheckerSpace, ctx: &M
                 * square_mean(p.y, f.y, scale)
                 * square_mean(p.z, f.z, scale)
         }
+        // Read at the point: a zero half-width gives the cell's sign.
         CheckerSpace::Uv => {
-            let point = |v: R| (v * scale + R::from_f64(NUDGE)).floor_i32();
-            let sum = point(ctx.uv[0]).wrapping_add(point(ctx.uv[1]));
-            if sum & 1 == 0 {
-                R::ONE
-            } else {
-                -R::ONE
-            }
+            square_mean(ctx.uv[0], R::ZERO, scale) * square_mean(ctx.uv[1], R::ZERO, scale)
         }
     };
     (R::ONE + even) * R::HALF
