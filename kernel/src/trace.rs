@@ -8,7 +8,7 @@
 use crate::cone::RayCone;
 use crate::extension::{Extension, Lighting};
 use crate::geom::optics::{reflect, refract, schlick};
-use crate::geom::ray::{detail, spawn_origin, Hit, Ray};
+use crate::geom::ray::{detail, spawn_along, spawn_origin, Hit, Ray};
 use crate::geom::{Color, Vec3};
 use crate::map::MapContext;
 use crate::material::{Material, Model};
@@ -636,7 +636,7 @@ impl<
             (hit.point, hit.error)
         };
         // Off the surface to the outside (the light's side wherever the triangle faces it).
-        let o = spawn_origin(point, ng, error, ng);
+        let o = spawn_along(point, ng, error, l);
         let dist = if sample.distance >= R::MAX {
             R::MAX
         } else {

@@ -766,3 +766,149 @@ fn whitted_f32_against_f64_at_640x480() {
     );
     assert!(d.frac_over_8 <= 0.001, "{d:?}");
 }
+
+/// A Sierpinski tetrahedron of `level` subdivisions as an OBJ: 4^level tetrahedra that touch
+/// at their corners, each of four triangles (those of `benches/procedural.py`'s tetra).
+fn sierpinski_obj(level: u32) -> String {
+    fn split(c: [[f64; 3]; 4], level: u32, out: &mut Vec<[[f64; 3]; 4]>) {
+        if level == 0 {
+            out.push(c);
+            return;
+        }
+        for i in 0..4 {
+            let mid = |j: usize| [0, 1, 2].map(|a| 0.5 * (c[i][a] + c[j][a]));
+            split([mid(0), mid(1), mid(2), mid(3)], level - 1, out);
+        }
+    }
+    let top = [0.0, 6f64.sqrt() / 3.0 * 1.5, 0.0];
+    let base = |k: f64| {
+        let a = 2.0 * std::f64::consts::PI * k / 3.0;
+        [a.cos(), -0.5, a.sin()]
+    };
+    let mut tetrahedra = Vec::new();
+    split(
+        [top, base(0.0), base(1.0), base(2.0)],
+        level,
+        &mut tetrahedra,
+    );
+    let mut obj = String::new();
+    for (t, c) in tetrahedra.iter().enumerate() {
+        for p in c {
+            obj += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        let v = 4 * t + 1;
+        for [a, b, d] in [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]] {
+            obj += &format!("f {} {} {}\n", v + a, v + b, v + d);
+        }
+    }
+    obj
+}
+
+/// Pixels of `image` more than 32/255 darker than `reference` in some channel.
+fn darker_pixels(reference: &[u8], image: &[u8]) -> Vec<usize> {
+    (0..reference.len() / 4)
+        .filter(|&p| (0..3).any(|c| reference[4 * p + c] as i32 - image[4 * p + c] as i32 > 32))
+        .collect()
+}
+
+#[test]
+fn fixed_point_is_not_darker_along_a_meshs_shared_edges() {
+    use strahl_host::render::Precision;
+    // 16 384 triangles 0.03 units across, whose shadow rays start a few thousandths of a
+    // triangle from shared edges all over the image; the black pixels fixed point left
+    // there came from shadow rays offset off the surface by 2e-4 (a relative error bound)
+    // and moved sideways by it into the shadow of touching neighbours.
+    let dir = std::env::temp_dir().join(format!("strahl-edges-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("tetra.obj"), sierpinski_obj(6)).unwrap();
+    let scene = |eye: [f64; 3], aim: [f64; 3]| {
+        format!(
+            "[image]\nwidth = 320\nheight = 240\nbackground = [0.08, 0.36, 0.75]\n\n\
+             [camera]\nposition = {eye:?}\nlook_at = {aim:?}\nfov = 45\n\n\
+             [[lights]]\ntype = \"point\"\nposition = [-3.0, 6.0, 5.0]\n\n\
+             [materials.stone]\nambient = 0.0\ndiffuse = [0.75, 0.3, 0.25]\nspecular = 0.3\nshininess = 12\n\n\
+             [meshes.tetra]\nfile = \"tetra.obj\"\n\n\
+             [[objects]]\ntype = \"mesh\"\nmesh = \"tetra\"\nmaterial = \"stone\"\n"
+        )
+    };
+    let (eye, aim) = ([1.0, 1.2, 2.4], [0.0, 0.25, 0.0]);
+    let path = dir.join("edges.toml");
+    let render = |eye, aim, p| strahl_tests::render_text(&scene(eye, aim), &path, p).rgba;
+    let f64_image = render(eye, aim, Precision::F64);
+    let fixed = render(eye, aim, Precision::Fixed);
+    let darker = darker_pixels(&f64_image, &fixed);
+    // A pixel whose f64 value itself moves by over 32/255 when the eye moves by 4 steps of
+    // fixed point, or the view turns by 2 steps of a unit direction, is decided by a detail
+    // finer than fixed point resolves: a silhouette, or a shadow's edge the ray grazes.
+    let step = 2f64.powi(-20);
+    let reach = 2.55;
+    let mut unsteady = std::collections::BTreeSet::<usize>::new();
+    for k in 0..10 {
+        let (mut e, mut a) = (eye, aim);
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        if k < 6 {
+            e[k / 2] += sign * 4.0 * step;
+            a[k / 2] += sign * 4.0 * step;
+        } else {
+            a[(k - 6) / 2] += sign * 2.0 * step * reach;
+        }
+        let moved = render(e, a, Precision::F64);
+        unsteady.extend(
+            darker
+                .iter()
+                .copied()
+                .filter(|&p| (0..3).any(|c| f64_image[4 * p + c].abs_diff(moved[4 * p + c]) > 32)),
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    let steady: Vec<(usize, usize)> = darker
+        .iter()
+        .filter(|p| !unsteady.contains(p))
+        .map(|&p| (p % 320, p / 320))
+        .collect();
+    eprintln!(
+        "tetrahedron fractal, fixed vs f64: {} pixels over 32/255 darker, {} of them where f64 is steady",
+        darker.len(),
+        steady.len()
+    );
+    assert!(steady.is_empty(), "darker where f64 is steady: {steady:?}");
+}
+
+#[test]
+fn fixed_point_keeps_the_shadows_on_a_two_triangle_floor() {
+    use strahl_host::render::Precision;
+    // A 100 × 100 floor of two triangles whose far corners lie 70–90 units from the eye:
+    // its edge functions pass Q12.20's 2048 and must be scaled, not saturated, or the
+    // floor's shadow rays start off the floor and most of its shadows vanish.
+    let dir = std::env::temp_dir().join(format!("strahl-floor-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("floor.obj"),
+        "v -50 0 -50\nv 50 0 -50\nv 50 0 50\nv -50 0 50\nf 1 3 2\nf 1 4 3\n",
+    )
+    .unwrap();
+    let text = "[image]\nwidth = 320\nheight = 240\nbackground = [0.35, 0.55, 0.85]\n\n\
+         [camera]\nposition = [0.0, 6.0, 22.0]\nlook_at = [0.0, 2.0, 0.0]\nhfov = 45\n\n\
+         [[lights]]\ntype = \"point\"\nposition = [-8.0, 20.0, 12.0]\n\n\
+         [materials.floor]\nambient = 0.1\ndiffuse = 0.8\n\n\
+         [materials.ball]\nambient = 0.1\ndiffuse = [0.8, 0.3, 0.2]\n\n\
+         [meshes.floor]\nfile = \"floor.obj\"\n\n\
+         [[objects]]\ntype = \"mesh\"\nmesh = \"floor\"\nmaterial = \"floor\"\n\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [1.0, 3.0, 0.0]\nradius = 3.0\nmaterial = \"ball\"\n\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [-9.0, 1.0, -20.0]\nradius = 1.0\nmaterial = \"ball\"\n";
+    let path = dir.join("floor.toml");
+    let f64_image = strahl_tests::render_text(text, &path, Precision::F64);
+    let fixed = strahl_tests::render_text(text, &path, Precision::Fixed);
+    std::fs::remove_dir_all(&dir).ok();
+    // Floor pixels in shadow: the floor's grey (not the background's blue) under half lit.
+    let shadowed = |rgba: &[u8]| rgba.chunks(4).filter(|p| p[0] == p[2] && p[0] < 60).count();
+    let (s64, sfixed) = (shadowed(&f64_image.rgba), shadowed(&fixed.rgba));
+    let d = strahl_tests::difference(&fixed.rgba, &f64_image.rgba);
+    eprintln!(
+        "two-triangle floor, fixed vs f64: {:.2} dB, shadowed floor pixels {sfixed} against {s64}",
+        d.psnr_db
+    );
+    assert!(s64 > 3_000, "the scene casts shadows: {s64}");
+    assert!(sfixed.abs_diff(s64) * 200 <= s64, "{sfixed} against {s64}");
+    assert!(d.psnr_db >= 35.0, "{d:?}");
+}

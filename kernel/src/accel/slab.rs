@@ -151,10 +151,14 @@ fn boxes4_lanes<R: Real>(
 
 /// [`boxes4`] for fixed point, lane by lane. The triangle test's sheared ray can stand a few
 /// steps per unit of distance away from the ray the box test sees, which the reciprocal of a
-/// small direction component magnifies in t: each box grows by that much. A lane stops at the
-/// first axis that empties its interval (the interval only shrinks, so the mask is the same):
-/// empty slots and missed boxes cost one axis, not three, where each product is soft 64-bit
-/// arithmetic (the Cortex-M0).
+/// small direction component magnifies in t: each box grows by that much. A component under
+/// 2⁻¹¹ (zero included) has a reciprocal past the format's range, saturated to ±`MAX`, which
+/// brings every distance along that axis closer: its near planes still give lower bounds,
+/// but a far plane ahead (or through the origin) gives no upper bound and is not taken (taken, a ray nearly parallel
+/// to a box's faces left it after a few units, and a mesh's nearer triangles were passed
+/// over). A lane stops at the first axis that empties its interval (the interval only
+/// shrinks, so the mask is the same): empty slots and missed boxes cost one axis, not three,
+/// where each product is soft 64-bit arithmetic (the Cortex-M0).
 #[inline(always)]
 fn boxes4_fixed<R: Real>(
     near: [&[R; 4]; 3],
@@ -163,6 +167,7 @@ fn boxes4_fixed<R: Real>(
     t_max: R,
 ) -> ([R; 4], u8) {
     let magnify = ray.inv.map(|v| v.abs() * R::BOX_SLACK);
+    let saturated = ray.inv.map(|v| v.abs() >= R::MAX);
     let widen = widen::<R>();
     let mut t0 = [R::ZERO; 4];
     let mut mask = 0u8;
@@ -176,7 +181,9 @@ fn boxes4_fixed<R: Real>(
             // |tf| + |tf| is |tf| * 2 bit for bit (saturating either way) without a product.
             let slack = (R::from_i32(4) + (a + a)) * magnify[axis];
             lo = lo.max_fast(tn - slack);
-            hi = hi.min_fast(tf + a.times_widen(widen) + slack);
+            if !(saturated[axis] && tf >= R::ZERO) {
+                hi = hi.min_fast(tf + a.times_widen(widen) + slack);
+            }
             if !(lo <= hi) {
                 met = false;
                 break;
@@ -341,6 +348,80 @@ mod tests {
         assert!(
             met > 40_000 && grazing > 10_000,
             "{met} met, {grazing} grazing"
+        );
+    }
+
+    /// Fixed point's slab test keeps every box a ray meets, rays nearly parallel to a face
+    /// included: directions with one component under 2⁻¹¹ (zero among them), whose reciprocal
+    /// saturates, and boxes up to 30 units along the ray, checked against the exact slab test
+    /// on the same fixed-point inputs.
+    #[test]
+    fn the_fixed_slab_test_keeps_boxes_that_nearly_parallel_rays_meet() {
+        use crate::num::Fixed;
+        let mut rng = Rng(0x51ab_f1ed_0042_0007);
+        let (mut met, mut flat) = (0, 0);
+        for case in 0..50_000 {
+            let o = [0; 3].map(|_| Fixed::from_f64(rng.range(-5.0, 5.0)));
+            let u = rng.unit::<f64>();
+            let mut d = [u.x, u.y, u.z];
+            // One component within a few hundred steps of zero on most rays.
+            let axis = case % 3;
+            if case % 4 != 0 {
+                let steps = (rng.range(0.0, 600.0) as i32 - 100).max(0);
+                let sign = if rng.next_f64() < 0.5 { -1.0 } else { 1.0 };
+                d[axis] = sign * steps as f64 / 1048576.0;
+            }
+            let Some(d) = Vec3::<Fixed>::from_f64(d[0], d[1], d[2]).normalize() else {
+                continue;
+            };
+            let t = rng.range(0.01, 30.0);
+            let (mut lo, mut hi) = ([0f64; 3], [0f64; 3]);
+            for a in 0..3 {
+                let corner = Fixed::from_f64(o[a].to_f64() + t * d.axis(a).to_f64()).to_f64();
+                let size = Fixed::from_f64(rng.range(0.0, 0.5)).to_f64();
+                (lo[a], hi[a]) = if rng.next_f64() < 0.5 {
+                    (corner - size, corner)
+                } else {
+                    (corner, corner + size)
+                };
+            }
+            // The exact test on the rounded inputs, with a margin of a step.
+            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+            for a in 0..3 {
+                let (oa, da) = (o[a].to_f64(), d.axis(a).to_f64());
+                if da == 0.0 {
+                    if oa < lo[a] || oa > hi[a] {
+                        t1 = -1.0;
+                    }
+                    continue;
+                }
+                let (n, f) = ((lo[a] - oa) / da, (hi[a] - oa) / da);
+                t0 = t0.max(n.min(f));
+                t1 = t1.min(n.max(f));
+            }
+            if !(t0 + 1e-5 < t1) || t0 > 1000.0 {
+                continue;
+            }
+            met += 1;
+            flat += (d.axis(axis).to_f64().abs() < 1.0 / 2048.0) as usize;
+            let lane = case % 4;
+            let mut node = Bvh4Node::<Fixed>::default();
+            for a in 0..3 {
+                node.min[a][lane] = Fixed::from_f64(lo[a]);
+                node.max[a][lane] = Fixed::from_f64(hi[a]);
+            }
+            let origin = Vec3::new(o[0], o[1], o[2]);
+            let ray = RaySlab::new(origin, inverse_direction(d));
+            let (_, mask) = boxes4(&node, &ray, Fixed::MAX);
+            assert_eq!(
+                mask,
+                1 << lane,
+                "case {case}: o {o:?} d {d:?} {lo:?} {hi:?}, exact [{t0}, {t1}]"
+            );
+        }
+        assert!(
+            met > 15_000 && flat > 10_000,
+            "{met} met, {flat} nearly parallel"
         );
     }
 

@@ -133,6 +133,32 @@ pub(crate) fn spawn_origin<R: Real>(
     point + offset
 }
 
+/// The origin for a shadow ray from `point` towards `direction`, which leaves the surface on
+/// the side `n` points to: [`spawn_origin`]'s distance off the surface, reached by moving
+/// along `direction` itself where it leaves at more than a grazing angle. The ray then stays
+/// on the line from the hit point to the light, as an exact tracer's does; moved along the
+/// normal instead, it runs beside that line by the offset (in fixed point, 2e-5 units on
+/// 0.03-unit triangles), and where the line grazes an occluder's edge that decides whether
+/// the point is lit. Below `n · direction` = 1/8 the normal offset is kept, which does not
+/// grow as the ray flattens.
+#[cfg_attr(inline_hot, inline(always))]
+#[cfg_attr(not(inline_hot), inline)]
+pub(crate) fn spawn_along<R: Real>(
+    point: Vec3<R>,
+    n: Vec3<R>,
+    error: Vec3<R>,
+    direction: Vec3<R>,
+) -> Vec3<R> {
+    let cos = direction.dot(n);
+    if cos > R::from_f64(0.125) {
+        let d = n.abs().dot(error) * R::TWO + R::MIN_OFFSET;
+        // Rounded up by a step so that the move along the normal is never short of d.
+        point + direction * (d / cos + R::EPSILON)
+    } else {
+        spawn_origin(point, n, error, n)
+    }
+}
+
 /// Four rays side by side, one per lane: origins and directions per axis. Each lane is a ray
 /// as [`Ray`] holds it; the interval ends travel beside, as a packet walk narrows them.
 #[derive(Clone, Copy, Debug)]

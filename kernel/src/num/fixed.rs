@@ -222,7 +222,7 @@ impl Real for Fixed {
     const MAX: Self = Fixed::from_bits(i32::MAX);
     const LOWEST: Self = Fixed::from_bits(i32::MIN + 1);
     const EPSILON: Self = Fixed::from_bits(1);
-    const MIN_OFFSET: Self = Fixed::from_bits(24);
+    const MIN_OFFSET: Self = Fixed::from_bits(4);
     const NAME: &'static str = "fixed";
     const PRESCALE_LENGTHS: bool = true;
     const FLOAT: bool = false;
@@ -355,10 +355,15 @@ impl Real for Fixed {
     #[inline]
     fn edge_functions(a: [Self; 2], b: [Self; 2], c: [Self; 2]) -> (Self, Self, Self) {
         // Rounded products could lose the sign of a small edge value: always exact, in i64
-        // (2^-2FRAC units). A large triangle's values (twice its projected area, 10^4 for a
-        // 100-unit floor) pass the format's 2048: then all three are scaled down alike, by
-        // the power of two that lets them and their sum fit, which keeps their signs, their
-        // ratios and so the hit's depth and barycentric weights.
+        // (2^-2FRAC units). The test uses them only in ratios (the depth and the barycentric
+        // weights), so all three are scaled alike by the power of two that brings the
+        // largest to 29 bits: a large triangle's values (twice its projected area, 10^4 for
+        // a 100-unit floor) pass the format's 2048 and are scaled down, and a small one's
+        // (7e-4 for a 0.03-unit triangle, 700 steps of 2^-FRAC) keep 29 bits instead of 10.
+        // With 10, the depth and the interpolated point are off by a thousandth of the
+        // triangle's extent, more than a spawned ray's offset: rays spawned off 0.01-unit
+        // triangles met them again (`rays_spawned_off_triangles_do_not_meet_them_again`).
+        // The scale keeps the signs, and 29 bits let u + v + w fit.
         let e = [
             exact_diff(c[0], b[1], c[1], b[0]),
             exact_diff(a[0], c[1], a[1], c[0]),
@@ -366,8 +371,7 @@ impl Real for Fixed {
         ];
         let largest = e.iter().map(|v| v.unsigned_abs()).max().unwrap_or(0);
         let bits = 64 - largest.leading_zeros();
-        // Each below 2^29 raw, so that u + v + w cannot overflow.
-        let shift = FRAC.max(bits.saturating_sub(29));
+        let shift = bits.saturating_sub(29);
         let [u, v, w] = e.map(|x| round_keeping_sign(x, shift));
         (u, v, w)
     }
@@ -388,6 +392,9 @@ fn exact_diff(a: Fixed, b: Fixed, c: Fixed, d: Fixed) -> i64 {
 /// saturating; a value that rounds to zero keeps its sign as one step.
 #[inline]
 fn round_keeping_sign(v: i64, shift: u32) -> Fixed {
+    if shift == 0 {
+        return Fixed::from_bits(saturate(v));
+    }
     // (v >> (shift - 1) + 1) >> 1 rounds as (v + 2^(shift - 1)) >> shift does, without the
     // sum's overflow.
     let rounded = saturate(((v >> (shift - 1)) + 1) >> 1);

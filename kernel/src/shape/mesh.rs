@@ -199,6 +199,20 @@ fn edge_frame<R: Real>(e1: Vec3<R>, e2: Vec3<R>, normal: Vec3<R>) -> (Vec3<R>, V
         .unwrap_or_else(|| normal.orthonormal_basis())
 }
 
+/// The error bound, per axis, of a point interpolated as Σ wᵢ pᵢ from corners of magnitude up
+/// to `scale`. Floats round relative to the magnitudes ([`point_error`]). Fixed point's weights
+/// are each rounded by at most half a step, its three products by half a step each and its
+/// sums are exact: at most 1.5 (`scale` + 1) steps, taken as 2 (`scale` + 1). Its relative
+/// bound was 32 steps per unit, and on 0.03-unit triangles the spawn offset it gave put
+/// shadow rays in the shadow of neighbours the surface itself escapes.
+fn interpolation_error<R: Real>(scale: R) -> Vec3<R> {
+    if R::FLOAT {
+        point_error(Vec3::splat(scale), Vec3::ZERO)
+    } else {
+        Vec3::splat((scale + R::ONE) * (R::EPSILON * R::TWO))
+    }
+}
+
 /// The box around a triangle's corners (those in range).
 pub(crate) fn triangle_bounds<R: Real>(positions: &[Vec3<R>], t: &Triangle) -> Aabb<R> {
     let mut b = Aabb::EMPTY;
@@ -630,7 +644,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             error: if DETAIL >= detail::SPAWN {
                 let corner = |c: Vec3<R>| c.abs().max_component();
                 let scale = corner(p[0]).max(corner(p[1])).max(corner(p[2]));
-                point_error(Vec3::splat(scale), Vec3::ZERO)
+                interpolation_error(scale)
             } else {
                 Vec3::ZERO
             },
@@ -661,6 +675,7 @@ impl<R: Real> Intersect<R> for Mesh<'_, R> {
 mod tests {
     use super::super::test_support::*;
     use super::*;
+    use crate::geom::ray::spawn_along;
 
     /// An octahedron: a closed mesh whose vertices and edges rays can be aimed at.
     fn octahedron<R: Real>() -> ([Vec3<R>; 6], [Triangle; 8]) {
@@ -792,7 +807,7 @@ mod tests {
                 }
 
                 /// pbrt-v4's reintersection test on triangles: a triangle of random size
-                /// (10^-3 to 10^3 in floats, 0.05 to 5 in fixed point) and orientation, moved
+                /// (10^-3 to 10^3 in floats, 0.01 to 5 in fixed point) and orientation, moved
                 /// up to 10^4 (f32), 10^8 (f64) or 20 (fixed point) from the origin, is hit by
                 /// a ray from far off; rays spawned from the hit into the side it came from
                 /// never meet the triangle again. The point is interpolated from the corners,
@@ -800,7 +815,7 @@ mod tests {
                 #[test]
                 fn rays_spawned_off_triangles_do_not_meet_them_again() {
                     let (small, large, shift, far) = if !R::FLOAT {
-                        (0.05, 5.0, 20.0, 4.0)
+                        (0.01, 5.0, 20.0, 4.0)
                     } else if R::EPSILON.to_f64() > 1e-10 {
                         (1e-3, 1e3, 1e4, 100.0)
                     } else {
@@ -849,12 +864,15 @@ mod tests {
                             if d.dot(n) <= R::ZERO {
                                 continue;
                             }
-                            total += 1;
+                            // Off along the normal, and along the ray as shadow rays leave.
+                            let along = spawn_along(hit.point, n, hit.error, d);
+                            total += 2;
                             bad += mesh.intersect(&Ray::new(hit.spawn_origin(d), d)).is_some()
                                 as usize;
+                            bad += mesh.intersect(&Ray::new(along, d)).is_some() as usize;
                         }
                     }
-                    assert!(total > 20_000, "{total}");
+                    assert!(total > 40_000, "{total}");
                     assert_eq!(bad, 0, "{bad} of {total} spawned rays met their triangle");
                 }
 
