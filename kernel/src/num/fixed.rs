@@ -102,13 +102,8 @@ impl Div for Fixed {
         }
         // |n << FRAC| < 2^(31 + FRAC), so the shift cannot overflow; round half away from zero.
         let num = n << FRAC;
-        let half = d.abs() / 2;
-        let q = if (num < 0) == (d < 0) {
-            (num.abs() + half) / d.abs()
-        } else {
-            -((num.abs() + half) / d.abs())
-        };
-        Fixed::from_bits(saturate(q))
+        let q = rounded_quotient(num.unsigned_abs(), d.unsigned_abs()) as i64;
+        Fixed::from_bits(saturate(if (num < 0) == (d < 0) { q } else { -q }))
     }
 }
 impl Neg for Fixed {
@@ -203,6 +198,176 @@ fn mul_from_partials(hh: i32, m1: i32, m2: i32, ll: u32) -> i32 {
         let exact = ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as i64;
         saturate((exact + (1 << (FRAC - 1))) >> FRAC)
     }
+}
+
+/// `(n + d / 2) / d` for `n < 2^(32 + FRAC)` and `d` in `1..=2^31`, except that a quotient of
+/// 2^31 or more may come back as 2^31: [`saturate`] clamps every such quotient, of either
+/// sign, to the same value, so callers see the exact quotient's result.
+#[inline]
+fn rounded_quotient(n: u64, d: u64) -> u64 {
+    let n = n + d / 2;
+    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    {
+        if n >> 31 >= d {
+            1 << 31
+        } else {
+            u64::from(short_quotient(n, d as u32))
+        }
+    }
+    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    {
+        n / d
+    }
+}
+
+/// `n / d` for `d > 0` and `n < d 2^31` (a quotient below 2^31). The Cortex-M0 has no
+/// divide instruction, and the 64-bit division of `compiler_builtins` (two calls of its
+/// 32-bit one) took about 350 instructions a quotient, a quarter of a fixed-point render
+/// there. This one multiplies instead: the reciprocal of the normalised divisor read off a
+/// table between its entries and refined by one Newton step, the quotient from it, then the
+/// exact remainder moves the estimate onto the quotient. The estimate decides only how many
+/// correction steps run (at most a few, `the_short_quotient_is_the_exact_quotient`), never
+/// the result.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline(never)]
+fn short_quotient(n: u64, d: u32) -> u32 {
+    short_quotient_steps(n, d).0
+}
+
+/// [`short_quotient`] and the correction steps it took.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline(always)]
+fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
+    if d == 0 {
+        return (0, 0);
+    }
+    // dn = d 2^s in [2^31, 2^32): x = dn / 2^32 in [1/2, 1), and y = 2^31 / x in (2^31, 2^32]
+    // is the reciprocal the estimate needs (n / d = (n 2^s / 2^31) y / 2^32).
+    let s = leading_zeros(d);
+    let dn = d << s;
+    // The chord between the table's entries: within 2^-17 of y (1/x bends by at most that
+    // over an interval of 2^-9).
+    let j = ((dn >> 23) & 0xFF) as usize;
+    let (lo, hi) = (RECIPROCALS[j + 1], RECIPROCALS[j]);
+    let t = (dn >> 7) & 0xFFFF;
+    let mut y = hi - ((((hi - lo) >> 8) * t) >> 8);
+    // Newton: y' = y (2 - x y) = y + y e with e = (2^63 - dn y) / 2^63, which squares the
+    // error. |e| < 2^-16, so e 2^31 fits 16 bits and y e is one 32-bit product.
+    let e = ((1u64 << 63).wrapping_sub(product_u32(dn, y)) as i64) >> 32;
+    let e = e.clamp(-0x8000, 0x7FFF) as i32;
+    let step = e + ((e * ((y - (1 << 31)) >> 16) as i32) >> 15);
+    y = (y as i64 + step as i64).clamp(1 << 31, u32::MAX as i64) as u32;
+    // The top 32 bits of n 2^s (< 2^63): n >> (31 - s), in 32-bit halves.
+    let (nh, nl, k) = ((n >> 32) as u32, n as u32, 31 - s);
+    let top = if k == 0 {
+        nl
+    } else {
+        (nh << (32 - k)) | (nl >> k)
+    };
+    let mut q = (product_u32(top, y) >> 32) as u32;
+    let mut steps = 0;
+    if d < 1 << 28 {
+        // The estimate is off by a few at most, so the remainder lies within ±8 d < 2^31:
+        // its low 32 bits are all of it, one 32-bit product (the usual case: divisors
+        // below 256).
+        let mut r = (n as u32).wrapping_sub(q.wrapping_mul(d)) as i32;
+        let d = d as i32;
+        while r < 0 {
+            q -= 1;
+            r += d;
+            steps += 1;
+        }
+        while r >= d {
+            q += 1;
+            r -= d;
+            steps += 1;
+        }
+        return (q, steps);
+    }
+    let mut r = n as i64 - product_u32(q, d) as i64;
+    while r < 0 {
+        q -= 1;
+        r += d as i64;
+        steps += 1;
+    }
+    while r >= d as i64 {
+        q += 1;
+        r -= d as i64;
+        steps += 1;
+    }
+    (q, steps)
+}
+
+/// `d.leading_zeros()` for `d > 0` in five compares: the Cortex-M0 has no `CLZ`, and
+/// `__clzsi2` is a call of about 34 instructions.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline(always)]
+fn leading_zeros(mut d: u32) -> u32 {
+    // Written out: at opt-level "s" a loop over the shifts stays a loop.
+    let mut n = 0;
+    if d < 1 << 16 {
+        n += 16;
+        d <<= 16;
+    }
+    if d < 1 << 24 {
+        n += 8;
+        d <<= 8;
+    }
+    if d < 1 << 28 {
+        n += 4;
+        d <<= 4;
+    }
+    if d < 1 << 30 {
+        n += 2;
+        d <<= 2;
+    }
+    if d < 1 << 31 {
+        n += 1;
+    }
+    n
+}
+
+/// `2^40 / (256 + j)`, the reciprocal `y` of [`short_quotient_steps`] at `x = 1/2 + j / 512`
+/// (the first, 2^32, held as `u32::MAX`).
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+const RECIPROCALS: [u32; 257] = {
+    let mut t = [0u32; 257];
+    let mut j = 0;
+    while j < 257 {
+        let y = (1u64 << 40) / (256 + j as u64);
+        t[j] = if y > u32::MAX as u64 {
+            u32::MAX
+        } else {
+            y as u32
+        };
+        j += 1;
+    }
+    t
+};
+
+/// The exact product of two `u32`, from 16-bit halves where the target has only a 32-bit
+/// multiply (see [`wide_mul`]).
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline(always)]
+fn product_u32(a: u32, b: u32) -> u64 {
+    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    {
+        product_from_halves(a, b)
+    }
+    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    {
+        a as u64 * b as u64
+    }
+}
+
+/// `a b` from four 16-bit products, each of which fits 32 bits.
+#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[inline(always)]
+fn product_from_halves(a: u32, b: u32) -> u64 {
+    let (ah, al, bh, bl) = (a >> 16, a & 0xFFFF, b >> 16, b & 0xFFFF);
+    (u64::from(ah * bh) << 32)
+        + ((u64::from(ah * bl) + u64::from(al * bh)) << 16)
+        + u64::from(al * bl)
 }
 
 /// Clamps to the symmetric range ±(2^31 - 1), so negation never overflows.
@@ -323,7 +488,7 @@ impl Real for Fixed {
         }
         // |num << FRAC| < 2^51: exact in i64; round half away from zero, as Div does.
         let (n, d) = ((num as i64) << FRAC, den as i64);
-        let q = (n.abs() + d.abs() / 2) / d.abs();
+        let q = rounded_quotient(n.unsigned_abs(), d.unsigned_abs()) as i64;
         Fixed::from_bits(saturate(if (n < 0) == (d < 0) { q } else { -q }))
     }
     #[inline]
@@ -543,6 +708,77 @@ mod tests {
                 );
                 assert_eq!(mul_raw(a, b), want, "{a} * {b}");
             }
+        }
+    }
+
+    #[test]
+    fn the_short_quotient_is_the_exact_quotient() {
+        // Seeded: quotients of every length, divisors of every length, and the edges.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let cases = if cfg!(miri) { 2_000 } else { 400_000 };
+        let mut most = 0;
+        for i in 0..cases {
+            let d = match i % 4 {
+                0 => (next() >> (33 + next() % 32)) as u32 | 1,
+                1 => 1u32 << (next() % 32),
+                2 => (1u32 << 31) - (next() % 3) as u32,
+                _ => (next() >> 32) as u32 >> (next() % 32),
+            }
+            .clamp(1, 1 << 31);
+            // Below d 2^31, and near it.
+            let limit = (d as u64) << 31;
+            let n = match i % 3 {
+                0 => next() % limit,
+                1 => limit - 1 - next() % (d as u64).min(1 << 20),
+                _ => next() >> (next() % 64),
+            } % limit;
+            let (q, steps) = short_quotient_steps(n, d);
+            assert_eq!(q as u64, n / d as u64, "{n} / {d}");
+            most = most.max(steps);
+        }
+        // The estimate is close: a few correction steps at most.
+        assert!(most <= 3, "{most} correction steps");
+        for _ in 0..cases {
+            let (a, b) = ((next() >> 32) as u32, next() as u32);
+            assert_eq!(product_from_halves(a, b), a as u64 * b as u64);
+        }
+        assert_eq!(
+            product_from_halves(u32::MAX, u32::MAX),
+            u32::MAX as u64 * u32::MAX as u64
+        );
+        for d in (1..=u32::MAX)
+            .step_by(9_973)
+            .chain([1, 2, 3, 1 << 31, u32::MAX])
+        {
+            assert_eq!(leading_zeros(d), d.leading_zeros(), "{d}");
+        }
+        assert_eq!(short_quotient(0, 7), 0);
+        assert_eq!(short_quotient(6, 7), 0);
+        assert_eq!(short_quotient((1 << 62) - 1, 1 << 31), (1 << 31) - 1);
+    }
+
+    #[test]
+    fn quotients_saturate_as_the_exact_division_does() {
+        for (a, b) in [
+            (2047.9, 1e-6),
+            (-2047.9, 1e-6),
+            (1.0, -1.0 / 1048576.0),
+            (3.0, 7.0),
+            (-1.5, 0.001),
+            (1.0, 3.0),
+            (0.5, -2047.0),
+        ] {
+            let (fa, fb) = (f(a), f(b));
+            let (n, d) = ((fa.to_bits() as i64) << FRAC, fb.to_bits() as i64);
+            let exact = (n.abs() + d.abs() / 2) / d.abs();
+            let want = saturate(if (n < 0) == (d < 0) { exact } else { -exact });
+            assert_eq!((fa / fb).to_bits(), want, "{a} / {b}");
         }
     }
 
