@@ -11,12 +11,17 @@
 //!   and which has room for a few of the desktop's inlined paths.
 //! - `small_code`: wasm32 without `simd128` (the web page's scalar modules, the tightest of
 //!   the 64 KiB budgets), where fixed point's product is called rather than inlined.
+//! - `armv6m`: ARMv6-M (Cortex-M0 and M0+: `thumbv6m-*`), whose multiply gives only the low
+//!   32 bits and which has no divide and no `CLZ`, so fixed point's products, quotients and
+//!   roots take 32-bit routines of their own. (rustc does not expose ARM's `thumb2` or `v7`
+//!   target features to `cfg` on stable, so the target's name decides.)
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(wide_simd)");
     println!("cargo::rustc-check-cfg=cfg(inline_hot)");
     println!("cargo::rustc-check-cfg=cfg(wasm_simd)");
     println!("cargo::rustc-check-cfg=cfg(small_code)");
+    println!("cargo::rustc-check-cfg=cfg(armv6m)");
     let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
     let features = std::env::var("CARGO_CFG_TARGET_FEATURE").unwrap_or_default();
     let simd128 = arch == "wasm32" && features.split(',').any(|f| f == "simd128");
@@ -32,5 +37,8 @@ fn main() {
     }
     if arch == "wasm32" && !simd128 {
         println!("cargo::rustc-cfg=small_code");
+    }
+    if std::env::var("TARGET").is_ok_and(|t| t.starts_with("thumbv6m")) {
+        println!("cargo::rustc-cfg=armv6m");
     }
 }

@@ -137,12 +137,12 @@ impl MulAssign for Fixed {
 /// elsewhere the hardware's widening multiply is best. Both give the same bits.
 #[inline]
 fn wide_mul(a: i32, b: i32) -> i64 {
-    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    #[cfg(armv6m)]
     {
         let [hh, m1, m2, ll] = partial_products(a, b);
         ((hh as i64) << 32) + ((m1 as i64 + m2 as i64) << 16) + ll as u32 as i64
     }
-    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    #[cfg(not(armv6m))]
     {
         a as i64 * b as i64
     }
@@ -151,12 +151,12 @@ fn wide_mul(a: i32, b: i32) -> i64 {
 /// `(a * b + 2^(FRAC-1)) >> FRAC`, saturated: the product rounded half up.
 #[inline]
 fn mul_raw(a: i32, b: i32) -> i32 {
-    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    #[cfg(armv6m)]
     {
         let [hh, m1, m2, ll] = partial_products(a, b);
         mul_from_partials(hh, m1, m2, ll as u32)
     }
-    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    #[cfg(not(armv6m))]
     {
         saturate((wide_mul(a, b) + (1 << (FRAC - 1))) >> FRAC)
     }
@@ -165,7 +165,7 @@ fn mul_raw(a: i32, b: i32) -> i32 {
 /// `a b = hh 2^32 + (m1 + m2) 2^16 + ll` from 16-bit halves (high halves signed, low halves
 /// unsigned): `|hh| <= 2^30`, `|m1|, |m2| < 2^31` (`|ah bl| <= 2^15 (2^16 - 1)`), and `ll` is
 /// the unsigned product of the low halves, returned as its bits.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline]
 fn partial_products(a: i32, b: i32) -> [i32; 4] {
     let (ah, al) = (a >> 16, a & 0xFFFF);
@@ -184,7 +184,7 @@ fn partial_products(a: i32, b: i32) -> [i32; 4] {
 /// `a b + 2^(F-1) = hh 2^32 + (m1' + m2') 2^F + (r1 + r2 + llh + 2^(k-1)) 2^16 + lll`, and
 /// `lll < 2^16` cannot carry past bit `F`, so the result is
 /// `hh 2^(32-F) + m1' + m2' + ((r1 + r2 + llh + 2^(k-1)) >> k)`.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline]
 fn mul_from_partials(hh: i32, m1: i32, m2: i32, ll: u32) -> i32 {
     const K: u32 = FRAC - 16;
@@ -206,7 +206,7 @@ fn mul_from_partials(hh: i32, m1: i32, m2: i32, ll: u32) -> i32 {
 #[inline]
 fn rounded_quotient(n: u64, d: u64) -> u64 {
     let n = n + d / 2;
-    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    #[cfg(armv6m)]
     {
         if n >> 31 >= d {
             1 << 31
@@ -214,7 +214,7 @@ fn rounded_quotient(n: u64, d: u64) -> u64 {
             u64::from(short_quotient(n, d as u32))
         }
     }
-    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    #[cfg(not(armv6m))]
     {
         n / d
     }
@@ -228,14 +228,14 @@ fn rounded_quotient(n: u64, d: u64) -> u64 {
 /// exact remainder moves the estimate onto the quotient. The estimate decides only how many
 /// correction steps run (at most a few, `the_short_quotient_is_the_exact_quotient`), never
 /// the result.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline(never)]
 fn short_quotient(n: u64, d: u32) -> u32 {
     short_quotient_steps(n, d).0
 }
 
 /// [`short_quotient`] and the correction steps it took.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline(always)]
 fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
     if d == 0 {
@@ -300,7 +300,7 @@ fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
 
 /// `d.leading_zeros()` for `d > 0` in five compares: the Cortex-M0 has no `CLZ`, and
 /// `__clzsi2` is a call of about 34 instructions.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline(always)]
 fn leading_zeros(mut d: u32) -> u32 {
     // Written out: at opt-level "s" a loop over the shifts stays a loop.
@@ -329,7 +329,7 @@ fn leading_zeros(mut d: u32) -> u32 {
 
 /// `2^40 / (256 + j)`, the reciprocal `y` of [`short_quotient_steps`] at `x = 1/2 + j / 512`
 /// (the first, 2^32, held as `u32::MAX`).
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 const RECIPROCALS: [u32; 257] = {
     let mut t = [0u32; 257];
     let mut j = 0;
@@ -347,21 +347,21 @@ const RECIPROCALS: [u32; 257] = {
 
 /// The exact product of two `u32`, from 16-bit halves where the target has only a 32-bit
 /// multiply (see [`wide_mul`]).
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline(always)]
 fn product_u32(a: u32, b: u32) -> u64 {
-    #[cfg(all(target_arch = "arm", not(target_feature = "thumb2")))]
+    #[cfg(armv6m)]
     {
         product_from_halves(a, b)
     }
-    #[cfg(not(all(target_arch = "arm", not(target_feature = "thumb2"))))]
+    #[cfg(not(armv6m))]
     {
         a as u64 * b as u64
     }
 }
 
 /// `a b` from four 16-bit products, each of which fits 32 bits.
-#[cfg(any(test, all(target_arch = "arm", not(target_feature = "thumb2"))))]
+#[cfg(any(test, armv6m))]
 #[inline(always)]
 fn product_from_halves(a: u32, b: u32) -> u64 {
     let (ah, al, bh, bl) = (a >> 16, a & 0xFFFF, b >> 16, b & 0xFFFF);
@@ -579,7 +579,12 @@ impl Lane for Fixed {
         }
         // sqrt(raw / 2^FRAC) * 2^FRAC = sqrt(raw * 2^FRAC): an integer square root of a
         // (31 + FRAC)-bit value.
-        Fixed::from_bits(isqrt_wide((raw as u64) << FRAC) as i32)
+        let n = (raw as u64) << FRAC;
+        #[cfg(armv6m)]
+        let root = isqrt_by_table(n);
+        #[cfg(not(armv6m))]
+        let root = isqrt_wide(n);
+        Fixed::from_bits(root as i32)
     }
     #[inline]
     fn floor_i32(self) -> i32 {
@@ -602,10 +607,97 @@ impl Srgb for Fixed {
     }
 }
 
+/// Floor of the square root of `n < 2^62` by multiplication, for the Cortex-M0, where
+/// `isqrt_wide`'s 26 steps took about 500 instructions a root (8 % of a fixed-point
+/// render): the reciprocal root r of the top word x of `n` shifted by an even count, read off
+/// a table between entries and refined by one Newton step, gives the root as x r, and the
+/// exact square moves that onto the floor of the root (`isqrt_by_table_is_the_floor_of_the_root`).
+#[cfg(any(test, armv6m))]
+#[inline(never)]
+fn isqrt_by_table(n: u64) -> u32 {
+    isqrt_by_table_steps(n).0
+}
+
+/// [`isqrt_by_table`] and the correction steps it took.
+#[cfg(any(test, armv6m))]
+#[inline(always)]
+fn isqrt_by_table_steps(n: u64) -> (u32, u32) {
+    if n == 0 {
+        return (0, 0);
+    }
+    let (nh, nl) = ((n >> 32) as u32, n as u32);
+    let zeros = if nh != 0 {
+        leading_zeros(nh)
+    } else {
+        32 + leading_zeros(nl)
+    };
+    // n 2^e for an even e has its leading one at bit 63 or 62; its top word x (as x / 2^32)
+    // lies in [1/4, 1), and root(n) = root(x 2^64) / 2^(e/2) = root(x) 2^32 / 2^(e/2).
+    let e = zeros & !1;
+    let x = if e >= 32 {
+        nl << (e - 32)
+    } else if e == 0 {
+        nh
+    } else {
+        (nh << e) | (nl >> (32 - e))
+    };
+    // r = 1 / root(x) in (1, 2] as r 2^30: the chord between the table's entries, within
+    // 2^-18 of it.
+    let (j, t, table) = if x < 1 << 31 {
+        (((x >> 22) & 0xFF) as usize, (x >> 6) & 0xFFFF, &ROOTS_LOW)
+    } else {
+        (((x >> 23) & 0xFF) as usize, (x >> 7) & 0xFFFF, &ROOTS_HIGH)
+    };
+    let (a, b) = (table[j], table[j + 1]);
+    let r = a - ((((a - b) >> 8) * t) >> 8);
+    // Newton for 1/root: r' = r + r (1 - x r^2) / 2, which squares the error; 1 - x r^2
+    // is below 2^-16, so r (1 - x r^2) / 2 is one 32-bit product.
+    let r2 = (product_u32(r, r) >> 30).min(u32::MAX as u64) as u32;
+    let xr2 = (product_u32(x, r2) >> 32) as i64;
+    let e30 = ((1i64 << 30) - xr2).clamp(-0x7FFF, 0x7FFF) as i32;
+    let r = (r as i64 + ((((r >> 15) as i32) * e30) >> 16) as i64).clamp(1, u32::MAX as i64) as u32;
+    // root(x) 2^32 = x r 2^2 / 2^32.
+    let root = (product_u32(x, r) >> 30).min(u32::MAX as u64) as u32;
+    let mut s = root >> (e / 2);
+    let mut steps = 0;
+    while s > 0 && product_u32(s, s) > n {
+        s -= 1;
+        steps += 1;
+    }
+    while product_u32(s + 1, s + 1) <= n {
+        s += 1;
+        steps += 1;
+    }
+    (s, steps)
+}
+
+/// `root(2^70 / (256 + j))`: 1 / root(x) 2^30 at `x = 1/4 + j / 1024` ([`isqrt_by_table`]).
+#[cfg(any(test, armv6m))]
+const ROOTS_LOW: [u32; 257] = reciprocal_roots(70);
+/// `root(2^69 / (256 + j))`: 1 / root(x) 2^30 at `x = 1/2 + j / 512`.
+#[cfg(any(test, armv6m))]
+const ROOTS_HIGH: [u32; 257] = reciprocal_roots(69);
+
+#[cfg(any(test, armv6m))]
+const fn reciprocal_roots(power: u32) -> [u32; 257] {
+    let mut t = [0u32; 257];
+    let mut j = 0;
+    while j < 257 {
+        let r = ((1u128 << power) / (256 + j as u128)).isqrt();
+        t[j] = if r > u32::MAX as u128 {
+            u32::MAX
+        } else {
+            r as u32
+        };
+        j += 1;
+    }
+    t
+}
+
 /// Floor of the square root of `n < 2^(31 + FRAC)`, two bits of `n` at a time (no floats, no
 /// division). The remainder stays below `2 root + 1 < 2^(17 + FRAC / 2)`, so every step is
-/// 32-bit arithmetic with constant shifts: a Cortex-M0 does each in a handful of
-/// instructions instead of 64-bit ones.
+/// 32-bit arithmetic with constant shifts (the Cortex-M0 takes `isqrt_by_table` instead).
+#[cfg(any(test, not(armv6m)))]
 fn isqrt_wide(n: u64) -> u32 {
     let (mut rem, mut root) = (0u32, 0u32);
     let mut step = |word: &mut u32| {
@@ -780,6 +872,45 @@ mod tests {
             let want = saturate(if (n < 0) == (d < 0) { exact } else { -exact });
             assert_eq!((fa / fb).to_bits(), want, "{a} / {b}");
         }
+    }
+
+    #[test]
+    fn isqrt_by_table_is_the_floor_of_the_root() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let cases = if cfg!(miri) { 2_000 } else { 400_000u64 };
+        let mut most = 0;
+        let check = |n: u64, most: &mut u32| {
+            let (r, steps) = isqrt_by_table_steps(n);
+            let r = r as u64;
+            assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
+            *most = (*most).max(steps);
+        };
+        for k in 0..cases {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            check(x >> (2 + k % 62), &mut most);
+            // Squares and their neighbours, where the floor changes.
+            let s = (x >> (33 + k % 31)).max(1);
+            for n in [s * s - 1, s * s, s * s + 1] {
+                check(n, &mut most);
+            }
+        }
+        for n in [
+            0u64,
+            1,
+            2,
+            3,
+            4,
+            (1 << 62) - 1,
+            1 << 61,
+            (i32::MAX as u64) << FRAC,
+        ] {
+            check(n, &mut most);
+        }
+        assert!(most <= 2, "{most} correction steps");
+        assert_eq!(isqrt_by_table(1 << 40), 1 << 20);
+        assert_eq!(isqrt_by_table((1 << 40) - 1), (1 << 20) - 1);
     }
 
     #[test]
