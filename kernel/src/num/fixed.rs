@@ -28,6 +28,9 @@ pub(crate) const FRAC: u32 = 20;
 const _: () = assert!(FRAC > 16 && FRAC < 31);
 /// The raw value of 1.
 const ONE_RAW: i32 = 1 << FRAC;
+/// The least raw value the arithmetic gives: the range is symmetric, so negation never
+/// overflows.
+const LOWEST_RAW: i32 = i32::MIN + 1;
 /// The raw value of 1 as an `f64`, for conversions.
 pub(crate) const SCALE: f64 = ONE_RAW as f64;
 // The sRGB tables for fixed point are built for this format.
@@ -66,14 +69,18 @@ impl Add for Fixed {
     type Output = Self;
     #[inline]
     fn add(self, rhs: Self) -> Self {
-        Fixed::from_bits(saturate(self.to_bits() as i64 + rhs.to_bits() as i64))
+        // saturate(a + b) in 32-bit arithmetic: i32's saturating sum clamps to
+        // [i32::MIN, i32::MAX], and the symmetric range lifts i32::MIN by one. Through i64,
+        // the Cortex-M0 spent a 64-bit sum and two 64-bit compares on every sum.
+        Fixed::from_bits(self.to_bits().saturating_add(rhs.to_bits()).max(LOWEST_RAW))
     }
 }
 impl Sub for Fixed {
     type Output = Self;
     #[inline]
     fn sub(self, rhs: Self) -> Self {
-        Fixed::from_bits(saturate(self.to_bits() as i64 - rhs.to_bits() as i64))
+        // As `add`: the exact difference clamped to the symmetric range.
+        Fixed::from_bits(self.to_bits().saturating_sub(rhs.to_bits()).max(LOWEST_RAW))
     }
 }
 impl Mul for Fixed {
@@ -110,7 +117,8 @@ impl Neg for Fixed {
     type Output = Self;
     #[inline]
     fn neg(self) -> Self {
-        Fixed::from_bits(saturate(-(self.to_bits() as i64)))
+        // saturate(-x) in 32-bit arithmetic, as in `add`.
+        Fixed::from_bits(0i32.saturating_sub(self.to_bits()).max(LOWEST_RAW))
     }
 }
 impl AddAssign for Fixed {
@@ -404,8 +412,9 @@ impl Real for Fixed {
         let w = widen.to_bits();
         if w > 0 && w.count_ones() == 1 && w.trailing_zeros() < FRAC {
             let k = FRAC - w.trailing_zeros();
-            let a = self.to_bits() as i64;
-            Fixed::from_bits(saturate((a + (1 << (k - 1))) >> k))
+            // (a + 2^(k-1)) >> k as (a >> k) plus bit k - 1 of a, without the sum's overflow.
+            let a = self.to_bits();
+            Fixed::from_bits((a >> k) + ((a >> (k - 1)) & 1))
         } else {
             self * widen
         }
@@ -435,7 +444,8 @@ impl Real for Fixed {
     }
     #[inline]
     fn abs(self) -> Self {
-        Fixed::from_bits(saturate((self.to_bits() as i64).abs()))
+        // |i32::MIN| saturates to i32::MAX, as saturate(|x|) does.
+        Fixed::from_bits(self.to_bits().saturating_abs())
     }
     #[inline]
     fn floor(self) -> Self {
@@ -938,6 +948,47 @@ mod tests {
         ] {
             let r = isqrt_wide(n) as u64;
             assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
+        }
+    }
+
+    #[test]
+    fn sums_and_differences_are_the_exact_ones_clamped() {
+        let edges = [
+            i32::MIN,
+            i32::MIN + 1,
+            i32::MIN + 2,
+            -1,
+            0,
+            1,
+            i32::MAX - 1,
+            i32::MAX,
+        ];
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut values = edges.to_vec();
+        for _ in 0..2_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            values.push((x >> (32 + x % 32)) as i32 * if x & 1 == 0 { 1 } else { -1 });
+            values.push(x as i32);
+        }
+        for &a in values.iter().step_by(if cfg!(miri) { 97 } else { 1 }) {
+            for &b in values.iter().step_by(if cfg!(miri) { 89 } else { 7 }) {
+                let (fa, fb) = (Fixed::from_bits(a), Fixed::from_bits(b));
+                assert_eq!(
+                    (fa + fb).to_bits(),
+                    saturate(a as i64 + b as i64),
+                    "{a} + {b}"
+                );
+                assert_eq!(
+                    (fa - fb).to_bits(),
+                    saturate(a as i64 - b as i64),
+                    "{a} - {b}"
+                );
+            }
+            let fa = Fixed::from_bits(a);
+            assert_eq!((-fa).to_bits(), saturate(-(a as i64)), "-{a}");
+            assert_eq!(fa.abs().to_bits(), saturate((a as i64).abs()), "|{a}|");
         }
     }
 
