@@ -15,6 +15,9 @@
 //!   32 bits and which has no divide and no `CLZ`, so fixed point's products, quotients and
 //!   roots take 32-bit routines of their own. (rustc does not expose ARM's `thumb2` or `v7`
 //!   target features to `cfg` on stable, so the target's name decides.)
+//! - `arm32`: every 32-bit ARM target, whose 64-bit division is a library call: fixed
+//!   point's quotients and square roots multiply instead (with the hardware's 64-bit product
+//!   from the Cortex-M3 on).
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(wide_simd)");
@@ -22,6 +25,7 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(wasm_simd)");
     println!("cargo::rustc-check-cfg=cfg(small_code)");
     println!("cargo::rustc-check-cfg=cfg(armv6m)");
+    println!("cargo::rustc-check-cfg=cfg(arm32)");
     let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
     let features = std::env::var("CARGO_CFG_TARGET_FEATURE").unwrap_or_default();
     let simd128 = arch == "wasm32" && features.split(',').any(|f| f == "simd128");
@@ -37,6 +41,9 @@ fn main() {
     }
     if arch == "wasm32" && !simd128 {
         println!("cargo::rustc-cfg=small_code");
+    }
+    if arch == "arm" {
+        println!("cargo::rustc-cfg=arm32");
     }
     if std::env::var("TARGET").is_ok_and(|t| t.starts_with("thumbv6m")) {
         println!("cargo::rustc-cfg=armv6m");

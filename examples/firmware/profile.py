@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Instructions per function of the firmware under QEMU's micro:bit (Cortex-M0).
+"""Instructions per function of the firmware under QEMU (the micro:bit's Cortex-M0 by default).
 
 QEMU logs each translation block once as it translates it (`-d in_asm`: its instructions)
 and each time it runs it (`-d exec`, with `nochain` so that chained blocks are logged too);
@@ -7,8 +7,9 @@ a function's count is the sum over its blocks of instructions times runs, exact 
 `-icount`. The whole firmware run is counted (both precisions and the stack runs, about
 1.5 G instructions: a few minutes).
 
-Usage: examples/firmware/profile.py [ELF] [--top N]
-  (ELF defaults to the thumbv6m release build `run.sh` makes)
+Usage: examples/firmware/profile.py [ELF] [--machine M] [--top N]
+  (ELF defaults to the thumbv6m release build `run.sh` makes; for the Cortex-M4F pass the
+  thumbv7em-none-eabihf build and --machine mps2-an386)
 """
 import argparse, collections, os, subprocess, sys
 
@@ -16,11 +17,13 @@ here = os.path.dirname(os.path.abspath(__file__))
 ap = argparse.ArgumentParser()
 ap.add_argument("elf", nargs="?",
                 default=os.path.join(here, "target/thumbv6m-none-eabi/release/strahl-firmware"))
+ap.add_argument("--machine", default="microbit")
 ap.add_argument("--top", type=int, default=30)
 args = ap.parse_args()
+args.elf = os.path.abspath(args.elf)
 
 qemu = subprocess.Popen(
-    ["timeout", "1800", "qemu-system-arm", "-M", "microbit", "-nographic", "-monitor", "none",
+    ["timeout", "1800", "qemu-system-arm", "-M", args.machine, "-nographic", "-monitor", "none",
      "-semihosting-config", "enable=on,target=native", "-icount", "shift=0",
      "-kernel", args.elf, "-d", "in_asm,exec,nochain", "-D", "/dev/stderr"],
     cwd=subprocess.run(["mktemp", "-d"], capture_output=True, text=True).stdout.strip(),

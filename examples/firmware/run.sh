@@ -3,7 +3,8 @@
 # counting, and exits 0 only if both images it sends (fixed point and soft-float f32) equal
 # the host's renders of scenes/micro.toml byte for byte. Prints the figures:
 #   flash=BYTES ram=BYTES instructions_per_pixel=N (fixed point; the f32 line follows).
-# Then the same on a Cortex-M3 (QEMU mps2-an385), which must match byte for byte too.
+# Then the same on a Cortex-M3 (QEMU mps2-an385) and a Cortex-M4F (mps2-an386, f32 in its
+# FPU), which must match byte for byte too.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -66,8 +67,9 @@ for p, (ipp, stack, depths, per_level) in figures.items():
     print(f"{p}: stack {stack} bytes at the scene's depth; by depth {depths}; "
           f"per recursion level {per_level}")
 print(f"flash={flash} ram={ram} instructions_per_pixel={figures['fixed'][0]}")
-print(f"f32: instructions_per_pixel={figures['f32'][0]} "
-      f"(fixed point needs {figures['f32'][0] / figures['fixed'][0]:.2f}x fewer)")
+ratio = figures['f32'][0] / figures['fixed'][0]
+fewer = f"fixed point needs {ratio:.2f}x fewer" if ratio >= 1 else f"f32 needs {1 / ratio:.2f}x fewer"
+print(f"f32: instructions_per_pixel={figures['f32'][0]} ({fewer})")
 if machine == "microbit":
     ok = flash <= 256 * 1024 and ram <= 16 * 1024
     print("fits the micro:bit (256 KB flash, 16 KB RAM):", "yes" if ok else "NO")
@@ -92,7 +94,12 @@ m0=$!
 # The Cortex-M3 beside it: hardware 32x32->64 multiply and divide help fixed point.
 board thumbv7m-none-eabi mps2-an385 "Cortex-M3 (MPS2 AN385)" >"$work/m3.log" 2>&1 &
 m3=$!
+# The Cortex-M4F: f32 in its single-precision FPU (square roots still in software: core has
+# no stable one without std).
+board thumbv7em-none-eabihf mps2-an386 "Cortex-M4F (MPS2 AN386)" >"$work/m4.log" 2>&1 &
+m4=$!
 wait "$m0" || status=1
 wait "$m3" || status=1
-cat "$work/m0.log" "$work/m3.log"
+wait "$m4" || status=1
+cat "$work/m0.log" "$work/m3.log" "$work/m4.log"
 exit $status

@@ -214,7 +214,7 @@ fn mul_from_partials(hh: i32, m1: i32, m2: i32, ll: u32) -> i32 {
 #[inline]
 fn rounded_quotient(n: u64, d: u64) -> u64 {
     let n = n + d / 2;
-    #[cfg(armv6m)]
+    #[cfg(arm32)]
     {
         if n >> 31 >= d {
             1 << 31
@@ -222,28 +222,28 @@ fn rounded_quotient(n: u64, d: u64) -> u64 {
             u64::from(short_quotient(n, d as u32))
         }
     }
-    #[cfg(not(armv6m))]
+    #[cfg(not(arm32))]
     {
         n / d
     }
 }
 
-/// `n / d` for `d > 0` and `n < d 2^31` (a quotient below 2^31). The Cortex-M0 has no
-/// divide instruction, and the 64-bit division of `compiler_builtins` (two calls of its
-/// 32-bit one) took about 350 instructions a quotient, a quarter of a fixed-point render
-/// there. This one multiplies instead: the reciprocal of the normalised divisor read off a
+/// `n / d` for `d > 0` and `n < d 2^31` (a quotient below 2^31). On 32-bit ARM a 64-bit
+/// division is a call of `compiler_builtins`; the Cortex-M0, which has no divide
+/// instruction at all, took about 350 instructions a quotient there (two calls of its
+/// software 32-bit one), a quarter of a fixed-point render. This one multiplies instead: the reciprocal of the normalised divisor read off a
 /// table between its entries and refined by one Newton step, the quotient from it, then the
 /// exact remainder moves the estimate onto the quotient. The estimate decides only how many
 /// correction steps run (at most a few, `the_short_quotient_is_the_exact_quotient`), never
 /// the result.
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 #[inline(never)]
 fn short_quotient(n: u64, d: u32) -> u32 {
     short_quotient_steps(n, d).0
 }
 
 /// [`short_quotient`] and the correction steps it took.
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 #[inline(always)]
 fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
     if d == 0 {
@@ -306,11 +306,25 @@ fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
     (q, steps)
 }
 
+/// `d.leading_zeros()`: the instruction where the target has one.
+#[cfg(any(test, arm32))]
+#[inline(always)]
+fn leading_zeros(d: u32) -> u32 {
+    #[cfg(armv6m)]
+    {
+        leading_zeros_by_compares(d)
+    }
+    #[cfg(not(armv6m))]
+    {
+        d.leading_zeros()
+    }
+}
+
 /// `d.leading_zeros()` for `d > 0` in five compares: the Cortex-M0 has no `CLZ`, and
 /// `__clzsi2` is a call of about 34 instructions.
 #[cfg(any(test, armv6m))]
 #[inline(always)]
-fn leading_zeros(mut d: u32) -> u32 {
+fn leading_zeros_by_compares(mut d: u32) -> u32 {
     // Written out: at opt-level "s" a loop over the shifts stays a loop.
     let mut n = 0;
     if d < 1 << 16 {
@@ -337,7 +351,7 @@ fn leading_zeros(mut d: u32) -> u32 {
 
 /// `2^40 / (256 + j)`, the reciprocal `y` of [`short_quotient_steps`] at `x = 1/2 + j / 512`
 /// (the first, 2^32, held as `u32::MAX`).
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 const RECIPROCALS: [u32; 257] = {
     let mut t = [0u32; 257];
     let mut j = 0;
@@ -355,7 +369,7 @@ const RECIPROCALS: [u32; 257] = {
 
 /// The exact product of two `u32`, from 16-bit halves where the target has only a 32-bit
 /// multiply (see [`wide_mul`]).
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 #[inline(always)]
 fn product_u32(a: u32, b: u32) -> u64 {
     #[cfg(armv6m)]
@@ -590,9 +604,9 @@ impl Lane for Fixed {
         // sqrt(raw / 2^FRAC) * 2^FRAC = sqrt(raw * 2^FRAC): an integer square root of a
         // (31 + FRAC)-bit value.
         let n = (raw as u64) << FRAC;
-        #[cfg(armv6m)]
+        #[cfg(arm32)]
         let root = isqrt_by_table(n);
-        #[cfg(not(armv6m))]
+        #[cfg(not(arm32))]
         let root = isqrt_wide(n);
         Fixed::from_bits(root as i32)
     }
@@ -617,19 +631,19 @@ impl Srgb for Fixed {
     }
 }
 
-/// Floor of the square root of `n < 2^62` by multiplication, for the Cortex-M0, where
-/// `isqrt_wide`'s 26 steps took about 500 instructions a root (8 % of a fixed-point
-/// render): the reciprocal root r of the top word x of `n` shifted by an even count, read off
+/// Floor of the square root of `n < 2^62` by multiplication, for 32-bit ARM: on the
+/// Cortex-M0 `isqrt_wide`'s 26 steps took about 500 instructions a root (8 % of a
+/// fixed-point render), on the M4F 6 %: the reciprocal root r of the top word x of `n` shifted by an even count, read off
 /// a table between entries and refined by one Newton step, gives the root as x r, and the
 /// exact square moves that onto the floor of the root (`isqrt_by_table_is_the_floor_of_the_root`).
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 #[inline(never)]
 fn isqrt_by_table(n: u64) -> u32 {
     isqrt_by_table_steps(n).0
 }
 
 /// [`isqrt_by_table`] and the correction steps it took.
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 #[inline(always)]
 fn isqrt_by_table_steps(n: u64) -> (u32, u32) {
     if n == 0 {
@@ -682,13 +696,13 @@ fn isqrt_by_table_steps(n: u64) -> (u32, u32) {
 }
 
 /// `root(2^70 / (256 + j))`: 1 / root(x) 2^30 at `x = 1/4 + j / 1024` ([`isqrt_by_table`]).
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 const ROOTS_LOW: [u32; 257] = reciprocal_roots(70);
 /// `root(2^69 / (256 + j))`: 1 / root(x) 2^30 at `x = 1/2 + j / 512`.
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 const ROOTS_HIGH: [u32; 257] = reciprocal_roots(69);
 
-#[cfg(any(test, armv6m))]
+#[cfg(any(test, arm32))]
 const fn reciprocal_roots(power: u32) -> [u32; 257] {
     let mut t = [0u32; 257];
     let mut j = 0;
@@ -706,8 +720,8 @@ const fn reciprocal_roots(power: u32) -> [u32; 257] {
 
 /// Floor of the square root of `n < 2^(31 + FRAC)`, two bits of `n` at a time (no floats, no
 /// division). The remainder stays below `2 root + 1 < 2^(17 + FRAC / 2)`, so every step is
-/// 32-bit arithmetic with constant shifts (the Cortex-M0 takes `isqrt_by_table` instead).
-#[cfg(any(test, not(armv6m)))]
+/// 32-bit arithmetic with constant shifts (32-bit ARM takes `isqrt_by_table` instead).
+#[cfg(any(test, not(arm32)))]
 fn isqrt_wide(n: u64) -> u32 {
     let (mut rem, mut root) = (0u32, 0u32);
     let mut step = |word: &mut u32| {
@@ -858,7 +872,7 @@ mod tests {
             .step_by(9_973)
             .chain([1, 2, 3, 1 << 31, u32::MAX])
         {
-            assert_eq!(leading_zeros(d), d.leading_zeros(), "{d}");
+            assert_eq!(leading_zeros_by_compares(d), d.leading_zeros(), "{d}");
         }
         assert_eq!(short_quotient(0, 7), 0);
         assert_eq!(short_quotient(6, 7), 0);
