@@ -30,6 +30,7 @@ const _: () = assert!(FRAC > 16 && FRAC < 31);
 const ONE_RAW: i32 = 1 << FRAC;
 /// The least raw value the arithmetic gives: the range is symmetric, so negation never
 /// overflows.
+#[cfg(any(test, arm32))]
 const LOWEST_RAW: i32 = i32::MIN + 1;
 /// The raw value of 1 as an `f64`, for conversions.
 pub(crate) const SCALE: f64 = ONE_RAW as f64;
@@ -69,18 +70,28 @@ impl Add for Fixed {
     type Output = Self;
     #[inline]
     fn add(self, rhs: Self) -> Self {
-        // saturate(a + b) in 32-bit arithmetic: i32's saturating sum clamps to
-        // [i32::MIN, i32::MAX], and the symmetric range lifts i32::MIN by one. Through i64,
-        // the Cortex-M0 spent a 64-bit sum and two 64-bit compares on every sum.
-        Fixed::from_bits(self.to_bits().saturating_add(rhs.to_bits()).max(LOWEST_RAW))
+        #[cfg(arm32)]
+        {
+            Fixed::from_bits(narrow_sum(self.to_bits(), rhs.to_bits()))
+        }
+        #[cfg(not(arm32))]
+        {
+            Fixed::from_bits(saturate(self.to_bits() as i64 + rhs.to_bits() as i64))
+        }
     }
 }
 impl Sub for Fixed {
     type Output = Self;
     #[inline]
     fn sub(self, rhs: Self) -> Self {
-        // As `add`: the exact difference clamped to the symmetric range.
-        Fixed::from_bits(self.to_bits().saturating_sub(rhs.to_bits()).max(LOWEST_RAW))
+        #[cfg(arm32)]
+        {
+            Fixed::from_bits(narrow_difference(self.to_bits(), rhs.to_bits()))
+        }
+        #[cfg(not(arm32))]
+        {
+            Fixed::from_bits(saturate(self.to_bits() as i64 - rhs.to_bits() as i64))
+        }
     }
 }
 impl Mul for Fixed {
@@ -117,8 +128,14 @@ impl Neg for Fixed {
     type Output = Self;
     #[inline]
     fn neg(self) -> Self {
-        // saturate(-x) in 32-bit arithmetic, as in `add`.
-        Fixed::from_bits(0i32.saturating_sub(self.to_bits()).max(LOWEST_RAW))
+        #[cfg(arm32)]
+        {
+            Fixed::from_bits(narrow_difference(0, self.to_bits()))
+        }
+        #[cfg(not(arm32))]
+        {
+            Fixed::from_bits(saturate(-(self.to_bits() as i64)))
+        }
     }
 }
 impl AddAssign for Fixed {
@@ -392,6 +409,23 @@ fn product_from_halves(a: u32, b: u32) -> u64 {
         + u64::from(al * bl)
 }
 
+/// `saturate(a + b)` in 32-bit arithmetic, for 32-bit ARM: i32's saturating sum clamps the
+/// exact sum to [i32::MIN, i32::MAX], and lifting i32::MIN by one gives the symmetric range.
+/// Through i64 the Cortex-M0 spent a 64-bit sum and two 64-bit compares on every sum; in
+/// the web modules the i64 form is the smaller one (their 64 KiB budget).
+#[cfg(any(test, arm32))]
+#[inline(always)]
+fn narrow_sum(a: i32, b: i32) -> i32 {
+    a.saturating_add(b).max(LOWEST_RAW)
+}
+
+/// `saturate(a - b)` in 32-bit arithmetic (see [`narrow_sum`]).
+#[cfg(any(test, arm32))]
+#[inline(always)]
+fn narrow_difference(a: i32, b: i32) -> i32 {
+    a.saturating_sub(b).max(LOWEST_RAW)
+}
+
 /// Clamps to the symmetric range ±(2^31 - 1), so negation never overflows.
 #[inline]
 fn saturate(v: i64) -> i32 {
@@ -458,8 +492,7 @@ impl Real for Fixed {
     }
     #[inline]
     fn abs(self) -> Self {
-        // |i32::MIN| saturates to i32::MAX, as saturate(|x|) does.
-        Fixed::from_bits(self.to_bits().saturating_abs())
+        Fixed::from_bits(saturate((self.to_bits() as i64).abs()))
     }
     #[inline]
     fn floor(self) -> Self {
@@ -988,6 +1021,12 @@ mod tests {
         }
         for &a in values.iter().step_by(if cfg!(miri) { 97 } else { 1 }) {
             for &b in values.iter().step_by(if cfg!(miri) { 89 } else { 7 }) {
+                assert_eq!(narrow_sum(a, b), saturate(a as i64 + b as i64), "{a} + {b}");
+                assert_eq!(
+                    narrow_difference(a, b),
+                    saturate(a as i64 - b as i64),
+                    "{a} - {b}"
+                );
                 let (fa, fb) = (Fixed::from_bits(a), Fixed::from_bits(b));
                 assert_eq!(
                     (fa + fb).to_bits(),
@@ -1001,6 +1040,7 @@ mod tests {
                 );
             }
             let fa = Fixed::from_bits(a);
+            assert_eq!(narrow_difference(0, a), saturate(-(a as i64)), "-{a}");
             assert_eq!((-fa).to_bits(), saturate(-(a as i64)), "-{a}");
             assert_eq!(fa.abs().to_bits(), saturate((a as i64).abs()), "|{a}|");
         }
