@@ -874,7 +874,7 @@ mod tests {
         let mut most = 0;
         for i in 0..cases {
             let d = match i % 4 {
-                0 => (next() >> (33 + next() % 32)) as u32 | 1,
+                0 => (next() >> (33 + next() % 31)) as u32 | 1,
                 1 => 1u32 << (next() % 32),
                 2 => (1u32 << 31) - (next() % 3) as u32,
                 _ => (next() >> 32) as u32 >> (next() % 32),
