@@ -1,5 +1,6 @@
 //! Strahl on a BBC micro:bit (nRF51822: Cortex-M0, no FPU, 256 KB flash, 16 KB RAM), run
-//! under QEMU by `run.sh`.
+//! under QEMU by `run.sh`, which also runs it on the MPS2 AN385 (Cortex-M3) and AN386
+//! (Cortex-M4F, where f32 is the FPU's rather than soft-float).
 //!
 //! It reads the scene pack in flash (`micro.strahl`, written by `strahl pack
 //! scenes/micro.toml`), renders it row by row in Q12.20 fixed point and then in soft-float
