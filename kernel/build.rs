@@ -1,4 +1,4 @@
-//! Names two classes of targets for the kernel's cfgs, so that code picks by what a target
+//! Names classes of targets for the kernel's cfgs, so that code picks by what a target
 //! has instead of repeating lists of architectures:
 //!
 //! - `wide_simd`: targets whose `f32` lanes run on SIMD registers (glam's SSE2, NEON and
@@ -17,7 +17,7 @@
 //!   target features to `cfg` on stable, so the target's name decides.)
 //! - `arm32`: every 32-bit ARM target, whose 64-bit division is a library call: fixed
 //!   point's quotients and square roots multiply instead (with the hardware's 64-bit product
-//!   from the Cortex-M3 on).
+//!   from the Cortex-M3 on), and its sums saturate in 32-bit arithmetic.
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(wide_simd)");
