@@ -664,11 +664,12 @@ impl Srgb for Fixed {
     }
 }
 
-/// Floor of the square root of `n < 2^62` by multiplication, for 32-bit ARM: on the
-/// Cortex-M0 `isqrt_wide`'s 26 steps took about 500 instructions a root (8 % of a
-/// fixed-point render), on the M4F 6 %: the reciprocal root r of the top word x of `n` shifted by an even count, read off
-/// a table between entries and refined by one Newton step, gives the root as x r, and the
-/// exact square moves that onto the floor of the root (`isqrt_by_table_is_the_floor_of_the_root`).
+/// Floor of the square root of `n < 2^62` by multiplication, for 32-bit ARM, where
+/// `isqrt_wide`'s 26 steps took about 500 instructions a root on the Cortex-M0 (8 % of a
+/// fixed-point render; 6 % on the M4F). The reciprocal root r of the top word x of `n`
+/// shifted by an even count, read off a table between entries and refined by one Newton
+/// step, gives the root as x r, and the exact square moves that onto the floor of the root
+/// (`isqrt_by_table_is_the_floor_of_the_root`).
 #[cfg(any(test, arm32))]
 #[inline(never)]
 fn isqrt_by_table(n: u64) -> u32 {
@@ -713,7 +714,7 @@ fn isqrt_by_table_steps(n: u64) -> (u32, u32) {
     let xr2 = (product_u32(x, r2) >> 32) as i64;
     let e30 = ((1i64 << 30) - xr2).clamp(-0x7FFF, 0x7FFF) as i32;
     let r = (r as i64 + ((((r >> 15) as i32) * e30) >> 16) as i64).clamp(1, u32::MAX as i64) as u32;
-    // root(x) 2^32 = x r 2^2 / 2^32.
+    // root(x) 2^32 = (x 2^32) (r 2^30) / 2^30.
     let root = (product_u32(x, r) >> 30).min(u32::MAX as u64) as u32;
     let mut s = root >> (e / 2);
     let mut steps = 0;
@@ -735,6 +736,7 @@ const ROOTS_LOW: [u32; 257] = reciprocal_roots(70);
 #[cfg(any(test, arm32))]
 const ROOTS_HIGH: [u32; 257] = reciprocal_roots(69);
 
+/// `root(2^power / (256 + j))` for `j` in `0..=256`, saturated to `u32`.
 #[cfg(any(test, arm32))]
 const fn reciprocal_roots(power: u32) -> [u32; 257] {
     let mut t = [0u32; 257];
