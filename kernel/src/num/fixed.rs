@@ -248,11 +248,11 @@ fn rounded_quotient(n: u64, d: u64) -> u64 {
 /// `n / d` for `d > 0` and `n < d 2^31` (a quotient below 2^31). On 32-bit ARM a 64-bit
 /// division is a call of `compiler_builtins`; the Cortex-M0, which has no divide
 /// instruction at all, took about 350 instructions a quotient there (two calls of its
-/// software 32-bit one), a quarter of a fixed-point render. This one multiplies instead: the reciprocal of the normalised divisor read off a
-/// table between its entries and refined by one Newton step, the quotient from it, then the
-/// exact remainder moves the estimate onto the quotient. The estimate decides only how many
-/// correction steps run (at most a few, `the_short_quotient_is_the_exact_quotient`), never
-/// the result.
+/// software 32-bit one), a quarter of a fixed-point render. This one multiplies instead:
+/// the reciprocal of the normalised divisor read off a table between its entries and
+/// refined by one Newton step, the quotient from it, then the exact remainder moves the
+/// estimate onto the quotient. The estimate decides only how many correction steps run (at
+/// most a few, `the_short_quotient_is_the_exact_quotient`), never the result.
 #[cfg(any(test, arm32))]
 #[inline(never)]
 fn short_quotient(n: u64, d: u32) -> u32 {
