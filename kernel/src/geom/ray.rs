@@ -124,7 +124,7 @@ pub(crate) fn spawn_origin<R: Real>(
     error: Vec3<R>,
     direction: Vec3<R>,
 ) -> Vec3<R> {
-    let d = n.abs().dot(error) * R::TWO + R::MIN_OFFSET;
+    let d = offset_distance(n, error);
     let offset = if direction.dot(n) < R::ZERO {
         -(n * d)
     } else {
@@ -149,14 +149,21 @@ pub(crate) fn spawn_along<R: Real>(
     error: Vec3<R>,
     direction: Vec3<R>,
 ) -> Vec3<R> {
+    let d = offset_distance(n, error);
     let cos = direction.dot(n);
     if cos > R::from_f64(0.125) {
-        let d = n.abs().dot(error) * R::TWO + R::MIN_OFFSET;
         // Rounded up by a step so that the move along the normal is never short of d.
         point + direction * (d / cos + R::EPSILON)
     } else {
-        spawn_origin(point, n, error, n)
+        point + n * d
     }
+}
+
+/// How far a spawned ray's origin lies off the surface along the normal `n`: twice the
+/// point's error bound projected on it, and at least the format's least offset.
+#[inline(always)]
+fn offset_distance<R: Real>(n: Vec3<R>, error: Vec3<R>) -> R {
+    n.abs().dot(error) * R::TWO + R::MIN_OFFSET
 }
 
 /// Four rays side by side, one per lane: origins and directions per axis. Each lane is a ray
