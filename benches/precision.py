@@ -20,8 +20,10 @@ import glob
 import math
 import os
 import re
+import struct
 import subprocess
 import sys
+import zlib
 
 
 def compare(strahl, a, b):
@@ -42,14 +44,23 @@ def render(strahl, path, precision, w, h, frame, out):
     return out[:-len('.rgba')] + '_0001.rgba' if frame else out
 
 
-def darker_pixels(reference, image):
-    """Indices of pixels where `image` (RGBA8 bytes) is more than DARKER below `reference`."""
-    return [i // 4 for i in range(0, len(reference), 4)
-            if any(reference[i + c] - image[i + c] > DARKER for c in range(3))]
+def write_png(rgba, w, h, out):
+    """`rgba` (RGBA8 bytes, rows top down) as a PNG at `out`, for `strahl compare`."""
+    rows = b''.join(b'\0' + rgba[y * w * 4:(y + 1) * w * 4] for y in range(h))
+    chunk = lambda kind, data: (struct.pack('>I', len(data)) + kind + data
+                                + struct.pack('>I', zlib.crc32(kind + data)))
+    with open(out, 'wb') as f:
+        f.write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 8, 6, 0, 0, 0))
+                + chunk(b'IDAT', zlib.compress(rows)) + chunk(b'IEND', b''))
+    return out
 
 
-def moved(reference, image, pixels):
-    return {p for p in pixels if any(abs(reference[4 * p + c] - image[4 * p + c]) > DARKER for c in range(3))}
+def over(reference, image, pixels, darker_only):
+    """The pixels among `pixels` where `image` (RGBA8 bytes) differs from `reference` by more
+    than DARKER in some channel: only where it is darker, with `darker_only`."""
+    return {p for p in pixels if any(
+        (reference[4 * p + c] - image[4 * p + c] if darker_only
+         else abs(reference[4 * p + c] - image[4 * p + c])) > DARKER for c in range(3))}
 
 
 def nudged(text, k):
@@ -76,7 +87,7 @@ def nudged(text, k):
 
 def steady_darker(strahl, path, w, h, frame, out, f64, fixed):
     """Pixels fixed point renders darker than f64 (count) and of them those f64 holds steady."""
-    darker = darker_pixels(f64, fixed)
+    darker = over(f64, fixed, range(len(f64) // 4), True)
     if not darker:
         return 0, 0
     unsteady = set()
@@ -88,7 +99,7 @@ def steady_darker(strahl, path, w, h, frame, out, f64, fixed):
             with open(nudge, 'w') as f:
                 f.write(nudged(text, k))
             image = render(strahl, nudge, 'f64', w, h, frame, os.path.join(out, 'nudge.rgba'))
-            unsteady |= moved(f64, open(image, 'rb').read(), darker)
+            unsteady |= over(f64, open(image, 'rb').read(), darker, False)
         finally:
             os.remove(nudge)
     return len(darker), len(darker) - len(unsteady)
@@ -115,16 +126,14 @@ def main():
         # An animation is measured on its first frame, which goes to NAME_0001.png.
         animated = re.search(r'^\[animation\]', open(path).read(), re.M) is not None
         frame = ['--frame', '1'] if animated else []
-        images = {}
+        # Each precision rendered once, as raw bytes; PNGs of them for `strahl compare`.
+        raw, images = {}, {}
         for p in ('f64', 'f32', 'fixed'):
-            out = os.path.join(a.out, f'{name}-{p}.png')
-            subprocess.run([a.strahl, 'render', path, '--precision', p, '--width', w, '--height', h,
-                            '--spp', '1', '-o', out, '--quiet'] + frame, check=True, capture_output=True)
-            images[p] = out[:-len('.png')] + '_0001.png' if animated else out
+            raw[p] = open(render(a.strahl, path, p, w, h, frame,
+                                 os.path.join(a.out, f'{name}-{p}.rgba')), 'rb').read()
+            images[p] = write_png(raw[p], int(w), int(h), os.path.join(a.out, f'{name}-{p}.png'))
         f32 = compare(a.strahl, images['f64'], images['f32'])
         fixed = compare(a.strahl, images['f64'], images['fixed'])
-        raw = {p: open(render(a.strahl, path, p, w, h, frame, os.path.join(a.out, f'{name}-{p}.rgba')),
-                       'rb').read() for p in ('f64', 'fixed')}
         darker, steady = steady_darker(a.strahl, path, w, h, frame, a.out, raw['f64'], raw['fixed'])
         print(f'| {name} | {f32[0]} | {f32[1]} % | {fixed[0]} | {fixed[1]} % | {darker} | {steady} |',
               flush=True)
