@@ -324,6 +324,33 @@ impl<R: Real> Object<R> {
         }
     }
 
+    /// [`Object::occluded`] of this object, a mesh, for the `N` rays set in `active`: the
+    /// mask of those blocked, through one any-hit packet walk of the mesh's BVH
+    /// ([`Mesh::any_hits`]), in the mesh's own space where the object is placed.
+    #[cfg(all(feature = "meshes", feature = "packets"))]
+    pub(crate) fn mesh_blocked<const N: usize>(
+        &self,
+        mesh: &Mesh<'_, R>,
+        rays: &[Ray<R>; N],
+        active: u32,
+    ) -> u32 {
+        let Some(t) = &self.transform else {
+            return mesh.any_hits(rays, active);
+        };
+        let mut local = *rays;
+        let mut on = active;
+        for (k, (l, ray)) in local.iter_mut().zip(rays).enumerate() {
+            if on & (1 << k) != 0 {
+                match to_object(t, ray) {
+                    Some((r, _)) => *l = r,
+                    // `occluded` finds nothing where the direction does not map.
+                    None => on &= !(1 << k),
+                }
+            }
+        }
+        mesh.any_hits(&local, on)
+    }
+
     /// Whether a ray spawned at a hit on this object with geometric normal `normal` (as the
     /// hit record gives it, outward) and heading along `direction` can never meet the object
     /// again ([`Intersect::leaves_for_good`]; an affine map keeps solids convex and the normal

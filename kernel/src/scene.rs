@@ -537,7 +537,17 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     #[cfg_attr(inline_hot, inline(always))]
     #[cfg_attr(not(inline_hot), inline)]
     pub(crate) fn blocker(&self, ray: &Ray<R>, from: u32) -> Option<u32> {
-        self.visit(ray, from, |i| self.blocks(i, ray).then_some(i))
+        self.blocker_but(ray, from, NO_OBJECT)
+    }
+
+    /// [`Scene::blocker`] where object `tested` (the last-blocker cache's) is already known
+    /// not to block `ray`: the search passes it over.
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
+    pub(crate) fn blocker_but(&self, ray: &Ray<R>, from: u32, tested: u32) -> Option<u32> {
+        self.visit(ray, from, |i| {
+            (i != tested && self.blocks(i, ray)).then_some(i)
+        })
     }
 
     /// Offers `visit` every object but `from` that `ray`'s interval may reach (every
@@ -606,8 +616,10 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     /// `from[i]`: the mask of the rays something blocks, and one blocker found (for the
     /// tracer's last-blocker cache). The rays walk the BVH together ([`traverse_packet`]:
     /// shadow rays towards one light leave neighbouring points in similar directions); each
-    /// object reached is tested against four rays at a time ([`Object::occluded4`]), and a
-    /// blocked ray leaves the walk. Each ray's answer is the one `blocker` gives it alone,
+    /// object reached is tested against four rays at a time ([`Object::occluded4`]), a mesh
+    /// reached against all of them in one walk of its tree ([`Object::mesh_blocked`]), and a
+    /// blocked ray leaves the walk. The last blocker `first` is tested first, against every
+    /// ray, and passed over after. Each ray's answer is the one `blocker` gives it alone,
     /// as whether anything lies on a segment does not depend on the order of the search.
     /// The second mask has the blocked rays whose blocker found is opaque, which no light
     /// passes whatever else lies on the way ([`Scene::blocked_of`]). Where the segments all
@@ -632,6 +644,23 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
                 return;
             };
             let mask = mask & active;
+            // A mesh takes the packet's open rays in one walk of its own tree.
+            #[cfg(all(feature = "meshes", feature = "packets"))]
+            if let Shape::Mesh(m) = o.shape {
+                if let Some(mesh) = geo.meshes.get(m as usize) {
+                    let open = (0..PACKET).fold(0, |open, k| {
+                        let on = mask & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
+                        open | (u32::from(on) << k)
+                    });
+                    if open != 0 {
+                        let blocked = o.mesh_blocked(mesh, rays, open);
+                        for k in (0..PACKET).filter(|k| blocked & (1 << k) != 0) {
+                            hits.set(k, -R::ONE, i, i);
+                        }
+                    }
+                    return;
+                }
+            }
             for (g, four) in groups.iter().enumerate() {
                 let lanes = (0..4).fold(0, |m, l| {
                     let k = 4 * g + l;
@@ -652,6 +681,12 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
         if first != NO_OBJECT {
             test(first, active, &mut hits);
         }
+        // Tested against every ray already: the search passes it over.
+        let mut test = |i: u32, mask: u32, hits: &mut PacketHits<R, u32, PACKET>| {
+            if i != first {
+                test(i, mask, hits);
+            }
+        };
         let Some(accel) = &self.accel else {
             for i in 0..objects.len() as u32 {
                 test(i, active, &mut hits);
@@ -666,7 +701,6 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
             return self.blocked_of(&hits, active);
         }
         // Segments that end at one light walk as one bundle from it; others ray by ray.
-        let mut test = test;
         let bundled = toward.is_some_and(|light| {
             let (nodes, order) = (accel.nodes, accel.bounded);
             traverse_toward(

@@ -144,12 +144,11 @@ impl<
         // Builds without `specialize` (the web modules, the firmware) send opaque scenes' rays
         // the transparent way too, which gives them the same answer: one walk's code (size).
         if cfg!(feature = "specialize") && !scene.features.transparent_shadows {
-            if let Some(&b) = self.blocker.get(light) {
-                if b != NO_OBJECT && b != from && scene.blocks(b, &ray) {
-                    return Color::ZERO;
-                }
+            let cached = self.blocker.get(light).copied().unwrap_or(NO_OBJECT);
+            if cached != NO_OBJECT && cached != from && scene.blocks(cached, &ray) {
+                return Color::ZERO;
             }
-            return match scene.blocker(&ray, from) {
+            return match scene.blocker_but(&ray, from, cached) {
                 Some(b) => {
                     if let Some(slot) = self.blocker.get_mut(light) {
                         *slot = b;

@@ -465,6 +465,99 @@ impl<'a, R: Real> Mesh<'a, R> {
         Some(hits.found)
     }
 
+    /// Which of the segments set in `active` (up to 16) meet a triangle within their
+    /// intervals, as a mask: shadow rays' any-hit search for a packet, each bit the answer
+    /// [`Intersect::occluded`] gives its ray alone (whether a segment meets anything does not
+    /// depend on the order of the search). The rays take the packet walk
+    /// ([`traverse_packet`]), each leaving it at its first hit, and groups of four that share
+    /// the first ray's permutation test a triangle four rays at a time. (The bundle walk
+    /// backwards from a light, which the scene's shadow packets take, enters every box
+    /// near the surface the rays leave and cost more on four of the five meshes of the
+    /// scene set: callgrind and alternating runs.)
+    #[cfg(all(feature = "meshes", feature = "packets"))]
+    pub(crate) fn any_hits<const N: usize>(&self, rays: &[Ray<R>; N], active: u32) -> u32 {
+        let active = active & (u32::MAX >> 32usize.saturating_sub(N).min(31));
+        let Some(&first) = rays.get(active.trailing_zeros() as usize) else {
+            return 0;
+        };
+        if N % 4 != 0 || N > 16 {
+            return (0..N).fold(0, |m, k| {
+                let hit = active & (1 << k) != 0 && rays.get(k).is_some_and(|r| self.occluded(r));
+                m | (u32::from(hit) << k)
+            });
+        }
+        // A ray that takes no part stands in as the first one, so that its group keeps the
+        // shared permutation; the tests below pass it over.
+        let mut lanes = *rays;
+        let mut origins = [Vec3::ZERO; N];
+        let mut inv = [Vec3::ZERO; N];
+        let mut t_max = [R::ZERO; N];
+        for (k, r) in lanes.iter_mut().enumerate() {
+            if active & (1 << k) == 0 {
+                *r = first;
+            }
+            origins[k] = r.origin;
+            inv[k] = inverse_direction(r.direction);
+            t_max[k] = r.t_max;
+        }
+        let perm = Shear::new(first.direction).perm;
+        let mut groups = [None; 4];
+        for (group, four) in groups.iter_mut().zip(lanes.chunks_exact(4)) {
+            *group = four
+                .try_into()
+                .ok()
+                .and_then(|four| Shear4::new(perm, four));
+        }
+        // The ray-by-ray test's shears, for the groups that do not share the permutation.
+        let mut shears = [Shear::new(Vec3::Y); N];
+        for (k, (s, r)) in shears.iter_mut().zip(&lanes).enumerate() {
+            if groups.get(k / 4).is_some_and(|g| g.is_none()) {
+                *s = Shear::new(r.direction);
+            }
+        }
+        let mut hits = PacketHits::<R, (), N>::new(t_max);
+        let test = |prim: u32, mask: u32, hits: &mut PacketHits<R, (), N>| {
+            let open = (0..N).fold(0u32, |m, k| {
+                m | (u32::from(hits.found.get(k).is_some_and(|f| f.is_none())) << k)
+            }) & mask
+                & active;
+            if open == 0 {
+                return;
+            }
+            let Some(p) = self.triangle_corners(prim) else {
+                return;
+            };
+            for (g, group) in groups.iter().enumerate().take(N / 4) {
+                let four = (open >> (4 * g)) & 0xF;
+                if four == 0 {
+                    continue;
+                }
+                let found: [bool; 4] = match group {
+                    Some(s) => {
+                        triangle::intersect4(s.shears(), s.relative(p), hits.limits4(g, prim))
+                            .map(|t| t.is_some())
+                    }
+                    None => core::array::from_fn(|l| {
+                        let k = 4 * g + l;
+                        four & (1 << l) != 0
+                            && triangle::intersect(&shears[k], origins[k], p, hits.limit(k, prim))
+                                .is_some()
+                    }),
+                };
+                for l in (0..4).filter(|&l| four & (1 << l) != 0 && found[l]) {
+                    hits.set(4 * g + l, -R::ONE, prim, ());
+                }
+            }
+        };
+        traverse_packet(
+            self.nodes, self.order, &origins, &inv, &mut hits, active, test,
+        );
+        hits.found
+            .iter()
+            .enumerate()
+            .fold(0, |m, (k, f)| m | (u32::from(f.is_some()) << k))
+    }
+
     /// The candidate of a hit a packet found on `ray` at `t` on triangle `prim`: the single
     /// test's barycentrics for it (the same test, so the same `t`).
     #[cfg(feature = "meshes")]
@@ -717,6 +810,37 @@ mod tests {
         f(&mesh, &p, &t);
     }
 
+    /// `f` on a 12 x 12 height field over [-1, 1]² (288 triangles, several BVH levels).
+    fn with_height_field<R: Real>(f: impl FnOnce(&Mesh<'_, R>)) {
+        const G: usize = 12;
+        let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
+            let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
+            let h = 0.15 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
+            Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
+        });
+        let t: [Triangle; 2 * G * G] = core::array::from_fn(|k| {
+            let (q, second) = (k / 2, k % 2 == 1);
+            let (i, j) = ((q % G) as u32, (q / G) as u32);
+            let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
+            let vertices = if second {
+                [v(1, 0), v(1, 1), v(0, 1)]
+            } else {
+                [v(0, 0), v(1, 0), v(0, 1)]
+            };
+            Triangle {
+                vertices,
+                material: u16::MAX,
+            }
+        });
+        let (nb, nw) = storage_needed(t.len());
+        let mut binary = [BvhNode::default(); 2 * 2 * G * G];
+        let mut nodes = [Bvh4Node::default(); 2 * 2 * G * G];
+        let mut order = [0u32; 2 * G * G];
+        let used = build_bvh(&p, &t, &mut binary[..nb], &mut nodes[..nw], &mut order).expect("bvh");
+        let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
+        f(&mesh);
+    }
+
     /// Points on triangle `tri` of corners `p` to aim rays at: two vertices, the midpoints of
     /// two edges and a point on the third.
     fn aim_points<R: Real>(p: &[Vec3<R>], tri: &Triangle) -> [Vec3<R>; 5] {
@@ -744,66 +868,98 @@ mod tests {
                     // by packets whose rays point every way (no shared permutation: the
                     // one-ray fallback inside the packet). The packets at x = 4 fan out across
                     // the plane x = 0: one permutation, two octants (no bundle walk).
-                    const G: usize = 12;
-                    let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
-                        let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
-                        let h = 0.15 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
-                        Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
-                    });
-                    let t: [Triangle; 2 * G * G] = core::array::from_fn(|k| {
-                        let (q, second) = (k / 2, k % 2 == 1);
-                        let (i, j) = ((q % G) as u32, (q / G) as u32);
-                        let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
-                        let vertices = if second {
-                            [v(1, 0), v(1, 1), v(0, 1)]
-                        } else {
-                            [v(0, 0), v(1, 0), v(0, 1)]
-                        };
-                        Triangle {
-                            vertices,
-                            material: u16::MAX,
+                    with_height_field::<R>(|mesh| {
+                        let eye = Vec3::<R>::from_f64(0.1, 1.5, 2.2);
+                        let mut rng = crate::shape::test_support::Rng(0x5EED_0101);
+                        let (mut hits, mut rays_total) = (0, 0);
+                        for packet in 0..40 {
+                            let rays: [Ray<R>; 16] = core::array::from_fn(|k| {
+                                let d = if packet % 4 == 3 {
+                                    rng.unit::<R>()
+                                } else {
+                                    let (x, y) = ((packet % 8) as f64, (packet / 8) as f64);
+                                    let spread = if packet % 8 == 4 { 0.2 } else { 0.01 };
+                                    let (u, v) = (
+                                        x * 0.2 + ((k % 4) as f64 - 1.5) * spread,
+                                        y * 0.15 + (k / 4) as f64 * 0.01,
+                                    );
+                                    (Vec3::from_f64(u - 0.8, -0.5 - v, -1.0))
+                                        .normalize()
+                                        .expect("dir")
+                                };
+                                let shift = if packet % 4 == 2 {
+                                    k as f64 * 0.01
+                                } else {
+                                    0.0
+                                };
+                                Ray::new(eye + Vec3::from_f64(shift, 0.0, 0.0), d)
+                            });
+                            for (ray, got) in rays.iter().zip(mesh.closest_hits(&rays)) {
+                                let want = mesh.closest_hit(ray);
+                                assert_eq!(got.map(|h| h.0), want.map(|h| h.0), "{ray:?}");
+                                hits += want.is_some() as usize;
+                                rays_total += 1;
+                            }
                         }
+                        assert!(hits > rays_total / 2, "{hits} of {rays_total}");
                     });
-                    let (nb, nw) = storage_needed(t.len());
-                    let mut binary = [BvhNode::default(); 2 * 2 * G * G];
-                    let mut nodes = [Bvh4Node::default(); 2 * 2 * G * G];
-                    let mut order = [0u32; 2 * G * G];
-                    let used = build_bvh(&p, &t, &mut binary[..nb], &mut nodes[..nw], &mut order)
-                        .expect("bvh");
-                    let mesh = Mesh::new(&p, &[], &[], &t, &nodes[..used], &order).expect("mesh");
-                    let eye = Vec3::<R>::from_f64(0.1, 1.5, 2.2);
-                    let mut rng = crate::shape::test_support::Rng(0x5EED_0101);
-                    let (mut hits, mut rays_total) = (0, 0);
-                    for packet in 0..40 {
-                        let rays: [Ray<R>; 16] = core::array::from_fn(|k| {
-                            let d = if packet % 4 == 3 {
-                                rng.unit::<R>()
-                            } else {
-                                let (x, y) = ((packet % 8) as f64, (packet / 8) as f64);
-                                let spread = if packet % 8 == 4 { 0.2 } else { 0.01 };
-                                let (u, v) = (
-                                    x * 0.2 + ((k % 4) as f64 - 1.5) * spread,
-                                    y * 0.15 + (k / 4) as f64 * 0.01,
+                }
+
+                /// Any-hit packets ([`Mesh::any_hits`]) are blocked where each ray is alone:
+                /// segments from patches of points over and under the height field towards
+                /// points above it (one permutation for most groups; some packets every way,
+                /// which gives groups without one), with some rays not taking part.
+                #[cfg(all(feature = "meshes", feature = "packets"))]
+                #[test]
+                fn any_hit_packets_are_blocked_where_each_ray_is_alone() {
+                    with_height_field::<R>(|mesh| {
+                        let mut rng = crate::shape::test_support::Rng(0x5EED_0104);
+                        let (mut blocked, mut open) = (0, 0);
+                        for packet in 0..if cfg!(miri) { 4 } else { 200 } {
+                            let light = Vec3::<R>::from_f64(
+                                rng.range(-3.0, 3.0),
+                                rng.range(0.5, 3.0),
+                                rng.range(-3.0, 3.0),
+                            );
+                            let centre = [
+                                rng.range(-1.0, 1.0),
+                                rng.range(-0.4, 0.2),
+                                rng.range(-1.0, 1.0),
+                            ];
+                            let spread = [0.01, 0.1, 0.5][packet % 3];
+                            let rays: [Ray<R>; 16] = core::array::from_fn(|_| {
+                                let o = Vec3::<R>::from_f64(
+                                    centre[0] + rng.range(-spread, spread),
+                                    centre[1] + rng.range(-spread, spread),
+                                    centre[2] + rng.range(-spread, spread),
                                 );
-                                (Vec3::from_f64(u - 0.8, -0.5 - v, -1.0))
-                                    .normalize()
-                                    .expect("dir")
-                            };
-                            let shift = if packet % 4 == 2 {
-                                k as f64 * 0.01
-                            } else {
-                                0.0
-                            };
-                            Ray::new(eye + Vec3::from_f64(shift, 0.0, 0.0), d)
-                        });
-                        for (ray, got) in rays.iter().zip(mesh.closest_hits(&rays)) {
-                            let want = mesh.closest_hit(ray);
-                            assert_eq!(got.map(|h| h.0), want.map(|h| h.0), "{ray:?}");
-                            hits += want.is_some() as usize;
-                            rays_total += 1;
+                                if packet % 5 == 4 {
+                                    return Ray::segment(
+                                        o,
+                                        rng.unit::<R>(),
+                                        R::from_f64(rng.range(0.1, 4.0)),
+                                    );
+                                }
+                                match (light - o).length_and_unit() {
+                                    Some((d, l)) => Ray::segment(o, l, d),
+                                    None => Ray::segment(o, Vec3::Y, R::ONE),
+                                }
+                            });
+                            let active = [u32::MAX >> 16, 0x5a3c, 0x8001, 0x0ff0][packet % 4];
+                            let got = mesh.any_hits(&rays, active);
+                            let want = (0..16).fold(0u32, |m, k| {
+                                m | (u32::from(active & (1 << k) != 0 && mesh.occluded(&rays[k]))
+                                    << k)
+                            });
+                            assert_eq!(got, want, "packet {packet}: {rays:?}");
+                            blocked += want.count_ones();
+                            open += (active & !want).count_ones();
                         }
-                    }
-                    assert!(hits > rays_total / 2, "{hits} of {rays_total}");
+                        assert!(
+                            blocked > 200 && open > 200,
+                            "{blocked} blocked, {open} open"
+                        );
+                    });
                 }
 
                 /// pbrt-v4's reintersection test on triangles: a triangle of random size
