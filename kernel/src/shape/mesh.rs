@@ -516,11 +516,10 @@ impl<'a, R: Real> Mesh<'a, R> {
             }
         }
         let mut hits = PacketHits::<R, (), N>::new(t_max);
+        // The rays blocked so far (those with a hit in `hits`).
+        let mut done = 0u32;
         let test = |prim: u32, mask: u32, hits: &mut PacketHits<R, (), N>| {
-            let open = (0..N).fold(0u32, |m, k| {
-                m | (u32::from(hits.found.get(k).is_some_and(|f| f.is_none())) << k)
-            }) & mask
-                & active;
+            let open = mask & active & !done;
             if open == 0 {
                 return;
             }
@@ -546,16 +545,14 @@ impl<'a, R: Real> Mesh<'a, R> {
                 };
                 for l in (0..4).filter(|&l| four & (1 << l) != 0 && found[l]) {
                     hits.set(4 * g + l, -R::ONE, prim, ());
+                    done |= 1 << (4 * g + l);
                 }
             }
         };
         traverse_packet(
             self.nodes, self.order, &origins, &inv, &mut hits, active, test,
         );
-        hits.found
-            .iter()
-            .enumerate()
-            .fold(0, |m, (k, f)| m | (u32::from(f.is_some()) << k))
+        done
     }
 
     /// The candidate of a hit a packet found on `ray` at `t` on triangle `prim`: the single
