@@ -4,7 +4,7 @@
 
 use super::Tracer;
 use crate::extension::Extension;
-use crate::geom::ray::{detail, Hit, Ray};
+use crate::geom::ray::{Hit, Ray};
 use crate::geom::Color;
 use crate::num::Real;
 use crate::scene::{Nearest, NO_OBJECT};
@@ -217,7 +217,9 @@ impl<R: Real, E: Extension<R>, const SHADOWS: bool, const SECONDARY: bool, const
     fn surface_share(&self, ray: &Ray<R>, found: Nearest<R>) -> Option<(Hit<R>, Option<Color<R>>)> {
         // Builds without `specialize` keep their one instantiation of the record (size).
         #[cfg(feature = "specialize")]
-        let found = self.scene.hit_of::<{ detail::SPAWN }>(ray, Some(found));
+        let found = self
+            .scene
+            .hit_of::<{ crate::geom::ray::detail::SPAWN }>(ray, Some(found));
         #[cfg(not(feature = "specialize"))]
         let found = self.scene.hit_of::<DETAIL>(ray, Some(found));
         let (hit, object) = found?;
