@@ -604,26 +604,7 @@ mod tests {
     type Field<R> = ([Vec3<R>; (G + 1) * (G + 1)], [Triangle; 2 * G * G]);
 
     fn field<R: Real>() -> Field<R> {
-        let p = core::array::from_fn(|k| {
-            let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
-            let h = 0.3 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
-            Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
-        });
-        let t = core::array::from_fn(|k| {
-            let (q, second) = (k / 2, k % 2 == 1);
-            let (i, j) = ((q % G) as u32, (q / G) as u32);
-            let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
-            let vertices = if second {
-                [v(1, 0), v(1, 1), v(0, 1)]
-            } else {
-                [v(0, 0), v(1, 0), v(0, 1)]
-            };
-            Triangle {
-                vertices,
-                material: u16::MAX,
-            }
-        });
-        (p, t)
+        crate::shape::test_support::height_field(G, 0.3)
     }
 
     use crate::geom::Vec3;

@@ -810,25 +810,7 @@ mod tests {
     /// `f` on a 12 x 12 height field over [-1, 1]² (288 triangles, several BVH levels).
     fn with_height_field<R: Real>(f: impl FnOnce(&Mesh<'_, R>)) {
         const G: usize = 12;
-        let p: [Vec3<R>; (G + 1) * (G + 1)] = core::array::from_fn(|k| {
-            let (i, j) = ((k % (G + 1)) as f64, (k / (G + 1)) as f64);
-            let h = 0.15 * libm::sin(i * 1.7) * libm::cos(j * 1.3);
-            Vec3::from_f64(i / G as f64 * 2.0 - 1.0, h, j / G as f64 * 2.0 - 1.0)
-        });
-        let t: [Triangle; 2 * G * G] = core::array::from_fn(|k| {
-            let (q, second) = (k / 2, k % 2 == 1);
-            let (i, j) = ((q % G) as u32, (q / G) as u32);
-            let v = |di: u32, dj: u32| (j + dj) * (G as u32 + 1) + i + di;
-            let vertices = if second {
-                [v(1, 0), v(1, 1), v(0, 1)]
-            } else {
-                [v(0, 0), v(1, 0), v(0, 1)]
-            };
-            Triangle {
-                vertices,
-                material: u16::MAX,
-            }
-        });
+        let (p, t): ([Vec3<R>; (G + 1) * (G + 1)], [Triangle; 2 * G * G]) = height_field(G, 0.15);
         let (nb, nw) = storage_needed(t.len());
         let mut binary = [BvhNode::default(); 2 * 2 * G * G];
         let mut nodes = [Bvh4Node::default(); 2 * 2 * G * G];

@@ -442,6 +442,34 @@ pub(crate) mod test_support {
         }
     }
 
+    /// A height field of `g` × `g` cells over [-1, 1]², two triangles a cell, heights up to
+    /// `amplitude`: `V` = (g + 1)² corners and `T` = 2 g² triangles.
+    pub fn height_field<R: Real, const V: usize, const T: usize>(
+        g: usize,
+        amplitude: f64,
+    ) -> ([Vec3<R>; V], [mesh::Triangle; T]) {
+        let p = core::array::from_fn(|k| {
+            let (i, j) = ((k % (g + 1)) as f64, (k / (g + 1)) as f64);
+            let h = amplitude * libm::sin(i * 1.7) * libm::cos(j * 1.3);
+            Vec3::from_f64(i / g as f64 * 2.0 - 1.0, h, j / g as f64 * 2.0 - 1.0)
+        });
+        let t = core::array::from_fn(|k| {
+            let (q, second) = (k / 2, k % 2 == 1);
+            let (i, j) = ((q % g) as u32, (q / g) as u32);
+            let v = |di: u32, dj: u32| (j + dj) * (g as u32 + 1) + i + di;
+            let vertices = if second {
+                [v(1, 0), v(1, 1), v(0, 1)]
+            } else {
+                [v(0, 0), v(1, 0), v(0, 1)]
+            };
+            mesh::Triangle {
+                vertices,
+                material: u16::MAX,
+            }
+        });
+        (p, t)
+    }
+
     /// Tolerance for "lies on the surface" checks per type.
     pub fn tolerance<R: Real>() -> f64 {
         match R::NAME {
