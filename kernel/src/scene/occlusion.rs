@@ -8,6 +8,8 @@ use crate::geom::ray::Ray;
 use crate::geom::Vec3;
 use crate::num::Real;
 use crate::shape::{Candidate, Shape};
+#[cfg(doc)]
+use crate::{accel::packet::traverse_packet, object::Object};
 
 impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
     /// Whether anything but object `from` blocks `ray` within its interval, and if so which
