@@ -481,7 +481,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             return 0;
         };
         if N % 4 != 0 || N > 16 {
-            return (0..N).fold(0, |m, k| {
+            return (0..N.min(32)).fold(0, |m, k| {
                 let hit = active & (1 << k) != 0 && rays.get(k).is_some_and(|r| self.occluded(r));
                 m | (u32::from(hit) << k)
             });
