@@ -123,30 +123,27 @@ impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
             let Some(o) = objects.get(i as usize) else {
                 return;
             };
-            let mask = mask & active;
-            // A mesh takes the packet's open rays in one walk of its own tree.
+            // The rays still looking for a blocker that may meet object `i`.
+            let open = (0..PACKET).fold(0, |open, k| {
+                let on = mask & active & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
+                open | (u32::from(on) << k)
+            });
+            if open == 0 {
+                return;
+            }
+            // A mesh takes them in one walk of its own tree.
             #[cfg(all(feature = "meshes", feature = "packets"))]
             if let Shape::Mesh(m) = o.shape {
                 if let Some(mesh) = geo.meshes.get(m as usize) {
-                    let open = (0..PACKET).fold(0, |open, k| {
-                        let on = mask & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
-                        open | (u32::from(on) << k)
-                    });
-                    if open != 0 {
-                        let blocked = o.mesh_blocked(mesh, rays, open);
-                        for k in (0..PACKET).filter(|k| blocked & (1 << k) != 0) {
-                            hits.set(k, -R::ONE, i, i);
-                        }
+                    let blocked = o.mesh_blocked(mesh, rays, open);
+                    for k in (0..PACKET).filter(|k| blocked & (1 << k) != 0) {
+                        hits.set(k, -R::ONE, i, i);
                     }
                     return;
                 }
             }
             for (g, four) in groups.iter().enumerate() {
-                let lanes = (0..4).fold(0, |m, l| {
-                    let k = 4 * g + l;
-                    let open = mask & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
-                    m | (u32::from(open) << l)
-                });
+                let lanes = (open >> (4 * g)) & 0xF;
                 if lanes == 0 {
                     continue;
                 }
