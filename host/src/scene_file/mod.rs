@@ -256,11 +256,13 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
     // rather than grown (growing a vector of a million objects leaves up to half of it
     // unused, and copies it).
     let mut objects = 0usize;
-    for line in text.split_inclusive('\n') {
-        let header = line.trim_end();
-        objects += usize::from(header == "[[objects]]");
+    // Bytes, not `str::split_inclusive`: its searcher costs more than the short lines of
+    // a large scene (a fifth of the time this loop took).
+    for line in text.as_bytes().split_inclusive(|&b| b == b'\n') {
+        let header = line.trim_ascii_end();
+        objects += usize::from(header == b"[[objects]]");
         if offset - starts[starts.len() - 1] >= PIECE
-            && (header == "[[objects]]" || header == "[[lights]]")
+            && (header == b"[[objects]]" || header == b"[[lights]]")
         {
             starts.push(offset);
         }

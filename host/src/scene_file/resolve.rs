@@ -302,7 +302,10 @@ impl Resolver<'_> {
             files,
             warnings: shared.warnings,
             line_starts: std::iter::once(0)
-                .chain(self.text.match_indices('\n').map(|(i, _)| i + 1))
+                .chain(
+                    (self.text.bytes().enumerate())
+                        .filter_map(|(i, b)| (b == b'\n').then_some(i + 1)),
+                )
                 .collect(),
             frames: desc_frames,
             map_origin,
