@@ -119,15 +119,17 @@ impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
         // A blocked ray's interval end goes below zero, so that no box lets it in again;
         // `found` keeps which object blocked it.
         let mut hits = PacketHits::<R, u32, PACKET>::new(t_max);
-        let test = |i: u32, mask: u32, hits: &mut PacketHits<R, u32, PACKET>| {
+        // The rays blocked so far, as a mask: the test below runs for every object the walk
+        // reaches, and reading it off `hits` lane by lane cost more than some tests.
+        let mut done = 0u32;
+        let mut test = |i: u32, mask: u32, hits: &mut PacketHits<R, u32, PACKET>| {
             let Some(o) = objects.get(i as usize) else {
                 return;
             };
             // The rays still looking for a blocker that may meet object `i`.
-            let open = (0..PACKET).fold(0, |open, k| {
-                let on = mask & active & (1 << k) != 0 && hits.found[k].is_none() && from[k] != i;
-                open | (u32::from(on) << k)
-            });
+            let leaving = (from.iter().enumerate())
+                .fold(0u32, |m, (k, &f)| m | (u32::from(f == i) << k));
+            let open = mask & active & !done & !leaving;
             if open == 0 {
                 return;
             }
@@ -135,10 +137,11 @@ impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
             #[cfg(all(feature = "meshes", feature = "packets"))]
             if let Shape::Mesh(m) = o.shape {
                 if let Some(mesh) = geo.meshes.get(m as usize) {
-                    let blocked = o.mesh_blocked(mesh, rays, open);
+                    let blocked = o.mesh_blocked(mesh, rays, open) & open;
                     for k in (0..PACKET).filter(|k| blocked & (1 << k) != 0) {
                         hits.set(k, -R::ONE, i, i);
                     }
+                    done |= blocked;
                     return;
                 }
             }
@@ -148,10 +151,11 @@ impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
                     continue;
                 }
                 let ends = core::array::from_fn(|l| t_max[4 * g + l]);
-                let blocked = o.occluded4(geo, four, ends, lanes);
+                let blocked = o.occluded4(geo, four, ends, lanes) & lanes;
                 for l in (0..4).filter(|l| blocked & (1 << l) != 0) {
                     hits.set(4 * g + l, -R::ONE, i, i);
                 }
+                done |= blocked << (4 * g);
             }
         };
         // The object that blocked a neighbour's ray first: most rays end there.
