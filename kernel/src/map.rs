@@ -232,6 +232,19 @@ fn checker<R: Real, E: Extension<R>>(
     ctx: &MapContext<R>,
 ) -> Color<R> {
     let share = checker_even_share(scale, space, ctx);
+    checker_cells(maps, ext, index, (even, odd), share, ctx)
+}
+
+/// The colour of checker `index` where its even cells cover `share` of the footprint.
+#[cfg_attr(inline_hot, inline(always))]
+fn checker_cells<R: Real, E: Extension<R>>(
+    maps: &[Map<'_, R>],
+    ext: &E,
+    index: u16,
+    (even, odd): (u16, u16),
+    share: R,
+    ctx: &MapContext<R>,
+) -> Color<R> {
     // Children have lower indices, so this recursion is bounded by MAX_MAP_DEPTH. A solid
     // child, the usual cell, is read here without the call.
     let cell = |pick: u16| match maps.get(pick as usize) {
@@ -320,6 +333,58 @@ pub(crate) fn eval_inline<R: Real, E: Extension<R>>(
             scale,
             space,
         }) => checker(maps, ext, index, (even, odd, scale, space), ctx),
+        _ => eval_with(maps, ext, index, ctx),
+    }
+}
+
+/// The checker pattern last worked out at one [`MapContext`]: a scale, a space and the share
+/// of even cells ([`checker_even_share`]) there. The slots of one hit are read at one point
+/// and footprint, and a pigment split over the ambient and diffuse slots (as the POV-Ray
+/// ports among the scenes write it) is two checkers of one pattern: the second reads the
+/// share the first worked out. The share depends on nothing else, so the colours keep
+/// their bits.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Pattern<R>(Option<(R, CheckerSpace, R)>);
+
+impl<R: Real> Pattern<R> {
+    /// The share of even cells of a checker of `scale` in `space` at `ctx`, the context this
+    /// pattern has been used at (a fresh one for each context).
+    #[inline(always)]
+    fn share(&mut self, scale: R, space: CheckerSpace, ctx: &MapContext<R>) -> R {
+        match self.0 {
+            Some((s, sp, share)) if s == scale && sp == space => share,
+            _ => {
+                let share = checker_even_share(scale, space, ctx);
+                self.0 = Some((scale, space, share));
+                share
+            }
+        }
+    }
+}
+
+/// [`eval_with`] of map `index`, reading a checker's share of even cells through `pattern`
+/// (see [`Pattern`]). Same colours. A call: inlined into the shading of a hit, the four
+/// slots' copies made the rest of it slower (callgrind: 50 more instructions a hit on a
+/// scene without maps, and a checker's call costs 12).
+#[inline(never)]
+pub(crate) fn eval_sharing<R: Real, E: Extension<R>>(
+    maps: &[Map<'_, R>],
+    ext: &E,
+    index: u16,
+    ctx: &MapContext<R>,
+    pattern: &mut Pattern<R>,
+) -> Color<R> {
+    match maps.get(index as usize) {
+        Some(Map::Solid(c)) => *c,
+        Some(&Map::Checker {
+            even,
+            odd,
+            scale,
+            space,
+        }) => {
+            let share = pattern.share(scale, space, ctx);
+            checker_cells(maps, ext, index, (even, odd), share, ctx)
+        }
         _ => eval_with(maps, ext, index, ctx),
     }
 }
@@ -560,6 +625,71 @@ mod tests {
                         .to_f64();
                     let want = (R::from_srgb8(184).to_f64() + R::from_srgb8(185).to_f64()) / 2.0;
                     assert!((got - want).abs() < 1e-3, "{got} vs {want}");
+                }
+
+                /// The slots of one hit read through one [`Pattern`] give each map's own
+                /// colour: checkers of one pattern share its share, and a checker of another
+                /// scale or space (or a nested one) works out its own, in any order.
+                #[test]
+                fn checkers_sharing_a_pattern_give_their_own_colours() {
+                    let c = |v: f64| Map::Solid(Color::splat(R::from_f64(v)));
+                    let checker = |even, odd, scale: f64, space| Map::Checker {
+                        even,
+                        odd,
+                        scale: R::from_f64(scale),
+                        space,
+                    };
+                    let maps = [
+                        c(0.9),
+                        c(0.1),
+                        c(0.5),
+                        checker(0, 1, 1.0, CheckerSpace::Solid),
+                        checker(1, 2, 1.0, CheckerSpace::Solid),
+                        checker(0, 2, 2.0, CheckerSpace::Solid),
+                        checker(0, 1, 1.0, CheckerSpace::Uv),
+                        checker(3, 2, 1.0, CheckerSpace::Solid),
+                    ];
+                    let mut rng = 0x5eed_cafe_u32;
+                    let mut next = |range: f64| {
+                        rng ^= rng << 13;
+                        rng ^= rng >> 17;
+                        rng ^= rng << 5;
+                        (f64::from(rng) / f64::from(u32::MAX) - 0.5) * range
+                    };
+                    let (mut shared, mut edges) = (0, 0);
+                    for _ in 0..500 {
+                        let mut at = ctx(next(8.0), next(8.0), next(8.0), next(6.0), next(6.0));
+                        at.footprint =
+                            Vec3::from_f64(next(1.0).abs(), next(1.0).abs(), next(1.0).abs());
+                        // Slots in a random order of the five checkers.
+                        let mut pattern = Pattern::default();
+                        for _ in 0..5 {
+                            let i = 3 + (next(10.0).abs() as u16) % 5;
+                            // Whether this read takes the share an earlier one worked out.
+                            shared += usize::from(match (pattern.0, &maps[i as usize]) {
+                                (Some((s, sp, _)), Map::Checker { scale, space, .. }) => {
+                                    s == *scale && sp == *space
+                                }
+                                _ => false,
+                            });
+                            let want = eval(&maps, i, &at);
+                            let got = eval_sharing(&maps, &NoExtension, i, &at, &mut pattern);
+                            assert_eq!(got, want, "map {i} at {:?}", at.local.to_f64());
+                            edges += usize::from(want.x != maps_colour(&maps, i));
+                        }
+                    }
+                    assert!(shared > 400 && edges > 200, "{shared} {edges}");
+                }
+
+                /// The even cell's colour of checker `i` (its blend shows where it differs).
+                fn maps_colour(maps: &[Map<'_, R>], i: u16) -> R {
+                    match maps[i as usize] {
+                        Map::Checker { even, .. } => match maps[even as usize] {
+                            Map::Solid(c) => c.x,
+                            _ => R::ZERO,
+                        },
+                        _ => R::ZERO,
+                    }
                 }
             }
         };

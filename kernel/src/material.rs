@@ -43,6 +43,21 @@ impl<R: Real> Slot<R> {
             Slot::Map(i) => map::eval_with(maps, ext, i, ctx),
         }
     }
+    /// [`Slot::eval_with`] for the slots of one hit: a checker reads its share of even cells
+    /// through `pattern`, which the hit's other slots share ([`map::Pattern`]).
+    #[inline(always)]
+    pub(crate) fn eval_sharing<E: Extension<R>>(
+        &self,
+        maps: &[Map<'_, R>],
+        ext: &E,
+        ctx: &MapContext<R>,
+        pattern: &mut map::Pattern<R>,
+    ) -> Color<R> {
+        match *self {
+            Slot::Color(c) => c,
+            Slot::Map(i) => map::eval_sharing(maps, ext, i, ctx, pattern),
+        }
+    }
     /// Whether the slot is a constant black (its term can be skipped).
     #[inline]
     pub fn is_black(&self) -> bool {

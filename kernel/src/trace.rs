@@ -10,7 +10,7 @@ use crate::extension::{Extension, Lighting};
 use crate::geom::optics::{reflect, refract, schlick};
 use crate::geom::ray::{detail, spawn_along, spawn_origin, Hit, Ray};
 use crate::geom::{Color, Vec3};
-use crate::map::MapContext;
+use crate::map::{MapContext, Pattern};
 use crate::material::{Material, Model};
 use crate::num::Real;
 use crate::scene::{Nearest, Scene, NO_OBJECT, PACKET};
@@ -293,14 +293,16 @@ impl<
         if let (true, Some(b)) = (DETAIL >= detail::FULL, m.bump) {
             n = crate::bump::bump(maps, ext, b.map, b.strength, &hit, &ctx, n);
         }
-        let mut color = m.emissive.eval_with(maps, ext, &ctx);
-        let ka = m.ambient.eval_with(maps, ext, &ctx);
+        // One point and footprint for every slot: checkers of one pattern share it.
+        let mut pattern = Pattern::default();
+        let mut color = m.emissive.eval_sharing(maps, ext, &ctx, &mut pattern);
+        let ka = m.ambient.eval_sharing(maps, ext, &ctx, &mut pattern);
         color += ka.hadamard(scene.settings.ambient);
-        let kd = m.diffuse.eval_with(maps, ext, &ctx);
+        let kd = m.diffuse.eval_sharing(maps, ext, &ctx, &mut pattern);
         let ks = if matches!(m.model, Model::Lambert) || m.specular.is_black() {
             None
         } else {
-            Some(m.specular.eval_with(maps, ext, &ctx))
+            Some(m.specular.eval_sharing(maps, ext, &ctx, &mut pattern))
         };
         let spawns = SECONDARY && depth < scene.settings.max_depth;
         let s = slot.insert(Shading {

@@ -127,8 +127,8 @@ impl<R: Real, E: Extension<R>> Scene<'_, R, E> {
                 return;
             };
             // The rays still looking for a blocker that may meet object `i`.
-            let leaving = (from.iter().enumerate())
-                .fold(0u32, |m, (k, &f)| m | (u32::from(f == i) << k));
+            let leaving =
+                (from.iter().enumerate()).fold(0u32, |m, (k, &f)| m | (u32::from(f == i) << k));
             let open = mask & active & !done & !leaving;
             if open == 0 {
                 return;
