@@ -8,6 +8,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Location};
 use crate::registry::{Kinds, Loaders, Plugin, Source};
 
@@ -275,8 +277,21 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
     let mut desc: SceneDesc = read_whole(&text[..starts[1]], 0, path, text).ok()?;
     desc.objects
         .reserve_exact(objects.saturating_sub(desc.objects.len()));
-    for w in starts[1..].windows(2) {
-        let piece: PieceDesc = read_whole(&text[w[0]..w[1]], w[0], path, text).ok()?;
+    // The pieces parse on the threads of the pool this runs on (`render` reads its scene on
+    // the render's), a batch of one piece per thread at a time: the pieces parsed wait
+    // to be merged, so a batch bounds the memory they hold. Merged in file order, they give
+    // what one thread gives.
+    let ranges: Vec<&[usize]> = starts[1..].windows(2).collect();
+    let parsed = ranges
+        .chunks(rayon::current_num_threads().max(1))
+        .flat_map(|batch| {
+            batch
+                .par_iter()
+                .map(|w| read_whole::<PieceDesc>(&text[w[0]..w[1]], w[0], path, text).ok())
+                .collect::<Vec<_>>()
+        });
+    for piece in parsed {
+        let piece = piece?;
         desc.lights.extend(piece.lights);
         desc.objects.extend(piece.objects);
         for (name, m) in piece.maps {
