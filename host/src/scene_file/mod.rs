@@ -198,6 +198,9 @@ pub fn parse_with(
 /// Bytes of a piece when a large file is read in pieces.
 const PIECE: usize = 1 << 17;
 
+/// Pieces parsed at once, whatever the thread count: a bound on the parsers' memory.
+const PIECES_AT_ONCE: usize = 4;
+
 /// Parses `piece`, the part of the file `text` that starts at byte `start`, as one document:
 /// its numbers are checked on the parsed document, which is then read into the
 /// description. Every offset, in errors and spans, is one into `text`.
@@ -278,12 +281,12 @@ fn read_in_pieces(text: &str, path: &Path) -> Option<SceneDesc> {
     desc.objects
         .reserve_exact(objects.saturating_sub(desc.objects.len()));
     // The pieces parse on the threads of the pool this runs on (`render` reads its scene on
-    // the render's), a batch of one piece per thread at a time: the pieces parsed wait
-    // to be merged, so a batch bounds the memory they hold. Merged in file order, they give
-    // what one thread gives.
+    // the render's), a batch of one piece per thread at a time, at most PIECES_AT_ONCE:
+    // each piece in flight holds its parser's memory (a few MB), and the pieces parsed wait
+    // to be merged. Merged in file order, they give what one thread gives.
     let ranges: Vec<&[usize]> = starts[1..].windows(2).collect();
     let parsed = ranges
-        .chunks(rayon::current_num_threads().max(1))
+        .chunks(rayon::current_num_threads().clamp(1, PIECES_AT_ONCE))
         .flat_map(|batch| {
             batch
                 .par_iter()
