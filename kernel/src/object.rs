@@ -14,7 +14,6 @@ use crate::num::Real;
 #[cfg(feature = "meshes")]
 use crate::shape::Mesh;
 use crate::shape::{Candidate, Geometry, Intersect, SceneShape, Shape};
-use crate::simd::Lanes4;
 
 /// A shape placed in the world with a material.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,8 +99,8 @@ impl<R: Real> Object<R> {
     }
 
     /// [`Object::nearest`] for four rays, ray `l` ending at `t_max[l]`: each lane the answer
-    /// `nearest` gives its ray. Untransformed and translated objects ask their shape for the
-    /// four at once ([`Intersect::nearest4`]); others go ray by ray.
+    /// `nearest` gives its ray. Objects untransformed, translated or under a scaled rotation
+    /// ask their shape for the four at once ([`Intersect::nearest4`]); others go ray by ray.
     #[inline]
     pub fn nearest4<E: Extension<R>>(
         &self,
@@ -110,28 +109,36 @@ impl<R: Real> Object<R> {
         t_max: [R; 4],
     ) -> [Option<(R, Candidate<R>)>; 4] {
         let shape = self.geometry(geo);
+        // Translated and rotated objects (cylinders, cones and boxes set by their ends or
+        // turned) take the four rays into their space at once, as `to_object` takes each.
+        // One call of the shape's test for both: two copies of its dispatch made the
+        // shapes' tests calls.
         let moved;
-        let rays = match &self.transform {
-            None => rays,
-            Some(t) => match t.inverse_translation_offset() {
-                // A translation's inverse_point is p + offset, axis by axis.
-                Some(offset) => {
-                    let shift = [offset.x, offset.y, offset.z].map(R::Lanes::splat);
-                    moved = Rays4 {
-                        origin: [0, 1, 2].map(|a| rays.origin[a] + shift[a]),
-                        direction: rays.direction,
-                    };
-                    &moved
-                }
-                None => {
+        let (local, local_max, scale) = match &self.transform {
+            None => (rays, t_max, None),
+            Some(t) => {
+                let Some((m, len)) = t.object_rays4(rays) else {
                     return core::array::from_fn(|l| self.nearest(geo, &rays.ray(l, t_max[l])));
-                }
-            },
+                };
+                moved = m;
+                let local_max = t_max.map(|m| if m >= R::MAX { R::MAX } else { m * len });
+                // As `nearest`: x / 1 is exact, so a translation keeps the object ray's t.
+                (&moved, local_max, (!t.is_translation()).then_some(len))
+            }
+        };
+        let [a, b, c, d] = shape.nearest4(local, local_max);
+        let world = |c: Option<Candidate<R>>, l: usize| {
+            let c = c?;
+            let Some(len) = scale else {
+                return Some((c.t, c));
+            };
+            let hit_t = c.t / len;
+            let end = t_max[l & 3];
+            let reaches = hit_t < end || (hit_t == R::MAX && end == R::MAX);
+            (hit_t > R::ZERO && reaches).then_some((hit_t, c))
         };
         // Written out rather than through `array::map`, which copied (callgrind).
-        let [a, b, c, d] = shape.nearest4(rays, t_max);
-        let with_t = |c: Option<Candidate<R>>| c.map(|c| (c.t, c));
-        [with_t(a), with_t(b), with_t(c), with_t(d)]
+        [world(a, 0), world(b, 1), world(c, 2), world(d, 3)]
     }
 
     /// [`Object::nearest`] of a mesh instance for the packet's rays set in `mask`, offered
@@ -296,8 +303,9 @@ impl<R: Real> Object<R> {
     /// [`Object::occluded`] for the four rays of `rays` set in `lanes`, ray `l` ending at
     /// `t_max[l]`: the mask of those blocked, each lane the answer `occluded` gives its ray.
     /// Untransformed and translated shapes take four rays at a time ([`Object::nearest4`]:
-    /// a shape's `occluded` is its `nearest` found); meshes, whose any-hit walk stops at the
-    /// first triangle, and other transforms go ray by ray.
+    /// a shape's `occluded` is its `nearest` found), and so do shapes under a scaled rotation
+    /// where two rays or more are asked; meshes, whose any-hit walk stops at the first
+    /// triangle, and other transforms go ray by ray.
     #[inline]
     pub fn occluded4<E: Extension<R>>(
         &self,
@@ -306,11 +314,12 @@ impl<R: Real> Object<R> {
         t_max: [R; 4],
         lanes: u32,
     ) -> u32 {
+        // A rotated object's four lanes cost about two single tests (the rays' move into its
+        // space included): for one ray, the single test.
         let fours = !matches!(self.shape, Shape::Mesh(_))
-            && self
-                .transform
-                .as_ref()
-                .is_none_or(|t| t.inverse_translation_offset().is_some());
+            && self.transform.as_ref().is_none_or(|t| {
+                t.is_translation() || (t.moves_rays_alike() && lanes.count_ones() >= 2)
+            });
         if fours {
             let found = self.nearest4(geo, rays, t_max);
             (0..4).fold(0, |m, l| {

@@ -626,9 +626,11 @@ mod tests {
                         let c = [v(-4.0, 4.0), v(-4.0, 4.0), v(-4.0, 4.0)];
                         let s = v(0.2, 0.8);
                         let at = Vec3::<R>::from_f64(c[0], c[1], c[2]);
-                        let placed = Affine::translate(c[0], c[1], c[2])
-                            .then_after(&Affine::rotate_x(v(-90.0, 90.0)))
-                            .then_after(&Affine::scale(s, v(0.5, 1.5) * s, s));
+                        let (angle, stretch) = (v(-90.0, 90.0), v(0.5, 1.5));
+                        let turn = Affine::translate(c[0], c[1], c[2]).then_after(&Affine::rotate_x(angle));
+                        let placed = turn.then_after(&Affine::scale(s, stretch * s, s));
+                        // A scaled rotation, which takes four rays into object space at once.
+                        let turned = turn.then_after(&Affine::scale(s, s, s));
                         let moved = Affine::translate(c[0], c[1], c[2]);
                         let t = |a: &Affine| Transform::new(a).expect("invertible");
                         if i >= 36 {
@@ -644,7 +646,7 @@ mod tests {
                                 Shape::Cylinder(Cylinder::new(R::ONE, R::TWO, i % 2 == 0)),
                                 0,
                             )
-                            .with_transform(t(&placed)),
+                            .with_transform(t(if i >= 18 { &turned } else { &placed })),
                             3 => Object::new(
                                 Shape::Ellipsoid(Ellipsoid::new(Vec3::from_f64(s, 0.5 * s, s))),
                                 0,

@@ -1,9 +1,11 @@
 //! Affine transforms: `world_from_object` and its inverse, built and inverted in `f64`.
 
 use crate::error::Error;
+use crate::geom::ray::Rays4;
 use crate::geom::vec::Vec3;
 use crate::num::math;
 use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// A 3×4 affine matrix in `f64` rows, for composing transforms exactly before conversion.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -272,6 +274,52 @@ impl<R: Real> Transform<R> {
     #[inline]
     pub fn inverse_vector(&self, v: Vec3<R>) -> Vec3<R> {
         Self::apply(&self.inv, v, R::ZERO)
+    }
+    /// Whether [`Transform::object_rays4`] takes rays into object space (a translation or a
+    /// scaled rotation).
+    #[inline]
+    pub(crate) fn moves_rays_alike(&self) -> bool {
+        !matches!(self.kind, Kind::General)
+    }
+    /// Four world rays in object space, with the factor from world `t` to object `t`, where
+    /// that factor is one for all four (a translation or a scaled rotation): lane by lane
+    /// the origin [`Transform::inverse_point`] and the direction
+    /// [`Transform::object_direction`] give, by the same operations in the same order.
+    /// `None` for other transforms, whose directions need a length each.
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
+    pub(crate) fn object_rays4(&self, rays: &Rays4<R>) -> Option<(Rays4<R>, R)> {
+        let splat = R::Lanes::splat;
+        let apply = |v: &[R::Lanes; 3], w: R| -> [R::Lanes; 3] {
+            core::array::from_fn(|i| {
+                let r = &self.inv[i];
+                splat(r[0]) * v[0] + splat(r[1]) * v[1] + splat(r[2]) * v[2] + splat(r[3] * w)
+            })
+        };
+        match self.kind {
+            Kind::Translation => {
+                let o = Self::offset(&self.inv);
+                let shift = [o.x, o.y, o.z];
+                Some((
+                    Rays4 {
+                        origin: core::array::from_fn(|a| rays.origin[a] + splat(shift[a])),
+                        direction: rays.direction,
+                    },
+                    R::ONE,
+                ))
+            }
+            Kind::Similarity { inv_scale, scale } => {
+                let d = apply(&rays.direction, R::ZERO);
+                Some((
+                    Rays4 {
+                        origin: apply(&rays.origin, R::ONE),
+                        direction: core::array::from_fn(|a| d[a] * splat(scale)),
+                    },
+                    inv_scale,
+                ))
+            }
+            Kind::General => None,
+        }
     }
     /// Object normal to world (by the inverse transpose; not normalised).
     #[cfg_attr(inline_hot, inline(always))]

@@ -3,10 +3,11 @@
 use super::{
     around_y_tangent, cap_uv, longitude_u, stable_roots, surface_hit, Candidate, Intersect,
 };
-use crate::geom::ray::{Hit, Ray};
+use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;
 use crate::geom::Aabb;
 use crate::num::Real;
+use crate::simd::Lanes4;
 
 /// A cylinder of `radius` around the y axis from 0 to `height`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +81,74 @@ impl<R: Real> Cylinder<R> {
         }
         best
     }
+
+    /// [`Cylinder::root`] for four rays in lanes, ray `l` ending at `t_max[l]`: lane by lane
+    /// the same operations in the same order (each lane's answer has the bits its own test
+    /// gives), the branches taken as masks. Candidates are offered in the scalar test's
+    /// order, and one replaces the best only when strictly nearer, so ties go the same way.
+    /// A call: inlined, it took the shape dispatch of every object's four-ray test out of
+    /// line (callgrind: 2 % more instructions on a scene of spheres and cylinders).
+    #[inline(never)]
+    fn roots4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<(R, Part)>; 4] {
+        type L<R> = <R as Real>::Lanes;
+        let splat = L::<R>::splat;
+        let (zero, one) = (splat(R::ZERO), splat(R::ONE));
+        let ([ox, oy, oz], [dx, dy, dz]) = (rays.origin, rays.direction);
+        let mut best = L::<R>::from_array(t_max);
+        let mut part = [Part::Side; 4];
+        let mut found = 0u8;
+        let mut consider = |t: L<R>, ok: <L<R> as Lanes4<R>>::Mask, p: Part| {
+            let take = L::<R>::bits(ok & zero.lt(t) & t.lt(best));
+            if take != 0 {
+                best = L::<R>::select(L::<R>::mask(take), t, best);
+                for (l, slot) in part.iter_mut().enumerate() {
+                    if take & (1 << l) != 0 {
+                        *slot = p;
+                    }
+                }
+                found |= take;
+            }
+        };
+        let inv_r = R::ONE / self.radius;
+        let (radius, height, inv) = (splat(self.radius), splat(self.height), splat(inv_r));
+        let (fx, fz) = (ox * inv, oz * inv);
+        let a = dx * dx + dz * dz;
+        // Negation as a product by -1: exact, zeros' signs included.
+        let b = (fx * dx + fz * dz) * splat(-R::ONE);
+        let (lx, lz) = (fx + dx * (b / a), fz + dz * (b / a));
+        let disc = (one - (lx * lx + lz * lz)) * a;
+        let side = zero.lt(a) & zero.le(disc);
+        if L::<R>::bits(side) != 0 {
+            let c = fx * fx + fz * fz - one;
+            // stable_roots, each comparison read as the scalar one's.
+            let s = disc.sqrt();
+            let q = L::<R>::select(zero.le(b), b + s, b - s);
+            let big = splat(R::MAX * R::HALF).le(c);
+            let q0 = L::<R>::select(big, (b - (q - b)) / a, c / q);
+            let q_zero = q.eq(zero);
+            let (q0, q1) = (
+                L::<R>::select(q_zero, zero, q0),
+                L::<R>::select(q_zero, zero, q),
+            );
+            for t in [q0 * radius, q1 * radius / a] {
+                let y = oy + dy * t;
+                consider(t, side & zero.le(y) & y.le(height), Part::Side);
+            }
+        }
+        if self.capped {
+            let flat = !dy.eq(zero);
+            if L::<R>::bits(flat) != 0 {
+                for (h, p) in [(zero, Part::Bottom), (height, Part::Top)] {
+                    let t = (h - oy) / dy;
+                    let x = (ox + dx * t) * inv;
+                    let z = (oz + dz * t) * inv;
+                    consider(t, flat & (x * x + z * z).le(one), p);
+                }
+            }
+        }
+        let t = best.to_array();
+        core::array::from_fn(|l| (found & (1 << l) != 0).then_some((t[l], part[l])))
+    }
 }
 
 impl<R: Real> Intersect<R> for Cylinder<R> {
@@ -88,6 +157,20 @@ impl<R: Real> Intersect<R> for Cylinder<R> {
         self.root(ray).map(|(t, part)| Candidate {
             part: part as u32,
             ..Candidate::at(t)
+        })
+    }
+    #[inline]
+    fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
+        // Four lanes in one instruction pay; four scalars would be the single test four
+        // times over, in more code.
+        if !<R::Lanes as Lanes4<R>>::WIDE {
+            return core::array::from_fn(|l| self.nearest(&rays.ray(l, t_max[l])));
+        }
+        self.roots4(rays, t_max).map(|r| {
+            r.map(|(t, part)| Candidate {
+                part: part as u32,
+                ..Candidate::at(t)
+            })
         })
     }
     #[inline]
@@ -156,10 +239,12 @@ mod tests {
 
                 #[test]
                 fn four_rays_at_once_give_each_rays_own_hit() {
-                    let s = Cylinder::new(R::from_f64(0.6), R::from_f64(1.2), true);
                     let n = if cfg!(miri) { 50 } else { 5_000 };
-                    let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
-                    assert!(hits > n / 2, "{hits}");
+                    for capped in [true, false] {
+                        let s = Cylinder::new(R::from_f64(0.6), R::from_f64(1.2), capped);
+                        let hits = check_four(&s, n, 3.0, 0x4f0e_e404);
+                        assert!(hits > n / 2, "{hits}");
+                    }
                 }
 
                 #[test]

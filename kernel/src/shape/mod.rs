@@ -66,8 +66,8 @@ pub trait Intersect<R: Real> {
     /// [`Intersect::nearest`] for four rays at once, ray `l` over (0, `t_max[l]`): each
     /// lane's answer must be the one `nearest` gives for that ray, bit for bit, so that a
     /// packet of rays sees what each ray sees alone. The default asks lane by lane; the
-    /// shapes that four lanes serve well (spheres, planes, boxes, disks) test four rays per
-    /// SIMD instruction.
+    /// shapes that four lanes serve well (spheres, planes, boxes, disks, cylinders) test four
+    /// rays per SIMD instruction.
     #[inline]
     fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
         core::array::from_fn(|l| self.nearest(&rays.ray(l, t_max[l])))
@@ -210,7 +210,9 @@ impl<R: Real, E: Extension<R>> Intersect<R> for SceneShape<'_, '_, R, E> {
             .ext
             .nearest(*i, ray))
     }
-    #[inline]
+    // Forced inline on the desktop targets: a call passes the four rays through memory.
+    #[cfg_attr(inline_hot, inline(always))]
+    #[cfg_attr(not(inline_hot), inline)]
     fn nearest4(&self, rays: &Rays4<R>, t_max: [R; 4]) -> [Option<Candidate<R>>; 4] {
         dispatch!(self, |s| s.nearest4(rays, t_max), [None; 4], |i| {
             core::array::from_fn(|l| self.ext.nearest(*i, &rays.ray(l, t_max[l])))
