@@ -121,9 +121,14 @@ impl<R: Real> Object<R> {
                     return core::array::from_fn(|l| self.nearest(geo, &rays.ray(l, t_max[l])));
                 };
                 moved = m;
-                let local_max = t_max.map(|m| if m >= R::MAX { R::MAX } else { m * len });
-                // As `nearest`: x / 1 is exact, so a translation keeps the object ray's t.
-                (&moved, local_max, (!t.is_translation()).then_some(len))
+                // As `nearest`: x * 1 and x / 1 are exact, so a translation keeps the ray's
+                // interval and the object ray's t.
+                if t.is_translation() {
+                    (&moved, t_max, None)
+                } else {
+                    let local_max = t_max.map(|m| if m >= R::MAX { R::MAX } else { m * len });
+                    (&moved, local_max, Some(len))
+                }
             }
         };
         let [a, b, c, d] = shape.nearest4(local, local_max);
