@@ -314,29 +314,6 @@ pub(crate) fn checker_even_share<R: Real>(scale: R, space: CheckerSpace, ctx: &M
     (R::ONE + even) * R::HALF
 }
 
-/// [`eval`] for the usual slots, a solid colour or a checker of solid colours, without a call
-/// (a call's entry and exit were a fifth of a checker's instructions, and its colour came back
-/// through memory); anything else goes to [`eval`]. Same colours.
-#[cfg_attr(not(any(inline_hot, wasm_simd)), allow(dead_code))]
-#[inline(always)]
-pub(crate) fn eval_inline<R: Real, E: Extension<R>>(
-    maps: &[Map<'_, R>],
-    ext: &E,
-    index: u16,
-    ctx: &MapContext<R>,
-) -> Color<R> {
-    match maps.get(index as usize) {
-        Some(Map::Solid(c)) => *c,
-        Some(&Map::Checker {
-            even,
-            odd,
-            scale,
-            space,
-        }) => checker(maps, ext, index, (even, odd, scale, space), ctx),
-        _ => eval_with(maps, ext, index, ctx),
-    }
-}
-
 /// The checker pattern last worked out at one [`MapContext`]: a scale, a space and the share
 /// of even cells ([`checker_even_share`]) there. The slots of one hit are read at one point
 /// and footprint, and a pigment split over the ambient and diffuse slots (as the POV-Ray

@@ -35,11 +35,6 @@ impl<R: Real> Slot<R> {
     ) -> Color<R> {
         match *self {
             Slot::Color(c) => c,
-            // Desktop targets and the SIMD web module take the usual maps inline; others
-            // keep one call (size).
-            #[cfg(any(inline_hot, wasm_simd))]
-            Slot::Map(i) => map::eval_inline(maps, ext, i, ctx),
-            #[cfg(not(any(inline_hot, wasm_simd)))]
             Slot::Map(i) => map::eval_with(maps, ext, i, ctx),
         }
     }
