@@ -44,6 +44,14 @@ fn to_object<R: Real>(t: &Transform<R>, ray: &Ray<R>) -> Option<(Ray<R>, R)> {
     ))
 }
 
+/// The world answer for a candidate found at object `t` on a ray whose object `t` is `len`
+/// times its world `t`, the world ray ending at `t_max`: its world `t`, if the ray reaches it.
+#[inline(always)]
+fn in_world<R: Real>(c: Candidate<R>, len: R, t_max: R) -> Option<(R, Candidate<R>)> {
+    let hit_t = c.t / len;
+    (hit_t > R::ZERO && Ray::reaches_end(hit_t, t_max)).then_some((hit_t, c))
+}
+
 impl<R: Real> Object<R> {
     /// An object without a transform.
     pub fn new(shape: Shape<R>, material: u16) -> Self {
@@ -94,8 +102,7 @@ impl<R: Real> Object<R> {
         if t.is_translation() {
             return Some((c.t, c));
         }
-        let hit_t = c.t / len;
-        (hit_t > R::ZERO && ray.reaches(hit_t)).then_some((hit_t, c))
+        in_world(c, len, ray.t_max)
     }
 
     /// [`Object::nearest`] for four rays, ray `l` ending at `t_max[l]`: each lane the answer
@@ -134,13 +141,10 @@ impl<R: Real> Object<R> {
         let [a, b, c, d] = shape.nearest4(local, local_max);
         let world = |c: Option<Candidate<R>>, l: usize| {
             let c = c?;
-            let Some(len) = scale else {
-                return Some((c.t, c));
-            };
-            let hit_t = c.t / len;
-            let end = t_max[l & 3];
-            let reaches = hit_t < end || (hit_t == R::MAX && end == R::MAX);
-            (hit_t > R::ZERO && reaches).then_some((hit_t, c))
+            match scale {
+                None => Some((c.t, c)),
+                Some(len) => in_world(c, len, t_max[l & 3]),
+            }
         };
         // Written out rather than through `array::map`, which copied (callgrind).
         [world(a, 0), world(b, 1), world(c, 2), world(d, 3)]

@@ -41,7 +41,12 @@ impl<R: Real> Ray<R> {
     /// infinity instead, so they never meet the second case.
     #[inline]
     pub fn reaches(&self, t: R) -> bool {
-        t < self.t_max || (t == R::MAX && self.t_max == R::MAX)
+        Self::reaches_end(t, self.t_max)
+    }
+    /// [`Ray::reaches`] for a ray ending at `t_max`.
+    #[inline]
+    pub(crate) fn reaches_end(t: R, t_max: R) -> bool {
+        t < t_max || (t == R::MAX && t_max == R::MAX)
     }
     /// The point at parameter `t`.
     #[inline]
