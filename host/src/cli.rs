@@ -237,6 +237,9 @@ pub enum Command {
         /// Print the figures as JSON on the last line.
         #[arg(long)]
         json: bool,
+        /// Most triangles in the mesh.
+        #[arg(long, default_value_t = 20_000_000)]
+        max_triangles: u64,
     },
     /// Write a scene (or the built-in showcase) as a kernel scene pack, the flat binary form
     /// that embedded targets (web page, firmware) read; `render` reads scenes the same way.
@@ -428,13 +431,14 @@ pub fn run_with<P: Plugin>(cli: Cli, loaders: &Loaders<P>) -> Result<(), Error> 
             passes,
             builds,
             json,
+            max_triangles,
         } => {
             if width == 0 || height == 0 || width as u64 * height as u64 > 1 << 26 {
                 return Err(Error::Usage(format!(
                     "--width and --height must give 1 to 2^26 rays, not {width} x {height}"
                 )));
             }
-            let r = crate::raybench::run(&mesh, width, height, passes, builds)?;
+            let r = crate::raybench::run(&mesh, (width, height), passes, builds, max_triangles)?;
             println!(
                 "{}: {} triangles, build {:.4} s, {:.1} bytes/triangle, single {:.2} Mrays/s, coherent {:.2} Mrays/s, hits {} of {} (primID sum {}, t sum {:.6e})",
                 mesh.display(),

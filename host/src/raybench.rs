@@ -12,6 +12,8 @@ use strahl::{Ray, Vec3};
 
 use crate::error::Error;
 use crate::kernel_scene::mesh_bvh;
+use crate::mesh::{load_obj, MeshData, Shared};
+use crate::scene_file::Limits;
 
 /// What a raybench run measured.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -122,41 +124,40 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Loads `path` (positions and faces only) and runs the benchmark.
+/// Loads `path` as a render loads a mesh (its positions and triangles are used) and runs
+/// the benchmark; a mesh of over `max_triangles` triangles is refused after a first quick
+/// pass over the file.
 pub fn run(
     path: &Path,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     passes: usize,
     builds: usize,
+    max_triangles: u64,
 ) -> Result<RayBench, Error> {
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
+    let limits = Limits {
+        max_triangles,
+        ..Limits::default()
     };
-    let (models, _) = tobj::load_obj(path, &opts).map_err(|e| Error::Referenced {
-        location: None,
-        path: path.to_path_buf(),
-        message: format!("cannot load the OBJ mesh: {e}"),
-    })?;
-    let mut positions = Vec::new();
-    let mut triangles = Vec::new();
-    // The loader's arrays go as soon as the mesh's are made: the peak is the mesh's own.
-    for m in models {
-        let base = positions.len() as u32;
-        positions.extend(
-            m.mesh
-                .positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2])),
-        );
-        triangles.extend(m.mesh.indices.chunks_exact(3).map(|f| Triangle {
-            vertices: [f[0] + base, f[1] + base, f[2] + base],
+    let MeshData {
+        positions: read,
+        triangles: faces,
+        ..
+    } = load_obj(path, &mut Shared::new(&limits), &limits)?;
+    // The reader's arrays go as soon as the mesh's are made: the peak is the mesh's own.
+    // Its numbers are f32 in the file and f64 in the reader, so they come back exactly.
+    let positions: Vec<Vec3<f32>> = read
+        .iter()
+        .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+        .collect();
+    drop(read);
+    let triangles: Vec<Triangle> = faces
+        .iter()
+        .map(|&vertices| Triangle {
+            vertices,
             material: u16::MAX,
-        }));
-    }
+        })
+        .collect();
+    drop(faces);
     if triangles.is_empty() {
         return Err(Error::Usage(format!(
             "{} holds no triangles",
@@ -271,4 +272,69 @@ pub fn run(
         prim_sum: sums.prims,
         t_sum: sums.t,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Writes `text` as an OBJ file of its own and runs the benchmark on it at 48 × 32.
+    fn bench(name: &str, text: &str, max_triangles: u64) -> Result<RayBench, Error> {
+        let dir = std::env::temp_dir().join(format!("strahl-raybench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write the mesh");
+        let r = run(&path, (48, 32), 1, 1, max_triangles);
+        let _ = std::fs::remove_file(&path);
+        r
+    }
+
+    /// A 4 × 4 grid of quads over a bumpy height field, as OBJ writes it, each face
+    /// written by `face`.
+    fn grid(face: impl Fn(&mut String, [usize; 4])) -> String {
+        let mut s = String::from("# a grid\no grid\n");
+        for j in 0..5 {
+            for i in 0..5 {
+                let h = ((i * 7 + j * 3) % 5) as f32 * 0.1;
+                s += &format!(
+                    "v {} {} {h}\nvt 0.5 0.5\nvn 0 0 1\n",
+                    i as f32 * 0.5,
+                    j as f32 * 0.5
+                );
+            }
+        }
+        for j in 0..4 {
+            for i in 0..4 {
+                let v = |di: usize, dj: usize| (j + dj) * 5 + i + di + 1;
+                face(&mut s, [v(0, 0), v(1, 0), v(1, 1), v(0, 1)]);
+            }
+        }
+        s
+    }
+
+    /// Quads with full corners and triangles with positions only give the same mesh: the
+    /// same triangles in the same order, so the same hits, triangle indices and depths.
+    #[test]
+    fn faces_are_read_as_a_render_reads_them() {
+        let quads = grid(|s, [a, b, c, d]| {
+            *s += &format!("f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c} {d}/{d}/{d}\n")
+        });
+        let triangles = grid(|s, [a, b, c, d]| *s += &format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        let q = bench("quads.obj", &quads, 1000).expect("quads");
+        let t = bench("triangles.obj", &triangles, 1000).expect("triangles");
+        assert_eq!(q.triangles, 32);
+        assert_eq!(t.triangles, 32);
+        assert!(q.hits > 0 && q.hits < 48 * 32, "{} hits", q.hits);
+        assert_eq!((q.hits, q.prim_sum, q.t_sum), (t.hits, t.prim_sum, t.t_sum));
+    }
+
+    /// A mesh over the limit is refused, and a bad face names its line.
+    #[test]
+    fn limits_and_bad_faces_are_reported() {
+        let triangles = grid(|s, [a, b, c, d]| *s += &format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        let over = bench("over.obj", &triangles, 31).expect_err("over the limit");
+        assert!(over.to_string().contains("32 triangles"), "{over}");
+        let bad = bench("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n", 1000).expect_err("bad face");
+        assert!(bad.to_string().contains("line 3"), "{bad}");
+    }
 }
