@@ -47,31 +47,94 @@ pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     order: &[u32],
     origin: Vec3<R>,
     inv_dir: Vec3<R>,
+    end: (R, u32),
+    any: bool,
+    test: F,
+) -> Option<T> {
+    traverse_leaves(
+        nodes,
+        order,
+        origin,
+        inv_dir,
+        end,
+        any,
+        &mut EachPrimitive(test),
+    )
+}
+
+/// The closest hit a walk has found so far: its distance, which ends the search interval,
+/// its primitive and its payload.
+pub struct Closest<R, T> {
+    /// The hit's distance (the interval's end before any hit).
+    pub t: R,
+    /// Its primitive (`u32::MAX` before any hit; see [`traverse`]'s `best`).
+    pub prim: u32,
+    /// Its payload (`None` before a hit of this walk).
+    pub payload: Option<T>,
+}
+
+/// What a walk does at a leaf: test its primitives `prims` (slots of the walk's order) and
+/// put the least (distance, primitive) pair of those the ray meets within the interval
+/// [`limit_for`] gives each against `closest` into `closest`; with `any` set, any one of
+/// them. Returns whether it put one there. Tested together, a leaf's primitives can take
+/// the lanes of one SIMD test.
+pub trait LeafTest<R, T> {
+    /// Tests one leaf's primitives; see the trait.
+    fn test_leaf(&mut self, prims: &[u32], closest: &mut Closest<R, T>, any: bool) -> bool;
+}
+
+/// A [`LeafTest`] that tests a leaf's primitives one by one with `test(prim, t_max)`.
+pub struct EachPrimitive<F>(pub F);
+
+impl<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>> LeafTest<R, T> for EachPrimitive<F> {
+    #[inline(always)]
+    fn test_leaf(&mut self, prims: &[u32], c: &mut Closest<R, T>, any: bool) -> bool {
+        let mut found = false;
+        for &p in prims {
+            if let Some((t, payload)) = (self.0)(p, limit_for(p, c.t, c.prim)) {
+                (c.t, c.prim, c.payload) = (t, p, Some(payload));
+                found = true;
+                if any {
+                    break;
+                }
+            }
+        }
+        found
+    }
+}
+
+/// [`traverse`] with a test of a whole leaf at a time ([`LeafTest`]).
+#[inline]
+pub fn traverse_leaves<R: Real, T, L: LeafTest<R, T>>(
+    nodes: &[Bvh4Node<R>],
+    order: &[u32],
+    origin: Vec3<R>,
+    inv_dir: Vec3<R>,
     (t_max, best): (R, u32),
     any: bool,
-    mut test: F,
+    leaf: &mut L,
 ) -> Option<T> {
     let ray = RaySlab::new(origin, inv_dir);
     let end = (t_max, best, any);
     let mut short = [(0u32, R::ZERO); SHORT_STACK];
-    match walk(nodes, order, &ray, end, &mut short, true, &mut test) {
+    match walk(nodes, order, &ray, end, &mut short, true, leaf) {
         Ok(found) => found,
-        Err(Overflow) => deep_walk(nodes, order, &ray, end, &mut test),
+        Err(Overflow) => deep_walk(nodes, order, &ray, end, leaf),
     }
 }
 
 /// [`traverse`]'s second walk with the full stack, kept out of the hot path.
 #[cold]
 #[inline(never)]
-fn deep_walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+fn deep_walk<R: Real, T, L: LeafTest<R, T>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
     ray: &RaySlab<R>,
     end: (R, u32, bool),
-    test: &mut F,
+    leaf: &mut L,
 ) -> Option<T> {
     let mut full = [(0u32, R::ZERO); STACK];
-    walk(nodes, order, ray, end, &mut full, false, test).unwrap_or(None)
+    walk(nodes, order, ray, end, &mut full, false, leaf).unwrap_or(None)
 }
 
 /// The short stack of [`traverse`]'s first walk would have overflowed.
@@ -84,38 +147,37 @@ struct Overflow;
 // pieces and read back whole, which defeats store-to-load forwarding (perf annotate).
 #[cfg_attr(inline_hot, inline(always))]
 #[cfg_attr(not(inline_hot), inline)]
-fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
+fn walk<R: Real, T, L: LeafTest<R, T>>(
     nodes: &[Bvh4Node<R>],
     order: &[u32],
     ray: &RaySlab<R>,
-    (t_max, mut best_prim, any): (R, u32, bool),
+    (t_max, best_prim, any): (R, u32, bool),
     stack: &mut [(u32, R)],
     short: bool,
-    test: &mut F,
+    leaf: &mut L,
 ) -> Result<Option<T>, Overflow> {
-    let mut best: Option<T> = None;
-    let mut t_best = t_max;
+    let mut c = Closest {
+        t: t_max,
+        prim: best_prim,
+        payload: None,
+    };
     // Interior nodes still to visit, with their entry distances; leaves are tested when met.
     let mut top = 0usize;
     let mut current = 0u32;
     loop {
         if let Some(node) = nodes.get(current as usize) {
-            let (t0, mask) = boxes4(node, ray, t_best);
+            let (t0, mask) = boxes4(node, ray, c.t);
             // An empty slot's box (min above max) is never hit, and a slot marked EMPTY that a
             // malformed tree gives a box leads to no primitive and no node.
             let leaves = mask & node.leaf;
             if leaves != 0 {
                 for k in sort_lanes(&t0, leaves).iter() {
-                    if t0[k] > t_best {
+                    if t0[k] > c.t {
                         continue;
                     }
-                    for &p in order.get(node.leaf_range(k)).unwrap_or(&[]) {
-                        if let Some((t, payload)) = test(p, limit_for(p, t_best, best_prim)) {
-                            (t_best, best_prim, best) = (t, p, Some(payload));
-                            if any {
-                                return Ok(best);
-                            }
-                        }
+                    let prims = order.get(node.leaf_range(k)).unwrap_or(&[]);
+                    if leaf.test_leaf(prims, &mut c, any) && any {
+                        return Ok(c.payload);
                     }
                 }
             }
@@ -142,7 +204,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
                     }
                     nearest
                 };
-                if t0[k_first] <= t_best {
+                if t0[k_first] <= c.t {
                     current = node.child[k_first];
                     continue;
                 }
@@ -153,7 +215,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
         while top > 0 {
             top -= 1;
             if let Some(&(n, t)) = stack.get(top) {
-                if t <= t_best {
+                if t <= c.t {
                     next = Some(n);
                     break;
                 }
@@ -164,7 +226,7 @@ fn walk<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
             None => break,
         }
     }
-    Ok(best)
+    Ok(c.payload)
 }
 
 /// Up to four lane numbers, one per byte from the lowest, and how many there are.
@@ -250,15 +312,15 @@ mod tests {
             let o = Vec3::new(-5.0 + k as f64 * 7.0, 0.1, 0.05);
             for d in [Vec3::new(1.0, 0.001, 0.0), Vec3::new(-1.0, 0.0, 0.002)] {
                 let inv = Vec3::new(1.0 / d.x, 1.0 / d.y.max(1e-300), 1.0 / d.z.max(1e-300));
-                let mut test =
-                    |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
+                let test = |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
+                let mut each = EachPrimitive(test);
                 let ray = RaySlab::new(o, inv);
                 let mut big = [(0u32, 0.0); STACK];
                 let end = (1e9, u32::MAX, false);
                 let full =
-                    walk(nodes, &order, &ray, end, &mut big, false, &mut test).unwrap_or(None);
+                    walk(nodes, &order, &ray, end, &mut big, false, &mut each).unwrap_or(None);
                 let mut one = [(0u32, 0.0); 1];
-                match walk(nodes, &order, &ray, end, &mut one, true, &mut test) {
+                match walk(nodes, &order, &ray, end, &mut one, true, &mut each) {
                     Ok(short) => assert_eq!(short, full),
                     Err(Overflow) => overflowed += 1,
                 }

@@ -7,7 +7,7 @@ use super::{point_error, Candidate, Intersect};
 use crate::accel::build::{self, BvhNode};
 use crate::accel::node::{self, Bvh4Node};
 use crate::accel::packet::{traverse_packet, traverse_packet_lanes, PacketHits};
-use crate::accel::walk::traverse;
+use crate::accel::walk::{limit_for, traverse_leaves, Closest, EachPrimitive, LeafTest};
 use crate::error::Error;
 use crate::geom::ray::{detail, Hit, Ray};
 use crate::geom::vec::Vec3;
@@ -238,6 +238,114 @@ fn take_group_hits<R: Real, const N: usize>(
         if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
             hits.set(4 * g + l, t, prim, (t, prim));
         }
+    }
+}
+
+/// A triangle hit of one ray: its parameter, the triangle and its barycentric weights.
+type TriangleHit<R> = (R, u32, [R; 3]);
+
+/// Whether one ray's tests of a leaf's triangles take SIMD lanes, four triangles a test
+/// ([`triangle::intersect_one4`], each lane the bits of the single test): floats where lanes
+/// are SIMD. Elsewhere the triangles are tested one by one.
+const fn leaves_in_lanes<R: Real>() -> bool {
+    R::ROUNDED_EDGES && <R::Lanes as Lanes4<R>>::WIDE
+}
+
+/// The single-ray test of a leaf's triangles ([`Mesh::find`]): four at a time where
+/// [`leaves_in_lanes`], and for a leaf of one triangle one by one.
+struct LeafTriangles<'m, 'a, R: Real> {
+    mesh: &'m Mesh<'a, R>,
+    shear: Shear<R>,
+    origin: Vec3<R>,
+}
+
+impl<R: Real> LeafTest<R, TriangleHit<R>> for LeafTriangles<'_, '_, R> {
+    #[inline(always)]
+    fn test_leaf(&mut self, prims: &[u32], c: &mut Closest<R, TriangleHit<R>>, any: bool) -> bool {
+        let (mesh, shear, origin) = (self.mesh, &self.shear, self.origin);
+        let mut found = false;
+        if leaves_in_lanes::<R>() && prims.len() > 1 {
+            for group in prims.chunks(4) {
+                let limit = |prim| limit_for(prim, c.t, c.prim);
+                let Some((Some(d), ids, live)) = mesh.group4(shear, origin, group, limit) else {
+                    continue;
+                };
+                if let Some(l) = d.nearest(live, &ids) {
+                    let (t, prim) = (d.t(l), ids[l]);
+                    (c.t, c.prim, c.payload) = (t, prim, Some((t, prim, d.weights(l))));
+                    found = true;
+                    if any {
+                        return true;
+                    }
+                }
+            }
+            return found;
+        }
+        let mut each = EachPrimitive(|prim, t_max| mesh.test_one(shear, origin, prim, t_max));
+        each.test_leaf(prims, c, any)
+    }
+}
+
+/// The surfaces a segment crosses ([`Mesh::crossings`]): each triangle it meets, once, with
+/// its depth; `over` once more than [`CROSSINGS`] are met.
+#[cfg(feature = "meshes")]
+struct Crossed<'m, 'a, R: Real> {
+    mesh: &'m Mesh<'a, R>,
+    shear: Shear<R>,
+    ray: Ray<R>,
+    t: [R; CROSSINGS],
+    prims: [u32; CROSSINGS],
+    n: usize,
+    over: bool,
+}
+
+#[cfg(feature = "meshes")]
+impl<R: Real> Crossed<'_, '_, R> {
+    /// Records the hit of triangle `prim` at `t`.
+    #[inline(always)]
+    fn add(&mut self, prim: u32, t: R) {
+        // A split triangle's pieces lie in several leaves: it is crossed once.
+        if self
+            .prims
+            .get(..self.n)
+            .is_some_and(|seen| seen.contains(&prim))
+        {
+            return;
+        }
+        match (self.t.get_mut(self.n), self.prims.get_mut(self.n)) {
+            (Some(slot), Some(p)) => (*slot, *p) = (t, prim),
+            _ => self.over = true,
+        }
+        self.n += 1;
+    }
+}
+
+#[cfg(feature = "meshes")]
+impl<R: Real> LeafTest<R, ()> for Crossed<'_, '_, R> {
+    #[inline(always)]
+    fn test_leaf(&mut self, prims: &[u32], _: &mut Closest<R, ()>, _: bool) -> bool {
+        let (mesh, origin, t_max) = (self.mesh, self.ray.origin, self.ray.t_max);
+        if leaves_in_lanes::<R>() && prims.len() > 1 {
+            for group in prims.chunks(4) {
+                let shear = self.shear;
+                let Some((Some(d), ids, live)) = mesh.group4(&shear, origin, group, |_| t_max)
+                else {
+                    continue;
+                };
+                let hits = d.hits() & live;
+                for l in (0..4).filter(|l| hits & (1 << l) != 0) {
+                    self.add(ids[l], d.t(l));
+                }
+            }
+            return false;
+        }
+        for &prim in prims {
+            let hit = mesh.test_one(&self.shear, origin, prim, t_max);
+            if let Some((t, _)) = hit {
+                self.add(prim, t);
+            }
+        }
+        false
     }
 }
 
@@ -576,33 +684,27 @@ impl<'a, R: Real> Mesh<'a, R> {
     /// hit onwards would not meet the second). `None` past [`CROSSINGS`] hits.
     #[cfg(feature = "meshes")]
     pub(crate) fn crossings(&self, ray: &Ray<R>) -> Option<u32> {
-        let shear = Shear::new(ray.direction);
         let inv = inverse_direction(ray.direction);
-        let mut t = [R::ZERO; CROSSINGS];
-        let mut prims = [u32::MAX; CROSSINGS];
-        let (mut n, mut over) = (0usize, false);
-        traverse(
+        let mut crossed = Crossed {
+            mesh: self,
+            shear: Shear::new(ray.direction),
+            ray: *ray,
+            t: [R::ZERO; CROSSINGS],
+            prims: [u32::MAX; CROSSINGS],
+            n: 0,
+            over: false,
+        };
+        let end = (ray.t_max, u32::MAX);
+        traverse_leaves(
             self.nodes,
             self.order,
             ray.origin,
             inv,
-            (ray.t_max, u32::MAX),
+            end,
             false,
-            |prim, _| {
-                let p = self.triangle_corners(prim)?;
-                let (hit, _) = triangle::intersect(&shear, ray.origin, p, ray.t_max)?;
-                // A split triangle's pieces lie in several leaves: it is crossed once.
-                if prims.get(..n).is_some_and(|seen| seen.contains(&prim)) {
-                    return None;
-                }
-                match (t.get_mut(n), prims.get_mut(n)) {
-                    (Some(slot), Some(p)) => (*slot, *p) = (hit, prim),
-                    _ => over = true,
-                }
-                n += 1;
-                None::<(R, ())>
-            },
+            &mut crossed,
         );
+        let Crossed { mut t, n, over, .. } = crossed;
         if over {
             return None;
         }
@@ -627,23 +729,53 @@ impl<'a, R: Real> Mesh<'a, R> {
         Some(count)
     }
 
-    fn find(&self, ray: &Ray<R>, any: bool) -> Option<(R, u32, [R; 3])> {
-        let shear = Shear::new(ray.direction);
+    fn find(&self, ray: &Ray<R>, any: bool) -> Option<TriangleHit<R>> {
+        let mut leaf = LeafTriangles {
+            mesh: self,
+            shear: Shear::new(ray.direction),
+            origin: ray.origin,
+        };
         let inv = inverse_direction(ray.direction);
-        traverse(
-            self.nodes,
-            self.order,
-            ray.origin,
-            inv,
-            (ray.t_max, u32::MAX),
-            any,
-            |prim, t_max| {
-                let tri = self.triangles.get(prim as usize)?;
-                let p = self.corners(tri)?;
-                let (t, bary) = triangle::intersect(&shear, ray.origin, p, t_max)?;
-                Some((t, (t, prim, bary)))
-            },
-        )
+        let end = (ray.t_max, u32::MAX);
+        traverse_leaves(self.nodes, self.order, ray.origin, inv, end, any, &mut leaf)
+    }
+
+    /// The watertight test of one ray against triangle `prim`.
+    #[inline(always)]
+    fn test_one(
+        &self,
+        shear: &Shear<R>,
+        origin: Vec3<R>,
+        prim: u32,
+        t_max: R,
+    ) -> Option<(R, TriangleHit<R>)> {
+        let p = self.triangle_corners(prim)?;
+        let (t, bary) = triangle::intersect(shear, origin, p, t_max)?;
+        Some((t, (t, prim, bary)))
+    }
+
+    /// One ray against up to four triangles `group` of a leaf at once, triangle `prim` within
+    /// `limit(prim)`: the lanes' results ([`triangle::intersect_one4`]), the triangle of each
+    /// lane and the lanes that hold one of `group`. Lanes past the group's end repeat its
+    /// first triangle (zero corners would take the exact edge functions' slow path). `None`
+    /// where a triangle's corners cannot be read, which [`Mesh::new`] rules out.
+    #[inline(always)]
+    fn group4(
+        &self,
+        shear: &Shear<R>,
+        origin: Vec3<R>,
+        group: &[u32],
+        limit: impl Fn(u32) -> R,
+    ) -> Option<(Option<triangle::Depths4<R>>, [u32; 4], u8)> {
+        // The corners go straight from the mesh into lanes: an array of them written and
+        // read back costs a store-to-load forwarding stall a lane.
+        let id = |l: usize| group.get(l).or(group.first()).copied();
+        let corners = |l: usize| id(l).and_then(|prim| self.triangle_corners(prim));
+        let p = [corners(0)?, corners(1)?, corners(2)?, corners(3)?];
+        let ids: [u32; 4] = core::array::from_fn(|l| id(l).unwrap_or(u32::MAX));
+        let live = (1u8 << group.len().min(4)) - 1;
+        let d = triangle::intersect_one4(shear, origin, p, ids.map(limit));
+        Some((d, ids, live))
     }
 
     fn hit_from<const DETAIL: u8>(&self, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
@@ -881,6 +1013,73 @@ mod tests {
                             }
                         }
                         assert!(hits > rays_total / 2, "{hits} of {rays_total}");
+                    });
+                }
+
+                /// A single ray's walk finds the least (t, triangle) pair of a linear search
+                /// with the same test, with the same weights, and crosses as many surfaces as
+                /// the triangles it meets at distinct depths: leaves of several triangles are
+                /// tested four at a time where lanes are SIMD, and must give each triangle's
+                /// own bits. Rays from over, under and inside the 12 x 12 height field, every
+                /// way, some of them segments that end short of it.
+                #[test]
+                fn single_rays_agree_with_a_linear_search() {
+                    let (p, t): ([Vec3<R>; 13 * 13], [Triangle; 288]) = height_field(12, 0.15);
+                    with_height_field::<R>(|mesh| {
+                        let mut rng = crate::shape::test_support::Rng(0x5EED_0105);
+                        let (mut hits, mut crossed) = (0, 0);
+                        for k in 0..600 {
+                            let o = Vec3::<R>::from_f64(
+                                rng.range(-1.2, 1.2),
+                                rng.range(-0.5, 0.8),
+                                rng.range(-1.2, 1.2),
+                            );
+                            // Half of them aimed at a point of the field, the others any way.
+                            let aim = Vec3::<R>::from_f64(
+                                rng.range(-1.0, 1.0),
+                                0.0,
+                                rng.range(-1.0, 1.0),
+                            );
+                            let d = match (aim - o).normalize() {
+                                Some(d) if k % 2 == 0 => d,
+                                _ => rng.unit::<R>(),
+                            };
+                            let ray = if k % 3 == 0 {
+                                Ray::segment(o, d, R::from_f64(rng.range(0.05, 1.5)))
+                            } else {
+                                Ray::new(o, d)
+                            };
+                            let shear = Shear::new(d);
+                            let mut all: [TriangleHit<R>; 288] = [(R::ZERO, 0, [R::ZERO; 3]); 288];
+                            let mut n = 0;
+                            for (prim, tri) in t.iter().enumerate() {
+                                let corners = tri.vertices.map(|v| p[v as usize]);
+                                if let Some((th, bary)) =
+                                    triangle::intersect(&shear, o, corners, ray.t_max)
+                                {
+                                    all[n] = (th, prim as u32, bary);
+                                    n += 1;
+                                }
+                            }
+                            let all = &mut all[..n];
+                            let least = all.iter().copied().min_by(|a, b| {
+                                (a.0, a.1).partial_cmp(&(b.0, b.1)).expect("finite")
+                            });
+                            assert_eq!(mesh.find(&ray, false), least, "{ray:?}");
+                            assert_eq!(mesh.occluded(&ray), least.is_some(), "{ray:?}");
+                            all.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
+                            let mut distinct = 0u32;
+                            for (i, h) in all.iter().enumerate() {
+                                distinct += u32::from(i == 0 || all[i - 1].0 != h.0);
+                            }
+                            assert_eq!(mesh.crossings(&ray), Some(distinct), "{ray:?}");
+                            hits += usize::from(least.is_some());
+                            crossed += usize::from(distinct > 1);
+                        }
+                        assert!(
+                            hits > 250 && crossed > 80,
+                            "{hits} hits, {crossed} crossing twice"
+                        );
                     });
                 }
 

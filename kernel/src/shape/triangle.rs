@@ -283,6 +283,70 @@ pub(crate) fn intersect4<R: Real>(
             intersect(&shear, Vec3::ZERO, corners, t_max[l]).map(|(t, _)| t)
         });
     }
+    match depths4::<R>(s, [a, b, c], t_max) {
+        Some(d) => core::array::from_fn(|l| (d.ok & (1 << l) != 0).then_some(d.t[l])),
+        None => [None; 4],
+    }
+}
+
+/// What the float path of [`intersect`] works out on four lanes: which lanes hit, their
+/// depths, edge functions and determinants.
+pub(crate) struct Depths4<R: Real> {
+    ok: u8,
+    t: [R; 4],
+    uvw: [R::Lanes; 3],
+    det: R::Lanes,
+}
+
+impl<R: Real> Depths4<R> {
+    /// Bit `l` set where lane `l` hits.
+    #[cfg(feature = "meshes")]
+    #[inline(always)]
+    pub fn hits(&self) -> u8 {
+        self.ok
+    }
+    /// The depth of lane `l`'s hit.
+    #[inline(always)]
+    pub fn t(&self, l: usize) -> R {
+        self.t[l & 3]
+    }
+    /// Of the hits in `lanes`, the lane of least (t, `ids[lane]`).
+    #[inline(always)]
+    pub fn nearest(&self, lanes: u8, ids: &[u32; 4]) -> Option<usize> {
+        let mut ok = self.ok & lanes;
+        let mut best: Option<usize> = None;
+        while ok != 0 {
+            let l = ok.trailing_zeros() as usize & 3;
+            ok &= ok - 1;
+            if best.is_none_or(|b| (self.t[l], ids[l]) < (self.t[b], ids[b])) {
+                best = Some(l);
+            }
+        }
+        best
+    }
+    /// The barycentric weights of lane `l`'s hit, as [`intersect`] gives them (floats).
+    #[inline(always)]
+    pub fn weights(&self, l: usize) -> [R; 3] {
+        let at = |v: R::Lanes| v.to_array()[l & 3];
+        let inv = R::ONE / at(self.det);
+        [
+            at(self.uvw[0]) * inv,
+            at(self.uvw[1]) * inv,
+            at(self.uvw[2]) * inv,
+        ]
+    }
+}
+
+/// [`intersect`]'s float path on lanes (four rays, or one ray's shear in every lane and four
+/// triangles), from the shears `s` and the corners relative to the origins in ray-space
+/// order; `None` when no lane hits.
+#[inline(always)]
+fn depths4<R: Real>(
+    s: &[R::Lanes; 3],
+    [a, b, c]: [[R::Lanes; 3]; 3],
+    t_max: [R; 4],
+) -> Option<Depths4<R>> {
+    type L<R> = <R as Real>::Lanes;
     let [sx, sy, sz] = *s;
     let (ax, ay) = (a[0] - sx * a[2], a[1] - sy * a[2]);
     let (bx, by) = (b[0] - sx * b[2], b[1] - sy * b[2]);
@@ -319,13 +383,45 @@ pub(crate) fn intersect4<R: Real>(
     // Most groups of a packet miss a given triangle on every lane: stop before the depth
     // and its division.
     if L::<R>::bits(negative & positive) == 0xF {
-        return [None; 4];
+        return None;
     }
     let det = u + v + w;
     let t = (u * (sz * a[2]) + v * (sz * b[2]) + w * (sz * c[2])) / det;
     let ok = !(negative & positive) & !det.eq(zero) & zero.lt(t) & t.lt(L::<R>::from_array(t_max));
-    let (bits, t) = (L::<R>::bits(ok), t.to_array());
-    core::array::from_fn(|l| (bits & (1 << l) != 0).then_some(t[l]))
+    Some(Depths4 {
+        ok: L::<R>::bits(ok),
+        t: t.to_array(),
+        uvw: [u, v, w],
+        det,
+    })
+}
+
+/// [`intersect`] of one ray against four triangles at once, one a lane: corners `p[l]`,
+/// each tested within `t_max[l]`. Each lane's depth and weights are the bits the single test
+/// gives its triangle. Only for number types with [`Real::ROUNDED_EDGES`] (floats), where
+/// the single test's depth is one expression on lanes; `None` when no lane hits.
+#[inline(always)]
+pub(crate) fn intersect_one4<R: Real>(
+    s: &Shear<R>,
+    origin: Vec3<R>,
+    p: [[Vec3<R>; 3]; 4],
+    t_max: [R; 4],
+) -> Option<Depths4<R>> {
+    type L<R> = <R as Real>::Lanes;
+    let rel = |k: usize| {
+        let lane = |f: fn(Vec3<R>) -> R, o: R| {
+            L::<R>::from_array([f(p[0][k]), f(p[1][k]), f(p[2][k]), f(p[3][k])]) - L::<R>::splat(o)
+        };
+        let (x, y, z) = (
+            lane(|v| v.x, origin.x),
+            lane(|v| v.y, origin.y),
+            lane(|v| v.z, origin.z),
+        );
+        let (x, y, z) = s.perm.apply3(x, y, z);
+        [x, y, z]
+    };
+    let shears = [s.sx, s.sy, s.sz].map(L::<R>::splat);
+    depths4::<R>(&shears, [rel(0), rel(1), rel(2)], t_max)
 }
 
 #[cfg(test)]
