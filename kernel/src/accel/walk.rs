@@ -77,7 +77,9 @@ pub struct Closest<R, T> {
 /// put the least (distance, primitive) pair of those the ray meets within the interval
 /// [`limit_for`] gives each against `closest` into `closest`; with `any` set, any one of
 /// them. Returns whether it put one there. Tested together, a leaf's primitives can take
-/// the lanes of one SIMD test.
+/// the lanes of one SIMD test. A leaf may be tested again when [`traverse`]'s short stack
+/// overflows and the walk starts over: a test that records what it meets must record a
+/// primitive once however often it is met.
 pub trait LeafTest<R, T> {
     /// Tests one leaf's primitives; see the trait.
     fn test_leaf(&mut self, prims: &[u32], closest: &mut Closest<R, T>, any: bool) -> bool;
