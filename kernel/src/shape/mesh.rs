@@ -1,19 +1,24 @@
 //! Indexed triangle meshes with shared vertices, a BVH in borrowed storage, and the walks
 //! that search it for one ray and for a packet (the watertight test is [`super::triangle`]).
 
+mod leaf;
+
 use super::split::Piece;
 use super::triangle::{self, direction_lanes, inverse_lanes, relative_to, Shear, Shear4};
 use super::{point_error, Candidate, Intersect};
 use crate::accel::build::{self, BvhNode};
 use crate::accel::node::{self, Bvh4Node};
 use crate::accel::packet::{traverse_packet, traverse_packet_lanes, PacketHits};
-use crate::accel::walk::{limit_for, traverse_leaves, Closest, EachPrimitive, LeafTest};
+use crate::accel::walk::traverse_leaves;
 use crate::error::Error;
 use crate::geom::ray::{detail, Hit, Ray};
 use crate::geom::vec::Vec3;
 use crate::geom::{inverse_direction, Aabb};
 use crate::num::Real;
 use crate::simd::Lanes4;
+#[cfg(feature = "meshes")]
+use leaf::Crossed;
+use leaf::{LeafTriangles, TriangleHit};
 
 /// One triangle: three vertex indices (shared by position, normal and UV arrays) and a
 /// material index (`u16::MAX` uses the object's material).
@@ -238,114 +243,6 @@ fn take_group_hits<R: Real, const N: usize>(
         if let (true, Some(t)) = (lanes & (1 << l) != 0, t) {
             hits.set(4 * g + l, t, prim, (t, prim));
         }
-    }
-}
-
-/// A triangle hit of one ray: its parameter, the triangle and its barycentric weights.
-type TriangleHit<R> = (R, u32, [R; 3]);
-
-/// Whether one ray's tests of a leaf's triangles take SIMD lanes, four triangles a test
-/// ([`triangle::intersect_one4`], each lane the bits of the single test): floats where lanes
-/// are SIMD. Elsewhere the triangles are tested one by one.
-const fn leaves_in_lanes<R: Real>() -> bool {
-    R::ROUNDED_EDGES && <R::Lanes as Lanes4<R>>::WIDE
-}
-
-/// The single-ray test of a leaf's triangles ([`Mesh::find`]): four at a time where
-/// [`leaves_in_lanes`], and for a leaf of one triangle one by one.
-struct LeafTriangles<'m, 'a, R: Real> {
-    mesh: &'m Mesh<'a, R>,
-    shear: Shear<R>,
-    origin: Vec3<R>,
-}
-
-impl<R: Real> LeafTest<R, TriangleHit<R>> for LeafTriangles<'_, '_, R> {
-    #[inline(always)]
-    fn test_leaf(&mut self, prims: &[u32], c: &mut Closest<R, TriangleHit<R>>, any: bool) -> bool {
-        let (mesh, shear, origin) = (self.mesh, &self.shear, self.origin);
-        let mut found = false;
-        if leaves_in_lanes::<R>() && prims.len() > 1 {
-            for group in prims.chunks(4) {
-                let limit = |prim| limit_for(prim, c.t, c.prim);
-                let Some((Some(d), ids, live)) = mesh.group4(shear, origin, group, limit) else {
-                    continue;
-                };
-                if let Some(l) = d.nearest(live, &ids) {
-                    let (t, prim) = (d.t(l), ids[l]);
-                    (c.t, c.prim, c.payload) = (t, prim, Some((t, prim, d.weights(l))));
-                    found = true;
-                    if any {
-                        return true;
-                    }
-                }
-            }
-            return found;
-        }
-        let mut each = EachPrimitive(|prim, t_max| mesh.test_one(shear, origin, prim, t_max));
-        each.test_leaf(prims, c, any)
-    }
-}
-
-/// The surfaces a segment crosses ([`Mesh::crossings`]): each triangle it meets, once, with
-/// its depth; `over` once more than [`CROSSINGS`] are met.
-#[cfg(feature = "meshes")]
-struct Crossed<'m, 'a, R: Real> {
-    mesh: &'m Mesh<'a, R>,
-    shear: Shear<R>,
-    ray: Ray<R>,
-    t: [R; CROSSINGS],
-    prims: [u32; CROSSINGS],
-    n: usize,
-    over: bool,
-}
-
-#[cfg(feature = "meshes")]
-impl<R: Real> Crossed<'_, '_, R> {
-    /// Records the hit of triangle `prim` at `t`.
-    #[inline(always)]
-    fn add(&mut self, prim: u32, t: R) {
-        // A split triangle's pieces lie in several leaves: it is crossed once.
-        if self
-            .prims
-            .get(..self.n)
-            .is_some_and(|seen| seen.contains(&prim))
-        {
-            return;
-        }
-        match (self.t.get_mut(self.n), self.prims.get_mut(self.n)) {
-            (Some(slot), Some(p)) => (*slot, *p) = (t, prim),
-            _ => self.over = true,
-        }
-        self.n += 1;
-    }
-}
-
-#[cfg(feature = "meshes")]
-impl<R: Real> LeafTest<R, ()> for Crossed<'_, '_, R> {
-    #[inline(always)]
-    fn test_leaf(&mut self, prims: &[u32], _: &mut Closest<R, ()>, _: bool) -> bool {
-        let (mesh, origin, t_max) = (self.mesh, self.ray.origin, self.ray.t_max);
-        if leaves_in_lanes::<R>() && prims.len() > 1 {
-            for group in prims.chunks(4) {
-                let shear = self.shear;
-                let Some((Some(d), ids, live)) = mesh.group4(&shear, origin, group, |_| t_max)
-                else {
-                    continue;
-                };
-                let hits = d.hits() & live;
-                for l in (0..4).filter(|l| hits & (1 << l) != 0) {
-                    self.add(ids[l], d.t(l));
-                }
-            }
-            return false;
-        }
-        for &prim in prims {
-            let hit = mesh.test_one(&self.shear, origin, prim, t_max);
-            if let Some((t, _)) = hit {
-                self.add(prim, t);
-            }
-        }
-        false
     }
 }
 
@@ -685,15 +582,7 @@ impl<'a, R: Real> Mesh<'a, R> {
     #[cfg(feature = "meshes")]
     pub(crate) fn crossings(&self, ray: &Ray<R>) -> Option<u32> {
         let inv = inverse_direction(ray.direction);
-        let mut crossed = Crossed {
-            mesh: self,
-            shear: Shear::new(ray.direction),
-            ray: *ray,
-            t: [R::ZERO; CROSSINGS],
-            prims: [u32::MAX; CROSSINGS],
-            n: 0,
-            over: false,
-        };
+        let mut crossed = Crossed::new(self, ray);
         let end = (ray.t_max, u32::MAX);
         traverse_leaves(
             self.nodes,
@@ -704,11 +593,7 @@ impl<'a, R: Real> Mesh<'a, R> {
             false,
             &mut crossed,
         );
-        let Crossed { mut t, n, over, .. } = crossed;
-        if over {
-            return None;
-        }
-        let t = t.get_mut(..n)?;
+        let t = crossed.depths()?;
         // Insertion sort: a segment crosses few surfaces of one mesh.
         for i in 1..t.len() {
             let mut j = i;
@@ -730,52 +615,10 @@ impl<'a, R: Real> Mesh<'a, R> {
     }
 
     fn find(&self, ray: &Ray<R>, any: bool) -> Option<TriangleHit<R>> {
-        let mut leaf = LeafTriangles {
-            mesh: self,
-            shear: Shear::new(ray.direction),
-            origin: ray.origin,
-        };
+        let mut leaf = LeafTriangles::new(self, ray);
         let inv = inverse_direction(ray.direction);
         let end = (ray.t_max, u32::MAX);
         traverse_leaves(self.nodes, self.order, ray.origin, inv, end, any, &mut leaf)
-    }
-
-    /// The watertight test of one ray against triangle `prim`.
-    #[inline(always)]
-    fn test_one(
-        &self,
-        shear: &Shear<R>,
-        origin: Vec3<R>,
-        prim: u32,
-        t_max: R,
-    ) -> Option<(R, TriangleHit<R>)> {
-        let p = self.triangle_corners(prim)?;
-        let (t, bary) = triangle::intersect(shear, origin, p, t_max)?;
-        Some((t, (t, prim, bary)))
-    }
-
-    /// One ray against up to four triangles `group` of a leaf at once, triangle `prim` within
-    /// `limit(prim)`: the lanes' results ([`triangle::intersect_one4`]), the triangle of each
-    /// lane and the lanes that hold one of `group`. Lanes past the group's end repeat its
-    /// first triangle (zero corners would take the exact edge functions' slow path). `None`
-    /// where a triangle's corners cannot be read, which [`Mesh::new`] rules out.
-    #[inline(always)]
-    fn group4(
-        &self,
-        shear: &Shear<R>,
-        origin: Vec3<R>,
-        group: &[u32],
-        limit: impl Fn(u32) -> R,
-    ) -> Option<(Option<triangle::Depths4<R>>, [u32; 4], u8)> {
-        // The corners go straight from the mesh into lanes: an array of them written and
-        // read back costs a store-to-load forwarding stall a lane.
-        let id = |l: usize| group.get(l).or(group.first()).copied();
-        let corners = |l: usize| id(l).and_then(|prim| self.triangle_corners(prim));
-        let p = [corners(0)?, corners(1)?, corners(2)?, corners(3)?];
-        let ids: [u32; 4] = core::array::from_fn(|l| id(l).unwrap_or(u32::MAX));
-        let live = (1u8 << group.len().min(4)) - 1;
-        let d = triangle::intersect_one4(shear, origin, p, ids.map(limit));
-        Some((d, ids, live))
     }
 
     fn hit_from<const DETAIL: u8>(&self, t: R, prim: u32, bary: [R; 3]) -> Option<Hit<R>> {
