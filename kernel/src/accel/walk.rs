@@ -81,6 +81,10 @@ pub struct Closest<R, T> {
 /// overflows and the walk starts over: a test that records what it meets must record a
 /// primitive once however often it is met.
 pub trait LeafTest<R, T> {
+    /// Whether the walk visits the boxes it enters nearest first, so that a closer hit cuts
+    /// the farther ones off. A test that never shortens the interval (one that records every
+    /// hit) sets it to `false`, and the walk takes the boxes in slot order, unsorted.
+    const NEAREST_FIRST: bool = true;
     /// Tests one leaf's primitives; see the trait.
     fn test_leaf(&mut self, prims: &[u32], closest: &mut Closest<R, T>, any: bool) -> bool;
 }
@@ -173,7 +177,7 @@ fn walk<R: Real, T, L: LeafTest<R, T>>(
             // malformed tree gives a box leads to no primitive and no node.
             let leaves = mask & node.leaf;
             if leaves != 0 {
-                for k in sort_lanes(&t0, leaves).iter() {
+                for k in order_lanes::<R, L, T>(&t0, leaves).iter() {
                     if t0[k] > c.t {
                         continue;
                     }
@@ -191,7 +195,7 @@ fn walk<R: Real, T, L: LeafTest<R, T>>(
                 let k_first = if inner & (inner - 1) == 0 {
                     inner.trailing_zeros() as usize & 3
                 } else {
-                    let hits = sort_lanes(&t0, inner);
+                    let hits = order_lanes::<R, L, T>(&t0, inner);
                     let mut far_first = hits.iter().rev();
                     let nearest = far_first.next_back().unwrap_or(0);
                     for k in far_first {
@@ -245,6 +249,37 @@ impl Lanes {
         (0..self.n).map(move |i| (self.packed >> (8 * i)) as usize & 3)
     }
 }
+
+/// The lanes set in `mask` in the order the walk of leaf test `L` takes them: near to far
+/// ([`sort_lanes`]) or, for a test that does not need it ([`LeafTest::NEAREST_FIRST`]), in
+/// slot order.
+#[inline(always)]
+fn order_lanes<R: Real, L: LeafTest<R, T>, T>(t: &[R; 4], mask: u8) -> Lanes {
+    if L::NEAREST_FIRST {
+        sort_lanes(t, mask)
+    } else {
+        IN_ORDER[mask as usize & 15]
+    }
+}
+
+/// The lanes of each 4-bit mask in slot order.
+const IN_ORDER: [Lanes; 16] = {
+    let mut table = [Lanes { packed: 0, n: 0 }; 16];
+    let mut mask = 0;
+    while mask < 16 {
+        let (mut packed, mut n, mut k) = (0u32, 0u32, 0u32);
+        while k < 4 {
+            if mask & (1 << k) != 0 {
+                packed |= k << (8 * n);
+                n += 1;
+            }
+            k += 1;
+        }
+        table[mask] = Lanes { packed, n };
+        mask += 1;
+    }
+    table
+};
 
 /// The lanes set in `mask`, near to far by `t` (ties in lane order), as a [`Lanes`] list, by
 /// an insertion sort of at most four. The list lives in one register: (t, lane) pairs or byte

@@ -125,6 +125,9 @@ impl<'m, 'a, R: Real> Crossed<'m, 'a, R> {
 
 #[cfg(feature = "meshes")]
 impl<R: Real> LeafTest<R, ()> for Crossed<'_, '_, R> {
+    // Every hit is recorded and none shortens the interval: the order of the boxes is of no
+    // use.
+    const NEAREST_FIRST: bool = false;
     #[inline(always)]
     fn test_leaf(&mut self, prims: &[u32], _: &mut Closest<R, ()>, _: bool) -> bool {
         let (mesh, origin, t_max) = (self.mesh, self.ray.origin, self.ray.t_max);
