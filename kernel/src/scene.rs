@@ -6,6 +6,8 @@ use crate::accel::build::{self, BvhNode};
 use crate::accel::node::{self, Bvh4Node};
 use crate::accel::packet::{traverse_packet, PacketHits};
 use crate::accel::walk::{limit_for, traverse};
+#[cfg(feature = "specialize")]
+use crate::accel::walk::{traverse_leaves, AnyOrder};
 use crate::camera::Camera;
 use crate::error::Error;
 use crate::extension::{Extension, NoExtension};
@@ -124,6 +126,13 @@ fn walk_objects<R: Real, F: FnMut(u32, R) -> Option<(R, Nearest<R>)>>(
     #[cfg(not(feature = "specialize"))]
     let test: &mut dyn FnMut(u32, R) -> Option<(R, Nearest<R>)> = &mut test;
     let inv = inverse_direction(ray.direction);
+    // An any-hit walk (`Scene::visit`: shadow rays) gives the same answer whichever object it
+    // meets first, so it takes the boxes unsorted. Builds without `specialize` keep one walk.
+    #[cfg(feature = "specialize")]
+    if any {
+        let (nodes, order, o) = (accel.nodes, accel.bounded, ray.origin);
+        return traverse_leaves(nodes, order, o, inv, end, true, &mut AnyOrder(test));
+    }
     traverse(accel.nodes, accel.bounded, ray.origin, inv, end, any, test)
 }
 

@@ -109,6 +109,20 @@ impl<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>> LeafTest<R, T> for EachPrim
     }
 }
 
+/// [`EachPrimitive`] for a walk whose answer does not depend on the order it meets the
+/// primitives in, beyond the interval its hits shorten (an any-hit search, or one that
+/// visits everything): it takes the boxes it enters unsorted
+/// ([`LeafTest::NEAREST_FIRST`]).
+pub struct AnyOrder<F>(pub F);
+
+impl<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>> LeafTest<R, T> for AnyOrder<F> {
+    const NEAREST_FIRST: bool = false;
+    #[inline(always)]
+    fn test_leaf(&mut self, prims: &[u32], c: &mut Closest<R, T>, any: bool) -> bool {
+        EachPrimitive(&mut self.0).test_leaf(prims, c, any)
+    }
+}
+
 /// [`traverse`] with a test of a whole leaf at a time ([`LeafTest`]).
 #[inline]
 pub fn traverse_leaves<R: Real, T, L: LeafTest<R, T>>(
