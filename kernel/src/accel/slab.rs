@@ -166,7 +166,7 @@ fn boxes4_fixed<R: Real>(
     ray: &RaySlab<R>,
     t_max: R,
 ) -> ([R; 4], u8) {
-    let magnify = ray.inv.map(|v| v.abs() * R::BOX_SLACK);
+    let factor = ray.inv.map(R::slack_factor);
     let saturated = ray.inv.map(|v| v.abs() >= R::MAX);
     let widen = widen::<R>();
     let mut t0 = [R::ZERO; 4];
@@ -178,8 +178,9 @@ fn boxes4_fixed<R: Real>(
             let tn = (near[axis][k] - ray.origin[axis]) * ray.inv[axis];
             let tf = (far[axis][k] - ray.origin[axis]) * ray.inv[axis];
             let a = tf.abs();
-            // |tf| + |tf| is |tf| * 2 bit for bit (saturating either way) without a product.
-            let slack = (R::from_i32(4) + (a + a)) * magnify[axis];
+            // |tf| + |tf| is |tf| * 2 bit for bit (saturating either way) without a product;
+            // the slack is (4 + 2 |tf|) |inv| BOX_SLACK or a bound of it (`Real::slack`).
+            let slack = (R::from_i32(4) + (a + a)).slack(factor[axis]);
             lo = lo.max_fast(tn - slack);
             if !(saturated[axis] && tf >= R::ZERO) {
                 hi = hi.min_fast(tf + a.times_widen(widen) + slack);

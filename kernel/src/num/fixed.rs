@@ -324,7 +324,29 @@ fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
     (q, steps)
 }
 
-/// `d.leading_zeros()`: the instruction where the target has one.
+/// The shift `k` with `x m` rounded at most `(x >> k) + 1` for every `x ≥ 0`: `m` (in steps;
+/// at most 2^11 for a box slack factor, |inv| < 2^31 steps) lies at or below 2^p with
+/// p = ceil(log2 m), and k = FRAC − p. Rounding `m` up any further (from the reciprocal's
+/// leading zeros alone, without the product) let boxes grow enough to cost the micro:bit
+/// more box tests than it saved.
+#[cfg(any(test, arm32))]
+#[inline(always)]
+fn slack_shift(m: Fixed) -> u32 {
+    match m.to_bits() {
+        ..=0 => 31,
+        1 => FRAC,
+        m => FRAC.saturating_sub(32 - leading_zeros(m as u32 - 1)),
+    }
+}
+
+/// `(x >> k) + 1` for `x ≥ 0`, an upper bound of the product [`slack_shift`] stands for.
+#[cfg(any(test, arm32))]
+#[inline(always)]
+fn shifted_slack(x: Fixed, k: u32) -> Fixed {
+    Fixed::from_bits((x.to_bits().max(0) >> k.min(31)) + 1)
+}
+
+/// `d.leading_zeros()` for `d > 0`: the instruction where the target has one.
 #[cfg(any(test, arm32))]
 #[inline(always)]
 fn leading_zeros(d: u32) -> u32 {
@@ -466,6 +488,31 @@ impl Real for Fixed {
             Fixed::from_bits((a >> k) + ((a >> (k - 1)) & 1))
         } else {
             self * widen
+        }
+    }
+
+    #[inline]
+    fn slack_factor(inv: Self) -> Self {
+        let m = inv.abs() * Self::BOX_SLACK;
+        // On 32-bit ARM the factor holds the shift that stands for it.
+        #[cfg(arm32)]
+        {
+            Fixed::from_bits(slack_shift(m) as i32)
+        }
+        #[cfg(not(arm32))]
+        {
+            m
+        }
+    }
+    #[inline]
+    fn slack(self, factor: Self) -> Self {
+        #[cfg(arm32)]
+        {
+            shifted_slack(self, factor.to_bits() as u32)
+        }
+        #[cfg(not(arm32))]
+        {
+            self * factor
         }
     }
 
@@ -819,6 +866,46 @@ mod tests {
                 assert_eq!(a.times_widen(w), a * w, "{a:?} {w:?}");
             }
         }
+    }
+
+    #[test]
+    fn the_box_slack_bounds_the_product_within_twice_it() {
+        // The slab test's slack on 32-bit ARM (`Real::slack`) against the product it stands
+        // for, over
+        // reciprocals and distances of every magnitude and sign (saturated ends included): at
+        // least the product, so boxes only grow, and at most twice it plus a step, so they
+        // grow by little.
+        let mut x = 0x9e37_79b9_u32;
+        let mut tightest = i64::MAX;
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let inv = match i {
+                0 => i32::MAX,
+                1 => i32::MIN + 1,
+                2 => 0,
+                3 => 1 << FRAC,
+                _ => (x as i32) >> (i % 31),
+            };
+            let y = x.rotate_left(11);
+            let d = match i % 7 {
+                0 => i32::MAX,
+                1 => 0,
+                _ => (y >> (i % 31)) as i32 & i32::MAX,
+            };
+            let (inv, d) = (Fixed::from_bits(inv), Fixed::from_bits(d));
+            let factor = inv.abs() * Fixed::BOX_SLACK;
+            let product = d * factor;
+            let bound = shifted_slack(d, slack_shift(factor));
+            assert!(bound >= product, "{d:?} {inv:?}: {bound:?} < {product:?}");
+            assert!(
+                bound.to_bits() as i64 <= 2 * product.to_bits() as i64 + 1,
+                "{d:?} {inv:?}: {bound:?} against {product:?}"
+            );
+            tightest = tightest.min(bound.to_bits() as i64 - product.to_bits() as i64);
+        }
+        assert_eq!(tightest, 0, "the bound is met exactly somewhere");
     }
 
     #[test]

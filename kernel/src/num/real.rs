@@ -139,6 +139,20 @@ pub trait Real:
     fn times_widen(self, widen: Self) -> Self {
         self * widen
     }
+    /// The slab test's box slack factor for a ray's reciprocal direction component `inv`,
+    /// `|inv| · BOX_SLACK`, in the form [`Real::slack`] reads (worked out once per box test).
+    #[inline]
+    fn slack_factor(inv: Self) -> Self {
+        inv.abs() * Self::BOX_SLACK
+    }
+    /// An upper bound of `self` times the factor that `factor` ([`Real::slack_factor`])
+    /// stands for, for `self ≥ 0`: the product, except in fixed point on 32-bit ARM, whose
+    /// factor is rounded up to a power of two so that the slack per box and axis is a shift
+    /// rather than a product of soft 64-bit arithmetic.
+    #[inline]
+    fn slack(self, factor: Self) -> Self {
+        self * factor
+    }
     /// `self` raised to `exponent` for `self` in [0, 1] (Phong lobes). Fixed point rounds the
     /// exponent to the nearest integer and squares repeatedly.
     fn pow_unit(self, exponent: Self) -> Self;
