@@ -11,6 +11,9 @@
 //!   and which has room for a few of the desktop's inlined paths.
 //! - `small_code`: wasm32 without `simd128` (the web page's scalar modules, the tightest of
 //!   the 64 KiB budgets), where fixed point's product is called rather than inlined.
+//! - `web_budget`: wasm32 (the web page's modules, 64 KiB each), where the general tracer
+//!   keeps one copy of each shape's hit code rather than a second one without surface
+//!   coordinates.
 //! - `armv6m`: ARMv6-M (Cortex-M0 and M0+: `thumbv6m-*`), whose multiply gives only the low
 //!   32 bits and which has no divide and no `CLZ`, so fixed point's products, quotients and
 //!   roots take 32-bit routines of their own. (rustc does not expose ARM's `thumb2` or `v7`
@@ -24,6 +27,7 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(inline_hot)");
     println!("cargo::rustc-check-cfg=cfg(wasm_simd)");
     println!("cargo::rustc-check-cfg=cfg(small_code)");
+    println!("cargo::rustc-check-cfg=cfg(web_budget)");
     println!("cargo::rustc-check-cfg=cfg(armv6m)");
     println!("cargo::rustc-check-cfg=cfg(arm32)");
     let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
@@ -41,6 +45,9 @@ fn main() {
     }
     if arch == "wasm32" && !simd128 {
         println!("cargo::rustc-cfg=small_code");
+    }
+    if arch == "wasm32" {
+        println!("cargo::rustc-cfg=web_budget");
     }
     if arch == "arm" {
         println!("cargo::rustc-cfg=arm32");

@@ -463,14 +463,13 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
     ) -> Option<(Hit<R>, usize)> {
         let (t, c, i) = found?;
         let o = self.objects.get(i as usize)?;
-        // A specialised tracer that reads surface coordinates needs them only on objects
-        // whose material does: elsewhere (a mirror ball beside a textured floor) the hit
-        // skips them, and their inverse trigonometry on curved shapes. Meshes may carry
-        // materials of their own per triangle and keep them.
-        if DETAIL == detail::FULL
-            && !matches!(o.shape, Shape::Mesh(_))
-            && !self.reads_coords(o.material)
-        {
+        // A tracer that reads surface coordinates needs them only on objects whose material
+        // does: elsewhere (a mirror ball beside a textured floor) the hit skips them, and
+        // their inverse trigonometry on curved shapes. Meshes may carry materials of their
+        // own per triangle and keep them. The general tracer skips them too, but in the web
+        // modules, whose budget has no room for the second copy of the shapes' hit code.
+        let skips = DETAIL == detail::FULL || (DETAIL == detail::GENERAL && !cfg!(web_budget));
+        if skips && !matches!(o.shape, Shape::Mesh(_)) && !self.reads_coords(o.material) {
             let hit = o.surface::<{ detail::SPAWN }, E>(self.geo(), ray, t, &c)?;
             return Some((hit, i as usize));
         }
@@ -1046,6 +1045,47 @@ mod tests {
                     assert_eq!(features(Some(4), None), (true, false));
                     assert_eq!(features(Some(5), None), (true, true));
                     assert_eq!(features(None, Some(2)), (true, true));
+                }
+
+                #[test]
+                fn hits_carry_surface_coordinates_where_their_material_reads_them() {
+                    use crate::map::CheckerSpace;
+                    use crate::material::Slot;
+                    // Two spheres side by side, the first of a UV-checkered material, the
+                    // second of a constant one; a ray from the camera's side at each.
+                    let objects = [
+                        Object::new(Shape::Sphere(Sphere::new(Vec3::<R>::from_f64(-2.0, 0.0, 0.0), R::ONE)), 0),
+                        Object::new(Shape::Sphere(Sphere::new(Vec3::<R>::from_f64(2.0, 0.0, 0.0), R::ONE)), 1),
+                    ];
+                    let maps = [
+                        Map::Solid(Vec3::<R>::ONE),
+                        Map::Solid(Vec3::ZERO),
+                        Map::Checker { even: 0, odd: 1, scale: R::ONE, space: CheckerSpace::Uv },
+                    ];
+                    let mut textured = Material::matte(Vec3::ONE);
+                    textured.diffuse = Slot::Map(2);
+                    let ms = [textured, Material::matte(Vec3::ONE)];
+                    let scene = Scene::new(&objects, &[], &ms, &maps, &[], settings()).expect("scene");
+                    let hit = |x: f64, general: bool| {
+                        let ray = Ray::new(Vec3::from_f64(x, 0.3, 9.0), Vec3::from_f64(0.0, 0.0, -1.0));
+                        let found = scene.nearest(&ray, NO_OBJECT);
+                        let hit = if general {
+                            scene.hit_of::<{ detail::GENERAL }>(&ray, found)
+                        } else {
+                            scene.hit_of::<{ detail::FULL }>(&ray, found)
+                        };
+                        hit.expect("a hit").0
+                    };
+                    for general in [false, true] {
+                        let t = hit(-2.0, general);
+                        assert!(t.tangent != Vec3::ZERO && t.uv != [R::ZERO; 2], "{general}");
+                        let c = hit(2.0, general);
+                        // The general tracer skips them too, except in the web modules.
+                        let skipped = !general || !cfg!(web_budget);
+                        assert_eq!(c.tangent == Vec3::ZERO, skipped, "{general}");
+                        assert_eq!(c.uv == [R::ZERO; 2], skipped, "{general}");
+                        assert_eq!((c.point, c.normal), (t.point + Vec3::from_f64(4.0, 0.0, 0.0), t.normal));
+                    }
                 }
             }
         };
