@@ -1,6 +1,6 @@
 //! A flat disk: a plane cut to a radius around a centre.
 
-use super::{surface_hit, Candidate, Intersect};
+use super::{ahead_quotient, surface_hit, Candidate, Intersect};
 use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;
 use crate::geom::Aabb;
@@ -37,10 +37,7 @@ impl<R: Real> Disk<R> {
     #[inline]
     fn root(&self, ray: &Ray<R>) -> Option<(R, R, R)> {
         let denom = self.normal.dot(ray.direction);
-        if denom == R::ZERO {
-            return None;
-        }
-        let t = (self.centre - ray.origin).dot(self.normal) / denom;
+        let t = ahead_quotient((self.centre - ray.origin).dot(self.normal), denom)?;
         if !(t > R::ZERO && t < ray.t_max) {
             return None;
         }

@@ -335,6 +335,17 @@ pub fn longitude_u<R: Real>(x: R, z: R) -> R {
     (atan2(x, z) / tau + R::HALF).clamp(R::ZERO, R::ONE)
 }
 
+/// `num / denom` where the quotient may be positive (both share a sign), `None` elsewhere:
+/// a ray meets a plane behind its origin, or never (`denom` 0: it runs parallel), without
+/// the division (a quotient of about 180 instructions in fixed point on the Cortex-M0).
+/// Where it is `Some`, it is the quotient the caller would have taken; elsewhere that
+/// quotient is 0, negative or NaN, or the denominator is 0.
+#[inline(always)]
+pub(crate) fn ahead_quotient<R: Real>(num: R, denom: R) -> Option<R> {
+    let ahead = (num > R::ZERO && denom > R::ZERO) || (num < R::ZERO && denom < R::ZERO);
+    ahead.then(|| num / denom)
+}
+
 /// Spherical coordinates of a unit-ish direction: u the longitude ([`longitude_u`]), v from
 /// 0 at the bottom (−y) to 1 at the top.
 #[inline]

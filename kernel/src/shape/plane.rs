@@ -1,6 +1,6 @@
 //! The infinite plane n . x + d = 0 (the study's eq. 2.2 and 2.3).
 
-use super::{surface_hit, Aabb, Candidate, Intersect};
+use super::{ahead_quotient, surface_hit, Aabb, Candidate, Intersect};
 use crate::geom::ray::{Hit, Ray, Rays4};
 use crate::geom::vec::Vec3;
 use crate::num::Real;
@@ -37,10 +37,7 @@ impl<R: Real> Plane<R> {
     #[cfg_attr(not(inline_hot), inline)]
     fn root(&self, ray: &Ray<R>) -> Option<R> {
         let denom = self.normal.dot(ray.direction);
-        if denom == R::ZERO {
-            return None;
-        }
-        let t = -(self.normal.dot(ray.origin) + self.offset) / denom;
+        let t = ahead_quotient(-(self.normal.dot(ray.origin) + self.offset), denom)?;
         (t > R::ZERO && ray.reaches(t)).then_some(t)
     }
 }
@@ -116,6 +113,31 @@ mod tests {
                     let n = if cfg!(miri) { 50 } else { 5_000 };
                     let hits = check_four(&p, n, 3.0, 0x91a9_e404);
                     assert!(hits > n, "{hits}");
+                }
+
+                #[test]
+                fn the_quotient_is_skipped_only_where_it_is_no_distance_ahead() {
+                    // Against the division it stands in for, over numerators and
+                    // denominators of both signs, zeros and the range's ends included.
+                    let mut rng = crate::shape::test_support::Rng(0x5eed_0a11);
+                    let mut some = 0;
+                    for i in 0..20_000 {
+                        let mut v = || match i % 5 {
+                            0 => R::ZERO,
+                            1 => R::MAX,
+                            _ => R::from_f64(rng.range(-50.0, 50.0) * rng.range(0.0, 1.0).powi(4)),
+                        };
+                        let (num, denom) = (v(), v());
+                        let ahead = crate::shape::ahead_quotient(num, denom);
+                        // A zero denominator (a ray parallel to the plane) meets nothing; fixed
+                        // point's quotient saturates there.
+                        let q = num / denom;
+                        let hit = (q > R::ZERO && denom != R::ZERO).then_some(q);
+                        assert_eq!(ahead.filter(|&t| t > R::ZERO), hit, "{num:?} / {denom:?}");
+                        assert!(ahead.is_none_or(|t| t == q), "{num:?} / {denom:?}");
+                        some += ahead.is_some() as u32;
+                    }
+                    assert!(some > 5_000, "{some}");
                 }
 
                 #[test]
