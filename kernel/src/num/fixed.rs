@@ -324,18 +324,20 @@ fn short_quotient_steps(n: u64, d: u32) -> (u32, u32) {
     (q, steps)
 }
 
-/// The shift `k` with `x m` rounded at most `(x >> k) + 1` for every `x ≥ 0`: `m` (in steps;
-/// at most 2^11 for a box slack factor, |inv| < 2^31 steps) lies at or below 2^p with
-/// p = ceil(log2 m), and k = FRAC − p. Rounding `m` up any further (from the reciprocal's
-/// leading zeros alone, without the product) let boxes grow enough to cost the micro:bit
-/// more box tests than it saved.
+/// The shift `k` with `x m` rounded at most `(x >> k) + 1` for every `x ≥ 0`, where
+/// `m = |inv| · BOX_SLACK`: `m` in steps is |inv| rounded to an integer (the product by one
+/// step is that rounding shift), at most 2^11 (|inv| < 2^31 steps), and lies at or below
+/// 2^p with p = ceil(log2 m), so k = FRAC − p. Rounding `m` up any further (from the
+/// reciprocal's leading zeros alone) let boxes grow enough to cost the micro:bit more box
+/// tests than it saved.
 #[cfg(any(test, arm32))]
 #[inline(always)]
-fn slack_shift(m: Fixed) -> u32 {
-    match m.to_bits() {
-        ..=0 => 31,
+fn slack_shift(inv: Fixed) -> u32 {
+    let m = (inv.abs().to_bits() as u32 + (1 << (FRAC - 1))) >> FRAC;
+    match m {
+        0 => 31,
         1 => FRAC,
-        m => FRAC.saturating_sub(32 - leading_zeros(m as u32 - 1)),
+        m => FRAC.saturating_sub(32 - leading_zeros(m - 1)),
     }
 }
 
@@ -493,15 +495,14 @@ impl Real for Fixed {
 
     #[inline]
     fn slack_factor(inv: Self) -> Self {
-        let m = inv.abs() * Self::BOX_SLACK;
         // On 32-bit ARM the factor holds the shift that stands for it.
         #[cfg(arm32)]
         {
-            Fixed::from_bits(slack_shift(m) as i32)
+            Fixed::from_bits(slack_shift(inv) as i32)
         }
         #[cfg(not(arm32))]
         {
-            m
+            inv.abs() * Self::BOX_SLACK
         }
     }
     #[inline]
@@ -897,7 +898,7 @@ mod tests {
             let (inv, d) = (Fixed::from_bits(inv), Fixed::from_bits(d));
             let factor = inv.abs() * Fixed::BOX_SLACK;
             let product = d * factor;
-            let bound = shifted_slack(d, slack_shift(factor));
+            let bound = shifted_slack(d, slack_shift(inv));
             assert!(bound >= product, "{d:?} {inv:?}: {bound:?} < {product:?}");
             assert!(
                 bound.to_bits() as i64 <= 2 * product.to_bits() as i64 + 1,
