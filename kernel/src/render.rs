@@ -227,12 +227,13 @@ fn render_block<
     let inv_count = R::ONE / R::from_i32(n * n);
     for k in (0..PACKET).filter(|&k| inside(k)) {
         let (x, y) = lane_pixel(k);
-        let c = sum[k] * inv_count;
-        frame.put(
-            bx + x - ox,
-            by + y - oy,
-            [c.x, c.y, c.z, alpha[k] * inv_count],
-        );
+        // One sample a pixel divides by one, which keeps every bit: no products.
+        let (c, a) = if n == 1 {
+            (sum[k], alpha[k])
+        } else {
+            (sum[k] * inv_count, alpha[k] * inv_count)
+        };
+        frame.put(bx + x - ox, by + y - oy, [c.x, c.y, c.z, a]);
     }
 }
 
