@@ -18,6 +18,13 @@ pub(crate) const STACK: usize = 3 * MAX_DEPTH + 1;
 /// Entries of the first, short traversal stack (see [`traverse`]).
 pub const SHORT_STACK: usize = 31;
 
+/// Entries of the stack a tree of at most `TINY_STACK + 1` nodes walks with: the stack holds
+/// interior nodes still to visit, each pushed once and never the root, so such a tree cannot
+/// fill it (a scene of up to about twenty bounded objects, a mesh of about a hundred
+/// triangles). It clears under a quarter of the short stack's memory before the walk starts,
+/// which on the Cortex-M0 is a tenth of a walk over a handful of objects.
+const TINY_STACK: usize = 7;
+
 /// The end of the interval a test of primitive `prim` takes when the best hit so far lies at
 /// `t_best` on primitive `best`: hits at exactly `t_best` count for a lower index.
 #[inline(always)]
@@ -38,8 +45,9 @@ pub(crate) fn limit_for<R: Real>(prim: u32, t_best: R, best: u32) -> R {
 ///
 /// The walk first runs with a short stack, [`SHORT_STACK`] entries, which is all a tree of
 /// up to ten 4-wide levels can need, so that most rays clear far less memory before they
-/// start; if the short stack would overflow, the walk starts again with the full one, so the
-/// result never depends on it. `test` must therefore give the same answer for the same
+/// start (a tree of a few nodes takes an even shorter one it cannot fill); if the short stack
+/// would overflow, the walk starts again with the full one, so the result never depends on
+/// it. `test` must therefore give the same answer for the same
 /// arguments (every caller's test is a pure intersection).
 #[inline]
 pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
@@ -136,8 +144,19 @@ pub fn traverse_leaves<R: Real, T, L: LeafTest<R, T>>(
 ) -> Option<T> {
     let ray = RaySlab::new(origin, inv_dir);
     let end = (t_max, best, any);
-    let mut short = [(0u32, R::ZERO); SHORT_STACK];
-    match walk(nodes, order, &ray, end, &mut short, true, leaf) {
+    // A small tree cannot fill the tiny stack; the short one may overflow, and the walk then
+    // starts again with the full one (either way one call of `walk`). The desktop targets,
+    // which clear the short stack in a few vector stores, keep to it: the branch cost gears
+    // 1.6 % more instructions.
+    let (mut tiny, mut short);
+    let stack: &mut [(u32, R)] = if !cfg!(inline_hot) && nodes.len() <= TINY_STACK + 1 {
+        tiny = [(0u32, R::ZERO); TINY_STACK];
+        &mut tiny
+    } else {
+        short = [(0u32, R::ZERO); SHORT_STACK];
+        &mut short
+    };
+    match walk(nodes, order, &ray, end, stack, true, leaf) {
         Ok(found) => found,
         Err(Overflow) => deep_walk(nodes, order, &ray, end, leaf),
     }
@@ -388,6 +407,84 @@ mod tests {
             }
         }
         assert!(overflowed > 0, "the one-entry stack never overflowed");
+    }
+
+    #[test]
+    fn a_tree_of_n_nodes_never_keeps_more_than_n_minus_one_pending() {
+        // Rows of unit boxes, one per leaf, for every tree of up to TINY_STACK + 1 nodes;
+        // rays along the row from either end keep interior siblings pending, and random rays
+        // cross it. A stack of n - 1 entries never overflows (the bound `traverse` relies on);
+        // the most any ray needs is n - 2 (neither the root nor the node being entered waits),
+        // which the rows reach.
+        let mut rng = crate::shape::test_support::Rng(0x7e57_5eed);
+        let boxes: [Aabb<f64>; 60] = core::array::from_fn(|i| {
+            let x = i as f64 * 1.5;
+            Aabb {
+                min: Vec3::new(x, -0.5, -0.5),
+                max: Vec3::new(x + 1.0, 0.5, 0.5),
+            }
+        });
+        let mut deepest = 0;
+        for count in 2..=60usize {
+            let mut order: [u32; 60] = core::array::from_fn(|i| i as u32);
+            let mut binary = [BvhNode::<f64>::default(); 119];
+            let used =
+                build_with_leaf_size(|p| boxes[p as usize], &mut order[..count], &mut binary, 1)
+                    .expect("build");
+            let mut wide = [Bvh4Node::<f64>::default(); 119];
+            let n = collapse(&binary[..used], &mut wide).expect("collapse");
+            if n > TINY_STACK + 1 {
+                break;
+            }
+            let nodes = &wide[..n];
+            let end_x = count as f64 * 1.5 + 1.0;
+            for k in 0..200 {
+                let (y, z) = (rng.range(-0.4, 0.4), rng.range(-0.4, 0.4));
+                let (o, d) = match k % 4 {
+                    0 => (Vec3::new(-3.0, y, z), Vec3::new(1.0, 0.001, 0.002)),
+                    1 => (Vec3::new(end_x, y, z), Vec3::new(-1.0, 0.002, 0.001)),
+                    _ => (
+                        Vec3::new(
+                            rng.range(-3.0, end_x),
+                            rng.range(-2.0, 2.0),
+                            rng.range(-2.0, 2.0),
+                        ),
+                        Vec3::new(
+                            rng.range(-1.0, 1.0),
+                            rng.range(-1.0, 1.0),
+                            rng.range(-1.0, 1.0),
+                        ),
+                    ),
+                };
+                let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+                let test = |p: u32, t: f64| entry(&boxes[p as usize], o, inv, t).map(|t| (t, p));
+                let (ray, end) = (RaySlab::new(o, inv), (1e9, u32::MAX, false));
+                let mut stack = [(0u32, 0.0); TINY_STACK];
+                let mut walks = |m: usize| {
+                    walk(
+                        nodes,
+                        &order,
+                        &ray,
+                        end,
+                        &mut stack[..m],
+                        true,
+                        &mut EachPrimitive(test),
+                    )
+                    .is_ok()
+                };
+                assert!(walks(n - 1), "{count} boxes, {n} nodes, ray {k}");
+                let need = (0..n).find(|&m| walks(m)).unwrap_or(n);
+                assert!(
+                    need + 2 <= n.max(2),
+                    "{count} boxes, {n} nodes, ray {k}: {need}"
+                );
+                deepest = deepest.max(need);
+            }
+        }
+        assert!(
+            deepest >= 3,
+            "the rows kept {deepest} nodes pending at most"
+        );
     }
 
     #[test]
