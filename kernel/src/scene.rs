@@ -466,9 +466,14 @@ impl<'a, R: Real, E: Extension<R>> Scene<'a, R, E> {
         // A tracer that reads surface coordinates needs them only on objects whose material
         // does: elsewhere (a mirror ball beside a textured floor) the hit skips them, and
         // their inverse trigonometry on curved shapes. Meshes may carry materials of their
-        // own per triangle and keep them. The general tracer skips them too, but in the web
-        // modules, whose budget has no room for the second copy of the shapes' hit code.
-        let skips = DETAIL == detail::FULL || (DETAIL == detail::GENERAL && !cfg!(web_budget));
+        // own per triangle and keep them. The general tracer skips them too where they are
+        // dear, in fixed point and on the embedded targets (on the desktop, whose float
+        // trigonometry is cheap and whose hit code is inlined, the second copy of it cost f64
+        // 0.4 % more instructions than it saved), but not in the web modules, whose budget
+        // has no room for that copy.
+        let dear = !R::FLOAT || !cfg!(inline_hot);
+        let skips =
+            DETAIL == detail::FULL || (DETAIL == detail::GENERAL && dear && !cfg!(web_budget));
         if skips && !matches!(o.shape, Shape::Mesh(_)) && !self.reads_coords(o.material) {
             let hit = o.surface::<{ detail::SPAWN }, E>(self.geo(), ray, t, &c)?;
             return Some((hit, i as usize));
@@ -1080,8 +1085,9 @@ mod tests {
                         let t = hit(-2.0, general);
                         assert!(t.tangent != Vec3::ZERO && t.uv != [R::ZERO; 2], "{general}");
                         let c = hit(2.0, general);
-                        // The general tracer skips them too, except in the web modules.
-                        let skipped = !general || !cfg!(web_budget);
+                        // The general tracer skips them too where they are dear.
+                        let dear = !R::FLOAT || !cfg!(inline_hot);
+                        let skipped = !general || (dear && !cfg!(web_budget));
                         assert_eq!(c.tangent == Vec3::ZERO, skipped, "{general}");
                         assert_eq!(c.uv == [R::ZERO; 2], skipped, "{general}");
                         assert_eq!((c.point, c.normal), (t.point + Vec3::from_f64(4.0, 0.0, 0.0), t.normal));
