@@ -872,10 +872,9 @@ mod tests {
     #[test]
     fn the_box_slack_bounds_the_product_within_twice_it() {
         // The slab test's slack on 32-bit ARM (`Real::slack`) against the product it stands
-        // for, over
-        // reciprocals and distances of every magnitude and sign (saturated ends included): at
-        // least the product, so boxes only grow, and at most twice it plus a step, so they
-        // grow by little.
+        // for, over reciprocals and distances of every magnitude and sign (saturated ends
+        // included): at least the product, so boxes only grow, and at most twice it plus a
+        // step, so they grow by little.
         let mut x = 0x9e37_79b9_u32;
         let mut tightest = i64::MAX;
         for i in 0..200_000 {
