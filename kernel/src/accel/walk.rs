@@ -47,8 +47,8 @@ pub(crate) fn limit_for<R: Real>(prim: u32, t_best: R, best: u32) -> R {
 /// up to ten 4-wide levels can need, so that most rays clear far less memory before they
 /// start (a tree of a few nodes takes an even shorter one it cannot fill); if the short stack
 /// would overflow, the walk starts again with the full one, so the result never depends on
-/// it. `test` must therefore give the same answer for the same
-/// arguments (every caller's test is a pure intersection).
+/// it. `test` must therefore give the same answer for the same arguments (every caller's
+/// test is a pure intersection).
 #[inline]
 pub fn traverse<R: Real, T, F: FnMut(u32, R) -> Option<(R, T)>>(
     nodes: &[Bvh4Node<R>],
