@@ -254,28 +254,17 @@ impl Real for Fixed {
         }
     }
 
+    // On 32-bit ARM the slack factor holds the shift that stands for it; elsewhere the
+    // trait's product.
+    #[cfg(arm32)]
     #[inline]
     fn slack_factor(inv: Self) -> Self {
-        // On 32-bit ARM the factor holds the shift that stands for it.
-        #[cfg(arm32)]
-        {
-            Fixed::from_bits(slack_shift(inv) as i32)
-        }
-        #[cfg(not(arm32))]
-        {
-            inv.abs() * Self::BOX_SLACK
-        }
+        Fixed::from_bits(slack_shift(inv) as i32)
     }
+    #[cfg(arm32)]
     #[inline]
     fn slack(self, factor: Self) -> Self {
-        #[cfg(arm32)]
-        {
-            shifted_slack(self, factor.to_bits() as u32)
-        }
-        #[cfg(not(arm32))]
-        {
-            self * factor
-        }
+        shifted_slack(self, factor.to_bits() as u32)
     }
 
     #[inline]
@@ -510,6 +499,20 @@ fn isqrt_wide(n: u64) -> u32 {
 mod tests {
     use super::*;
 
+    /// Marsaglia's 32-bit xorshift: the tests' deterministic sequence of values.
+    fn xorshift32(x: &mut u32) {
+        *x ^= *x << 13;
+        *x ^= *x >> 17;
+        *x ^= *x << 5;
+    }
+
+    /// Marsaglia's 64-bit xorshift.
+    fn xorshift64(x: &mut u64) {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+    }
+
     fn f(x: f64) -> Fixed {
         Fixed::from_f64(x)
     }
@@ -525,9 +528,7 @@ mod tests {
         widens[20..].copy_from_slice(&[3, 12, 1 << 20, -4]);
         let mut x = 0x2545_f491_u32;
         for i in 0..200_000 {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
+            xorshift32(&mut x);
             let a = match i {
                 0 => i32::MAX,
                 1 => i32::MIN + 1,
@@ -550,9 +551,7 @@ mod tests {
         let mut x = 0x9e37_79b9_u32;
         let mut tightest = i64::MAX;
         for i in 0..200_000 {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
+            xorshift32(&mut x);
             let inv = match i {
                 0 => i32::MAX,
                 1 => i32::MIN + 1,
@@ -599,9 +598,7 @@ mod tests {
         let mut x = 0x2545_f491u32;
         let mut values = edge.to_vec();
         for k in 0..4000 {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
+            xorshift32(&mut x);
             // Every magnitude, so that both branches of mul_from_partials are taken.
             values.push((x as i32) >> (k % 31));
         }
@@ -705,9 +702,7 @@ mod tests {
             *most = (*most).max(steps);
         };
         for k in 0..cases {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            xorshift64(&mut x);
             check(x >> (2 + k % 62), &mut most);
             // Squares and their neighbours, where the floor changes.
             let s = (x >> (33 + k % 31)).max(1);
@@ -738,9 +733,7 @@ mod tests {
         // Miri interprets every step: fewer cases there, all of them natively.
         let cases = if cfg!(miri) { 2_000 } else { 100_000u64 };
         for k in 0..cases {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            xorshift64(&mut x);
             let n = x >> (33 - FRAC as u64 + k % (31 + FRAC as u64));
             let r = isqrt_wide(n) as u64;
             assert!(r * r <= n && (r + 1) * (r + 1) > n, "isqrt({n}) = {r}");
@@ -775,9 +768,7 @@ mod tests {
         let mut x = 0x2545_f491_4f6c_dd1du64;
         let mut values = edges.to_vec();
         for _ in 0..2_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            xorshift64(&mut x);
             values.push((x >> (32 + x % 32)) as i32 * if x & 1 == 0 { 1 } else { -1 });
             values.push(x as i32);
         }
